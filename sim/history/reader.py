@@ -1,0 +1,289 @@
+"""Read HDF5 histories written by ``sim run`` (and by the YADE scripts).
+
+The layout follows H5MD: every observable is a ``step``/``time``/``value`` triplet
+under ``/observables/<name>``; per-layer constants live in ``/model``; the root
+carries ``format="sim-history"`` and ``format_version``. See ``DESIGN.md``.
+
+Files are written without SWMR and flushed periodically, so the file of a killed
+run opens normally with ``status="running"`` and ``complete=False``. A kill between
+two appends may also leave one of ``step``/``time``/``value`` a record longer than
+the others; the reader then uses the records all three hold (their common prefix).
+
+Examples
+--------
+>>> with open_history("run.h5") as h:                       # doctest: +SKIP
+...     t, s = h.time("settlement"), h.value("settlement")  # s, m
+"""
+
+import os
+
+import h5py
+import numpy as np
+
+from sim.errors import HistoryError
+
+#: value of the root ``format`` attribute
+FORMAT = "sim-history"
+#: newest ``format_version`` this reader understands
+FORMAT_VERSION = 1
+#: members every ``/observables/<name>`` group must hold
+TRIPLET = ("step", "time", "value")
+
+
+def _plain(value):
+    """An HDF5 attribute value as a plain Python object (str, int, float, bool, list)."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray):
+        return [_plain(v) for v in value.tolist()]
+    if isinstance(value, np.generic):
+        return _plain(value.item())
+    return value
+
+
+def _plain_attrs(node):
+    """All attributes of an HDF5 node as a dict of plain Python objects."""
+    return {key: _plain(node.attrs[key]) for key in sorted(node.attrs)}
+
+
+class History:
+    """A history file opened for reading. Use :func:`open_history` to create one.
+
+    The file stays open until :meth:`close` (or the end of the ``with`` block);
+    arrays are read on demand, so opening a large history is cheap.
+
+    Attributes
+    ----------
+    path : str
+        The file name, as given.
+    names : list of str
+        Observable names under ``/observables``, sorted.
+    attrs : dict
+        Root attributes as plain Python values (``format``, ``format_version``,
+        ``creator``, ``created``, ``status``, ``complete``, ...).
+    status : str or None
+        ``"running"`` (still running, or killed), ``"complete"``, ``"interrupted"``
+        or ``"failed"``; None if the writer did not set it.
+    complete : bool
+        True only when the run finished and the writer closed the file.
+    scene_toml : str or None
+        The resolved scene text (``/scene`` attr ``toml``); None if absent.
+    scene_source : str or None
+        The scene file or named scene the run started from; None if absent.
+    run_stats : dict
+        Attributes of ``/run`` (``steps``, ``dt``, ``wall_time``,
+        ``layer_steps_per_s``, ...); empty if the group is absent.
+    groups : list of str
+        Names of the top-level groups, sorted (e.g. ``checkpoint``, ``model``,
+        ``observables``, ``protocol``, ``run``, ``scene``, ``yade``).
+    """
+
+    def __init__(self, path, handle):
+        self.path = str(path)
+        self._h5 = handle
+        self._model = None
+        self.attrs = _plain_attrs(handle)
+        self._check_format()
+        obs = handle.get("observables")
+        self._obs = obs if isinstance(obs, h5py.Group) else None
+        self.names = sorted(self._obs) if self._obs is not None else []
+        self._lengths = {name: self._check_triplet(name) for name in self.names}
+        self.status = self.attrs.get("status")
+        self.complete = bool(self.attrs.get("complete", False))
+        scene = handle.get("scene")
+        scene_attrs = _plain_attrs(scene) if scene is not None else {}
+        self.scene_toml = scene_attrs.get("toml")
+        self.scene_source = scene_attrs.get("source")
+        run = handle.get("run")
+        self.run_stats = _plain_attrs(run) if run is not None else {}
+        self.groups = sorted(k for k in handle if isinstance(handle.get(k), h5py.Group))
+
+    # -- checks made once, at open ------------------------------------------------
+
+    def _error(self, message):
+        return HistoryError(message, path=self.path)
+
+    def _check_format(self):
+        fmt = self.attrs.get("format")
+        if fmt is None:
+            raise self._error(f"not a sim history (no 'format' attribute; expected {FORMAT!r})")
+        if fmt != FORMAT:
+            raise self._error(f"not a sim history (format {fmt!r}, expected {FORMAT!r})")
+        version = self.attrs.get("format_version")
+        if isinstance(version, bool) or not isinstance(version, int):
+            raise self._error(f"format_version must be an integer, got {version!r}")
+        if version > FORMAT_VERSION:
+            raise self._error(
+                f"format_version {version} is newer than this sim reads ({FORMAT_VERSION}); upgrade sim"
+            )
+
+    def _check_triplet(self, name):
+        """Check one observable group; return its record count (common prefix)."""
+        group = self._obs[name]
+        if not isinstance(group, h5py.Group):
+            raise self._error(f"observables/{name} is not a group of {'/'.join(TRIPLET)}")
+        missing = [key for key in TRIPLET if not isinstance(group.get(key), h5py.Dataset)]
+        if missing:
+            raise self._error(f"observable {name!r} lacks {', '.join(missing)} (needs {'/'.join(TRIPLET)})")
+        value = group["value"]
+        if value.ndim not in (1, 2):
+            raise self._error(f"observable {name!r}: value must be (T,) or (T, n_layers), got shape {value.shape}")
+        return min(group[key].shape[0] if group[key].ndim else 0 for key in TRIPLET)
+
+    # -- observables --------------------------------------------------------------
+
+    def _member(self, name, key):
+        if name not in self._lengths:
+            raise self._error(f"no observable {name!r} (available: {', '.join(self.names) or 'none'})")
+        return self._obs[name][key]
+
+    def _read(self, name, key):
+        dataset = self._member(name, key)
+        try:
+            return np.asarray(dataset[: self._lengths[name]])
+        except OSError as exc:
+            raise self._error(f"cannot read observables/{name}/{key} (truncated or corrupt file): {exc}") from None
+
+    def time(self, name):
+        """Simulated time of each record.
+
+        Returns
+        -------
+        time : ndarray, shape (T,)  s, float64
+        """
+        return self._read(name, "time").astype(np.float64, copy=False)
+
+    def step(self, name):
+        """Integrator step number of each record.
+
+        Returns
+        -------
+        step : ndarray, shape (T,)  int64
+        """
+        return self._read(name, "step").astype(np.int64, copy=False)
+
+    def value(self, name):
+        """Recorded values of an observable.
+
+        Returns
+        -------
+        value : ndarray, shape (T,) or (T, n_layers)  in :meth:`unit`
+        """
+        return self._read(name, "value")
+
+    def unit(self, name):
+        """The ``unit`` attribute of ``observables/<name>/value`` ('' if absent)."""
+        return _plain(self._member(name, "value").attrs.get("unit", ""))
+
+    def shape(self, name):
+        """Shape of :meth:`value` without reading it: ``(T,)`` or ``(T, n_layers)``."""
+        return (self._lengths[name],) + tuple(self._member(name, "value").shape[1:])
+
+    @property
+    def n_records(self):
+        """Largest record count of any observable (0 if none); int."""
+        return max(self._lengths.values(), default=0)
+
+    def _time_ends(self):
+        ends = []
+        for name in self.names:
+            if self._lengths[name]:
+                dataset = self._member(name, "time")
+                ends.append((float(dataset[0]), float(dataset[self._lengths[name] - 1])))
+        return ends
+
+    @property
+    def t_start(self):
+        """Earliest recorded time over all observables, s; None if nothing is recorded."""
+        ends = self._time_ends()
+        return min(e[0] for e in ends) if ends else None
+
+    @property
+    def t_end(self):
+        """Latest recorded time over all observables, s; None if nothing is recorded."""
+        ends = self._time_ends()
+        return max(e[1] for e in ends) if ends else None
+
+    # -- model constants ----------------------------------------------------------
+
+    @property
+    def model(self):
+        """Per-layer constants under ``/model``: dict name -> ndarray, shape (n_layers,).
+
+        Empty if the file has no ``/model`` group (YADE histories).
+        """
+        if self._model is None:
+            group = self._h5.get("model")
+            self._model = {}
+            if isinstance(group, h5py.Group):
+                for key in sorted(group):
+                    if isinstance(group[key], h5py.Dataset):
+                        try:
+                            self._model[key] = np.asarray(group[key][()])
+                        except OSError as exc:
+                            raise self._error(f"cannot read model/{key} (truncated or corrupt file): {exc}") from None
+        return self._model
+
+    def model_unit(self, name):
+        """The ``unit`` attribute of ``/model/<name>`` ('' if absent)."""
+        if name not in self.model:
+            raise self._error(f"no model array {name!r} (available: {', '.join(self.model) or 'none'})")
+        return _plain(self._h5["model"][name].attrs.get("unit", ""))
+
+    # -- lifetime -----------------------------------------------------------------
+
+    def close(self):
+        """Close the file; arrays already returned stay valid."""
+        self._h5.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info):
+        self.close()
+
+    def __repr__(self):
+        return f"<History {self.path!r} status={self.status!r} {len(self.names)} observables>"
+
+
+def open_history(path):
+    """Open a history file for reading.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An HDF5 file in the sim-history layout (``format_version`` <= 1).
+
+    Returns
+    -------
+    History
+        Also a context manager: ``with open_history(p) as h: ...``.
+
+    Raises
+    ------
+    HistoryError
+        One line naming the file: missing, not HDF5, truncated or corrupt HDF5,
+        not a sim history, a newer ``format_version``, or an observable group
+        lacking ``step``/``time``/``value``.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise HistoryError("no such file", path=path)
+    if os.path.isdir(path):
+        raise HistoryError("is a directory, not a history file", path=path)
+    try:
+        is_hdf5 = h5py.is_hdf5(path)
+    except OSError as exc:
+        raise HistoryError(f"cannot read: {exc.strerror or exc}", path=path) from None
+    if not is_hdf5:
+        raise HistoryError("not an HDF5 file", path=path)
+    try:
+        handle = h5py.File(path, "r")
+    except OSError as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise HistoryError(f"cannot open HDF5 file (truncated or corrupt): {detail}", path=path) from None
+    try:
+        return History(path, handle)
+    except BaseException:
+        handle.close()
+        raise

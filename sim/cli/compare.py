@@ -1,0 +1,63 @@
+"""Compare two HDF5 histories dataset by dataset; exit 0 when they match, 1 when not.
+
+B is the reference: a value differs when ``|a - b| > atol + rtol * |b|``. Every
+observable and ``/model`` array present in both files is compared (A is
+interpolated onto B's times when their samples differ; see
+:mod:`sim.history.compare`). Names present in only one file are listed but do not
+make the files differ. Defaults: ``--rtol 1e-6`` (catches any change of physics,
+tolerates reordered floating-point sums) and ``--atol 0`` (one absolute number
+cannot suit m, J and N at once; give one when comparing values that cross zero).
+Exit codes: 0 all within tolerance, 1 some dataset differs, 2 a file is missing,
+unreadable or not a history, or a bad option.
+"""
+
+import json
+
+from sim.history.compare import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance, compare
+
+COLUMNS = ("dataset", "max_abs", "max_rel", "rms", "t_max", "ok")
+
+
+def add_args(parser):
+    parser.add_argument("a", metavar="A.h5", help="history to check")
+    parser.add_argument("b", metavar="B.h5", help="reference history")
+    parser.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
+                        help=f"relative tolerance, against |b| (default {DEFAULT_RTOL:g})")
+    parser.add_argument("--atol", type=float, default=DEFAULT_ATOL,
+                        help=f"absolute tolerance, in each dataset's unit (default {DEFAULT_ATOL:g})")
+    parser.add_argument("--only", metavar="NAME", action="append",
+                        help="compare only this dataset (observable name or model/<name>); repeatable")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _number(x):
+    return "-" if x is None else f"{x:.3e}"
+
+
+def format_table(result):
+    """The human-readable report of a :func:`sim.history.compare.compare` result."""
+    rows = [COLUMNS]
+    for name, entry in result["datasets"].items():
+        rows.append((name, _number(entry["max_abs"]), _number(entry["max_rel"]), _number(entry["rms"]),
+                     _number(entry["time_of_max"]), "ok" if entry["ok"] else "DIFFERS"))
+    width = max(len(row[0]) for row in rows)
+    lines = [f"{row[0]:<{width}}  " + "  ".join(f"{cell:>9}" for cell in row[1:-1]) + f"  {row[-1]}"
+             for row in rows]
+    lines += [f"  {name}: {entry['note']}" for name, entry in result["datasets"].items() if "note" in entry]
+    for side in ("a", "b"):
+        if result[f"only_in_{side}"]:
+            lines.append(f"only in {side.upper()} (not compared): {', '.join(result[f'only_in_{side}'])}")
+    if result["interpolated"]:
+        lines.append(f"interpolated: {', '.join(result['interpolated'])} ({result['note']})")
+    differing = [name for name, entry in result["datasets"].items() if not entry["ok"]]
+    verdict = f"DIFFER in {', '.join(differing)}" if differing else "match"
+    lines.append(f"{result['a']} vs {result['b']} (rtol {result['rtol']:g}, atol {result['atol']:g}): {verdict}")
+    return "\n".join(lines)
+
+
+def run(args):
+    rtol = check_tolerance("--rtol", args.rtol)
+    atol = check_tolerance("--atol", args.atol)
+    result = compare(args.a, args.b, rtol=rtol, atol=atol, only=args.only)
+    print(json.dumps(result, indent=2) if args.json else format_table(result))
+    return 0 if result["match"] else 1

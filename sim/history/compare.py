@@ -32,7 +32,7 @@ reported in the dataset entry (``ok`` false, ``note``), never raised.
 import numpy as np
 
 from sim.errors import InputError
-from sim.history.reader import open_history
+from sim.history.reader import open_history, shape_text
 
 #: default relative tolerance: tight enough to catch any change of physics, loose
 #: enough for reordered floating-point sums (numba vs numpy, other machines)
@@ -62,11 +62,6 @@ def check_tolerance(label, value):
     if value < 0:
         raise InputError(f"{label} must be >= 0, got {value:g}")
     return value
-
-
-def _shape_text(shape):
-    """``(T,)`` / ``(T,60)`` for observables (time axis first), ``(60,)`` for model arrays."""
-    return "(" + ",".join(str(n) for n in shape) + ("," if len(shape) == 1 else "") + ")"
 
 
 def _differences(a, b, rtol, atol, times=None):
@@ -179,7 +174,7 @@ def _compare_observable(ha, hb, name, rtol, atol):
     """Dataset entry of one observable and whether A was interpolated."""
     va, vb = ha.value(name), hb.value(name)
     if va.shape[1:] != vb.shape[1:]:
-        return _failed(f"shape {_shape_text(('T',) + va.shape[1:])} vs {_shape_text(('T',) + vb.shape[1:])}"), False
+        return _failed(f"shape {shape_text(('T',) + va.shape[1:])} vs {shape_text(('T',) + vb.shape[1:])}"), False
     aligned, failure = _align(ha.time(name), va, hb.time(name), vb)
     if failure:
         return _failed(failure), False
@@ -194,7 +189,7 @@ def _compare_observable(ha, hb, name, rtol, atol):
 
 def _compare_model(ma, mb, rtol, atol):
     if ma.shape != mb.shape:
-        return _failed(f"shape {_shape_text(ma.shape)} vs {_shape_text(mb.shape)}")
+        return _failed(f"shape {shape_text(ma.shape)} vs {shape_text(mb.shape)}")
     return _differences(ma, mb, rtol, atol)
 
 

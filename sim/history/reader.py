@@ -46,6 +46,11 @@ def _plain_attrs(node):
     return {key: _plain(node.attrs[key]) for key in sorted(node.attrs)}
 
 
+def shape_text(shape):
+    """A shape as compact text: ``(T,)``, ``(T,60)``, ``(1001,60)``, ``(60,)``."""
+    return "(" + ",".join(str(n) for n in shape) + ("," if len(shape) == 1 else "") + ")"
+
+
 class History:
     """A history file opened for reading. Use :func:`open_history` to create one.
 

@@ -1,0 +1,330 @@
+"""Load, override (``--set``), validate and resolve scenes.
+
+``load_scene(ref, overrides)`` accepts a named scene (``sim scenes`` lists them) or a
+path to a ``.toml`` file. Every value is checked against :data:`SCHEMA`; the result
+is a :class:`Scene` holding the resolved dictionary (defaults filled in) and its
+TOML text, which is what a history stores.
+"""
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from sim.errors import SceneError
+from sim.scene.schema import ALL_KEYS, SCHEMA, SECTIONS, Key
+
+_SCENE_PACKAGE = "sim.scene.scenes"
+
+
+@dataclass
+class Scene:
+    """A validated scene.
+
+    data : dict  the resolved scene (defaults filled in), nested by section
+    source : str  named scene or file the scene came from
+    overrides : list of str  the ``--set`` expressions applied
+    """
+
+    data: dict
+    source: str
+    overrides: tuple = ()
+
+    @property
+    def name(self):
+        return self.data.get("name", "unnamed")
+
+    def get(self, dotted, default=None):
+        node = self.data
+        for part in dotted.split("."):
+            if not isinstance(node, dict) or part not in node:
+                return default
+            node = node[part]
+        return node
+
+    def section(self, name):
+        return self.data.get(name, {})
+
+    def to_toml(self):
+        return dump_toml(self.data)
+
+
+def named_scenes():
+    """Names of the scenes shipped inside the package -> short description."""
+    out = {}
+    for entry in sorted(resources.files(_SCENE_PACKAGE).iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text())
+            out[entry.name[:-5]] = data.get("description", "")
+    return out
+
+
+def _read_source(ref):
+    """Return (toml text, source label) for a scene name or path."""
+    path = Path(ref)
+    if ref.endswith(".toml") or path.exists():
+        try:
+            return path.read_text(), str(ref)
+        except OSError as exc:
+            raise SceneError(f"cannot read scene file: {exc.strerror}", source=str(ref)) from None
+    res = resources.files(_SCENE_PACKAGE) / f"{ref}.toml"
+    if res.is_file():
+        return res.read_text(), ref
+    names = list(named_scenes())
+    near = difflib.get_close_matches(ref, names, n=1)
+    hint = f"; did you mean `{near[0]}`?" if near else f"; named scenes: {', '.join(names)}"
+    raise SceneError(f"no scene file or named scene `{ref}`{hint}")
+
+
+def parse_override(expr):
+    """Split ``dotted.key=value``; the value is TOML (a bare word is taken as a string)."""
+    if "=" not in expr:
+        raise SceneError(f"--set expects dotted.key=value, got `{expr}`")
+    key, raw = expr.split("=", 1)
+    key = key.strip()
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key, value
+
+
+def _nearest(name, candidates):
+    near = difflib.get_close_matches(name, candidates, n=1, cutoff=0.5)
+    return f"; did you mean `{near[0]}`?" if near else ""
+
+
+def _set_dotted(data, key, value, source):
+    parts = key.split(".")
+    if key not in ALL_KEYS:
+        raise SceneError(f"unknown key `{key}`{_nearest(key, list(ALL_KEYS))}", key=key, source=source)
+    node = data
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = value
+
+
+def _fmt_range(spec):
+    lo = "(" if spec.lo_open else "["
+    hi = ")" if spec.hi_open else "]"
+    a = "-inf" if spec.lo is None else f"{spec.lo:g}"
+    b = "inf" if spec.hi is None else f"{spec.hi:g}"
+    unit = f" {spec.unit}" if spec.unit and spec.unit not in ("periods",) else ""
+    return f"{lo}{a}, {b}{hi}{unit}"
+
+
+def _check_number(key, spec, value, source):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"`{key}` must be a number, got {value!r}", key=key, source=source)
+    if spec.kind == "int" and not (isinstance(value, int) or float(value).is_integer()):
+        raise SceneError(f"`{key}` must be an integer, got {value!r}", key=key, source=source)
+    if not math.isfinite(value):
+        raise SceneError(f"`{key}` must be finite, got {value}", key=key, source=source)
+    bad = (
+        (spec.lo is not None and (value < spec.lo or (spec.lo_open and value == spec.lo)))
+        or (spec.hi is not None and (value > spec.hi or (spec.hi_open and value == spec.hi)))
+    )
+    if bad:
+        raise SceneError(f"`{key}` must be in {_fmt_range(spec)}, got {value:g}", key=key, source=source)
+    return int(value) if spec.kind == "int" else float(value)
+
+
+def _check_value(key, spec: Key, value, source):
+    kind = spec.kind
+    if kind in ("float", "int"):
+        return _check_number(key, spec, value, source)
+    if kind == "dt":
+        if value == "auto":
+            return value
+        if isinstance(value, str):
+            raise SceneError(f'`{key}` must be "auto" or a number of seconds, got {value!r}', key=key, source=source)
+        return _check_number(key, spec, value, source)
+    if kind == "floats":
+        values = value if isinstance(value, list) else [value]
+        if len(values) < max(spec.min_len, 1):
+            raise SceneError(f"`{key}` must hold at least {max(spec.min_len, 1)} value(s), got none",
+                             key=key, source=source)
+        checked = [_check_number(f"{key}[{i}]", spec, v, source) for i, v in enumerate(values)]
+        return checked if isinstance(value, list) else checked[0]
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise SceneError(f"`{key}` must be true or false, got {value!r}", key=key, source=source)
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise SceneError(f"`{key}` must be a string, got {value!r}", key=key, source=source)
+        if spec.choices and value not in spec.choices:
+            raise SceneError(f"`{key}` must be one of {', '.join(spec.choices)}; got `{value}`"
+                             f"{_nearest(value, spec.choices)}", key=key, source=source)
+        return value
+    if kind == "strs":
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            if not isinstance(v, str) or (spec.choices and v not in spec.choices):
+                raise SceneError(f"`{key}` entries must be among {', '.join(spec.choices)}; got {v!r}"
+                                 f"{_nearest(str(v), spec.choices)}", key=key, source=source)
+        return list(dict.fromkeys(values))
+    raise AssertionError(kind)  # schema bug, not user input
+
+
+def validate(raw, source):
+    """Check a raw scene dict; return the resolved dict (defaults filled in)."""
+    out = {}
+    for name, value in raw.items():
+        spec = SCHEMA.get(name)
+        if spec is None:
+            cands = list(SCHEMA) + list(ALL_KEYS)
+            raise SceneError(f"unknown key `{name}`{_nearest(name, cands)}", key=name, source=source)
+        if isinstance(spec, dict):
+            if not isinstance(value, dict):
+                raise SceneError(f"`{name}` must be a table [{name}]", key=name, source=source)
+            sect = out.setdefault(name, {})
+            for key, v in value.items():
+                dotted = f"{name}.{key}"
+                if key not in spec:
+                    raise SceneError(f"unknown key `{dotted}`{_nearest(key, list(spec))}", key=dotted, source=source)
+                sect[key] = _check_value(dotted, spec[key], v, source)
+        else:
+            out[name] = _check_value(name, spec, value, source)
+    # defaults, only for sections in use (plus the always-present model/run/excitation)
+    for sect in ("excitation", "model", "run"):
+        out.setdefault(sect, {})
+    for dotted, spec in ALL_KEYS.items():
+        sect, _, key = dotted.partition(".")
+        if key and sect in out and key not in out[sect] and spec.default is not None:
+            d = spec.default
+            out[sect][key] = list(d) if isinstance(d, tuple) else d
+    for dotted, spec in ALL_KEYS.items():
+        if spec.required is not None and spec.required(out):
+            sect, _, key = dotted.partition(".")
+            present = (sect in out and key in out[sect]) if key else sect in out
+            if not present:
+                raise SceneError(f"missing required key `{dotted}` ({spec.doc})", key=dotted, source=source)
+    _cross_checks(out, source)
+    return out
+
+
+def _cross_checks(s, source):
+    """Constraints between keys."""
+    if "chain" in s and ("material" in s or "layers" in s):
+        raise SceneError("a scene has either [chain] (raw masses and stiffnesses) or [material]/[layers], not both",
+                         key="chain", source=source)
+    mat = s.get("material", {})
+    if "bulk_density" in mat and "particle_density" in mat and mat["bulk_density"] >= mat["particle_density"]:
+        raise SceneError(f"`material.bulk_density` must be below `material.particle_density` "
+                         f"({mat['particle_density']:g} kg/m^3), got {mat['bulk_density']:g}",
+                         key="material.bulk_density", source=source)
+    if "max_bulk_density" in mat:
+        lo, hi = mat.get("bulk_density", 0.0), mat.get("particle_density", math.inf)
+        if not lo < mat["max_bulk_density"] < hi:
+            raise SceneError(f"`material.max_bulk_density` must be in ({lo:g}, {hi:g}) kg/m^3, "
+                             f"got {mat['max_bulk_density']:g}", key="material.max_bulk_density", source=source)
+    lay = s.get("layers", {})
+    if "material" in s or "layers" in s:
+        if ("count" in lay) == ("thickness" in lay):
+            raise SceneError("give exactly one of `layers.count` and `layers.thickness`", key="layers.count",
+                             source=source)
+        if "thickness" in lay and lay["thickness"] > s["bin"]["height"]:
+            raise SceneError(f"`layers.thickness` must be at most `bin.height` ({s['bin']['height']:g} m), "
+                             f"got {lay['thickness']:g}", key="layers.thickness", source=source)
+    ch = s.get("chain", {})
+    if ch:
+        lens = {len(v) for v in (ch["mass"], ch["stiffness"]) if isinstance(v, list)}
+        if len(lens) > 1:
+            raise SceneError("`chain.mass` and `chain.stiffness` lists must have the same length",
+                             key="chain.mass", source=source)
+        if lens and "count" in ch and ch["count"] not in lens:
+            raise SceneError(f"`chain.count` must match the list length {lens.pop()}, got {ch['count']}",
+                             key="chain.count", source=source)
+        if not lens and "count" not in ch:
+            raise SceneError("`chain.count` is required when mass and stiffness are single values",
+                             key="chain.count", source=source)
+    m = s["model"]
+    if m["damping"] == "viscous" and ("damping_ratio" in m) == ("damping_coefficient" in m):
+        raise SceneError("damping = \"viscous\" needs exactly one of `model.damping_ratio` and "
+                         "`model.damping_coefficient`", key="model.damping_ratio", source=source)
+    if m["damping"] == "modal" and "damping_ratio" not in m:
+        raise SceneError('damping = "modal" needs `model.damping_ratio`', key="model.damping_ratio", source=source)
+    if m["damping"] in ("friction", "coulomb") and "chain" in s:
+        raise SceneError(f'damping = "{m["damping"]}" needs [material] (friction capacity from the overburden); '
+                         "a raw [chain] has none", key="model.damping", source=source)
+    if m["consolidation"] != "none":
+        if "chain" in s:
+            raise SceneError("consolidation needs [material] and [layers], not a raw [chain]",
+                             key="model.consolidation", source=source)
+        if s["excitation"]["type"] == "none":
+            raise SceneError("consolidation needs an excitation (its closure follows the vibration amplitude)",
+                             key="model.consolidation", source=source)
+    ex = s["excitation"]
+    if ex["type"] == "steps" and isinstance(ex["hold"], list) and len(ex["hold"]) not in (1, len(ex["amplitudes"])):
+        raise SceneError(f"`excitation.hold` must hold one value or one per amplitude ({len(ex['amplitudes'])}), "
+                         f"got {len(ex['hold'])}", key="excitation.hold", source=source)
+    if ex["type"] == "none" and ex["applied_at"] == "top":
+        raise SceneError('`excitation.applied_at = "top"` needs an excitation type', key="excitation.applied_at",
+                         source=source)
+    run = s["run"]
+    if run["record_interval"] > run["duration"]:
+        raise SceneError(f"`run.record_interval` must be at most `run.duration` ({run['duration']:g} s), "
+                         f"got {run['record_interval']:g}", key="run.record_interval", source=source)
+    for name in run["record"]:
+        if name in ("consolidation", "structure_angle") and m["consolidation"] == "none":
+            raise SceneError(f'`run.record` asks for `{name}` but `model.consolidation` is "none"',
+                             key="run.record", source=source)
+
+
+def load_scene(ref=None, overrides=()):
+    """Load a scene by name or path, apply ``--set`` overrides, validate.
+
+    Parameters
+    ----------
+    ref : str or None  named scene or path to a .toml file (None: ``wheat-model-bin``)
+    overrides : sequence of str  ``dotted.key=value`` (value in TOML syntax)
+
+    Raises
+    ------
+    SceneError  with the file, the key, the allowed range and the value received
+    """
+    ref = ref or "wheat-model-bin"
+    text, source = _read_source(ref)
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"not valid TOML: {exc}", source=source) from None
+    for expr in overrides:
+        key, value = parse_override(expr)
+        _set_dotted(raw, key, value, source)
+    raw.setdefault("name", Path(source).stem if source.endswith(".toml") else source)
+    return Scene(validate(raw, source), source, tuple(overrides))
+
+
+def scene_from_dict(raw, source="<dict>"):
+    """Validate a scene given as a dictionary (tests, scripts)."""
+    raw = dict(raw)
+    raw.setdefault("name", "unnamed")
+    return Scene(validate(raw, source), source)
+
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def dump_toml(data):
+    """Write a resolved scene dict as TOML text (round-trips through tomllib exactly)."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    for sect in SECTIONS:
+        if sect in data:
+            lines.append(f"\n[{sect}]")
+            lines.extend(f"{k} = {_toml_value(v)}" for k, v in data[sect].items())
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,266 @@
+"""Tests of sim.history.compare and ``sim compare`` (exit 0 match, 1 differs, 2 bad input)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from sim.cli.main import main
+from sim.errors import InputError
+from sim.history.compare import INTERP_SAFETY, compare
+from test_history_reader import BAD_FILES, N_LAYERS, f_displacement, f_settlement, sim_time, write_history
+
+OMEGA = 2 * np.pi * 5.0  # rad/s of the sine in the fixture signals
+AMPLITUDE = 1e-4  # m
+
+
+def exact_interp_bound(dt, amplitude=AMPLITUDE, omega=OMEGA):
+    """``dt^2/8 max|f''|`` of ``amplitude * sin(omega t)``: the linear-interpolation bound."""
+    return dt**2 / 8 * amplitude * omega**2
+
+
+def f_sine(t, omega=OMEGA, phase=0.0):
+    return AMPLITUDE * np.sin(omega * t + phase)
+
+
+def run_cli(capsys, *argv):
+    """Run ``sim compare`` in-process; return (exit code, stdout, stderr)."""
+    code = main(["compare", *map(str, argv)])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def run_json(capsys, *argv):
+    code, out, err = run_cli(capsys, *argv, "--json")
+    return code, json.loads(out)
+
+
+@pytest.fixture
+def pair(tmp_path):
+    """Two identical histories in the full layout (shared times, 2-D observable, /model)."""
+    return write_history(tmp_path / "a.h5"), write_history(tmp_path / "b.h5")
+
+
+def test_identical_files_match(capsys, pair):
+    code, result = run_json(capsys, *pair)
+    assert code == 0
+    assert result["match"] is True
+    assert sorted(result["datasets"]) == ["displacement", "model/height", "model/mass", "model/stiffness", "settlement"]
+    assert result["only_in_a"] == result["only_in_b"] == result["interpolated"] == []
+    for entry in result["datasets"].values():
+        assert (entry["max_abs"], entry["max_rel"], entry["rms"], entry["ok"]) == (0.0, 0.0, 0.0, True)
+        assert entry["time_of_max"] is None
+
+
+def test_json_keys(capsys, pair):
+    _, result = run_json(capsys, *pair)
+    assert {"match", "datasets", "only_in_a", "only_in_b", "interpolated"} <= set(result)
+    assert {"max_abs", "max_rel", "rms", "ok", "time_of_max"} <= set(result["datasets"]["settlement"])
+
+
+def test_perturbed_copy_differs_and_names_the_dataset(capsys, tmp_path):
+    t = sim_time()
+    d = f_displacement(t)
+    d[300, 2] += 1e-6
+    a = write_history(tmp_path / "a.h5", observables={"settlement": (f_settlement(t), "m"), "displacement": (d, "m")})
+    b = write_history(tmp_path / "b.h5")
+    code, out, _ = run_cli(capsys, a, b)
+    assert code == 1
+    assert "DIFFER in displacement" in out
+    assert [line.split()[-1] for line in out.splitlines() if line.startswith("displacement")] == ["DIFFERS"]
+    code, result = run_json(capsys, a, b)
+    entry = result["datasets"]["displacement"]
+    assert code == 1 and result["match"] is False and entry["ok"] is False
+    assert entry["max_abs"] == pytest.approx(1e-6)
+    assert entry["time_of_max"] == pytest.approx(0.3) and entry["layer_of_max"] == 2
+    assert entry["n_differ"] == 1
+    assert result["datasets"]["settlement"]["ok"] is True
+
+
+B_REF = 4.0  # reference value; powers of two keep every threshold exact
+#: (rtol, atol, a - b, ok): on the threshold |a - b| == atol + rtol |b| is ok, just above is not
+BOUNDARIES = [
+    (0.0, 2.0**-10, 2.0**-10, True),
+    (0.0, 2.0**-10, 2.0**-10 + 2.0**-30, False),
+    (2.0**-10, 0.0, 2.0**-8, True),
+    (2.0**-10, 0.0, 2.0**-8 + 2.0**-30, False),
+    (2.0**-10, 2.0**-9, 2.0**-8 + 2.0**-9, True),
+    (2.0**-10, 2.0**-9, 2.0**-8 + 2.0**-9 + 2.0**-30, False),
+    (2.0**-10, 2.0**-9, -(2.0**-8 + 2.0**-9), True),
+    (0.0, 0.0, 0.0, True),
+]
+
+
+@pytest.mark.parametrize("rtol, atol, delta, ok", BOUNDARIES)
+def test_tolerance_boundaries(capsys, tmp_path, rtol, atol, delta, ok):
+    t = sim_time(0.01)
+    b = np.full(len(t), B_REF)
+    assert ((b + delta) - b == delta).all()  # the numbers really are exact
+    path_a = write_history(tmp_path / "a.h5", time=t, observables={"x": (b + delta, "m")}, model=None)
+    path_b = write_history(tmp_path / "b.h5", time=t, observables={"x": (b, "m")}, model=None)
+    code, result = run_json(capsys, path_a, path_b, f"--rtol={rtol!r}", f"--atol={atol!r}")
+    assert result["datasets"]["x"]["ok"] is ok
+    assert code == (0 if ok else 1)
+    assert result["datasets"]["x"]["max_rel"] == abs(delta) / B_REF
+
+
+def _sampled(tmp_path, name, dt, bump=0.0, omega=OMEGA, phase=0.0):
+    """A sine sampled every dt (a 1-D and a per-layer observable), optionally bumped near 0.5 s."""
+    t = sim_time(1.0, dt)
+    s = f_sine(t, omega, phase) + bump * np.exp(-(((t - 0.5) / 0.02) ** 2))
+    layers = np.outer(s, np.arange(1, N_LAYERS + 1))
+    return write_history(tmp_path / name, time=t, observables={"sine": (s, "m"), "layers": (layers, "m")})
+
+
+def test_coarse_against_fine_sampling_matches_within_the_interpolation_bound(tmp_path):
+    coarse, fine = _sampled(tmp_path, "coarse.h5", 1e-3), _sampled(tmp_path, "fine.h5", 2.5e-4)
+    result = compare(coarse, fine, rtol=0.0, atol=0.0)
+    assert result["match"] is True
+    assert result["interpolated"] == ["layers", "sine"] and "interp_error_bound" in result["note"]
+    for name, scale in (("sine", 1), ("layers", N_LAYERS)):
+        entry = result["datasets"][name]
+        exact = scale * exact_interp_bound(1e-3)
+        # the estimate of max|f''| from samples is within 1 % of the true one
+        assert entry["interp_error_bound"] == pytest.approx(INTERP_SAFETY * exact, rel=1e-2)
+        # the real error reaches the unsafetied bound within 1 % and never exceeds the reported one
+        assert 0.99 * exact < entry["max_abs"] <= entry["interp_error_bound"]
+
+
+def test_safety_factor_covers_curvature_peaks_between_samples(tmp_path):
+    # 50 Hz at 1 ms, peaks half-way between samples: the sampled max|f''| is 2 % low
+    omega, dt = 2 * np.pi * 50.0, 1e-3
+    coarse = _sampled(tmp_path, "coarse.h5", dt, omega=omega, phase=omega * dt / 2)
+    fine = _sampled(tmp_path, "fine.h5", dt / 4, omega=omega, phase=omega * dt / 2)
+    result = compare(coarse, fine, rtol=0.0, atol=0.0)
+    entry = result["datasets"]["sine"]
+    assert entry["interp_error_bound"] / INTERP_SAFETY < entry["max_abs"] <= entry["interp_error_bound"]
+    assert entry["max_abs"] <= exact_interp_bound(dt, omega=omega)
+    assert result["match"] is True
+
+
+def test_fine_against_coarse_sampling_picks_samples_exactly(tmp_path):
+    coarse, fine = _sampled(tmp_path, "coarse.h5", 1e-3), _sampled(tmp_path, "fine.h5", 2.5e-4)
+    result = compare(fine, coarse, rtol=0.0, atol=0.0)
+    assert result["match"] is True and result["interpolated"] == []
+    assert result["datasets"]["sine"]["max_abs"] == 0.0
+
+
+def test_real_difference_is_detected_across_sampling_rates(tmp_path):
+    bump = 10 * INTERP_SAFETY * exact_interp_bound(1e-3)
+    coarse, fine = _sampled(tmp_path, "coarse.h5", 1e-3), _sampled(tmp_path, "fine.h5", 2.5e-4, bump=bump)
+    result = compare(coarse, fine, rtol=0.0, atol=0.0)
+    assert result["match"] is False
+    entry = result["datasets"]["sine"]
+    assert entry["ok"] is False and entry["time_of_max"] == pytest.approx(0.5, abs=2e-3)
+    assert entry["max_abs"] == pytest.approx(bump, rel=0.1)
+    assert result["datasets"]["layers"]["layer_of_max"] == N_LAYERS - 1
+
+
+def test_names_only_in_one_file_are_listed_and_do_not_differ(capsys, tmp_path):
+    t = sim_time()
+    a = write_history(tmp_path / "a.h5", observables={"settlement": (f_settlement(t), "m"), "velocity": (t, "m/s")})
+    b = write_history(tmp_path / "b.h5", observables={"settlement": (f_settlement(t), "m"), "work_input": (t, "J")},
+                      model=None)
+    code, out, _ = run_cli(capsys, a, b)
+    assert code == 0
+    assert "only in A (not compared): model/height, model/mass, model/stiffness, velocity" in out
+    assert "only in B (not compared): work_input" in out
+    _, result = run_json(capsys, a, b)
+    assert list(result["datasets"]) == ["settlement"]
+    assert result["only_in_b"] == ["work_input"]
+
+
+def test_yade_history_compares_on_common_observables(tmp_path):
+    from test_history_reader import write_yade_history
+
+    yade = write_yade_history(tmp_path / "yade.h5")
+    result = compare(yade, write_history(tmp_path / "sim.h5"), rtol=0.0, atol=0.0)
+    assert list(result["datasets"]) == ["settlement"] and result["match"] is True
+    assert result["only_in_a"] == ["top_displacement"]
+    assert "displacement" in result["only_in_b"] and "model/mass" in result["only_in_b"]
+
+
+@pytest.mark.parametrize("shape_a, shape_b, note", [
+    ((60,), (30,), "shape (T,60) vs (T,30)"),
+    ((), (30,), "shape (T,) vs (T,30)"),
+])
+def test_layer_shape_mismatch_is_reported(capsys, tmp_path, shape_a, shape_b, note):
+    t = sim_time(0.1)
+    a = write_history(tmp_path / "a.h5", time=t, observables={"displacement": (np.zeros(t.shape + shape_a), "m")},
+                      model={"mass": (np.ones(shape_a or (1,)), "kg/m^2")})
+    b = write_history(tmp_path / "b.h5", time=t, observables={"displacement": (np.zeros(t.shape + shape_b), "m")},
+                      model={"mass": (np.ones(shape_b), "kg/m^2")})
+    code, result = run_json(capsys, a, b)
+    assert code == 1
+    assert result["datasets"]["displacement"] == {"max_abs": None, "max_rel": None, "rms": None, "ok": False,
+                                                  "time_of_max": None, "note": note}
+    assert result["datasets"]["model/mass"]["note"] == f"shape ({shape_a[0] if shape_a else 1},) vs (30,)"
+    code, out, _ = run_cli(capsys, a, b)
+    assert f"  displacement: {note}" in out
+
+
+def test_no_overlap_in_time_is_reported(tmp_path):
+    t = sim_time(0.1)
+    a = write_history(tmp_path / "a.h5", time=t, observables={"x": (f_sine(t), "m")})
+    b = write_history(tmp_path / "b.h5", time=t + 10.0, observables={"x": (f_sine(t), "m")})
+    entry = compare(a, b)["datasets"]["x"]
+    assert entry["ok"] is False and entry["note"].startswith("no overlap in time")
+
+
+def test_killed_run_compares_on_the_overlap(tmp_path):
+    t = sim_time()
+    killed = write_history(tmp_path / "killed.h5", time=t[:400],
+                           observables={"x": (f_sine(t[:400]), "m")}, root={"status": "running", "complete": False})
+    full = write_history(tmp_path / "full.h5", time=t, observables={"x": (f_sine(t), "m")})
+    result = compare(killed, full, rtol=0.0, atol=0.0)
+    entry = result["datasets"]["x"]
+    assert result["match"] is True and result["interpolated"] == []
+    assert entry["n_compared"] == 400 and "400 of 1001 records of B" in entry["note"]
+
+
+@pytest.mark.parametrize("nan_a, nan_b, ok", [([5], [5], True), ([5], [], False), ([], [7], False), ([5], [7], False)])
+def test_nan_counts_as_a_difference_unless_at_the_same_place(tmp_path, nan_a, nan_b, ok):
+    t = sim_time(0.01)
+    va, vb = f_sine(t), f_sine(t)
+    va[nan_a], vb[nan_b] = np.nan, np.nan
+    a = write_history(tmp_path / "a.h5", time=t, observables={"x": (va, "m")}, model=None)
+    b = write_history(tmp_path / "b.h5", time=t, observables={"x": (vb, "m")}, model=None)
+    entry = compare(a, b)["datasets"]["x"]
+    assert entry["ok"] is ok
+    assert ("NaN" in entry.get("note", "")) is (not ok)
+    assert entry["max_abs"] == 0.0
+
+
+def test_only_restricts_the_datasets(capsys, pair):
+    code, result = run_json(capsys, *pair, "--only", "settlement", "--only", "model/mass")
+    assert code == 0 and sorted(result["datasets"]) == ["model/mass", "settlement"]
+
+
+def test_unknown_only_name_lists_the_available_ones(capsys, pair):
+    with pytest.raises(InputError, match=r"unknown dataset 'velocity' \(available: displacement, model/height"):
+        compare(*pair, only=["velocity"])
+    code, _, err = run_cli(capsys, *pair, "--only", "velocity")
+    assert code == 2 and "unknown dataset 'velocity'" in err
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--rtol", "-1", "--rtol must be >= 0, got -1"),
+    ("--atol", "-0.5", "--atol must be >= 0, got -0.5"),
+    ("--atol", "inf", "--atol must be finite, got inf"),
+    ("--rtol", "nan", "--rtol must be finite, got nan"),
+])
+def test_bad_tolerance_exits_2(capsys, pair, option, value, message):
+    code, out, err = run_cli(capsys, *pair, f"{option}={value}")
+    assert code == 2 and out == ""
+    assert err == f"sim compare: error: {message}\n"
+
+
+@pytest.mark.parametrize("kind", ["missing", "text", "truncated", "future-version", "no-format"])
+@pytest.mark.parametrize("side", ["a", "b"])
+def test_unreadable_file_exits_2_with_one_line(capsys, tmp_path, kind, side):
+    make, message = BAD_FILES[kind]
+    bad, good = make(tmp_path), write_history(tmp_path / "good.h5")
+    code, out, err = run_cli(capsys, *((bad, good) if side == "a" else (good, bad)))
+    assert code == 2 and out == ""
+    assert err.startswith(f"sim compare: error: {bad}: ") and err.count("\n") == 1
+    assert "Traceback" not in err

@@ -232,7 +232,8 @@ def test_bad_file_raises_one_line_history_error(tmp_path, kind):
     assert info.value.path == str(path)
 
 
-@pytest.mark.parametrize("call", [lambda h: h.value("velocity"), lambda h: h.model_unit("damping")])
+@pytest.mark.parametrize("call", [lambda h: h.value("velocity"), lambda h: h.shape("velocity"),
+                                  lambda h: h.model_unit("damping")])
 def test_unknown_name_lists_the_available_ones(history_path, call):
     with open_history(history_path) as h, pytest.raises(HistoryError, match="available: "):
         call(h)

@@ -33,7 +33,7 @@ def scene_name(toml_text):
 def summary(path):
     """The report of one history as a plain dict (the ``--json`` object)."""
     with open_history(path) as h:
-        start, end = h.t_start, h.t_end
+        start, end = h.time_span
         return {
             "file": str(path),
             "scene": {"name": scene_name(h.scene_toml), "source": h.scene_source},

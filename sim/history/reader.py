@@ -182,32 +182,31 @@ class History:
 
     def shape(self, name):
         """Shape of :meth:`value` without reading it: ``(T,)`` or ``(T, n_layers)``."""
-        return (self._lengths[name],) + tuple(self._member(name, "value").shape[1:])
+        trailing = tuple(self._member(name, "value").shape[1:])
+        return (self._lengths[name],) + trailing
 
     @property
     def n_records(self):
         """Largest record count of any observable (0 if none); int."""
         return max(self._lengths.values(), default=0)
 
-    def _time_ends(self):
-        ends = []
-        for name in self.names:
-            if self._lengths[name]:
-                dataset = self._member(name, "time")
-                ends.append((float(dataset[0]), float(dataset[self._lengths[name] - 1])))
-        return ends
+    @property
+    def time_span(self):
+        """(earliest, latest) recorded time over all observables, s; (None, None) if nothing is recorded."""
+        ends = [(self._read(name, "time")[[0, -1]]) for name in self.names if self._lengths[name]]
+        if not ends:
+            return None, None
+        return float(min(e[0] for e in ends)), float(max(e[1] for e in ends))
 
     @property
     def t_start(self):
         """Earliest recorded time over all observables, s; None if nothing is recorded."""
-        ends = self._time_ends()
-        return min(e[0] for e in ends) if ends else None
+        return self.time_span[0]
 
     @property
     def t_end(self):
         """Latest recorded time over all observables, s; None if nothing is recorded."""
-        ends = self._time_ends()
-        return max(e[1] for e in ends) if ends else None
+        return self.time_span[1]
 
     # -- model constants ----------------------------------------------------------
 

@@ -156,6 +156,8 @@ def _fmt_range(spec):
     kind, _d, lo, hi, unit, low_open, _h = spec
     left = "(" if low_open else "["
     u = (" " + unit) if unit and unit != "1" else ""
+    if kind == "int":
+        return "%s%d, %d]%s" % (left, lo, hi, u)
     return "%s%g, %g]%s" % (left, lo, hi, u)
 
 
@@ -552,14 +554,6 @@ def surface_height(p, bed, pos=None):
     return float(np.median(list(best.values())) - bed.floor_z())
 
 
-def _slab_volume(zc, r, z1, z2):
-    """Volume of spheres (centres zc, radii r) between the planes z1 < z2 (exact caps)."""
-    a = np.clip(z1 - zc, -r, r)
-    b = np.clip(z2 - zc, -r, r)
-    # integral of pi (r^2 - t^2) dt from a to b
-    return math.pi * (r * r * (b - a) - (b ** 3 - a ** 3) / 3.0)
-
-
 def central_region(p, bed, h):
     """(r_max, z_low, z_high) of the central region, z above the floor."""
     R = p["bin.diameter"] / 2
@@ -570,23 +564,42 @@ def central_region(p, bed, h):
     return rmax, zlo, zhi
 
 
-def solid_fraction(p, bed, h, pos=None):
+def solid_fraction(p, bed, h, pos=None, spacing=0.2):
     """Solid fraction of the central region (away from wall, floor and free surface).
 
-    Spheres count by their centre radially (r < R - wall_margin d) and exactly in the
-    vertical (caps cut by the two planes): the expected value is unbiased for a
-    homogeneous bed.  NaN when the region is empty (bed too shallow).
+    The region is r < R - wall_margin d, floor_margin d < z < h - surface_margin d
+    (z above the floor).  It is sampled on a regular grid of points (spacing
+    `spacing` particle diameters, offset by half a cell); the fraction is the share of
+    points that lie inside a sphere.  NaN when the region is empty (bed too shallow).
     """
+    from scipy.spatial import cKDTree
     if pos is None:
         pos = sphere_positions(bed)
     rmax, zlo, zhi = central_region(p, bed, h)
-    if rmax <= 0 or zhi <= zlo:
+    if not (rmax > 0 and zhi > zlo):
         return float("nan")
-    z = pos[:, 2] - bed.floor_z()
-    rr = pos[:, 0] ** 2 + pos[:, 1] ** 2
-    sel = rr < rmax * rmax
-    vol = _slab_volume(z[sel], bed.radius[sel], zlo, zhi).sum()
-    return float(vol / (math.pi * rmax * rmax * (zhi - zlo)))
+    s = spacing * p["dem.particle_diameter"]
+    zf = bed.floor_z()
+    xs = (np.arange(-rmax, rmax, s) + 0.5 * s)
+    zs = (np.arange(zlo, zhi, s) + 0.5 * s)
+    zs = zs[zs < zhi]
+    X, Y = np.meshgrid(xs, xs, indexing="ij")
+    m = X * X + Y * Y < rmax * rmax
+    xy = np.column_stack([X[m], Y[m]])
+    pts = np.empty((len(xy) * len(zs), 3))
+    pts[:, 0] = np.tile(xy[:, 0], len(zs))
+    pts[:, 1] = np.tile(xy[:, 1], len(zs))
+    pts[:, 2] = np.repeat(zs + zf, len(xy))
+    if len(pts) == 0:
+        return float("nan")
+    rbig = float(bed.radius.max())
+    tree = cKDTree(pos)
+    dist, idx = tree.query(pts, k=4, distance_upper_bound=rbig)
+    ok = np.isfinite(dist)
+    rad = np.zeros_like(dist)
+    rad[ok] = bed.radius[idx[ok]]
+    inside = (ok & (dist < rad)).any(axis=1)
+    return float(inside.mean())
 
 
 def angle_stats(ss):
@@ -620,7 +633,7 @@ def full_measure(p, bed):
     ss, sw = contact_arrays(bed)
     zf = bed.floor_z()
     h = surface_height(p, bed, pos)
-    phi = solid_fraction(p, bed, h, pos)
+    phi = solid_fraction(p, bed, h, pos, spacing=0.1)
     R = p["bin.diameter"] / 2
     d = p["dem.particle_diameter"]
     rho_s = p["material.particle_density"]

@@ -1,0 +1,189 @@
+"""Shake a stored packing vertically and record settlement and structure angle.
+
+    yade -n -x yade_scripts/vibrate.py PACK.yade.gz --history H.h5 --gamma 1.5 [options]
+    python3 yade_scripts/vibrate.py ...        (Debian's /usr/bin/python3; no ports)
+
+The container (all its facets) moves with HarmonicMotionEngine, placed before
+NewtonIntegrator, phase chosen so that it starts at rest at its lowest point:
+    z_floor(t) - z_floor(0) = A (1 - cos(w t)),   t from the start of shaking,
+i.e. it first moves up.  Local damping is 0 while shaking.  The duration (and each
+amplitude step) is rounded to whole cycles, so the container ends at rest where it
+started; then it rests for run.rest seconds with local damping dem.damping and the
+final state is measured.  Observables are recorded every run.record_interval.
+"""
+
+import json
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+import demcommon as dc  # noqa: E402
+from demcommon import O, HarmonicMotionEngine  # noqa: E402
+
+FIXED_SECTIONS = ("bin.", "material.", "dem.")
+FREE_KEYS_PREFIX = ("excitation.", "run.", "measure.", "name")
+
+
+def main(argv):
+    ap = dc.OneLineParser("Vibrate a packing made by deposit.py (YADE).")
+    ap.add_argument("packing", metavar="PACK.yade.gz", help="packing written by deposit.py")
+    ap.add_argument("--history", required=True, metavar="H.h5", help="HDF5 history to write")
+    ap.add_argument("--save", metavar="OUT.yade.gz", help="also save the final packing")
+    ap.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    ap.add("--frequency", "excitation.frequency")
+    ap.add("--amplitude", "excitation.amplitude")
+    ap.add("--gamma", "excitation.gamma")
+    ap.add("--step-duration", "excitation.step_duration")
+    ap.add("--duration", "run.duration")
+    ap.add("--rest", "run.rest")
+    ap.add("--record-interval", "run.record_interval")
+    ap.add("--band-height", "measure.band_height")
+    args, over = ap.parse(argv)
+    # check the free keys before the (slower) load
+    free = {k: v for k, v in over.items() if k.startswith(FREE_KEYS_PREFIX)}
+    probe = dc.resolve(free)
+    wall0 = time.time()
+    stored = dc.load_packing(args.packing)
+    p = dict(stored)
+    for k, v in over.items():
+        if k.startswith(FIXED_SECTIONS):
+            if v is not None and stored.get(k) is not None and dc.check_value(k, v) != stored[k]:
+                dc.note("%s = %r ignored: fixed by the packing (%r)" % (k, v, stored[k]))
+            continue
+        p[k] = dc.check_value(k, v)
+    for k in dc.SCHEMA:
+        if k.startswith(FREE_KEYS_PREFIX) and k not in over:
+            p[k] = dc.SCHEMA[k][1]
+    if p["excitation.amplitude"] is None and p["excitation.gamma"] is None:
+        p["excitation.gamma"] = [1.5]
+    if p["excitation.amplitude"] is not None and p["excitation.gamma"] is not None:
+        raise dc.UsageError("give --amplitude or --gamma, not both")
+    del probe
+    f = p["excitation.frequency"]
+    w = 2 * math.pi * f
+    if p["excitation.gamma"] is not None:
+        gammas = list(p["excitation.gamma"])
+        amps = [g_ * dc.G / (w * w) for g_ in gammas]
+    else:
+        amps = list(p["excitation.amplitude"])
+        gammas = [a * w * w / dc.G for a in amps]
+    nsteps_amp = len(amps)
+    step_dur = p["excitation.step_duration"] or p["run.duration"] / nsteps_amp
+    cycles = [max(1, int(round(step_dur * f))) for _ in amps]
+
+    bed = dc.Bed()
+    O.engines = dc.engines(p["dem.damping"])
+    O.run(20, True)  # forces are empty after loading: a few resting steps
+    dt = O.dt
+    names = ["settlement", "floor_displacement", "surface_height", "solid_fraction",
+             "structure_angle_mean", "structure_angle_median", "structure_angle_load_weighted",
+             "coordination_number", "energy_kinetic"]
+    src = "vibrate.py %s" % os.path.basename(args.packing)
+    hist = dc.History(args.history, p, src, names)
+    hist.set_attrs(dc.dem_attrs(p, bed))
+    sc0, ar0 = dc.full_measure(p, bed)
+    hist.write_state("before", sc0, ar0)
+    h0 = sc0["surface_height"]
+    zf0 = bed.floor_z()
+    i0, t0 = O.iter, O.time
+
+    # timeline (in steps from i0): amplitude steps on whole cycles, then the rest
+    bounds = []
+    acc = 0
+    for c in cycles:
+        acc += int(round(c / f / dt))
+        bounds.append(acc)
+    n_vib = bounds[-1]
+    n_rest = int(round(p["run.rest"] / dt))
+    n_total = n_vib + n_rest
+    rec = max(1, int(round(p["run.record_interval"] / dt)))
+
+    phase = math.pi - w * t0  # v = -A w sin(w t + phase) = A w sin(w (t - t0)): at rest at t0
+    shaker = HarmonicMotionEngine(ids=bed.walls, A=(0, 0, amps[0]), f=(0, 0, f),
+                                  fi=(0, 0, phase), label="shaker")
+    O.engines = dc.engines(0.0, shaker=shaker)
+    hist.set_attrs({
+        "script": "vibrate.py", "packing_file": os.path.basename(args.packing),
+        "frequency": f, "amplitudes": amps, "gammas": gammas, "cycles": cycles,
+        "step_end_times": [b * dt for b in bounds],
+        "vibration_duration": n_vib * dt, "rest_duration": n_rest * dt,
+        "motion": "z_floor - z_floor(0) = A (1 - cos(2 pi f t)), t = time from the start",
+        "local_damping_shaking": 0.0,
+        "time_origin": "start of vibration (observables time = O.time - t_start)",
+        "settlement_reference": "surface height of /yade/before (at rest, before shaking)",
+        "start_time_in_packing": t0, "start_iter_in_packing": int(i0),
+    })
+    clock = dc.Clock()
+
+    def sample():
+        q = dc.quick_measure(p, bed, h0)
+        q["floor_displacement"] = bed.floor_z() - zf0
+        hist.append(O.iter - i0, O.time - t0, q)
+        return q
+
+    try:
+        sample()
+        k = 0  # current amplitude step
+        events = sorted(set(bounds + [n_total]))
+        while True:
+            done = O.iter - i0
+            if done >= n_total:
+                break
+            nxt_rec = (done // rec + 1) * rec
+            nxt_evt = min(e for e in events if e > done)
+            target = min(nxt_rec, nxt_evt)
+            clock.run(target - done)
+            done = O.iter - i0
+            if done == n_vib:  # stop the container, back on local damping
+                O.engines = dc.engines(p["dem.damping"])
+                bed.set_wall_velocity((0, 0, 0))
+            elif done in bounds and done < n_vib:
+                k += 1
+                shaker.A = (0, 0, amps[k])
+            if done % rec == 0 or done in events:
+                sample()
+    except BaseException:
+        hist.close("interrupted")
+        raise
+    sc1, ar1 = dc.full_measure(p, bed)
+    hist.write_state("after", sc1, ar1)
+    if args.save:
+        O.tags["yade_scripts_params"] = json.dumps(stored)
+        O.save(args.save)
+    sim_t = O.time - t0
+    wall = time.time() - wall0
+    settle = h0 - sc1["surface_height"]
+    summary = {
+        "history": args.history, "particle_count": len(bed.spheres), "frequency": f,
+        "amplitudes": amps, "gammas": gammas, "simulated_time": sim_t,
+        "wall_time": wall, "wall_time_stepping": clock.step_wall,
+        "wall_per_simulated_second": clock.step_wall / sim_t,
+        "wall_per_particle_step": clock.step_wall / (clock.steps * len(bed.spheres)),
+        "wall_total_per_simulated_second": clock.total() / sim_t,
+        "settlement": settle, "settlement_percent": 100 * settle / h0,
+        "surface_height_before": h0, "surface_height_after": sc1["surface_height"],
+        "solid_fraction_before": sc0["solid_fraction"], "solid_fraction_after": sc1["solid_fraction"],
+        "bulk_density_before": sc0["bulk_density"], "bulk_density_after": sc1["bulk_density"],
+    }
+    for tag, sc in (("before", sc0), ("after", sc1)):
+        for key in ("structure_angle_mean", "structure_angle_median",
+                    "structure_angle_load_weighted", "floor_force_ratio",
+                    "container_force_ratio", "apparent_K_lower"):
+            summary["%s_%s" % (key, tag)] = sc[key]
+    hist.set_attrs({k: v for k, v in summary.items()
+                    if k not in ("history", "amplitudes", "gammas", "frequency", "particle_count")})
+    hist.set_attrs({"steps": int(O.iter - i0)})
+    hist.close("complete")
+    dc.note("vibrate: %d spheres, %g Hz, Gamma %s: h %.4f -> %.4f m (%.2f %%), solid fraction "
+            "%.4f -> %.4f, %.0f s wall (%.1f s per simulated s)"
+            % (len(bed.spheres), f, ",".join("%.3g" % g_ for g_ in gammas), h0,
+               sc1["surface_height"], summary["settlement_percent"], sc0["solid_fraction"],
+               sc1["solid_fraction"], wall, summary["wall_per_simulated_second"]))
+    if args.json:
+        print(json.dumps(summary))
+        sys.stdout.flush()
+
+
+dc.main_guard(main)

@@ -1,0 +1,383 @@
+"""Compiled time-stepping kernel of the layered chain.
+
+Method: central difference (leapfrog; identical to velocity Verlet for the
+conservative forces) with displacements at whole steps and velocities at half
+steps::
+
+    F_n        = spring, gravity and floor forces at x_n, z_n
+    v_{n+1/2}  from  M (v_{n+1/2} - v_{n-1/2}) / h = F_n - C (v_{n+1/2} + v_{n-1/2}) / 2
+    x_{n+1}    = x_n + h v_{n+1/2}
+
+The damping term is time-centred and implicit (Newmark gamma = 1/2): a diagonal
+(absolute) damper is a scalar division, a relative one a tridiagonal (Thomas)
+solve, modal damping a dense precomputed operator. Implicit damping removes the
+damping correction of the explicit scheme: the stability limit is h < 2 / w_max
+for any damping (w_max: highest natural frequency, bounded by Gershgorin), and
+the update is monotone (no sign flip of a velocity) while h c / 2m < 1, which the
+friction cap guarantees. A Coulomb element is an impulse chosen per step so that
+it never reverses the velocity it acts on (stick when the trial impulse is within
+the capacity). Error: second order in h, O((w h)^2) phase error per period.
+
+Observables at step n use the time-centred velocity v_n = (v_{n-1/2} + v_{n+1/2})/2.
+Energy bookkeeping: with E_n = 0.5 m v_{n-1/2} v_{n+1/2} + U(x_n, z_n) the scheme
+satisfies exactly (for linear springs)
+E_{n+1} - E_n = 0.5 (F_fl,n + F_fl,n+1)(z_{n+1} - z_n) + 0.5 (x_{n+1} - x_n).(f_d,n + f_d,n+1),
+with F_fl the floor force and f_d = m (v_{n+1/2} - v_{n-1/2}) / h - F_el(x_n) the
+damper/friction force of the step, so work input and dissipation are accumulated
+as these trapezoidal sums and the balance closes to round-off (unilateral
+contact: to O(h^2) at the steps where a contact opens or closes).
+
+Amplitude estimate (friction, wedge-in): for each layer (absolute) and each spring
+(relative motion across it), u is low-passed twice with time constant
+tau = window / f (two-stage running mean ``m``) and ``X^2 = <(u - m)^2 + (v/w)^2>``
+with the same running mean. For a steady sine about a fixed mean this is exact up
+to an O(1 / (w tau)^2) bias; it converges within a few periods and is defined for
+any drive (w is the instantaneous drive frequency of sweeps and steps).
+"""
+
+import math
+
+import numpy as np
+
+from sim.core.friction import coefficient
+from sim.core.jit import jit
+from sim.core.layout import (
+    A_CONS, A_DISS, A_FDFL, A_FFL, A_MAXE, A_STARTED, A_WORK, A_ZPREV, C_CAP, C_CLOSURE_MAX, C_MASS, C_PRELOAD, C_THICKNESS, C_VISC, C_WEIGHT,
+    DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, DAMP_VISCOUS, EST_ABS, EST_REL, F_CONSOLIDATION,
+    F_CONTACT, F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X,
+    F_REFERENCE, F_THETA, P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
+    R_KINETIC, R_SETTLEMENT, R_TOP, R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2,
+    S_FD, S_RMEAN1, S_RMEAN2, S_STIFF, S_THETA, S_V, S_X,
+)
+
+
+@jit(inline="always")
+def spring_energy(force, preload, stiff, unilateral):
+    """Elastic energy of a spring relative to its static state (J/m^2)."""
+    if unilateral and force <= 0.0:
+        return -0.5 * preload * preload / stiff
+    d = (force - preload) / stiff
+    return d * (preload + 0.5 * stiff * d)
+
+
+@jit()
+def spring_forces(x, z, const, state, unilateral, out):
+    """Compressive force of every spring at displacements ``x`` and floor ``z``."""
+    n = x.size
+    stiff = state[S_STIFF]
+    closure = state[S_CLOSURE]
+    preload = const[C_PRELOAD]
+    for i in range(n):
+        below = x[i + 1] if i + 1 < n else z
+        f = preload[i] + stiff[i] * (below - x[i] - closure[i])
+        if unilateral and f < 0.0:
+            f = 0.0
+        out[i] = f
+    return out
+
+
+@jit()
+def mechanical_energy(x, v_minus, v_plus, fs, const, state, unilateral):
+    """(kinetic, elastic + gravity) energy at step n relative to the static state.
+
+    Kinetic energy in the leapfrog form 0.5 m v_{n-1/2} v_{n+1/2}: with it and the
+    trapezoidal work sums the discrete energy balance is exact for linear springs.
+    """
+    ke = 0.0
+    el = 0.0
+    mass = const[C_MASS]
+    weight = const[C_WEIGHT]
+    preload = const[C_PRELOAD]
+    stiff = state[S_STIFF]
+    for i in range(x.size):
+        ke += 0.5 * mass[i] * v_minus[i] * v_plus[i]
+        el += spring_energy(fs[i], preload[i], stiff[i], unilateral) + weight[i] * x[i]
+    return ke, el
+
+
+@jit(inline="always")
+def _estimate(u, du, omega, alpha, m1, m2, amp2, i):
+    m1[i] += alpha * (u - m1[i])
+    m2[i] += alpha * (m1[i] - m2[i])
+    d = u - m2[i]
+    q = du / omega
+    amp2[i] += alpha * (d * d + q * q - amp2[i])
+
+
+@jit()
+def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, omega,
+              rec_every, rec_offset, rec_scalar, rec_layer, rec_count, fs, vnew, work):
+    """Advance the chain by up to ``n_steps`` steps, recording every ``rec_every``.
+
+    Parameters
+    ----------
+    n_steps : int  steps to take (z, zd, omega hold n_steps + 1 samples: steps n..n+n_steps)
+    flags : int64 (N_FLAGS,)   params : float64 (N_PARAMS,)
+    const : float64 (N_CONST, n)   state : float64 (N_STATE, n), updated in place
+    acc : float64 (N_ACC,)  work, dissipation, consolidation energy, max energy
+    modal : float64 (2, n, n)  modal damping operators (unused otherwise; may be (2, 0, 0))
+    table : float64 (2, K)  stiffness factor and theta (deg) against closure fraction
+    z, zd, omega : float64 (n_steps + 1,)  floor displacement (m), velocity (m/s),
+        drive angular frequency (rad/s) at each step of the chunk
+    rec_every : int  steps between records; a record is taken at local step k when
+        (k + rec_offset) % rec_every == 0
+    rec_scalar : float64 (R, N_REC)  rec_layer : float64 (L, R, n), L per-layer kinds
+    rec_count : int  records already in the buffers
+    fs, vnew, work : float64 (n,) scratch (fs holds the spring forces at exit)
+
+    Returns
+    -------
+    (steps_taken, rec_count) ; steps_taken < n_steps when the record buffer is full
+    """
+    n = const.shape[1]
+    h = params[P_DT]
+    unilateral = flags[F_CONTACT] == 1
+    damping = flags[F_DAMPING]
+    relative = flags[F_REFERENCE] == 1
+    form = flags[F_FORM]
+    consolidate = flags[F_CONSOLIDATION] == 1
+    table_theta = flags[F_THETA] == 0
+    est = flags[F_ESTIMATE]
+    window = params[P_WINDOW]
+    relax = params[P_RELAX]
+    tstep = params[P_TABLE_STEP]
+    mass = const[C_MASS]
+    weight = const[C_WEIGHT]
+    visc = const[C_VISC]
+    cap = const[C_CAP]
+    cmax = const[C_CLOSURE_MAX]
+    thick0 = const[C_THICKNESS]
+    x = state[S_X]
+    v = state[S_V]
+    stiff = state[S_STIFF]
+    coef = state[S_COEF]
+    closure = state[S_CLOSURE]
+    theta = state[S_THETA]
+    m1, m2, amp2 = state[S_MEAN1], state[S_MEAN2], state[S_AMP2]
+    r1, r2, ramp2 = state[S_RMEAN1], state[S_RMEAN2], state[S_RAMP2]
+    n_rec_max = rec_scalar.shape[0]
+    n_table = table.shape[1]
+
+    k = 0
+    while k < n_steps:
+        recording = (k + rec_offset) % rec_every == 0
+        if recording and rec_count >= n_rec_max:
+            return k, rec_count
+        zk = z[k]
+        w = omega[k]
+        spring_forces(x, zk, const, state, unilateral, fs)
+        # ---- friction coefficients from the amplitude estimates (previous step) ----
+        if damping == DAMP_FRICTION:
+            for i in range(n):
+                a = math.sqrt(ramp2[i]) if relative else math.sqrt(amp2[i])
+                coef[i] = coefficient(form, visc[i], mass[i], cap[i], a, w)
+        # ---- velocity update v_{n-1/2} -> v_{n+1/2} ----
+        fdfl = 0.0  # force of a relative floor element on the bottom layer
+        if damping == DAMP_NONE:
+            for i in range(n):
+                above = fs[i - 1] if i > 0 else 0.0
+                vnew[i] = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
+        elif damping == DAMP_COULOMB and not relative:
+            for i in range(n):
+                above = fs[i - 1] if i > 0 else 0.0
+                vt = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
+                limit = h * visc[i] / mass[i]
+                if vt > limit:
+                    vnew[i] = vt - limit
+                elif vt < -limit:
+                    vnew[i] = vt + limit
+                else:
+                    vnew[i] = 0.0
+        elif damping == DAMP_COULOMB:
+            # relative Coulomb elements: projected Gauss-Seidel on the impulses p_i
+            # (element i acts +p on layer i, -p on layer i+1; the floor is kinematic)
+            zdh = zd[k]
+            limmax = 0.0
+            for i in range(n):
+                above = fs[i - 1] if i > 0 else 0.0
+                vnew[i] = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
+                coef[i] = 0.0
+                if h * visc[i] > limmax:
+                    limmax = h * visc[i]
+            for sweep in range(200):
+                change = 0.0
+                for i in range(n):
+                    p_old = coef[i]
+                    va = vnew[i] - p_old / mass[i]
+                    if i + 1 < n:
+                        vb = vnew[i + 1] + p_old / mass[i + 1]
+                        inv = 1.0 / mass[i] + 1.0 / mass[i + 1]
+                    else:
+                        vb = zdh
+                        inv = 1.0 / mass[i]
+                    # the impulse that stops the relative motion, clipped to the capacity:
+                    # it can slow the relative velocity down to zero, never reverse it
+                    p = -(va - vb) / inv
+                    lim = h * visc[i]
+                    if p > lim:
+                        p = lim
+                    elif p < -lim:
+                        p = -lim
+                    vnew[i] = va + p / mass[i]
+                    if i + 1 < n:
+                        vnew[i + 1] = vb - p / mass[i + 1]
+                    coef[i] = p
+                    if abs(p - p_old) > change:
+                        change = abs(p - p_old)
+                if change <= 1e-13 * limmax:
+                    break
+            fdfl = coef[n - 1] / h
+        elif damping == DAMP_MODAL:
+            for i in range(n):
+                above = fs[i - 1] if i > 0 else 0.0
+                work[i] = fs[i] - above - weight[i]
+            for i in range(n):
+                s = 0.0
+                for j in range(n):
+                    s += modal[0, i, j] * v[j] + modal[1, i, j] * work[j]
+                vnew[i] = s
+        elif not relative:
+            for i in range(n):
+                above = fs[i - 1] if i > 0 else 0.0
+                g = 0.5 * h * coef[i] / mass[i]
+                vnew[i] = (v[i] * (1.0 - g) + h * (fs[i] - above - weight[i]) / mass[i]) / (1.0 + g)
+        else:
+            # tridiagonal: m_i dv + h/2 [c_{i-1}(vb_i - vb_{i-1}) + c_i (vb_i - vb_{i+1})] = h F_i
+            # with vb the time-centred velocity; solved for vb (Thomas), then v_new = 2 vb - v
+            zdh = zd[k]
+            cprev = 0.0
+            for i in range(n):
+                above = fs[i - 1] if i > 0 else 0.0
+                ci = coef[i]
+                ca = coef[i - 1] if i > 0 else 0.0
+                diag = 2.0 * mass[i] / h + ca + ci
+                rhs = 2.0 * mass[i] * v[i] / h + (fs[i] - above - weight[i])
+                if i + 1 == n:
+                    rhs += ci * zdh
+                if i > 0:
+                    denom = diag - ca * cprev
+                    rhs = (rhs + ca * work[i - 1]) / denom
+                    cprev = ci / denom
+                else:
+                    rhs = rhs / diag
+                    cprev = ci / diag
+                work[i] = rhs
+                vnew[i] = cprev  # holds the modified upper coefficient
+            for i in range(n - 2, -1, -1):
+                work[i] = work[i] + vnew[i] * work[i + 1]
+            fdfl = coef[n - 1] * (zdh - work[n - 1])
+            for i in range(n):
+                vnew[i] = 2.0 * work[i] - v[i]
+        # ---- energy bookkeeping (exact discrete balance, see module doc) ----
+        # damper force at step n: f_d = m (v_{n+1/2} - v_{n-1/2}) / h - F_el(x_n)
+        diss = 0.0
+        fd = state[S_FD]
+        started = acc[A_STARTED] > 0.0
+        for i in range(n):
+            if damping == DAMP_NONE:
+                fdi = 0.0
+            else:
+                above = fs[i - 1] if i > 0 else 0.0
+                fdi = mass[i] * (vnew[i] - v[i]) / h - (fs[i] - above - weight[i])
+            if started:
+                diss -= 0.5 * h * v[i] * (fd[i] + fdi)
+            fd[i] = fdi
+        if started:
+            dz = zk - acc[A_ZPREV]
+            acc[A_WORK] += 0.5 * (acc[A_FFL] + fs[n - 1]) * dz + 0.5 * (acc[A_FDFL] + fdfl) * dz
+            diss += 0.5 * (acc[A_FDFL] + fdfl) * dz
+        acc[A_DISS] += diss
+        acc[A_FFL] = fs[n - 1]
+        acc[A_FDFL] = fdfl
+        acc[A_ZPREV] = zk
+        acc[A_STARTED] = 1.0
+        # ---- record at step n (time-centred velocity) ----
+        if recording:
+            ke, el = mechanical_energy(x, v, vnew, fs, const, state, unilateral)
+            for i in range(n):
+                work[i] = 0.5 * (v[i] + vnew[i])
+            settle = 0.0
+            for i in range(n):
+                settle += closure[i]
+            r = rec_scalar[rec_count]
+            r[R_SETTLEMENT] = settle
+            r[R_FLOOR] = zk
+            r[R_TOP] = x[0]
+            r[R_KINETIC] = ke
+            r[R_ELASTIC] = el
+            r[R_DISSIPATED] = acc[A_DISS] + acc[A_CONS]
+            r[R_WORK] = acc[A_WORK]
+            e = ke + el
+            if e > acc[A_MAXE]:
+                acc[A_MAXE] = e
+            j = 0
+            if flags[F_REC_X]:
+                rec_layer[j, rec_count, :] = x
+                j += 1
+            if flags[F_REC_V]:
+                rec_layer[j, rec_count, :] = work
+                j += 1
+            if flags[F_REC_F]:
+                rec_layer[j, rec_count, :] = fs
+                j += 1
+            if flags[F_REC_CONS]:
+                rec_layer[j, rec_count, :] = closure
+                j += 1
+            if flags[F_REC_THETA]:
+                rec_layer[j, rec_count, :] = theta
+                j += 1
+            rec_count += 1
+        # ---- amplitude estimators at step n ----
+        if est != 0:
+            alpha = h * w / (2.0 * math.pi * window)
+            if alpha > 1.0:
+                alpha = 1.0
+            if est & EST_ABS:
+                for i in range(n):
+                    _estimate(x[i], 0.5 * (v[i] + vnew[i]), w, alpha, m1, m2, amp2, i)
+            if est & EST_REL:
+                for i in range(n):
+                    xb = x[i + 1] if i + 1 < n else zk
+                    vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zd[k]
+                    _estimate(x[i] - xb, 0.5 * (v[i] + vnew[i]) - vb, w, alpha, r1, r2, ramp2, i)
+        # ---- drift ----
+        for i in range(n):
+            v[i] = vnew[i]
+            x[i] += h * vnew[i]
+        # ---- wedge-in closure (pairs of adjacent layers), at the new positions ----
+        if consolidate:
+            changed = False
+            for i in range(n - 1):
+                target = abs(math.sqrt(amp2[i]) - math.sqrt(amp2[i + 1]))
+                if target > cmax[i]:
+                    target = cmax[i]
+                if target > closure[i]:
+                    changed = True
+                    break
+            if changed:
+                spring_forces(x, z[k + 1], const, state, unilateral, fs)
+                e_before = 0.0
+                for i in range(n):
+                    e_before += spring_energy(fs[i], const[C_PRELOAD, i], stiff[i], unilateral)
+                for i in range(n - 1):
+                    target = abs(math.sqrt(amp2[i]) - math.sqrt(amp2[i + 1]))
+                    if target > cmax[i]:
+                        target = cmax[i]
+                    if target > closure[i]:
+                        closure[i] += relax * (target - closure[i])
+                        frac = closure[i] / thick0[i]
+                        pos = frac / tstep
+                        jt = int(pos)
+                        if jt >= n_table - 1:
+                            jt = n_table - 2
+                        t = pos - jt
+                        if table_theta:
+                            stiff[i] = table[0, jt] + t * (table[0, jt + 1] - table[0, jt])
+                        theta[i] = table[1, jt] + t * (table[1, jt + 1] - table[1, jt])
+                spring_forces(x, z[k + 1], const, state, unilateral, fs)
+                e_after = 0.0
+                for i in range(n):
+                    e_after += spring_energy(fs[i], const[C_PRELOAD, i], stiff[i], unilateral)
+                acc[A_CONS] += e_before - e_after
+        k += 1
+    return k, rec_count

@@ -1,0 +1,182 @@
+"""Plain-numpy reference of :func:`sim.core.kernel.run_chunk` (the test oracle).
+
+Same method and same signature, written independently with whole-array
+operations: springs as vector differences, the relative damper as a dense linear
+solve instead of the Thomas sweep, the stiffness table through ``numpy.interp``.
+It is slow (one Python iteration per step) and exists to check the kernel and to
+give the benchmark its baseline.
+"""
+
+import numpy as np
+
+from sim.core.layout import (
+    A_CONS, A_DISS, A_FDFL, A_FFL, A_MAXE, A_STARTED, A_WORK, A_ZPREV, C_CAP, C_CLOSURE_MAX, C_MASS, C_PRELOAD, C_THICKNESS, C_VISC, C_WEIGHT,
+    DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, EST_ABS, EST_REL, F_CONSOLIDATION, F_CONTACT,
+    F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X, F_REFERENCE, F_THETA,
+    P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
+    R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2, S_FD, S_RMEAN1, S_RMEAN2, S_STIFF, S_THETA,
+    S_V, S_X,
+)
+
+
+def forces(x, z, preload, stiff, closure, unilateral):
+    """Compressive spring forces, shape (n,)."""
+    below = np.append(x[1:], z)
+    f = preload + stiff * (below - x - closure)
+    return np.maximum(f, 0.0) if unilateral else f
+
+
+def net(fs, weight):
+    return fs - np.concatenate(([0.0], fs[:-1])) - weight
+
+
+def energies(x, v_minus, v_plus, fs, mass, weight, preload, stiff, unilateral):
+    """Leapfrog kinetic energy and elastic + gravity energy relative to the static state."""
+    d = (fs - preload) / stiff
+    spring = np.where(unilateral & (fs <= 0.0), -0.5 * preload**2 / stiff, d * (preload + 0.5 * stiff * d))
+    return 0.5 * np.sum(mass * v_minus * v_plus), np.sum(spring) + np.sum(weight * x)
+
+
+def friction_coefficient(form, capacity, mass, cap, amp, omega):
+    """Vectorised describing-function coefficient (see sim.model.damping)."""
+    with np.errstate(divide="ignore"):
+        if form == 1:
+            c = np.where(amp * omega * omega * mass > capacity, capacity / (omega * amp), omega * mass)
+        else:
+            c = 4.0 * capacity / (np.pi * omega * amp)
+    return np.minimum(np.nan_to_num(c, nan=np.inf, posinf=np.inf), cap)
+
+
+def _relative_matrix(c, n):
+    """Damping matrix of dashpots c_i in parallel with springs (floor spring on the diagonal)."""
+    a = np.diag(c.copy())
+    a[1:, 1:] += np.diag(c[:-1])
+    idx = np.arange(n - 1)
+    a[idx, idx + 1] -= c[:-1]
+    a[idx + 1, idx] -= c[:-1]
+    return a
+
+
+def _coulomb_relative(vt, mass, lim, zd):
+    """Projected Gauss-Seidel on the element impulses, as the kernel (reference loop)."""
+    n = vt.size
+    v = vt.copy()
+    p = np.zeros(n)
+    for _ in range(200):
+        change = 0.0
+        for i in range(n):
+            va = v[i] - p[i] / mass[i]
+            if i + 1 < n:
+                vb = v[i + 1] + p[i] / mass[i + 1]
+                inv = 1.0 / mass[i] + 1.0 / mass[i + 1]
+            else:
+                vb, inv = zd, 1.0 / mass[i]
+            new = float(np.clip(-(va - vb) / inv, -lim[i], lim[i]))
+            v[i] = va + new / mass[i]
+            if i + 1 < n:
+                v[i + 1] = vb - new / mass[i + 1]
+            change = max(change, abs(new - p[i]))
+            p[i] = new
+        if change <= 1e-13 * lim.max():
+            break
+    return v, p
+
+
+def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table, z, zd, omega,
+                        rec_every, rec_offset, rec_scalar, rec_layer, rec_count, fs, vnew, work):
+    """Numpy twin of the compiled kernel; same arguments, same effects."""
+    n = const.shape[1]
+    h = params[P_DT]
+    unilateral = flags[F_CONTACT] == 1
+    damping = flags[F_DAMPING]
+    relative = flags[F_REFERENCE] == 1
+    mass, weight, preload = const[C_MASS], const[C_WEIGHT], const[C_PRELOAD]
+    visc, cap, cmax, thick0 = const[C_VISC], const[C_CAP], const[C_CLOSURE_MAX], const[C_THICKNESS]
+    x, v, stiff, coef, closure, theta = (state[S_X], state[S_V], state[S_STIFF], state[S_COEF],
+                                         state[S_CLOSURE], state[S_THETA])
+    fractions = np.arange(table.shape[1]) * params[P_TABLE_STEP]
+    layer_kinds = [f for f in (F_REC_X, F_REC_V, F_REC_F, F_REC_CONS, F_REC_THETA) if flags[f]]
+    for k in range(n_steps):
+        recording = (k + rec_offset) % rec_every == 0
+        if recording and rec_count >= rec_scalar.shape[0]:
+            return k, rec_count
+        f = forces(x, z[k], preload, stiff, closure, unilateral)
+        w = omega[k]
+        if damping == DAMP_FRICTION:
+            amp = np.sqrt(state[S_RAMP2] if relative else state[S_AMP2])
+            coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)
+        force = net(f, weight)
+        fdfl = 0.0
+        if damping == DAMP_NONE:
+            vn = v + h * force / mass
+        elif damping == DAMP_COULOMB and not relative:
+            vt = v + h * force / mass
+            lim = h * visc / mass
+            vn = np.sign(vt) * np.maximum(np.abs(vt) - lim, 0.0)
+        elif damping == DAMP_COULOMB:
+            vn, p = _coulomb_relative(v + h * force / mass, mass, h * visc, zd[k])
+            fdfl = p[-1] / h
+        elif damping == DAMP_MODAL:
+            vn = modal[0] @ v + modal[1] @ force
+        elif not relative:
+            g = 0.5 * h * coef / mass
+            vn = (v * (1.0 - g) + h * force / mass) / (1.0 + g)
+        else:
+            a = np.diag(2.0 * mass / h) + _relative_matrix(coef, n)
+            rhs = 2.0 * mass * v / h + force
+            rhs[-1] += coef[-1] * zd[k]
+            vb = np.linalg.solve(a, rhs)
+            fdfl = coef[-1] * (zd[k] - vb[-1])
+            vn = 2.0 * vb - v
+        # trapezoidal energy sums (see sim.core.kernel)
+        fd = np.zeros(n) if damping == DAMP_NONE else mass * (vn - v) / h - force
+        if acc[A_STARTED]:
+            dz = z[k] - acc[A_ZPREV]
+            acc[A_DISS] += -0.5 * h * np.sum(v * (state[S_FD] + fd)) + 0.5 * (acc[A_FDFL] + fdfl) * dz
+            acc[A_WORK] += 0.5 * (acc[A_FFL] + f[-1]) * dz + 0.5 * (acc[A_FDFL] + fdfl) * dz
+        state[S_FD] = fd
+        acc[A_FFL], acc[A_FDFL], acc[A_ZPREV], acc[A_STARTED] = f[-1], fdfl, z[k], 1.0
+        vbar = 0.5 * (v + vn)
+        if recording:
+            ke, el = energies(x, v, vn, f, mass, weight, preload, stiff, unilateral)
+            row = rec_scalar[rec_count]
+            row[R_SETTLEMENT], row[R_FLOOR], row[R_TOP] = closure.sum(), z[k], x[0]
+            row[R_KINETIC], row[R_ELASTIC] = ke, el
+            row[R_DISSIPATED], row[R_WORK] = acc[A_DISS] + acc[A_CONS], acc[A_WORK]
+            acc[A_MAXE] = max(acc[A_MAXE], ke + el)
+            values = {F_REC_X: x, F_REC_V: vbar, F_REC_F: f, F_REC_CONS: closure, F_REC_THETA: theta}
+            for j, kind in enumerate(layer_kinds):
+                rec_layer[j, rec_count, :] = values[kind]
+            rec_count += 1
+        est = flags[F_ESTIMATE]
+        if est:
+            alpha = min(h * w / (2.0 * np.pi * params[P_WINDOW]), 1.0)
+            for bit, rows, u, du in (
+                (EST_ABS, (S_MEAN1, S_MEAN2, S_AMP2), x, vbar),
+                (EST_REL, (S_RMEAN1, S_RMEAN2, S_RAMP2), x - np.append(x[1:], z[k]),
+                 vbar - np.append(vbar[1:], zd[k])),
+            ):
+                if est & bit:
+                    r1, r2, r3 = rows
+                    state[r1] += alpha * (u - state[r1])
+                    state[r2] += alpha * (state[r1] - state[r2])
+                    state[r3] += alpha * ((u - state[r2]) ** 2 + (du / w) ** 2 - state[r3])
+        v[:] = vn
+        x += h * vn
+        if flags[F_CONSOLIDATION]:
+            amp = np.sqrt(state[S_AMP2])
+            target = np.minimum(np.abs(amp[:-1] - amp[1:]), cmax[:-1])
+            grow = target > closure[:-1]
+            if grow.any():
+                f0 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
+                e0 = energies(x, vbar, vbar, f0, mass, weight, preload, stiff, unilateral)[1]
+                idx = np.nonzero(grow)[0]
+                closure[idx] += params[P_RELAX] * (target[idx] - closure[idx])
+                frac = closure[idx] / thick0[idx]
+                if flags[F_THETA] == 0:
+                    stiff[idx] = np.interp(frac, fractions, table[0])
+                theta[idx] = np.interp(frac, fractions, table[1])
+                f1 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
+                e1 = energies(x, vbar, vbar, f1, mass, weight, preload, stiff, unilateral)[1]
+                acc[A_CONS] += e0 - e1
+    return n_steps, rec_count

@@ -112,7 +112,8 @@ SCHEMA = {
     "run.unbalanced_max": ("float", 0.01, 1e-6, 1.0, "1", True,
                            "settled when the unbalanced force is below this"),
     "run.kinetic_max": ("float", 1e-5, 1e-12, 1.0, "1", True,
-                        "settled when kinetic energy / (N m g d) is below this"),
+                        "settled when the 95th percentile of sphere kinetic energy / (m g d) "
+                        "is below this"),
     "dem.particle_diameter": ("float", 0.005, 2e-4, 0.2, "m", True, "mean particle diameter"),
     "dem.size_spread": ("float", 0.07, 0.0, 0.5, "1", False,
                         "relative radius spread (uniform, +-)"),

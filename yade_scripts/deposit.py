@@ -17,6 +17,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 import demcommon as dc  # noqa: E402
+import numpy as np  # noqa: E402
 from demcommon import O, pack, utils  # noqa: E402
 
 
@@ -41,6 +42,22 @@ def make_cloud(p, n):
             return inside[:n], rmax + height
         height *= 1.3
     raise dc.UsageError("could not place %d spheres in the cloud (bin too narrow?)" % n)
+
+
+def sphere_energy_p95(bed):
+    """95th percentile of the spheres' kinetic energy (translation + rotation).
+
+    A percentile, not the total: a single sphere rolling without slip on the free
+    surface feels no unbalanced force, so local damping cannot stop it, and it would
+    hold the total kinetic energy up long after the bed is at rest.
+    """
+    e = []
+    for i in bed.spheres:
+        b = O.bodies[i]
+        v, w = b.state.vel, b.state.angVel
+        m, r = b.state.mass, b.shape.radius
+        e.append(0.5 * m * v.dot(v) + 0.2 * m * r * r * w.dot(w))
+    return float(np.percentile(e, 95))
 
 
 def main(argv):
@@ -98,7 +115,6 @@ def main(argv):
     rec = max(1, int(round(p["run.record_interval"] / O.dt)))
     max_steps = int(round(p["run.settle_max"] / O.dt))
     m1 = float(bed.mass.mean())
-    ek_scale = len(bed.spheres) * m1 * dc.G * d
     clock = dc.Clock()
     h_first = None
     settled = False
@@ -113,7 +129,7 @@ def main(argv):
             q["unbalanced_force"] = unb
             q["floor_displacement"] = 0.0
             hist.append(O.iter, O.time, q)
-            ek = q["energy_kinetic"] / ek_scale
+            ek = sphere_energy_p95(bed) / (m1 * dc.G * d)
             if (O.time > 0.05 and math.isfinite(unb) and unb < p["run.unbalanced_max"]
                     and ek < p["run.kinetic_max"]):
                 settled = True

@@ -1,0 +1,203 @@
+"""Steady-state solvers against exact responses, a dense solve and the thesis (Table 4-2)."""
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from sim.cli.main import main
+from sim.errors import InputError, NumericalError
+from sim.model.chain import build_chain
+from sim.model.damping import build_damping
+from sim.scene import load_scene
+from sim.steady import (column_limit, floor_driven, floor_for_top, max_settlement_amplitude, pair_closures,
+                        recurrence, settlement, solve)
+
+SINE = ['excitation.type="sine"', "excitation.frequency=30.0", "excitation.amplitude=0.44e-3"]
+RHO_MAX_30MM = 797.57 * 0.292 / (0.292 - 0.030)
+THESIS = SINE + ["model.g=9.8", 'model.damping="friction"', 'model.friction_form="appendix-a"',
+                 f"material.max_bulk_density={RHO_MAX_30MM!r}", 'excitation.applied_at="top"']
+TABLE_4_2 = {23: 0.93e-3, 30: 0.44e-3, 48: 0.18e-3}       # predicted
+PORT_4_2 = {23: 0.84e-3, 30: 0.455e-3, 48: 0.164e-3}      # recomputed, faithful port
+
+
+def model(scene="wheat-column", sets=()):
+    sc = load_scene(scene, list(sets))
+    ch = build_chain(sc)
+    return ch, build_damping(sc, ch)
+
+
+def viscous(n=60, zeta=0.05):
+    return model(sets=SINE + ['model.damping="viscous"', f"model.damping_ratio={zeta}", f"layers.count={n}"])
+
+
+def dense_response(ch, c, omega, amplitude, top):
+    """All n layer equations plus one boundary row, unknowns X_0..X_{n-1}, Z: numpy.linalg.solve."""
+    n, s, m = ch.n, ch.stiffness, ch.mass
+    a = np.zeros((n + 1, n + 1), complex)
+    for i in range(n):
+        a[i, i] = -omega**2 * m[i] + 1j * omega * c[i] + s[i] + (s[i - 1] if i else 0.0)
+        a[i, i + 1] = -s[i]
+        if i:
+            a[i, i - 1] = -s[i - 1]
+    a[n, 0 if top else n] = 1.0
+    b = np.zeros(n + 1, complex)
+    b[n] = amplitude
+    u = np.linalg.solve(a, b)
+    return u[:n], u[n]
+
+
+def exact_sdof(m, s, c, omega):
+    """Top/floor transfer of one layer on one spring, absolute damper."""
+    return s / (s - omega**2 * m + 1j * omega * c)
+
+
+@pytest.mark.parametrize("f", [23, 30, 48])
+def test_table_4_2(f):
+    ch, d = model(sets=THESIS)
+    assert column_limit(ch) == pytest.approx(0.030, rel=1e-12)
+    w = 2 * math.pi * f
+    amp = max_settlement_amplitude(lambda a: settlement(ch, recurrence(ch, d, w, a).x).uncapped, column_limit(ch))
+    assert amp == pytest.approx(TABLE_4_2[f], rel=0.12)
+    assert amp == pytest.approx(PORT_4_2[f], rel=5e-3)  # the reference is rounded to 2-3 digits
+
+
+def test_floor_motion_of_the_thesis_top():
+    """0.44 mm at the top at 30 Hz needs about 4.8 mm at the floor (Eq. 4-22 one layer further)."""
+    ch, d = model(sets=THESIS)
+    assert abs(recurrence(ch, d, 2 * math.pi * 30, 0.44e-3).z) == pytest.approx(4.78e-3, rel=1e-3)
+
+
+@pytest.mark.parametrize("applied_at", ["floor", "top"])
+def test_sdof_exact(applied_at):
+    ch, d = model("three-dof", ['chain.count=1', 'model.damping="viscous"', "model.damping_coefficient=300.0"])
+    w = 2 * math.pi * 3.0
+    r = solve(ch, d, w, 1e-3, applied_at)
+    h = exact_sdof(100.0, 1e5, 300.0, w)
+    if applied_at == "floor":
+        assert r.x[0] == pytest.approx(1e-3 * h, rel=1e-14)
+    else:
+        assert r.z == pytest.approx(1e-3 / h, rel=1e-14)
+
+
+def test_recurrence_matches_banded_viscous_60_layers():
+    ch, d = viscous()
+    w = 2 * math.pi * 30
+    r, b = recurrence(ch, d, w, 1e-3), solve(ch, d, w, 1e-3, "top")
+    assert np.max(np.abs(r.x - b.x)) / np.max(np.abs(b.x)) < 1e-8
+    assert abs(r.z - b.z) / abs(b.z) < 1e-8
+
+
+@pytest.mark.parametrize("applied_at", ["floor", "top"])
+def test_banded_against_dense_2000_layers_150hz(applied_at):
+    ch, d = viscous(2000)
+    w = 2 * math.pi * 150
+    b = solve(ch, d, w, 1e-3, applied_at)
+    x, z = dense_response(ch, d.coefficient, w, 1e-3, applied_at == "top")
+    assert np.max(np.abs(b.x - x) / np.abs(x)) < 1e-9
+    assert abs(b.z - z) / abs(z) < 1e-9
+
+
+def test_recurrence_overflows_where_banded_does_not():
+    """Above the cut-off a floor drive decays like |lambda|^-n: 2000 layers at 1000 Hz overflow the march."""
+    ch, d = viscous(2000)
+    w = 2 * math.pi * 1000
+    assert w > 2 * math.sqrt(ch.stiffness[0] / ch.mass[0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        r = recurrence(ch, d, w, 1.0)
+    assert not np.isfinite(r.z)
+    b = solve(ch, d, w, 1e-3, "floor")
+    assert np.all(np.isfinite(b.x)) and abs(b.x[-1]) < 1e-3 and abs(b.x[0]) == 0.0  # underflows to exactly 0
+
+
+@pytest.mark.parametrize("reference", ["absolute", "relative"])
+def test_friction_self_consistent(reference):
+    ch, d = model(sets=SINE + ['model.damping="friction"', f'model.damping_reference="{reference}"'])
+    w = 2 * math.pi * 30
+    r = solve(ch, d, w, 0.44e-3, "floor", tol=1e-11)
+    assert r.converged
+    target = d.equivalent(d.element_amplitudes(r.x, r.z), w)
+    np.testing.assert_allclose(r.c, target, rtol=1e-9)
+    z = floor_for_top(ch, d, w, 2e-4, tol=1e-11)
+    back = solve(ch, d, w, abs(z), "floor", tol=1e-11)
+    assert back.top_amplitude == pytest.approx(2e-4, rel=1e-6)
+
+
+def test_nonconvergence_raises():
+    ch, d = model(sets=SINE + ['model.damping="friction"'])
+    with pytest.raises(NumericalError, match="did not converge"):
+        solve(ch, d, 2 * math.pi * 30, 0.44e-3, max_iter=2)
+
+
+def test_floor_driven_is_tridiagonal_solve():
+    ch, d = viscous(40)
+    w = 2 * math.pi * 12
+    x = floor_driven(ch.mass, ch.stiffness.astype(complex), w, d.coefficient, z=2.0)
+    xd, _ = dense_response(ch, d.coefficient, w, 2.0, top=False)
+    np.testing.assert_allclose(x, xd, rtol=1e-12)
+
+
+def test_settlement_caps():
+    ch, _ = model(sets=THESIS)
+    le = 0.292 / 60
+    x = np.linspace(1e-3, 0.0, 60) ** 2 * 1e3  # closures grow downward
+    pairs = pair_closures(x)
+    assert pairs.size == 59 and pairs == pytest.approx(np.abs(np.diff(x)))
+    capped = settlement(ch, x, "layer")
+    assert np.all(capped.pairs <= le * 0.030 / 0.292 + 1e-18)
+    assert capped.uncapped == pytest.approx(np.sum(pairs))
+    assert settlement(ch, 100 * x, "column").total == pytest.approx(0.030)
+    assert settlement(ch, x, "none").total == capped.uncapped
+
+
+def test_max_settlement_amplitude_linear():
+    assert max_settlement_amplitude(lambda a: 3.0 * a, 0.03, rtol=1e-10) == pytest.approx(0.01, rel=1e-9)
+    with pytest.raises(NumericalError, match="stays below"):
+        max_settlement_amplitude(lambda a: 0.0, 1.0, max_doublings=5)
+
+
+@pytest.mark.parametrize("kwargs, match", [({"omega": -1.0}, "frequency"), ({"omega": float("nan")}, "frequency"),
+                                           ({"amplitude": -1.0}, "amplitude"),
+                                           ({"applied_at": "side"}, "applied_at"),
+                                           ({"relaxation": 0.0}, "relaxation")])
+def test_solve_bad_input(kwargs, match):
+    ch, d = viscous(10)
+    args = {"omega": 10.0, "amplitude": 1e-3, **kwargs}
+    with pytest.raises(InputError, match=match):
+        solve(ch, d, **args)
+
+
+def test_cli_json_thesis(capsys):
+    argv = ["steady", "wheat-column", "--method", "thesis", "--frequency", "30", "--json",
+            "--max-settlement-amplitude"] + [a for s in THESIS for a in ("--set", s)]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    (r,) = out["results"]
+    assert set(r) >= {"frequency", "amplitude", "settlement", "top_amplitude", "floor_amplitude"}
+    assert r["floor_amplitude"] == pytest.approx(4.78e-3, rel=1e-3)
+    assert out["max_settlement_amplitude"][0]["amplitude"] == pytest.approx(PORT_4_2[30], rel=2e-3)
+
+
+def test_cli_json_banded_defaults_from_scene(capsys):
+    assert main(["steady", "wheat-model-bin", "--json", "--amplitude", "0.1e-3", "--amplitude", "0.2e-3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [r["amplitude"] for r in out["results"]] == [1e-4, 2e-4]
+    assert all(r["frequency"] == 30.0 and r["floor_amplitude"] == r["amplitude"] for r in out["results"])
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--frequency", "-1"], "--frequency"),
+    (["--frequency", "0"], "--frequency"),
+    (["--frequency", "nan"], "--frequency"),
+    (["--amplitude=-1e-3"], "--amplitude"),
+    (["--method", "thesis"], "applied_at"),
+    (["--set", 'model.damping="modal"'], "modal"),
+    (["--set", "model.damping_ratio=0.05", "--set", 'model.damping="modal"', "--relaxation", "2"], "modal"),
+])
+def test_cli_errors(capsys, argv, match):
+    assert main(["steady", "wheat-model-bin", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and len(err.splitlines()) == 1

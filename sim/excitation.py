@@ -100,6 +100,13 @@ class Excitation:
         prev = 0.0 + 0.0j
         for k, level in enumerate(self.levels):
             start = self.starts[k]
+            if start > t[-1]:
+                break
+            if start + self.ramp < t[0] and (k + 1 == len(self.levels) or self.starts[k + 1] > t[-1]):
+                a[:] = level  # holding the last level reached: no ramp inside this window
+                da[:] = 0.0
+                prev = level
+                continue
             blend, dblend = cosine_ramp((t - start) / self.ramp) if self.ramp > 0 else (
                 (t >= start).astype(float), np.zeros_like(t))
             active = t >= start
@@ -125,9 +132,11 @@ class Excitation:
         if self.kind == "none":
             return np.zeros_like(t), np.zeros_like(t), omega
         a, da = self.phasor(t)
-        e = np.exp(1j * self._phase(t))
-        z = (a * e).imag
-        zd = ((da + 1j * omega * a) * e).imag
+        ph = self._phase(t)
+        s, c = np.sin(ph), np.cos(ph)
+        # Im(a e^{i phi}) and Im((a' + i w a) e^{i phi}) in real arithmetic
+        z = a.real * s + a.imag * c
+        zd = (da.real - omega * a.imag) * s + (da.imag + omega * a.real) * c
         return z, zd, omega
 
 

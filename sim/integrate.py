@@ -204,7 +204,7 @@ class Simulation:
     def __init__(self, scene, backend="numba", allow_unstable=False, integrator="central-difference"):
         self.scene = scene
         self.chain = chain = build_chain(scene)
-        self.damping = damping = build_damping(scene, chain)
+        self.damping = build_damping(scene, chain)
         self.excitation = build_excitation(scene, self._floor_for_top)
         run = scene.section("run")
         self.dt, self.dt_limit = choose_dt(chain, self.excitation, run)

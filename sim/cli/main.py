@@ -61,6 +61,8 @@ def main(argv=None):
     except SimError as exc:
         print(f"sim {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:
+        return 0
     except KeyboardInterrupt:
         print(f"sim {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -37,7 +37,6 @@ any drive (w is the instantaneous drive frequency of sweeps and steps).
 
 import math
 
-import numpy as np
 
 from sim.core.friction import coefficient
 from sim.core.jit import jit
@@ -104,6 +103,158 @@ def _estimate(u, du, omega, alpha, m1, m2, amp2, i):
     amp2[i] += alpha * (d * d + q * q - amp2[i])
 
 
+@jit(inline="always")
+def _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass, invm, coef,
+                    unilateral, damped, started):
+    """Springs, absolute (diagonal) damper update and damper-force bookkeeping in one pass.
+
+    The common path (no, viscous or friction damping on absolute velocities). Returns
+    the dissipation sum -0.5 h v_{n-1/2} (f_d,n-1 + f_d,n) of the step.
+    """
+    diss = 0.0
+    above = 0.0
+    xi = x[0]
+    inv_h = 1.0 / h
+    for i in range(n):
+        xb = x[i + 1] if i + 1 < n else zk
+        f = preload[i] + stiff[i] * (xb - xi - closure[i])
+        if unilateral and f < 0.0:
+            f = 0.0
+        fs[i] = f
+        fnet = f - above - weight[i]
+        vi = v[i]
+        if damped:
+            g = 0.5 * h * coef[i] * invm[i]
+            vn = (vi * (1.0 - g) + h * fnet * invm[i]) / (1.0 + g)
+            fdi = mass[i] * (vn - vi) * inv_h - fnet
+            if started:
+                diss -= 0.5 * h * vi * (fd[i] + fdi)
+            fd[i] = fdi
+        else:
+            vn = vi + h * fnet * invm[i]
+        vnew[i] = vn
+        above = f
+        xi = xb
+    return diss
+
+
+@jit()
+def _general_update(n, h, zk, zdk, x, v, vnew, fs, fd, weight, mass, visc, coef, modal, work, damping,
+                    relative, started):
+    """Velocity update for relative, Coulomb and modal dampers (fs holds the spring forces).
+
+    Returns (dissipation sum of the step, force of a relative floor element on the
+    bottom layer).
+    """
+    fdfl = 0.0
+    if damping == DAMP_NONE:
+        for i in range(n):
+            above = fs[i - 1] if i > 0 else 0.0
+            vnew[i] = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
+    elif damping == DAMP_COULOMB and not relative:
+        for i in range(n):
+            above = fs[i - 1] if i > 0 else 0.0
+            vt = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
+            limit = h * visc[i] / mass[i]
+            if vt > limit:
+                vnew[i] = vt - limit
+            elif vt < -limit:
+                vnew[i] = vt + limit
+            else:
+                vnew[i] = 0.0
+    elif damping == DAMP_COULOMB:
+        # relative Coulomb elements: projected Gauss-Seidel on the impulses p_i
+        # (element i acts +p on layer i, -p on layer i+1; the floor is kinematic)
+        zdh = zdk
+        limmax = 0.0
+        for i in range(n):
+            above = fs[i - 1] if i > 0 else 0.0
+            vnew[i] = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
+            coef[i] = 0.0
+            if h * visc[i] > limmax:
+                limmax = h * visc[i]
+        for sweep in range(200):
+            change = 0.0
+            for i in range(n):
+                p_old = coef[i]
+                va = vnew[i] - p_old / mass[i]
+                if i + 1 < n:
+                    vb = vnew[i + 1] + p_old / mass[i + 1]
+                    inv = 1.0 / mass[i] + 1.0 / mass[i + 1]
+                else:
+                    vb = zdh
+                    inv = 1.0 / mass[i]
+                # the impulse that stops the relative motion, clipped to the capacity:
+                # it can slow the relative velocity down to zero, never reverse it
+                p = -(va - vb) / inv
+                lim = h * visc[i]
+                if p > lim:
+                    p = lim
+                elif p < -lim:
+                    p = -lim
+                vnew[i] = va + p / mass[i]
+                if i + 1 < n:
+                    vnew[i + 1] = vb - p / mass[i + 1]
+                coef[i] = p
+                if abs(p - p_old) > change:
+                    change = abs(p - p_old)
+            if change <= 1e-13 * limmax:
+                break
+        fdfl = coef[n - 1] / h
+    elif damping == DAMP_MODAL:
+        for i in range(n):
+            above = fs[i - 1] if i > 0 else 0.0
+            work[i] = fs[i] - above - weight[i]
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                s += modal[0, i, j] * v[j] + modal[1, i, j] * work[j]
+            vnew[i] = s
+    elif not relative:
+        for i in range(n):
+            above = fs[i - 1] if i > 0 else 0.0
+            g = 0.5 * h * coef[i] / mass[i]
+            vnew[i] = (v[i] * (1.0 - g) + h * (fs[i] - above - weight[i]) / mass[i]) / (1.0 + g)
+    else:
+        # tridiagonal: m_i dv + h/2 [c_{i-1}(vb_i - vb_{i-1}) + c_i (vb_i - vb_{i+1})] = h F_i
+        # with vb the time-centred velocity; solved for vb (Thomas), then v_new = 2 vb - v
+        zdh = zdk
+        cprev = 0.0
+        for i in range(n):
+            above = fs[i - 1] if i > 0 else 0.0
+            ci = coef[i]
+            ca = coef[i - 1] if i > 0 else 0.0
+            diag = 2.0 * mass[i] / h + ca + ci
+            rhs = 2.0 * mass[i] * v[i] / h + (fs[i] - above - weight[i])
+            if i + 1 == n:
+                rhs += ci * zdh
+            if i > 0:
+                denom = diag - ca * cprev
+                rhs = (rhs + ca * work[i - 1]) / denom
+                cprev = ci / denom
+            else:
+                rhs = rhs / diag
+                cprev = ci / diag
+            work[i] = rhs
+            vnew[i] = cprev  # holds the modified upper coefficient
+        for i in range(n - 2, -1, -1):
+            work[i] = work[i] + vnew[i] * work[i + 1]
+        fdfl = coef[n - 1] * (zdh - work[n - 1])
+        for i in range(n):
+            vnew[i] = 2.0 * work[i] - v[i]
+    diss = 0.0
+    for i in range(n):
+        if damping == DAMP_NONE:
+            fdi = 0.0
+        else:
+            above = fs[i - 1] if i > 0 else 0.0
+            fdi = mass[i] * (vnew[i] - v[i]) / h - (fs[i] - above - weight[i])
+        if started:
+            diss -= 0.5 * h * v[i] * (fd[i] + fdi)
+        fd[i] = fdi
+    return diss, fdfl
+
+
 @jit()
 def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, omega,
               rec_every, rec_offset, rec_scalar, rec_layer, rec_count, fs, vnew, work):
@@ -158,6 +309,11 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, om
     n_rec_max = rec_scalar.shape[0]
     n_table = table.shape[1]
 
+    invm = 1.0 / mass
+    preload = const[C_PRELOAD]
+    fd = state[S_FD]
+    fast = (not relative) and (damping == DAMP_NONE or damping == DAMP_VISCOUS or damping == DAMP_FRICTION)
+    damped = damping != DAMP_NONE
     k = 0
     while k < n_steps:
         recording = (k + rec_offset) % rec_every == 0
@@ -165,123 +321,31 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, om
             return k, rec_count
         zk = z[k]
         w = omega[k]
-        spring_forces(x, zk, const, state, unilateral, fs)
         # ---- friction coefficients from the amplitude estimates (previous step) ----
         if damping == DAMP_FRICTION:
             for i in range(n):
                 a = math.sqrt(ramp2[i]) if relative else math.sqrt(amp2[i])
                 coef[i] = coefficient(form, visc[i], mass[i], cap[i], a, w)
-        # ---- velocity update v_{n-1/2} -> v_{n+1/2} ----
-        fdfl = 0.0  # force of a relative floor element on the bottom layer
-        if damping == DAMP_NONE:
-            for i in range(n):
-                above = fs[i - 1] if i > 0 else 0.0
-                vnew[i] = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
-        elif damping == DAMP_COULOMB and not relative:
-            for i in range(n):
-                above = fs[i - 1] if i > 0 else 0.0
-                vt = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
-                limit = h * visc[i] / mass[i]
-                if vt > limit:
-                    vnew[i] = vt - limit
-                elif vt < -limit:
-                    vnew[i] = vt + limit
-                else:
-                    vnew[i] = 0.0
-        elif damping == DAMP_COULOMB:
-            # relative Coulomb elements: projected Gauss-Seidel on the impulses p_i
-            # (element i acts +p on layer i, -p on layer i+1; the floor is kinematic)
-            zdh = zd[k]
-            limmax = 0.0
-            for i in range(n):
-                above = fs[i - 1] if i > 0 else 0.0
-                vnew[i] = v[i] + h * (fs[i] - above - weight[i]) / mass[i]
-                coef[i] = 0.0
-                if h * visc[i] > limmax:
-                    limmax = h * visc[i]
-            for sweep in range(200):
-                change = 0.0
-                for i in range(n):
-                    p_old = coef[i]
-                    va = vnew[i] - p_old / mass[i]
-                    if i + 1 < n:
-                        vb = vnew[i + 1] + p_old / mass[i + 1]
-                        inv = 1.0 / mass[i] + 1.0 / mass[i + 1]
-                    else:
-                        vb = zdh
-                        inv = 1.0 / mass[i]
-                    # the impulse that stops the relative motion, clipped to the capacity:
-                    # it can slow the relative velocity down to zero, never reverse it
-                    p = -(va - vb) / inv
-                    lim = h * visc[i]
-                    if p > lim:
-                        p = lim
-                    elif p < -lim:
-                        p = -lim
-                    vnew[i] = va + p / mass[i]
-                    if i + 1 < n:
-                        vnew[i + 1] = vb - p / mass[i + 1]
-                    coef[i] = p
-                    if abs(p - p_old) > change:
-                        change = abs(p - p_old)
-                if change <= 1e-13 * limmax:
-                    break
-            fdfl = coef[n - 1] / h
-        elif damping == DAMP_MODAL:
-            for i in range(n):
-                above = fs[i - 1] if i > 0 else 0.0
-                work[i] = fs[i] - above - weight[i]
-            for i in range(n):
-                s = 0.0
-                for j in range(n):
-                    s += modal[0, i, j] * v[j] + modal[1, i, j] * work[j]
-                vnew[i] = s
-        elif not relative:
-            for i in range(n):
-                above = fs[i - 1] if i > 0 else 0.0
-                g = 0.5 * h * coef[i] / mass[i]
-                vnew[i] = (v[i] * (1.0 - g) + h * (fs[i] - above - weight[i]) / mass[i]) / (1.0 + g)
-        else:
-            # tridiagonal: m_i dv + h/2 [c_{i-1}(vb_i - vb_{i-1}) + c_i (vb_i - vb_{i+1})] = h F_i
-            # with vb the time-centred velocity; solved for vb (Thomas), then v_new = 2 vb - v
-            zdh = zd[k]
-            cprev = 0.0
-            for i in range(n):
-                above = fs[i - 1] if i > 0 else 0.0
-                ci = coef[i]
-                ca = coef[i - 1] if i > 0 else 0.0
-                diag = 2.0 * mass[i] / h + ca + ci
-                rhs = 2.0 * mass[i] * v[i] / h + (fs[i] - above - weight[i])
-                if i + 1 == n:
-                    rhs += ci * zdh
-                if i > 0:
-                    denom = diag - ca * cprev
-                    rhs = (rhs + ca * work[i - 1]) / denom
-                    cprev = ci / denom
-                else:
-                    rhs = rhs / diag
-                    cprev = ci / diag
-                work[i] = rhs
-                vnew[i] = cprev  # holds the modified upper coefficient
-            for i in range(n - 2, -1, -1):
-                work[i] = work[i] + vnew[i] * work[i + 1]
-            fdfl = coef[n - 1] * (zdh - work[n - 1])
-            for i in range(n):
-                vnew[i] = 2.0 * work[i] - v[i]
-        # ---- energy bookkeeping (exact discrete balance, see module doc) ----
-        # damper force at step n: f_d = m (v_{n+1/2} - v_{n-1/2}) / h - F_el(x_n)
-        diss = 0.0
-        fd = state[S_FD]
         started = acc[A_STARTED] > 0.0
-        for i in range(n):
-            if damping == DAMP_NONE:
-                fdi = 0.0
+        fdfl = 0.0  # force of a relative floor element on the bottom layer
+        if fast:
+            # literal flags at each call site let the compiler drop the branches of the inlined loop
+            if unilateral and damped:
+                diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
+                                       invm, coef, True, True, started)
+            elif unilateral:
+                diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
+                                       invm, coef, True, False, started)
+            elif damped:
+                diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
+                                       invm, coef, False, True, started)
             else:
-                above = fs[i - 1] if i > 0 else 0.0
-                fdi = mass[i] * (vnew[i] - v[i]) / h - (fs[i] - above - weight[i])
-            if started:
-                diss -= 0.5 * h * v[i] * (fd[i] + fdi)
-            fd[i] = fdi
+                diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
+                                       invm, coef, False, False, started)
+        else:
+            spring_forces(x, zk, const, state, unilateral, fs)
+            diss, fdfl = _general_update(n, h, zk, zd[k], x, v, vnew, fs, fd, weight, mass, visc, coef, modal,
+                                         work, damping, relative, started)
         if started:
             dz = zk - acc[A_ZPREV]
             acc[A_WORK] += 0.5 * (acc[A_FFL] + fs[n - 1]) * dz + 0.5 * (acc[A_FDFL] + fdfl) * dz

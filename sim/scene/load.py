@@ -288,6 +288,21 @@ def load_scene(ref=None, overrides=()):
     """
     ref = ref or "wheat-model-bin"
     text, source = _read_source(ref)
+    if "name" not in tomllib.loads(text) if _valid_toml(text) else False:
+        text = f'name = "{Path(source).stem if source.endswith(".toml") else source}"\n' + text
+    return scene_from_text(text, source, overrides)
+
+
+def _valid_toml(text):
+    try:
+        tomllib.loads(text)
+        return True
+    except tomllib.TOMLDecodeError:
+        return False
+
+
+def scene_from_text(text, source, overrides=()):
+    """Validate a scene given as TOML text (e.g. the copy stored in a history)."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -295,7 +310,7 @@ def load_scene(ref=None, overrides=()):
     for expr in overrides:
         key, value = parse_override(expr)
         _set_dotted(raw, key, value, source)
-    raw.setdefault("name", Path(source).stem if source.endswith(".toml") else source)
+    raw.setdefault("name", "unnamed")
     return Scene(validate(raw, source), source, tuple(overrides))
 
 

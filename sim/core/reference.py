@@ -94,7 +94,6 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
     visc, cap, cmax, thick0 = const[C_VISC], const[C_CAP], const[C_CLOSURE_MAX], const[C_THICKNESS]
     x, v, stiff, coef, closure, theta = (state[S_X], state[S_V], state[S_STIFF], state[S_COEF],
                                          state[S_CLOSURE], state[S_THETA])
-    fractions = np.arange(table.shape[1]) * params[P_TABLE_STEP]
     layer_kinds = [f for f in (F_REC_X, F_REC_V, F_REC_F, F_REC_CONS, F_REC_THETA) if flags[f]]
     for k in range(n_steps):
         recording = (k + rec_offset) % rec_every == 0
@@ -107,8 +106,9 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
             coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)
         force = net(f, weight)
         fdfl = 0.0
+        invm = 1.0 / mass  # same operation order as the kernel: chaotic (impact) runs stay bit-close
         if damping == DAMP_NONE:
-            vn = v + h * force / mass
+            vn = v + h * force * invm
         elif damping == DAMP_COULOMB and not relative:
             vt = v + h * force / mass
             lim = h * visc / mass
@@ -117,10 +117,11 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
             vn, p = _coulomb_relative(v + h * force / mass, mass, h * visc, zd[k])
             fdfl = p[-1] / h
         elif damping == DAMP_MODAL:
-            vn = modal[0] @ v + modal[1] @ force
+            # row sums left to right, in the kernel's order (the dense operator mixes all layers)
+            vn = np.array([sum((modal[0][i] * v + modal[1][i] * force).tolist()) for i in range(n)])
         elif not relative:
-            g = 0.5 * h * coef / mass
-            vn = (v * (1.0 - g) + h * force / mass) / (1.0 + g)
+            g = 0.5 * h * coef * invm
+            vn = (v * (1.0 - g) + h * force * invm) / (1.0 + g)
         else:
             a = np.diag(2.0 * mass / h) + _relative_matrix(coef, n)
             rhs = 2.0 * mass * v / h + force
@@ -140,7 +141,7 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
         if recording:
             ke, el = energies(x, v, vn, f, mass, weight, preload, stiff, unilateral)
             row = rec_scalar[rec_count]
-            row[R_SETTLEMENT], row[R_FLOOR], row[R_TOP] = closure.sum(), z[k], x[0]
+            row[R_SETTLEMENT], row[R_FLOOR], row[R_TOP] = sum(closure.tolist()), z[k], x[0]  # left to right
             row[R_KINETIC], row[R_ELASTIC] = ke, el
             row[R_DISSIPATED], row[R_WORK] = acc[A_DISS] + acc[A_CONS], acc[A_WORK]
             acc[A_MAXE] = max(acc[A_MAXE], ke + el)
@@ -172,10 +173,12 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
                 e0 = energies(x, vbar, vbar, f0, mass, weight, preload, stiff, unilateral)[1]
                 idx = np.nonzero(grow)[0]
                 closure[idx] += params[P_RELAX] * (target[idx] - closure[idx])
-                frac = closure[idx] / thick0[idx]
+                pos = closure[idx] / thick0[idx] / params[P_TABLE_STEP]
+                j = np.minimum(pos.astype(np.int64), table.shape[1] - 2)
+                t = pos - j
                 if flags[F_THETA] == 0:
-                    stiff[idx] = np.interp(frac, fractions, table[0])
-                theta[idx] = np.interp(frac, fractions, table[1])
+                    stiff[idx] = table[0, j] + t * (table[0, j + 1] - table[0, j])
+                theta[idx] = table[1, j] + t * (table[1, j + 1] - table[1, j])
                 f1 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
                 e1 = energies(x, vbar, vbar, f1, mass, weight, preload, stiff, unilateral)[1]
                 acc[A_CONS] += e0 - e1

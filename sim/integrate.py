@@ -12,7 +12,8 @@ Time step (``run.dt = "auto"``)::
 
 with ``w_max`` the Gershgorin bound of the stiffest state the chain can reach
 (consolidation raises theta toward 60 deg) and ``T_min`` the shortest drive
-period. Damping is integrated implicitly (time-centred), so it does not lower the
+period; with unilateral contact also ``dt <= (pi / w_max) / contact_steps`` so that
+each impact (lasting at least pi / w_max) is resolved by ``contact_steps`` steps. Damping is integrated implicitly (time-centred), so it does not lower the
 limit: no damping correction is needed (a test checks a heavily damped stiff
 chain at 0.99 of the limit). ``dt`` is then shortened so that ``record_interval``
 is a whole number of steps. A user ``dt`` above ``dt_limit`` is refused unless
@@ -50,13 +51,18 @@ def _numpy_backend():
 BACKENDS = {"numba": _kernel_backend, "numpy": _numpy_backend}
 
 
-def choose_dt(chain, excitation, run):
+def choose_dt(chain, excitation, run, unilateral=False):
     """Return (dt, dt_limit) in seconds for a scene's run section."""
     w_max = gershgorin_omega_max(chain.mass, chain.stiffness_max)
     limit = 2.0 / w_max
     f_max = excitation.max_frequency
     if run["dt"] == "auto":
         dt = run["dt_safety"] * limit
+        if unilateral:
+            # impacts must be resolved: a contact lasts at least pi / w_max; give it
+            # run.contact_steps steps (at ~3 steps per contact a 1000-layer bed at 1.6 g
+            # gains energy from impact to impact and blows up; at 8 it is stable)
+            dt = min(dt, math.pi / w_max / run["contact_steps"])
         if f_max > 0:
             dt = min(dt, 1.0 / (f_max * run["steps_per_period"]))
         ri = run["record_interval"]
@@ -207,7 +213,8 @@ class Simulation:
         self.damping = build_damping(scene, chain)
         self.excitation = build_excitation(scene, self._floor_for_top)
         run = scene.section("run")
-        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run)
+        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run,
+                                           scene.get("model.contact") == "unilateral")
         if run["dt"] != "auto" and self.dt >= self.dt_limit and not allow_unstable:
             raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s "
                              f"(2 / w_max, w_max = {2 / self.dt_limit:.6g} rad/s), got {self.dt:g}; "

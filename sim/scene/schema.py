@@ -146,6 +146,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                          lo_open=True, default=0.8),
         "steps_per_period": Key("int", "", "minimum steps per excitation period for dt = auto", lo=10,
                                 hi=100000, default=100),
+        "contact_steps": Key("int", "", "minimum steps per contact duration (unilateral contact, dt = auto)",
+                             lo=2, hi=1000, default=8),
         "record_interval": Key("float", "s", "time between records", lo=0, lo_open=True, default=1e-3),
         "record": Key("strs", "", "per-layer observables to write", choices=RECORDABLE, default=()),
         "flush_interval": Key("float", "s", "wall time between flushes to disk", lo=0.01, hi=5.0, default=2.0),

@@ -1,0 +1,110 @@
+"""sim run to a file: layout, JSON, crash safety (SIGKILL, SIGINT), resume bit-identical."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from sim.cli.main import main
+
+# about 3e8 layer-steps: several seconds, long enough to be killed mid-run
+LONG = ["--set", "run.duration=100", "--set", "layers.count=1000", "--set", "run.flush_interval=0.2"]
+
+
+def _run(args):
+    return subprocess.Popen([sys.executable, "-m", "sim.cli.main", "run", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def test_run_json_and_layout(tmp_path, capsys):
+    out = tmp_path / "a.h5"
+    assert main(["run", "-o", str(out), "--json", "--set", "run.duration=0.5"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    for key in ("output", "complete", "settlement", "duration", "steps", "dt", "wall_time", "layer_steps_per_s"):
+        assert key in summary
+    assert summary["complete"] is True
+    with h5py.File(out) as f:
+        assert f.attrs["format"] == "sim-history" and f.attrs["status"] == "complete"
+        assert "toml" in f["scene"].attrs
+        assert f["observables/settlement/value"].shape == (500,)
+        assert f["observables/work_input/value"].attrs["unit"] == "J/m^2"
+        assert "displacement" not in f["observables"]  # not asked for: not written
+
+
+def _wait_for_records(path, timeout=60):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        time.sleep(0.5)
+        try:
+            # the running writer holds the HDF5 file lock; read without taking it
+            with h5py.File(path, "r", locking=False) as f:
+                if "checkpoint" in f and f["observables/settlement/value"].shape[0] > 0:
+                    return
+        except OSError:
+            pass
+    raise AssertionError("no records flushed")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_kill_resume_bit_identical(tmp_path, sig):
+    part = tmp_path / "part.h5"
+    full = tmp_path / "full.h5"
+    args = ["wheat-model-bin", *LONG, "--quiet"]
+    ref = _run([*args, "-o", str(full)])
+    p = _run([*args, "-o", str(part)])
+    _wait_for_records(part)
+    os.kill(p.pid, sig)
+    p.wait(timeout=60)
+    if sig == signal.SIGINT:
+        assert p.returncode == 130
+    with h5py.File(part, "r") as f:
+        n = f["observables/settlement/value"].shape[0]
+        assert n > 0
+        assert f.attrs["status"] == ("interrupted" if sig == signal.SIGINT else "running")
+        assert not f.attrs["complete"]
+    r = _run(["--resume", str(part), "--quiet"])
+    assert r.wait(timeout=600) == 0, r.stderr.read()
+    assert ref.wait(timeout=600) == 0
+    assert main(["compare", str(part), str(full), "--rtol", "0", "--atol", "0"]) == 0
+    with h5py.File(part) as a, h5py.File(full) as b:
+        assert a.attrs["status"] == "complete"
+        assert a["observables/settlement/value"].shape[0] > n
+        assert np.array_equal(a["observables/top_displacement/value"][...], b["observables/top_displacement/value"][...])
+
+
+def test_resume_against_changed_scene_is_refused(tmp_path, capsys):
+    out = tmp_path / "a.h5"
+    assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=0.2"]) == 0
+    with h5py.File(out, "r+") as f:
+        f.attrs["status"] = "interrupted"
+    assert main(["run", "--resume", str(out), "--set", "excitation.frequency=31", "--quiet"]) == 2
+    assert "scene differs" in capsys.readouterr().err
+
+
+def test_write_error_keeps_a_readable_file(tmp_path, monkeypatch, capsys):
+    from sim.history import writer as w
+
+    out = tmp_path / "a.h5"
+    calls = {"n": 0}
+    real = w.HistoryWriter.append
+
+    def failing(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] > 1:
+            raise OSError(28, "No space left on device")
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(w.HistoryWriter, "append", failing)
+    code = main(["run", "-o", str(out), "--quiet", "--set", "run.duration=30", "--set", "run.flush_interval=0.01",
+                 "--set", "layers.count=400"])
+    assert code == 2
+    assert "No space left" in capsys.readouterr().err
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] in ("failed", "running")
+        assert f["observables/settlement/value"].shape[0] > 0

@@ -1,0 +1,23 @@
+"""Kernel throughput benchmark: compiled kernel vs numpy reference, in one run.
+
+Prints layer-steps per second of both backends on the default scene (and a few
+component combinations) and their ratio. Goal: >= 1e8 layer-steps/s on one core
+and >= 30x the reference. Usage: ``python validation/bench_kernel.py``.
+"""
+
+from sim.bench import bench
+from sim.scene import load_scene
+
+CASES = [
+    ("wheat-model-bin (default)", []),
+    ("linear, no damping", ['model.contact="linear"', 'model.damping="none"']),
+    ("friction + wedge-in", ['model.damping="friction"', 'model.consolidation="wedge-in"']),
+    ("relative viscous", ['model.damping_reference="relative"']),
+]
+
+if __name__ == "__main__":
+    print(f"{'case':32s} {'kernel':>12s} {'reference':>12s} {'ratio':>7s}")
+    for label, ov in CASES:
+        r = bench(load_scene("wheat-model-bin", ov))
+        print(f"{label:32s} {r['kernel_layer_steps_per_s']:12.3e} {r['reference_layer_steps_per_s']:12.3e} "
+              f"{r['ratio']:7.1f}")

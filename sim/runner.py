@@ -138,7 +138,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     def sink(steps, times, scal, lay):
         writer.append(steps, times, scal, lay)
 
-    rec = sim.make_recorder(capacity=max(64, min(8192, 2_000_000 // max(1, sim.chain.n * max(1, len(sim.layer_names))))),
+    rec = sim.make_recorder(capacity=max(64, min(8192, 250_000 // max(1, sim.chain.n * max(1, len(sim.layer_names))))),
                             sink=sink)
 
     def flush():

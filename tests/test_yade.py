@@ -28,7 +28,8 @@ G = 9.81
 def yade(script, *args, timeout=300):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     return subprocess.run(["yade", "-n", "-x", os.path.join(SCRIPTS, script), *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)
+                          check=False, capture_output=True, text=True, timeout=timeout, env=env,
+                          cwd=ROOT)
 
 
 @pytest.fixture(scope="module")
@@ -131,7 +132,8 @@ def test_vibration_history(tiny):
 def test_bad_arguments(tmp_path, script, args, needle):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     r = subprocess.run(["yade", "-n", "-x", os.path.join(SCRIPTS, script), *args],
-                       capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+                       check=False, capture_output=True, text=True, timeout=120, env=env,
+                       cwd=tmp_path)
     assert r.returncode == 2
     err = [ln for ln in r.stderr.splitlines() if "error:" in ln]
     assert len(err) == 1 and needle in err[0], r.stderr
@@ -143,7 +145,7 @@ def test_plain_python_mode_bad_argument(tmp_path):
     """The port-free way (Debian's python3 importing YADE's modules) reports the same."""
     r = subprocess.run(["/usr/bin/python3", os.path.join(SCRIPTS, "deposit.py"),
                         "--out", "x.yade.gz", "--en", "2"],
-                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
+                       check=False, capture_output=True, text=True, timeout=120, cwd=tmp_path)
     if "No module named" in r.stderr:
         pytest.skip("Debian's python3 cannot import YADE's modules here")
     assert r.returncode == 2

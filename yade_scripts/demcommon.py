@@ -38,6 +38,9 @@ from yade.wrapper import (  # noqa: E402
 )
 import numpy as np  # noqa: E402
 
+# used by the scripts through this module
+REEXPORTED = (pack, HarmonicMotionEngine)
+
 try:
     import tomllib
 except ImportError:  # pragma: no cover - Python < 3.11
@@ -636,7 +639,6 @@ def full_measure(p, bed):
     h = surface_height(p, bed, pos)
     phi = solid_fraction(p, bed, h, pos, spacing=0.1)
     R = p["bin.diameter"] / 2
-    d = p["dem.particle_diameter"]
     rho_s = p["material.particle_density"]
     sc = {}
     sc["surface_height"] = h

@@ -152,7 +152,7 @@ def main(argv):
         "wall_per_particle_step": clock.step_wall / (clock.steps * len(bed.spheres)),
         "packing_file": os.path.basename(out),
     })
-    hist.close("complete" if settled else "complete")
+    hist.close("complete")  # not settled within settle_max: attr settled = False
     summary = {"history": hpath, "packing": out, "particle_count": len(bed.spheres),
                "settled": settled, "settle_time": sim_t, "wall_time": wall,
                "surface_height": sc["surface_height"], "solid_fraction": sc["solid_fraction"],

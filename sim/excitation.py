@@ -125,19 +125,46 @@ class Excitation:
             a = a * g
         return a, da
 
+    def blend(self, t):
+        """Row of the level table in force at t and the blend 0..1 toward the next row.
+
+        With rows ``0`` (rest) and ``k + 1`` (level k): at t the value is
+        ``row[j] + beta (row[j + 1] - row[j])``, the same cosine ramps as the drive.
+        """
+        j = np.zeros(t.shape)
+        beta = np.zeros(t.shape)
+        if self.kind == "none":
+            return j, beta
+        for k, start in enumerate(self.starts):
+            active = t >= start
+            if self.ramp > 0:
+                b = cosine_ramp((t - start) / self.ramp)[0]
+            else:
+                b = np.ones_like(t)
+            j = np.where(active, float(k), j)
+            beta = np.where(active, b, beta)
+        return j, beta
+
     def sample(self, t):
-        """Floor displacement (m), velocity (m/s) and drive angular frequency (rad/s) at ``t``."""
+        """Floor displacement (m), velocity (m/s), drive angular frequency (rad/s) and
+        the phase rows (sin, cos of the drive phase, level row, level blend), shape (4, T).
+
+        The prescribed boundary (floor, or top for ``applied_at = "top"``) moves as
+        ``sin(phase)`` in steady state.
+        """
         t = np.asarray(t, float)
         omega = 2.0 * math.pi * self.frequency_at(t) if self.kind != "none" else np.full_like(t, 1.0)
         if self.kind == "none":
-            return np.zeros_like(t), np.zeros_like(t), omega
+            zero = np.zeros_like(t)
+            return zero, zero, omega, np.vstack([zero, np.ones_like(t), zero, zero])
         a, da = self.phasor(t)
         ph = self._phase(t)
         s, c = np.sin(ph), np.cos(ph)
         # Im(a e^{i phi}) and Im((a' + i w a) e^{i phi}) in real arithmetic
         z = a.real * s + a.imag * c
         zd = (da.real - omega * a.imag) * s + (da.imag + omega * a.real) * c
-        return z, zd, omega
+        j, beta = self.blend(t)
+        return z, zd, omega, np.vstack([s, c, j, beta])
 
 
 def build_excitation(scene, floor_for_top=None):

@@ -148,9 +148,9 @@ class CentralDifference(Integrator):
             step0 = s.step
             todo = min(n_steps - done_total, self.max_chunk)
             t = (step0 + np.arange(todo + 1)) * s.dt
-            z, zd, om = s.excitation.sample(t)
+            z, zd, om, ph = s.excitation.sample(t)
             taken, count = s.kernel(todo, s.flags, s.params, s.const, s.state, s.acc, s.modal,
-                                    s.table, z, zd, om, s.rec_every, step0 % s.rec_every, recorder.scalar,
+                                    s.table, s.qtable, z, zd, om, ph, s.rec_every, step0 % s.rec_every, recorder.scalar,
                                     recorder.layer, recorder.count, s.fs, s.vnew, s.work)
             new_records = count - recorder.count
             if new_records:
@@ -211,6 +211,8 @@ class Simulation:
         self.scene = scene
         self.chain = chain = build_chain(scene)
         self.damping = build_damping(scene, chain)
+        self._quadrature = (self.damping.kind == "friction" and self.damping.form == "appendix-a"
+                            and not self.damping.relative)
         self.excitation = build_excitation(scene, self._floor_for_top)
         run = scene.section("run")
         self.dt, self.dt_limit = choose_dt(chain, self.excitation, run,
@@ -229,9 +231,52 @@ class Simulation:
 
     # -- assembly ----------------------------------------------------------------
     def _floor_for_top(self, amplitude, frequency):
+        """Floor phasor giving the top amplitude in steady state, in the scene's own model.
+
+        Appendix A friction (quadrature force) is the thesis recurrence itself (Eq. 4-20,
+        4-22, continued one layer to the floor); every other damper uses the banded,
+        self-consistent describing-function solve.
+        """
+        omega = 2.0 * math.pi * frequency
+        if self._quadrature:
+            from sim.steady.thesis import recurrence
+
+            return complex(recurrence(self.chain, self.damping, omega, amplitude).z)
         from sim.steady.banded import floor_for_top
 
-        return floor_for_top(self.chain, self.damping, 2.0 * math.pi * frequency, amplitude)
+        return floor_for_top(self.chain, self.damping, omega, amplitude)
+
+    def _quadrature_table(self):
+        """Appendix A friction force amplitudes per drive level, from the thesis recurrence.
+
+        The code's damping force ``min(C_a, w^2 m Re X_i)`` in quadrature with the top is
+        a frequency-domain construct: made a feedback on a running estimate of Re X_i in
+        the time domain it is unstable (the loop gain through the chain's resonances
+        exceeds 1; tried, it grows 1e12-fold per second). It is therefore applied open
+        loop, with the amplitudes of the recurrence's steady state at each level of the
+        drive, blended through the same ramps: the time-domain steady state is then the
+        recurrence solution exactly (the chain is linear in the floor motion and these
+        forces), and the settlement follows each layer's amplitude as in the thesis.
+        The thesis model has no other damping, so free vibration started by the ramps
+        would never decay; ``model.transient_damping`` (a damping ratio at the drive
+        frequency) adds a dashpot on the velocity relative to the recurrence's steady
+        motion Im(X_i e^{i phi}) (open loop too): it damps free vibration and vanishes
+        in steady state. A dashpot on the velocity minus a lock-in estimate of its
+        drive-frequency part was tried first and did not converge (feedback again).
+        """
+        from sim.steady.thesis import recurrence
+
+        ex = self.excitation
+        zero = np.zeros(self.chain.n)
+        rows = [(zero, zero, zero)]
+        for amp in ex.prescribed:
+            if ex.applied_at != "top":
+                raise SceneError('friction_form = "appendix-a" (the code\'s quadrature force) is defined '
+                                 'with the top amplitude prescribed; use excitation.applied_at = "top" or '
+                                 'friction_form = "eq-4-3"', key="model.friction_form", source=self.scene.source)
+            res = recurrence(self.chain, self.damping, 2.0 * math.pi * ex.frequency, amp)
+            rows.append((res.force.imag.copy(), res.x.real.copy(), res.x.imag.copy()))
+        return np.ascontiguousarray(np.array(rows).transpose(1, 0, 2))
 
     def _pack(self):
         chain, damping, m = self.chain, self.damping, self.scene.section("model")
@@ -249,7 +294,14 @@ class Simulation:
             est |= L.EST_ABS
         if damping.kind == "friction" and damping.relative:
             est |= L.EST_REL
+        self.qtable = np.zeros((3, 2, n))
+        if self._quadrature:
+            flags[L.F_QUADRATURE] = 1
+            self.qtable = self._quadrature_table()
+            est |= L.EST_ABS
+            flags[L.F_ESTIMATE] = est
         flags[L.F_ESTIMATE] = est
+        flags[L.F_COLUMN_CAP] = 1 if m["closure_cap"] == "column" else 0
         for name in self.layer_names:
             flags[L.LAYER_OBSERVABLES[name][0]] = 1
         params = np.zeros(L.N_PARAMS)
@@ -268,6 +320,9 @@ class Simulation:
         state[L.S_STIFF] = chain.stiffness
         if damping.kind == "viscous":
             state[L.S_COEF] = damping.coefficient
+        if self._quadrature and self.excitation.kind != "none":
+            # free-vibration damper of the quadrature model (see _quadrature_table)
+            state[L.S_COEF] = 2.0 * m["transient_damping"] * 2.0 * math.pi * self.excitation.frequency * chain.mass
         if chain.theta is not None:
             state[L.S_THETA] = chain.theta
         if consolidate:
@@ -277,10 +332,15 @@ class Simulation:
             rho0 = chain.material["bulk_density"]
             const[L.C_CLOSURE_MAX] = chain.thickness * (1.0 - rho0 / chain.material["max_bulk_density"])
             const[L.C_THICKNESS] = chain.thickness
+            params[L.P_COLUMN_LIMIT] = float(np.sum(const[L.C_CLOSURE_MAX]))
+            # closures are on the n-1 pairs of layers (Appendix A): the bottom one never closes
+            self.settlement_limit = (params[L.P_COLUMN_LIMIT] if m["closure_cap"] == "column"
+                                     else float(np.sum(const[L.C_CLOSURE_MAX][:-1])))
             self.table, params[L.P_TABLE_STEP] = stiffness_table(chain, self.scene)
         else:
             self.table = np.zeros((2, 2))
             params[L.P_TABLE_STEP] = 1.0
+            self.settlement_limit = None
         self.modal = (_modal_operators(chain, damping.ratio, self.dt) if damping.kind == "modal"
                       else np.zeros((2, 0, 0)))
         self.flags, self.params, self.const, self.state = flags, params, const, state

@@ -106,6 +106,29 @@ def protocol_table(exc, times, top, floor, settlement):
     return rows
 
 
+def max_settlement_amplitude(amplitudes, settlements, limit, rtol=1e-3):
+    """Amplitude at which the settlement reaches its densest-packing limit (m), or None.
+
+    Settlement grows about linearly with amplitude until the cap (Sec. 4.5, Figs.
+    4-5..4-7), so the amplitude is extrapolated by a secant through the last two steps
+    below the cap (through the origin if only one is below). A step counts as capped
+    when its settlement is within ``rtol`` of ``limit``.
+    """
+    a = np.asarray(amplitudes, float)
+    s = np.asarray(settlements, float)
+    capped = np.nonzero(s >= (1.0 - rtol) * limit)[0]
+    if capped.size == 0:
+        return None
+    k = capped[0]
+    if k == 0:
+        return float(a[0])
+    a1, s1 = a[k - 1], s[k - 1]
+    a0, s0 = (a[k - 2], s[k - 2]) if k >= 2 else (0.0, 0.0)
+    if s1 <= s0:
+        return float(a[k])
+    return float(min(a1 + (limit - s1) * (a1 - a0) / (s1 - s0), a[k]))
+
+
 def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, backend="numba", stop_after=None):
     """Run a scene into an HDF5 history; return the summary dict (CLI JSON).
 
@@ -197,7 +220,9 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     }
     if status == "complete" and sim.excitation.kind == "steps":
         summary["protocol"] = _write_protocol(writer, sim)
-    stats = {k: v for k, v in summary.items() if k not in ("output", "protocol", "complete", "status")}
+        summary["max_settlement_amplitude"] = sim.max_settlement_amplitude
+    stats = {k: v for k, v in summary.items()
+             if k not in ("output", "protocol", "complete", "status") and v is not None}
     stats["n_layers"] = sim.chain.n
     stats["integrator"] = sim.integrator.name
     if message:
@@ -214,9 +239,15 @@ def _write_protocol(writer, sim):
     times = obs["settlement"]["time"][...]
     rows = protocol_table(sim.excitation, times, obs["top_displacement"]["value"][...],
                           obs["floor_displacement"]["value"][...], obs["settlement"]["value"][...])
+    limit = sim.settlement_limit
+    a_max = max_settlement_amplitude(rows["amplitude"], rows["settlement"], limit) if limit else None
+    attrs = {"applied_at": sim.excitation.applied_at, "frequency": sim.excitation.frequency,
+             "settlement_limit": limit or 0.0}
+    if a_max is not None:
+        attrs["max_settlement_amplitude"] = a_max
     writer.write_group("protocol", rows, {"amplitude": "m", "floor_amplitude": "m", "top_amplitude": "m",
-                                          "settlement": "m", "t_end": "s"},
-                       attrs={"applied_at": sim.excitation.applied_at, "frequency": sim.excitation.frequency})
+                                          "settlement": "m", "t_end": "s"}, attrs=attrs)
+    sim.max_settlement_amplitude = a_max
     return [{"amplitude": a, "settlement": s} for a, s in zip(rows["amplitude"], rows["settlement"])]
 
 

@@ -115,12 +115,13 @@ def _combos():
         {"damping": "modal", "damping_ratio": 0.05},
         {"damping": "friction"},
         {"damping": "friction", "damping_reference": "relative"},
-        {"damping": "friction", "friction_form": "appendix-a"},
+        {"damping": "friction", "friction_form": "appendix-a", "transient_damping": 0.3},
         {"damping": "coulomb"},
         {"damping": "coulomb", "damping_reference": "relative"},
     ]
-    cons = [{"consolidation": "none"}, {"consolidation": "wedge-in"}]
-    return list(itertools.product(contacts, range(len(dampers)), range(2))), dampers, cons
+    cons = [{"consolidation": "none"}, {"consolidation": "wedge-in", "closure_cap": "column"},
+            {"consolidation": "wedge-in", "relaxation_time": 0.05}]
+    return list(itertools.product(contacts, range(len(dampers)), range(len(cons)))), dampers, cons
 
 
 _COMBOS, _DAMPERS, _CONS = _combos()
@@ -134,7 +135,9 @@ def test_kernel_matches_numpy_reference(contact, di, ci):
         "material": {"particle_density": 1439.0, "bulk_density": 798.0, "unit_area_rigidity": 6.63e5,
                      "friction_angle": 25.0},
         "layers": {"count": 8},
-        "excitation": {"type": "sine", "frequency": 30.0, "amplitude": 0.5e-3, "ramp_time": 0.02},
+        "excitation": {"type": "sine", "frequency": 30.0, "amplitude": 0.5e-3, "ramp_time": 0.02,
+                       # Appendix A's quadrature friction is defined with the top prescribed
+                       "applied_at": "top" if model.get("friction_form") == "appendix-a" else "floor"},
         "model": model,
         "run": {"duration": 1.0, "record_interval": 1e-3,
                 "record": ["displacement", "velocity", "contact_force"]

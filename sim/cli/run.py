@@ -59,4 +59,6 @@ def _summary(scene, s, message):
         lines.append(f"  {message}")
     for row in s.get("protocol", []):
         lines.append(f"  step {row['amplitude'] * 1e3:8.4f} mm -> settlement {row['settlement'] * 1e3:8.3f} mm")
+    if s.get("max_settlement_amplitude") is not None:
+        lines.append(f"  amplitude of maximum settlement {s['max_settlement_amplitude'] * 1e3:.4g} mm")
     print("\n".join(lines), file=sys.stderr)

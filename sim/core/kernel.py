@@ -27,12 +27,18 @@ damper/friction force of the step, so work input and dissipation are accumulated
 as these trapezoidal sums and the balance closes to round-off (unilateral
 contact: to O(h^2) at the steps where a contact opens or closes).
 
-Amplitude estimate (friction, wedge-in): for each layer (absolute) and each spring
-(relative motion across it), u is low-passed twice with time constant
-tau = window / f (two-stage running mean ``m``) and ``X^2 = <(u - m)^2 + (v/w)^2>``
-with the same running mean. For a steady sine about a fixed mean this is exact up
-to an O(1 / (w tau)^2) bias; it converges within a few periods and is defined for
-any drive (w is the instantaneous drive frequency of sweeps and steps).
+Amplitude estimate (friction, wedge-in): the amplitude AT THE DRIVE FREQUENCY, by a
+lock-in on the drive phase phi. For each layer (absolute) and each spring (relative
+motion across it) the mean m of u is removed (a running mean, time constant
+tau = window / f, of the residual u - re sin phi - im cos phi, so that the fitted
+sinusoid leaves no ripple in it) and, with d = u - m and q = u'/w,
+``re = <d sin phi + q cos phi>``, ``im = <d cos phi - q sin phi>`` (running means,
+same tau), ``X^2 = re^2 + im^2``. For u = a sin phi + b cos phi both brackets are the
+constants a and b at every instant, so the estimate is exact in steady state with no
+ripple; content at other frequencies (free vibration after a ramp, harmonics of
+impacts) beats against phi and is averaged out. This is the amplitude a describing
+function uses. It converges in a few windows and is defined for any drive: phi and w
+are the instantaneous phase and frequency of sweeps and steps.
 """
 
 import math
@@ -42,11 +48,12 @@ from sim.core.friction import coefficient
 from sim.core.jit import jit
 from sim.core.layout import (
     A_CONS, A_DISS, A_FDFL, A_FFL, A_MAXE, A_STARTED, A_WORK, A_ZPREV, C_CAP, C_CLOSURE_MAX, C_MASS, C_PRELOAD, C_THICKNESS, C_VISC, C_WEIGHT,
-    DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, DAMP_VISCOUS, EST_ABS, EST_REL, F_CONSOLIDATION,
+    DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, DAMP_VISCOUS, EST_ABS, EST_REL,
+    F_COLUMN_CAP, F_CONSOLIDATION, F_QUADRATURE,
     F_CONTACT, F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X,
-    F_REFERENCE, F_THETA, P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
+    F_REFERENCE, F_THETA, P_COLUMN_LIMIT, P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
     R_KINETIC, R_SETTLEMENT, R_TOP, R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2,
-    S_FD, S_RMEAN1, S_RMEAN2, S_STIFF, S_THETA, S_V, S_X,
+    S_FD, S_IM, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA, S_V, S_X,
 )
 
 
@@ -95,17 +102,21 @@ def mechanical_energy(x, v_minus, v_plus, fs, const, state, unilateral):
 
 
 @jit(inline="always")
-def _estimate(u, du, omega, alpha, m1, m2, amp2, i):
-    m1[i] += alpha * (u - m1[i])
-    m2[i] += alpha * (m1[i] - m2[i])
-    d = u - m2[i]
+def _estimate(u, du, omega, sph, cph, alpha, m1, m2, re, im, amp2, i):
+    """Lock-in amplitude at the drive frequency (see module doc)."""
+    # mean of the residual after the fitted sinusoid: no ripple at the drive frequency
+    m1[i] += alpha * (u - re[i] * sph - im[i] * cph - m1[i])
+    m2[i] = m1[i]
+    d = u - m1[i]
     q = du / omega
-    amp2[i] += alpha * (d * d + q * q - amp2[i])
+    re[i] += alpha * (d * sph + q * cph - re[i])
+    im[i] += alpha * (d * cph - q * sph - im[i])
+    amp2[i] = re[i] * re[i] + im[i] * im[i]
 
 
 @jit(inline="always")
 def _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass, invm, coef,
-                    unilateral, damped, started):
+                    unilateral, damped, started, fext, forced):
     """Springs, absolute (diagonal) damper update and damper-force bookkeeping in one pass.
 
     The common path (no, viscous or friction damping on absolute velocities). Returns
@@ -123,15 +134,21 @@ def _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weigh
         fs[i] = f
         fnet = f - above - weight[i]
         vi = v[i]
+        if forced:
+            # an applied force (Appendix A friction) on top of the optional dashpot
+            fnet_t = fnet + fext[i]
+        else:
+            fnet_t = fnet
         if damped:
             g = 0.5 * h * coef[i] * invm[i]
-            vn = (vi * (1.0 - g) + h * fnet * invm[i]) / (1.0 + g)
+            vn = (vi * (1.0 - g) + h * fnet_t * invm[i]) / (1.0 + g)
+        else:
+            vn = vi + h * fnet_t * invm[i]
+        if damped or forced:
             fdi = mass[i] * (vn - vi) * inv_h - fnet
             if started:
                 diss -= 0.5 * h * vi * (fd[i] + fdi)
             fd[i] = fdi
-        else:
-            vn = vi + h * fnet * invm[i]
         vnew[i] = vn
         above = f
         xi = xb
@@ -256,7 +273,7 @@ def _general_update(n, h, zk, zdk, x, v, vnew, fs, fd, weight, mass, visc, coef,
 
 
 @jit()
-def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, omega,
+def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z, zd, omega, phase,
               rec_every, rec_offset, rec_scalar, rec_layer, rec_count, fs, vnew, work):
     """Advance the chain by up to ``n_steps`` steps, recording every ``rec_every``.
 
@@ -270,6 +287,12 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, om
     table : float64 (2, K)  stiffness factor and theta (deg) against closure fraction
     z, zd, omega : float64 (n_steps + 1,)  floor displacement (m), velocity (m/s),
         drive angular frequency (rad/s) at each step of the chunk
+    qtable : float64 (3, L + 1, n)  Appendix A friction: force amplitudes D and the
+        steady amplitudes Re X, Im X of each layer; row 0 zeros, row k + 1 amplitude
+        level k (from the thesis recurrence); else zeros (3, 2, n)
+    phase : float64 (4, n_steps + 1)  sin and cos of the drive phase (the prescribed
+        boundary moves as sin), the qtable row of the previous level and the blend
+        0..1 toward the next row (Appendix A quadrature friction)
     rec_every : int  steps between records; a record is taken at local step k when
         (k + rec_offset) % rec_every == 0
     rec_scalar : float64 (R, N_REC)  rec_layer : float64 (L, R, n), L per-layer kinds
@@ -306,12 +329,20 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, om
     theta = state[S_THETA]
     m1, m2, amp2 = state[S_MEAN1], state[S_MEAN2], state[S_AMP2]
     r1, r2, ramp2 = state[S_RMEAN1], state[S_RMEAN2], state[S_RAMP2]
+    lre, lim, rre, rim = state[S_RE], state[S_IM], state[S_RRE], state[S_RIM]
     n_rec_max = rec_scalar.shape[0]
     n_table = table.shape[1]
 
     invm = 1.0 / mass
     preload = const[C_PRELOAD]
     fd = state[S_FD]
+    quadrature = flags[F_QUADRATURE] == 1
+    transient_damped = False
+    for i in range(n):
+        if coef[i] != 0.0:
+            transient_damped = True
+    column_cap = flags[F_COLUMN_CAP] == 1
+    column_limit = params[P_COLUMN_LIMIT]
     fast = (not relative) and (damping == DAMP_NONE or damping == DAMP_VISCOUS or damping == DAMP_FRICTION)
     damped = damping != DAMP_NONE
     k = 0
@@ -322,26 +353,41 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, om
         zk = z[k]
         w = omega[k]
         # ---- friction coefficients from the amplitude estimates (previous step) ----
-        if damping == DAMP_FRICTION:
+        if damping == DAMP_FRICTION and not quadrature:
             for i in range(n):
                 a = math.sqrt(ramp2[i]) if relative else math.sqrt(amp2[i])
                 coef[i] = coefficient(form, visc[i], mass[i], cap[i], a, w)
         started = acc[A_STARTED] > 0.0
         fdfl = 0.0  # force of a relative floor element on the bottom layer
-        if fast:
+        if quadrature:
+            # Appendix A friction: force amplitude D_i(t) (blended between amplitude levels
+            # like the drive) in quadrature with the top motion: -D_i cos(phi)
+            # plus, optionally, a dashpot on the velocity relative to the recurrence's steady
+            # motion Im(X e^{i phi}): it damps free vibration and vanishes in steady state
+            sph, cph = phase[0, k], phase[1, k]
+            jq = int(phase[2, k])
+            bq = phase[3, k]
+            for i in range(n):
+                dq = qtable[0, jq, i] + bq * (qtable[0, jq + 1, i] - qtable[0, jq, i])
+                xr = qtable[1, jq, i] + bq * (qtable[1, jq + 1, i] - qtable[1, jq, i])
+                xi_ = qtable[2, jq, i] + bq * (qtable[2, jq + 1, i] - qtable[2, jq, i])
+                work[i] = -dq * cph + coef[i] * w * (xr * cph - xi_ * sph)
+            diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
+                                   invm, coef, unilateral, transient_damped, started, work, True)
+        elif fast:
             # literal flags at each call site let the compiler drop the branches of the inlined loop
             if unilateral and damped:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, True, True, started)
+                                       invm, coef, True, True, started, work, False)
             elif unilateral:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, True, False, started)
+                                       invm, coef, True, False, started, work, False)
             elif damped:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, False, True, started)
+                                       invm, coef, False, True, started, work, False)
             else:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, False, False, started)
+                                       invm, coef, False, False, started, work, False)
         else:
             spring_forces(x, zk, const, state, unilateral, fs)
             diss, fdfl = _general_update(n, h, zk, zd[k], x, v, vnew, fs, fd, weight, mass, visc, coef, modal,
@@ -396,45 +442,60 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, z, zd, om
             alpha = h * w / (2.0 * math.pi * window)
             if alpha > 1.0:
                 alpha = 1.0
+            sph, cph = phase[0, k], phase[1, k]
             if est & EST_ABS:
                 for i in range(n):
-                    _estimate(x[i], 0.5 * (v[i] + vnew[i]), w, alpha, m1, m2, amp2, i)
+                    _estimate(x[i], 0.5 * (v[i] + vnew[i]), w, sph, cph, alpha, m1, m2, lre, lim, amp2, i)
             if est & EST_REL:
                 for i in range(n):
                     xb = x[i + 1] if i + 1 < n else zk
                     vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zd[k]
-                    _estimate(x[i] - xb, 0.5 * (v[i] + vnew[i]) - vb, w, alpha, r1, r2, ramp2, i)
+                    _estimate(x[i] - xb, 0.5 * (v[i] + vnew[i]) - vb, w, sph, cph, alpha, r1, r2, rre, rim,
+                              ramp2, i)
         # ---- drift ----
         for i in range(n):
             v[i] = vnew[i]
             x[i] += h * vnew[i]
         # ---- wedge-in closure (pairs of adjacent layers), at the new positions ----
         if consolidate:
-            changed = False
+            grow_total = 0.0
             for i in range(n - 1):
                 target = abs(math.sqrt(amp2[i]) - math.sqrt(amp2[i + 1]))
-                if target > cmax[i]:
+                if not column_cap and target > cmax[i]:
                     target = cmax[i]
                 if target > closure[i]:
-                    changed = True
-                    break
-            if changed:
+                    grow_total += relax * (target - closure[i])
+            if grow_total > 0.0:
+                scale = 1.0
+                if column_cap:
+                    total = 0.0
+                    for i in range(n):
+                        total += closure[i]
+                    room = column_limit - total
+                    if room <= 0.0:
+                        scale = 0.0
+                    elif grow_total > room:
+                        scale = room / grow_total
+            else:
+                scale = 0.0
+            if scale > 0.0:
                 spring_forces(x, z[k + 1], const, state, unilateral, fs)
                 e_before = 0.0
                 for i in range(n):
                     e_before += spring_energy(fs[i], const[C_PRELOAD, i], stiff[i], unilateral)
                 for i in range(n - 1):
                     target = abs(math.sqrt(amp2[i]) - math.sqrt(amp2[i + 1]))
-                    if target > cmax[i]:
+                    if not column_cap and target > cmax[i]:
                         target = cmax[i]
                     if target > closure[i]:
-                        closure[i] += relax * (target - closure[i])
-                        frac = closure[i] / thick0[i]
-                        pos = frac / tstep
+                        closure[i] += scale * relax * (target - closure[i])
+                        pos = closure[i] / thick0[i] / tstep
                         jt = int(pos)
                         if jt >= n_table - 1:
                             jt = n_table - 2
                         t = pos - jt
+                        if t > 1.0:
+                            t = 1.0  # beyond the densest packing (column cap): hold the last value
                         if table_theta:
                             stiff[i] = table[0, jt] + t * (table[0, jt + 1] - table[0, jt])
                         theta[i] = table[1, jt] + t * (table[1, jt + 1] - table[1, jt])

@@ -18,7 +18,9 @@ F_REC_V = 8
 F_REC_F = 9
 F_REC_CONS = 10
 F_REC_THETA = 11
-N_FLAGS = 12
+F_QUADRATURE = 12  # 1: Appendix A friction as the code does it (phase-locked quadrature force)
+F_COLUMN_CAP = 13  # closure cap: 0 per layer (densest packing of each layer), 1 on the column total
+N_FLAGS = 14
 
 DAMP_NONE = 0
 DAMP_VISCOUS = 1
@@ -34,7 +36,8 @@ P_DT = 0
 P_WINDOW = 1  # amplitude-estimate window, in drive periods
 P_RELAX = 2  # relaxation rate h / tau of the closure (1 = instantaneous)
 P_TABLE_STEP = 3  # closure fraction step of the stiffness table
-N_PARAMS = 4
+P_COLUMN_LIMIT = 4  # total closure allowed with the column cap (m)
+N_PARAMS = 5
 
 # --- constant per-layer rows ------------------------------------------------------
 C_MASS = 0
@@ -53,14 +56,18 @@ S_STIFF = 2  # current stiffness of spring i
 S_COEF = 3  # current equivalent damping coefficient of element i
 S_MEAN1 = 4  # amplitude estimator, absolute (layers): two-stage running mean
 S_MEAN2 = 5
-S_AMP2 = 6  # running mean of the squared amplitude
+S_AMP2 = 6  # squared amplitude at the drive frequency, re^2 + im^2
 S_RMEAN1 = 7  # amplitude estimator, relative (springs)
 S_RMEAN2 = 8
 S_RAMP2 = 9
 S_CLOSURE = 10  # irreversible wedge-in closure of spring i (m)
 S_THETA = 11  # current structure angle (deg)
 S_FD = 12  # damper/friction force on each layer at the previous step (energy bookkeeping)
-N_STATE = 13
+S_RE = 13  # lock-in (in-phase, quadrature) parts of each layer's amplitude at the drive frequency
+S_IM = 14
+S_RRE = 15  # the same for the relative motion across each spring
+S_RIM = 16
+N_STATE = 17
 
 # --- scalar accumulators -------------------------------------------------------------
 A_WORK = 0  # work done by the floor on the chain

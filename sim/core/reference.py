@@ -11,10 +11,11 @@ import numpy as np
 
 from sim.core.layout import (
     A_CONS, A_DISS, A_FDFL, A_FFL, A_MAXE, A_STARTED, A_WORK, A_ZPREV, C_CAP, C_CLOSURE_MAX, C_MASS, C_PRELOAD, C_THICKNESS, C_VISC, C_WEIGHT,
-    DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, EST_ABS, EST_REL, F_CONSOLIDATION, F_CONTACT,
+    DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, EST_ABS, EST_REL, F_COLUMN_CAP,
+    F_CONSOLIDATION, F_CONTACT, F_QUADRATURE,
     F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X, F_REFERENCE, F_THETA,
-    P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
-    R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2, S_FD, S_RMEAN1, S_RMEAN2, S_STIFF, S_THETA,
+    P_COLUMN_LIMIT, P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
+    R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2, S_FD, S_IM, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA,
     S_V, S_X,
 )
 
@@ -82,7 +83,7 @@ def _coulomb_relative(vt, mass, lim, zd):
     return v, p
 
 
-def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table, z, zd, omega,
+def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table, qtable, z, zd, omega, phase,
                         rec_every, rec_offset, rec_scalar, rec_layer, rec_count, fs, vnew, work):
     """Numpy twin of the compiled kernel; same arguments, same effects."""
     n = const.shape[1]
@@ -101,13 +102,25 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
             return k, rec_count
         f = forces(x, z[k], preload, stiff, closure, unilateral)
         w = omega[k]
-        if damping == DAMP_FRICTION:
+        quadrature = flags[F_QUADRATURE] == 1
+        if damping == DAMP_FRICTION and not quadrature:
             amp = np.sqrt(state[S_RAMP2] if relative else state[S_AMP2])
             coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)
         force = net(f, weight)
         fdfl = 0.0
         invm = 1.0 / mass  # same operation order as the kernel: chaotic (impact) runs stay bit-close
-        if damping == DAMP_NONE:
+        if quadrature:
+            # Appendix A: force amplitude min(C_a, w^2 m Re X) in quadrature with the drive phase
+            jq = int(phase[2, k])
+            sph, cph = phase[0, k], phase[1, k]
+            dq, xr, xi_ = (qtable[r, jq] + phase[3, k] * (qtable[r, jq + 1] - qtable[r, jq]) for r in range(3))
+            fext = -dq * cph + coef * w * (xr * cph - xi_ * sph)
+            if np.any(coef != 0.0):
+                g = 0.5 * h * coef * invm
+                vn = (v * (1.0 - g) + h * (force + fext) * invm) / (1.0 + g)
+            else:
+                vn = v + h * (force + fext) * invm
+        elif damping == DAMP_NONE:
             vn = v + h * force * invm
         elif damping == DAMP_COULOMB and not relative:
             vt = v + h * force / mass
@@ -152,34 +165,46 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
         est = flags[F_ESTIMATE]
         if est:
             alpha = min(h * w / (2.0 * np.pi * params[P_WINDOW]), 1.0)
+            sph, cph = phase[0, k], phase[1, k]
             for bit, rows, u, du in (
-                (EST_ABS, (S_MEAN1, S_MEAN2, S_AMP2), x, vbar),
-                (EST_REL, (S_RMEAN1, S_RMEAN2, S_RAMP2), x - np.append(x[1:], z[k]),
+                (EST_ABS, (S_MEAN1, S_MEAN2, S_RE, S_IM, S_AMP2), x, vbar),
+                (EST_REL, (S_RMEAN1, S_RMEAN2, S_RRE, S_RIM, S_RAMP2), x - np.append(x[1:], z[k]),
                  vbar - np.append(vbar[1:], zd[k])),
             ):
                 if est & bit:
-                    r1, r2, r3 = rows
-                    state[r1] += alpha * (u - state[r1])
-                    state[r2] += alpha * (state[r1] - state[r2])
-                    state[r3] += alpha * ((u - state[r2]) ** 2 + (du / w) ** 2 - state[r3])
+                    r1, r2, rr, ri, r3 = rows
+                    state[r1] += alpha * (u - state[rr] * sph - state[ri] * cph - state[r1])
+                    state[r2] = state[r1]
+                    d, q = u - state[r1], du / w
+                    state[rr] += alpha * (d * sph + q * cph - state[rr])
+                    state[ri] += alpha * (d * cph - q * sph - state[ri])
+                    state[r3] = state[rr] * state[rr] + state[ri] * state[ri]
         v[:] = vn
         x += h * vn
         if flags[F_CONSOLIDATION]:
             amp = np.sqrt(state[S_AMP2])
-            target = np.minimum(np.abs(amp[:-1] - amp[1:]), cmax[:-1])
+            target = np.abs(amp[:-1] - amp[1:])
+            if not flags[F_COLUMN_CAP]:
+                target = np.minimum(target, cmax[:-1])
             grow = target > closure[:-1]
             if grow.any():
-                f0 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
-                e0 = energies(x, vbar, vbar, f0, mass, weight, preload, stiff, unilateral)[1]
                 idx = np.nonzero(grow)[0]
-                closure[idx] += params[P_RELAX] * (target[idx] - closure[idx])
-                pos = closure[idx] / thick0[idx] / params[P_TABLE_STEP]
-                j = np.minimum(pos.astype(np.int64), table.shape[1] - 2)
-                t = pos - j
-                if flags[F_THETA] == 0:
-                    stiff[idx] = table[0, j] + t * (table[0, j + 1] - table[0, j])
-                theta[idx] = table[1, j] + t * (table[1, j + 1] - table[1, j])
-                f1 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
-                e1 = energies(x, vbar, vbar, f1, mass, weight, preload, stiff, unilateral)[1]
-                acc[A_CONS] += e0 - e1
+                scale = 1.0
+                if flags[F_COLUMN_CAP]:
+                    room = params[P_COLUMN_LIMIT] - sum(closure.tolist())
+                    total = sum((params[P_RELAX] * (target[idx] - closure[idx])).tolist())
+                    scale = 0.0 if room <= 0.0 else min(1.0, room / total)
+                if scale > 0.0:
+                    f0 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
+                    e0 = energies(x, vbar, vbar, f0, mass, weight, preload, stiff, unilateral)[1]
+                    closure[idx] += scale * params[P_RELAX] * (target[idx] - closure[idx])
+                    pos = closure[idx] / thick0[idx] / params[P_TABLE_STEP]
+                    j = np.minimum(pos.astype(np.int64), table.shape[1] - 2)
+                    t = np.minimum(pos - j, 1.0)
+                    if flags[F_THETA] == 0:
+                        stiff[idx] = table[0, j] + t * (table[0, j + 1] - table[0, j])
+                    theta[idx] = table[1, j] + t * (table[1, j + 1] - table[1, j])
+                    f1 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
+                    e1 = energies(x, vbar, vbar, f1, mass, weight, preload, stiff, unilateral)[1]
+                    acc[A_CONS] += e0 - e1
     return n_steps, rec_count

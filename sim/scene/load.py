@@ -250,6 +250,10 @@ def _cross_checks(s, source):
     if m["damping"] in ("friction", "coulomb") and "chain" in s:
         raise SceneError(f'damping = "{m["damping"]}" needs [material] (friction capacity from the overburden); '
                          "a raw [chain] has none", key="model.damping", source=source)
+    if m["damping"] == "friction" and m["friction_form"] == "appendix-a" and m["damping_reference"] == "relative":
+        raise SceneError('friction_form = "appendix-a" is the thesis code\'s diagonal (absolute) damper; '
+                         'use damping_reference = "absolute" or friction_form = "eq-4-3"',
+                         key="model.friction_form", source=source)
     if m["consolidation"] != "none":
         if "chain" in s:
             raise SceneError("consolidation needs [material] and [layers], not a raw [chain]",

@@ -132,6 +132,11 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                              choices=("eq-4-3", "appendix-a"), default="eq-4-3"),
         "consolidation": Key("str", "", "irreversible wedge-in closure", choices=("none", "wedge-in"),
                              default="none"),
+        "transient_damping": Key("float", "", "appendix-a friction: damping ratio (at the drive frequency) of a "
+                                 "dashpot relative to the recurrence's steady motion; zero in steady state",
+                                 lo=0, hi=10, default=0.0),
+        "closure_cap": Key("str", "", "densest-packing cap on each layer's closure, or on the column total "
+                           "(the thesis' reading, Figs. 4-5..4-7)", choices=("layer", "column"), default="layer"),
         "relaxation_time": Key("float", "s", "time constant of the closure approaching its level", lo=0,
                                default=0.0),
         "amplitude_window": Key("float", "periods", "averaging window of the amplitude estimate", lo=0.25,

@@ -148,6 +148,7 @@ class CentralDifference(Integrator):
             step0 = s.step
             todo = min(n_steps - done_total, self.max_chunk)
             t = (step0 + np.arange(todo + 1)) * s.dt
+            s.params[L.P_STEP0] = step0
             z, zd, om, ph = s.excitation.sample(t)
             taken, count = s.kernel(todo, s.flags, s.params, s.const, s.state, s.acc, s.modal,
                                     s.table, s.qtable, z, zd, om, ph, s.rec_every, step0 % s.rec_every, recorder.scalar,
@@ -307,8 +308,11 @@ class Simulation:
         params = np.zeros(L.N_PARAMS)
         params[L.P_DT] = self.dt
         params[L.P_WINDOW] = m["amplitude_window"]
+        f_drive = self.excitation.max_frequency
+        every = max(1, int(1.0 / (8.0 * f_drive * self.dt))) if f_drive > 0 else 1
+        params[L.P_CONS_EVERY] = every
         tau = m["relaxation_time"]
-        params[L.P_RELAX] = 1.0 if tau <= 0 else min(1.0, self.dt / tau)
+        params[L.P_RELAX] = 1.0 if tau <= 0 else min(1.0, every * self.dt / tau)
         const = np.zeros((L.N_CONST, n))
         const[L.C_MASS] = chain.mass
         const[L.C_WEIGHT] = chain.weight

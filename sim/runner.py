@@ -141,10 +141,9 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     wall_before = 0.0
     if resume:
         _check_resume(path, scene_text)
-        writer.reopen()
-        cp = writer.f["checkpoint"]
-        sim.restore({"state": cp["state"][...], "acc": cp["acc"][...]}, cp.attrs["step"])
-        wall_before = float(cp.attrs.get("wall_time", 0.0))
+        arrays, attrs = writer.reopen()
+        sim.restore(arrays, attrs["step"])
+        wall_before = float(attrs.get("wall_time", 0.0))
     else:
         sim.set_initial()
         model = sim.chain.model_arrays()

@@ -9,10 +9,13 @@ from sim.bench import bench
 from sim.scene import load_scene
 
 CASES = [
-    ("wheat-model-bin (default)", []),
-    ("linear, no damping", ['model.contact="linear"', 'model.damping="none"']),
-    ("friction + wedge-in", ['model.damping="friction"', 'model.consolidation="wedge-in"']),
-    ("relative viscous", ['model.damping_reference="relative"']),
+    ("default: friction + wedge-in", []),
+    ("linear, no damping", ['model.contact="linear"', 'model.damping="none"', 'model.consolidation="none"']),
+    ("viscous, no consolidation", ['model.damping="viscous"', "model.damping_ratio=0.05",
+                                   'model.consolidation="none"']),
+    ("relative viscous", ['model.damping="viscous"', "model.damping_ratio=0.05",
+                          'model.damping_reference="relative"', 'model.consolidation="none"']),
+    ("coulomb (absolute)", ['model.damping="coulomb"']),
 ]
 
 if __name__ == "__main__":

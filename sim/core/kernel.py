@@ -51,9 +51,9 @@ from sim.core.layout import (
     DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, DAMP_VISCOUS, EST_ABS, EST_REL,
     F_COLUMN_CAP, F_CONSOLIDATION, F_QUADRATURE,
     F_CONTACT, F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X,
-    F_REFERENCE, F_THETA, P_COLUMN_LIMIT, P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
+    F_REFERENCE, F_THETA, P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
     R_KINETIC, R_SETTLEMENT, R_TOP, R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2,
-    S_FD, S_IM, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA, S_V, S_X,
+    S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA, S_V, S_X,
 )
 
 
@@ -102,7 +102,7 @@ def mechanical_energy(x, v_minus, v_plus, fs, const, state, unilateral):
 
 
 @jit(inline="always")
-def _estimate(u, du, omega, sph, cph, alpha, m1, m2, re, im, amp2, i):
+def _estimate(u, du, omega, sph, cph, alpha, m1, m2, re, im, amp2, amp, i):
     """Lock-in amplitude at the drive frequency (see module doc)."""
     # mean of the residual after the fitted sinusoid: no ripple at the drive frequency
     m1[i] += alpha * (u - re[i] * sph - im[i] * cph - m1[i])
@@ -112,6 +112,7 @@ def _estimate(u, du, omega, sph, cph, alpha, m1, m2, re, im, amp2, i):
     re[i] += alpha * (d * sph + q * cph - re[i])
     im[i] += alpha * (d * cph - q * sph - im[i])
     amp2[i] = re[i] * re[i] + im[i] * im[i]
+    amp[i] = math.sqrt(amp2[i])
 
 
 @jit(inline="always")
@@ -330,6 +331,7 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
     m1, m2, amp2 = state[S_MEAN1], state[S_MEAN2], state[S_AMP2]
     r1, r2, ramp2 = state[S_RMEAN1], state[S_RMEAN2], state[S_RAMP2]
     lre, lim, rre, rim = state[S_RE], state[S_IM], state[S_RRE], state[S_RIM]
+    xamp, ramp = state[S_AMP], state[S_RAMP]
     n_rec_max = rec_scalar.shape[0]
     n_table = table.shape[1]
 
@@ -343,6 +345,8 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
             transient_damped = True
     column_cap = flags[F_COLUMN_CAP] == 1
     column_limit = params[P_COLUMN_LIMIT]
+    cons_every = int(params[P_CONS_EVERY])
+    step0 = int(params[P_STEP0])
     fast = (not relative) and (damping == DAMP_NONE or damping == DAMP_VISCOUS or damping == DAMP_FRICTION)
     damped = damping != DAMP_NONE
     k = 0
@@ -355,7 +359,7 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
         # ---- friction coefficients from the amplitude estimates (previous step) ----
         if damping == DAMP_FRICTION and not quadrature:
             for i in range(n):
-                a = math.sqrt(ramp2[i]) if relative else math.sqrt(amp2[i])
+                a = ramp[i] if relative else xamp[i]
                 coef[i] = coefficient(form, visc[i], mass[i], cap[i], a, w)
         started = acc[A_STARTED] > 0.0
         fdfl = 0.0  # force of a relative floor element on the bottom layer
@@ -445,50 +449,50 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
             sph, cph = phase[0, k], phase[1, k]
             if est & EST_ABS:
                 for i in range(n):
-                    _estimate(x[i], 0.5 * (v[i] + vnew[i]), w, sph, cph, alpha, m1, m2, lre, lim, amp2, i)
+                    _estimate(x[i], 0.5 * (v[i] + vnew[i]), w, sph, cph, alpha, m1, m2, lre, lim, amp2, xamp, i)
             if est & EST_REL:
                 for i in range(n):
                     xb = x[i + 1] if i + 1 < n else zk
                     vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zd[k]
                     _estimate(x[i] - xb, 0.5 * (v[i] + vnew[i]) - vb, w, sph, cph, alpha, r1, r2, rre, rim,
-                              ramp2, i)
+                              ramp2, ramp, i)
         # ---- drift ----
         for i in range(n):
             v[i] = vnew[i]
             x[i] += h * vnew[i]
         # ---- wedge-in closure (pairs of adjacent layers), at the new positions ----
-        if consolidate:
-            grow_total = 0.0
-            for i in range(n - 1):
-                target = abs(math.sqrt(amp2[i]) - math.sqrt(amp2[i + 1]))
-                if not column_cap and target > cmax[i]:
-                    target = cmax[i]
-                if target > closure[i]:
-                    grow_total += relax * (target - closure[i])
-            if grow_total > 0.0:
-                scale = 1.0
-                if column_cap:
-                    total = 0.0
-                    for i in range(n):
-                        total += closure[i]
-                    room = column_limit - total
-                    if room <= 0.0:
-                        scale = 0.0
-                    elif grow_total > room:
-                        scale = room / grow_total
-            else:
-                scale = 0.0
-            if scale > 0.0:
-                spring_forces(x, z[k + 1], const, state, unilateral, fs)
-                e_before = 0.0
-                for i in range(n):
-                    e_before += spring_energy(fs[i], const[C_PRELOAD, i], stiff[i], unilateral)
+        # updated every cons_every steps (1/8 of a drive period): the closure relaxes over
+        # many periods, and this keeps its cost off most steps
+        if consolidate and (step0 + k + 1) % cons_every == 0:
+            scale = relax
+            if column_cap:
+                grow_total = 0.0
+                total = 0.0
                 for i in range(n - 1):
-                    target = abs(math.sqrt(amp2[i]) - math.sqrt(amp2[i + 1]))
+                    total += closure[i]
+                    target = abs(xamp[i] - xamp[i + 1])
+                    if target > closure[i]:
+                        grow_total += relax * (target - closure[i])
+                total += closure[n - 1]
+                room = column_limit - total
+                if room <= 0.0:
+                    scale = 0.0
+                elif grow_total > room:
+                    scale = relax * room / grow_total
+            if scale > 0.0:
+                de = 0.0
+                for i in range(n - 1):
+                    target = abs(xamp[i] - xamp[i + 1])
                     if not column_cap and target > cmax[i]:
                         target = cmax[i]
                     if target > closure[i]:
-                        closure[i] += scale * relax * (target - closure[i])
+                        # energy released by this spring: e(before) - e(after), at fixed positions
+                        gap = x[i + 1] - x[i]
+                        f0 = preload[i] + stiff[i] * (gap - closure[i])
+                        if unilateral and f0 < 0.0:
+                            f0 = 0.0
+                        de += spring_energy(f0, preload[i], stiff[i], unilateral)
+                        closure[i] += scale * (target - closure[i])
                         pos = closure[i] / thick0[i] / tstep
                         jt = int(pos)
                         if jt >= n_table - 1:
@@ -499,10 +503,10 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
                         if table_theta:
                             stiff[i] = table[0, jt] + t * (table[0, jt + 1] - table[0, jt])
                         theta[i] = table[1, jt] + t * (table[1, jt + 1] - table[1, jt])
-                spring_forces(x, z[k + 1], const, state, unilateral, fs)
-                e_after = 0.0
-                for i in range(n):
-                    e_after += spring_energy(fs[i], const[C_PRELOAD, i], stiff[i], unilateral)
-                acc[A_CONS] += e_before - e_after
+                        f1 = preload[i] + stiff[i] * (gap - closure[i])
+                        if unilateral and f1 < 0.0:
+                            f1 = 0.0
+                        de -= spring_energy(f1, preload[i], stiff[i], unilateral)
+                acc[A_CONS] += de
         k += 1
     return k, rec_count

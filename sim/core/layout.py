@@ -37,7 +37,9 @@ P_WINDOW = 1  # amplitude-estimate window, in drive periods
 P_RELAX = 2  # relaxation rate h / tau of the closure (1 = instantaneous)
 P_TABLE_STEP = 3  # closure fraction step of the stiffness table
 P_COLUMN_LIMIT = 4  # total closure allowed with the column cap (m)
-N_PARAMS = 5
+P_CONS_EVERY = 5  # steps between wedge-in closure updates
+P_STEP0 = 6  # global index of the chunk's first step (set by the driver before each call)
+N_PARAMS = 7
 
 # --- constant per-layer rows ------------------------------------------------------
 C_MASS = 0
@@ -67,7 +69,9 @@ S_RE = 13  # lock-in (in-phase, quadrature) parts of each layer's amplitude at t
 S_IM = 14
 S_RRE = 15  # the same for the relative motion across each spring
 S_RIM = 16
-N_STATE = 17
+S_AMP = 17  # amplitude at the drive frequency, sqrt(S_AMP2) (absolute estimator)
+S_RAMP = 18  # the same, relative estimator
+N_STATE = 19
 
 # --- scalar accumulators -------------------------------------------------------------
 A_WORK = 0  # work done by the floor on the chain

@@ -14,8 +14,8 @@ from sim.core.layout import (
     DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, EST_ABS, EST_REL, F_COLUMN_CAP,
     F_CONSOLIDATION, F_CONTACT, F_QUADRATURE,
     F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X, F_REFERENCE, F_THETA,
-    P_COLUMN_LIMIT, P_DT, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
-    R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2, S_FD, S_IM, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA,
+    P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
+    R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2, S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA,
     S_V, S_X,
 )
 
@@ -104,7 +104,7 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
         w = omega[k]
         quadrature = flags[F_QUADRATURE] == 1
         if damping == DAMP_FRICTION and not quadrature:
-            amp = np.sqrt(state[S_RAMP2] if relative else state[S_AMP2])
+            amp = state[S_RAMP] if relative else state[S_AMP]
             coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)
         force = net(f, weight)
         fdfl = 0.0
@@ -167,37 +167,38 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
             alpha = min(h * w / (2.0 * np.pi * params[P_WINDOW]), 1.0)
             sph, cph = phase[0, k], phase[1, k]
             for bit, rows, u, du in (
-                (EST_ABS, (S_MEAN1, S_MEAN2, S_RE, S_IM, S_AMP2), x, vbar),
-                (EST_REL, (S_RMEAN1, S_RMEAN2, S_RRE, S_RIM, S_RAMP2), x - np.append(x[1:], z[k]),
+                (EST_ABS, (S_MEAN1, S_MEAN2, S_RE, S_IM, S_AMP2, S_AMP), x, vbar),
+                (EST_REL, (S_RMEAN1, S_RMEAN2, S_RRE, S_RIM, S_RAMP2, S_RAMP), x - np.append(x[1:], z[k]),
                  vbar - np.append(vbar[1:], zd[k])),
             ):
                 if est & bit:
-                    r1, r2, rr, ri, r3 = rows
+                    r1, r2, rr, ri, r3, ra = rows
                     state[r1] += alpha * (u - state[rr] * sph - state[ri] * cph - state[r1])
                     state[r2] = state[r1]
                     d, q = u - state[r1], du / w
                     state[rr] += alpha * (d * sph + q * cph - state[rr])
                     state[ri] += alpha * (d * cph - q * sph - state[ri])
                     state[r3] = state[rr] * state[rr] + state[ri] * state[ri]
+                    state[ra] = np.sqrt(state[r3])
         v[:] = vn
         x += h * vn
-        if flags[F_CONSOLIDATION]:
-            amp = np.sqrt(state[S_AMP2])
+        if flags[F_CONSOLIDATION] and (int(params[P_STEP0]) + k + 1) % int(params[P_CONS_EVERY]) == 0:
+            amp = state[S_AMP]
             target = np.abs(amp[:-1] - amp[1:])
             if not flags[F_COLUMN_CAP]:
                 target = np.minimum(target, cmax[:-1])
             grow = target > closure[:-1]
             if grow.any():
                 idx = np.nonzero(grow)[0]
-                scale = 1.0
+                scale = params[P_RELAX]
                 if flags[F_COLUMN_CAP]:
                     room = params[P_COLUMN_LIMIT] - sum(closure.tolist())
                     total = sum((params[P_RELAX] * (target[idx] - closure[idx])).tolist())
-                    scale = 0.0 if room <= 0.0 else min(1.0, room / total)
+                    scale = 0.0 if room <= 0.0 else (params[P_RELAX] * room / total if total > room else scale)
                 if scale > 0.0:
                     f0 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
                     e0 = energies(x, vbar, vbar, f0, mass, weight, preload, stiff, unilateral)[1]
-                    closure[idx] += scale * params[P_RELAX] * (target[idx] - closure[idx])
+                    closure[idx] += scale * (target[idx] - closure[idx])
                     pos = closure[idx] / thick0[idx] / params[P_TABLE_STEP]
                     j = np.minimum(pos.astype(np.int64), table.shape[1] - 2)
                     t = np.minimum(pos - j, 1.0)

@@ -6,6 +6,15 @@ is flushed after each append, together with a checkpoint of the full state, so
 that a killed run leaves a file that opens and holds every record up to the last
 flush (and can be resumed). ``status``/``complete`` are finalised only at the end.
 All observables share one ``step``/``time`` pair (hard links).
+
+Crash safety of compressed chunks: a chunk that is only partly filled at a flush is
+rewritten whole at the next one, and a kill during that rewrite can leave it
+unreadable. Every checkpoint therefore also stores, uncompressed, the records of
+that partial chunk ("tail"), and checkpoints alternate between two slots (the
+``current`` attribute names the last complete one), so a kill while writing a
+checkpoint leaves the previous one intact. On resume the datasets are cut back to
+their last whole chunk (dropping any torn one) and the tail is written again from
+the checkpoint, then the run continues bit-identically.
 """
 
 import datetime as _dt
@@ -43,6 +52,8 @@ class HistoryWriter:
         self.n = n_layers
         self.f = None
         self.n_records = 0
+        #: records per chunk, the same for every dataset (so one tail length serves all)
+        self.rows = max(16, min(4096, 65536 // max(self.n, 1)))
 
     # -- creation ---------------------------------------------------------------
     def create(self, scene_toml, scene_source, model_arrays, attrs=None):
@@ -61,13 +72,13 @@ class HistoryWriter:
             d = model.create_dataset(name, data=np.asarray(arr, float))
             d.attrs["unit"] = unit
         obs = f.create_group("observables")
-        rows = max(16, min(4096, 65536 // max(self.n, 1)))
+        rows = self.rows
         first = True
         for name, unit in list(self.scalars.items()) + list(self.layers.items()):
             g = obs.create_group(name)
             if first:
-                g.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(4096,))
-                t = g.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
+                g.create_dataset("step", shape=(0,), maxshape=(None,), dtype="i8", chunks=(rows,))
+                t = g.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(rows,))
                 t.attrs["unit"] = "s"
                 first = False
                 self._shared = g
@@ -75,7 +86,7 @@ class HistoryWriter:
                 g["step"] = self._shared["step"]
                 g["time"] = self._shared["time"]
             if name in self.scalars:
-                v = g.create_dataset("value", shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,),
+                v = g.create_dataset("value", shape=(0,), maxshape=(None,), dtype="f8", chunks=(rows,),
                                      compression="gzip", compression_opts=4, shuffle=True)
             else:
                 v = g.create_dataset("value", shape=(0, self.n), maxshape=(None, self.n), dtype="f8",
@@ -87,23 +98,35 @@ class HistoryWriter:
 
     # -- reopening for --resume -------------------------------------------------
     def reopen(self):
-        """Open an existing history for appending; truncate it to its checkpoint."""
+        """Open an existing history for appending and restore it to its checkpoint.
+
+        Returns (arrays, attrs) of the last complete checkpoint.
+        """
         try:
             self.f = h5py.File(self.path, "r+")
         except OSError as exc:
             raise HistoryError(f"cannot reopen history for resume: {exc}", path=self.path) from None
-        if "checkpoint" not in self.f:
+        cp = self.f.get("checkpoint")
+        if cp is None or "current" not in cp.attrs:
             raise HistoryError("no checkpoint in this history: it cannot be resumed", path=self.path)
-        self._shared = self.f["observables"][next(iter(self.scalars))]
-        n = int(self.f["checkpoint"].attrs["n_records"])
-        for name in list(self.scalars) + list(self.layers):
-            g = self.f["observables"][name]
-            g["value"].resize(n, axis=0)
-        self._shared["step"].resize((n,))
-        self._shared["time"].resize((n,))
+        slot = cp[f"slot{int(cp.attrs['current'])}"]
+        n = int(slot.attrs["n_records"])
+        tail = n % self.rows
+        sealed = n - tail
+        obs = self.f["observables"]
+        self._shared = obs[next(iter(self.scalars))]
+        datasets = {"step": self._shared["step"], "time": self._shared["time"]}
+        datasets.update({name: obs[name]["value"] for name in list(self.scalars) + list(self.layers)})
+        for name, ds in datasets.items():
+            ds.resize(sealed, axis=0)  # drops the (possibly torn) partial chunk
+            ds.resize(n, axis=0)
+            if tail:
+                ds[sealed:n] = slot["tail"][name][:tail]
         self.n_records = n
         self.f.attrs["status"] = "running"
         self.f.attrs["complete"] = False
+        arrays = {k: slot[k][...] for k in slot if k != "tail"}
+        return arrays, dict(slot.attrs)
 
     # -- appending ----------------------------------------------------------------
     def append(self, steps, times, scalar_rows, layer_rows):
@@ -127,18 +150,37 @@ class HistoryWriter:
         self.n_records = b
 
     def checkpoint(self, arrays, attrs):
-        """Store the full integrator state (fixed shapes, overwritten in place)."""
-        g = self.f.require_group("checkpoint")
+        """Store the full integrator state and the partial-chunk tail in the spare slot."""
+        cp = self.f.require_group("checkpoint")
+        current = int(cp.attrs.get("current", 1))
+        slot = cp.require_group(f"slot{1 - current}")
         for name, arr in arrays.items():
-            arr = np.asarray(arr)
-            if name in g and g[name].shape == arr.shape:
-                g[name][...] = arr
-            else:
-                if name in g:
-                    del g[name]
-                g.create_dataset(name, data=arr)
-        g.attrs.update(attrs)
-        g.attrs["n_records"] = self.n_records
+            self._put(slot, name, np.asarray(arr))
+        n = self.n_records
+        tail = n % self.rows
+        tg = slot.require_group("tail")
+        obs = self.f["observables"]
+        datasets = {"step": self._shared["step"], "time": self._shared["time"]}
+        datasets.update({name: obs[name]["value"] for name in list(self.scalars) + list(self.layers)})
+        for name, ds in datasets.items():
+            if name not in tg:
+                tg.create_dataset(name, shape=(self.rows,) + ds.shape[1:], dtype=ds.dtype)
+            if tail:
+                tg[name][:tail] = ds[n - tail:n]
+        slot.attrs.update(attrs)
+        slot.attrs["n_records"] = n
+        self.f.flush()  # the slot is complete on disk before it becomes current
+        cp.attrs["current"] = 1 - current
+        cp.attrs["n_records"] = n
+
+    @staticmethod
+    def _put(group, name, arr):
+        if name in group and group[name].shape == arr.shape:
+            group[name][...] = arr
+        else:
+            if name in group:
+                del group[name]
+            group.create_dataset(name, data=arr)
 
     def flush(self):
         self.f.flush()

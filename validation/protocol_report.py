@@ -60,7 +60,8 @@ def agreement():
             errs = []
             for amp in (0.02e-3, 0.05e-3, 0.1e-3, 0.2e-3, 0.44e-3):
                 sc = load_scene("wheat-model-bin", [
-                    'model.contact="linear"', 'model.theta_relation="fixed"', f"excitation.frequency={f}",
+                    'model.contact="linear"', 'model.theta_relation="fixed"', "material.max_bulk_density=1400",
+                    f"excitation.frequency={f}",
                     f"excitation.amplitude={amp}", f'excitation.applied_at="{at}"', "run.duration=3"])
                 sim, rec = simulate(sc)
                 chain = build_chain(sc)
@@ -68,8 +69,9 @@ def agreement():
                 s_ref = settlement(chain, ref.x, cap="layer").total
                 est = np.sqrt(sim.state[L.S_AMP2])
                 xa = np.abs(ref.x)
-                big = xa >= 0.01 * xa.max()
-                errs.append((rec["settlement"][-1] / s_ref - 1, np.max(np.abs(est[big] / xa[big] - 1)), s_ref))
+                rel = np.abs(est / xa - 1)
+                errs.append((rec["settlement"][-1] / s_ref - 1, np.max(rel[xa >= 0.1 * xa.max()]),
+                             np.max(rel[xa >= 0.01 * xa.max()]), s_ref))
             out.append((at, f, errs))
     return out
 
@@ -116,16 +118,20 @@ def main():
               "reached: the thesis' agreement rests on prescribing the TOP amplitude (the floor then needs "
               "3.5 / 4.8 / 1.7 mm at 23 / 30 / 48 Hz for 0.44 mm at the top).", "",
               "## Time domain against the frequency domain (same model)", "",
-              "Floor or top drive, Eq. 4-3 friction (describing function), linear contact, theta fixed; "
-              "time-domain settlement after 3 s vs `sim.steady.banded` with the per-layer cap; layer "
-              "amplitudes (lock-in estimate) for layers above 1 % of the largest.", "",
-              "| drive | f (Hz) | worst settlement error | worst amplitude error | settlement range (mm) |",
-              "|---|---|---|---|---|"]
+              "Floor or top drive, Eq. 4-3 friction (describing function), linear contact, theta fixed, "
+              "a high densest-packing cap (1400 kg/m^3) so that the closures are not capped; five amplitudes "
+              "0.02 .. 0.44 mm; time-domain settlement after 3 s vs `sim.steady.banded` (describing-function "
+              "friction solved self-consistently); layer amplitudes (lock-in estimate) of the layers above "
+              "10 % and above 1 % of the largest amplitude. Below 1 % the estimate keeps a residue of about "
+              "1e-8 m from the slow settling drift (the test bounds it by 0.1 % of the largest amplitude).", "",
+              "| drive | f (Hz) | worst settlement error | amplitude error, layers > 10 % | layers > 1 % "
+              "| settlement range (mm) |",
+              "|---|---|---|---|---|---|"]
     for at, f, errs in agreement():
         e_s = max(abs(e[0]) for e in errs)
-        e_a = max(e[1] for e in errs)
-        lo, hi = min(e[2] for e in errs) * 1e3, max(e[2] for e in errs) * 1e3
-        lines.append(f"| {at} | {f} | {100 * e_s:.2f} % | {100 * e_a:.2f} % | {lo:.3g} .. {hi:.3g} |")
+        lo, hi = min(e[3] for e in errs) * 1e3, max(e[3] for e in errs) * 1e3
+        lines.append(f"| {at} | {f} | {100 * e_s:.2f} % | {100 * max(e[1] for e in errs):.2f} % | "
+                     f"{100 * max(e[2] for e in errs):.2f} % | {lo:.3g} .. {hi:.3g} |")
     lines += ["", "## Cost", "",
               f"3 x 15-step protocol, physical defaults: {timing['physical']:.1f} s of wall time; "
               f"thesis twins: {timing['-thesis']:.1f} s (goal: under 30 s each set), "

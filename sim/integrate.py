@@ -99,6 +99,11 @@ def stiffness_table(chain, scene, size=2049):
     return np.vstack([stiff, th]), q_max / (size - 1)
 
 
+def a_max(excitation):
+    """Largest floor amplitude of a drive (m)."""
+    return float(np.max(np.abs(excitation.levels))) if excitation.levels.size else 0.0
+
+
 def _modal_operators(chain, ratio, dt):
     from scipy.linalg import eigh
 
@@ -167,6 +172,10 @@ class CentralDifference(Integrator):
             return False, ("the state became non-finite: the integration is unstable "
                            f"(dt = {s.dt:.4g} s, stability limit {s.dt_limit:.4g} s); "
                            "likely cause: a time step above the limit or a stiffness/mass out of range")
+        if np.max(np.abs(x)) > s.x_bound:
+            return False, (f"a layer moved {np.max(np.abs(x)):.3g} m from its rest position (bound {s.x_bound:.3g} m): "
+                           f"the integration is unstable (dt = {s.dt:.4g} s, limit {s.dt_limit:.4g} s) or the "
+                           "drive is far outside the model's range")
         bound = 10.0 * (s.energy_ref + abs(s.acc[L.A_WORK])) + 1e-300
         if s.acc[L.A_MAXE] > bound:
             return False, ("runaway energy: the chain holds more than 10x the work put in "
@@ -354,7 +363,11 @@ class Simulation:
         self.work = np.zeros(n)
         # energy scale for the runaway check: static spring energy, or the drive's
         e_static = float(np.sum(0.5 * chain.preload**2 / chain.stiffness))
-        a = float(np.max(np.abs(self.excitation.levels))) if self.excitation.levels.size else 0.0
+        a = a_max(self.excitation)
+        # no layer of a bin moves kilometres: a displacement bound catches blow-ups that the
+        # energy check misses because the work input grows with them
+        height = float(np.sum(chain.thickness)) if chain.thickness is not None else 1.0
+        self.x_bound = 1e3 * max(height, 1.0) + 1e3 * a_max(self.excitation)
         self.energy_ref = e_static + 0.5 * float(np.sum(chain.stiffness)) * a * a + 1e-30
 
     def set_initial(self, x=None, v=None):

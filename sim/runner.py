@@ -70,11 +70,10 @@ class Progress:
         sys.stderr.flush()
         self.shown = True
 
-    def close(self, note):
+    def close(self):
+        """Erase the bar (the summary line follows on stderr)."""
         if self.shown:
             sys.stderr.write(f"\r{' ' * 70}\r")
-        if self.enabled or note.startswith("interrupted"):
-            pass
 
 
 def scene_digest(text):
@@ -196,7 +195,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         except OSError:
             pass
     except OSError as exc:
-        progress.close("")
+        progress.close()
         try:
             writer.finalize("failed", {"error": f"write error: {exc}"})
         except Exception:  # the file may be unwritable now; what was flushed stays readable
@@ -226,7 +225,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     stats["integrator"] = sim.integrator.name
     if message:
         stats["message"] = message
-    progress.close(message)
+    progress.close()
     writer.finalize(status, stats)
     summary["message"] = message
     summary["exit_code"] = code

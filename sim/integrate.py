@@ -75,10 +75,11 @@ def choose_dt(chain, excitation, run, unilateral=False):
 def stiffness_table(chain, scene, size=2049):
     """Stiffness and theta against closure fraction (wedge-in), shape (2, size).
 
-    Theta follows the bulk density (Ch. 4: denser packing -> theta closer to 60 deg):
-    a layer thinned by a fraction q has density rho0 / (1 - q), ratio R = rho_p / rho
-    and theta from Eq. (4-26). When the scene gives theta explicitly the Eq. (4-26)
-    change is added to it (theta0 + theta(R) - theta(R0)); theta is capped at 60 deg.
+    ``density`` (Ch. 4: denser packing -> theta closer to 60 deg): a layer thinned by a
+    fraction q has density rho0 / (1 - q), ratio R = rho_p / rho and theta from Eq.
+    (4-26). When the scene gives theta explicitly the Eq. (4-26) change is added to it
+    (theta0 + theta(R) - theta(R0)); theta is capped at 60 deg. ``contact`` (Ch. 5):
+    tan(theta) = (1 - q) tan(theta0), the contact angle falls. ``fixed``: theta0.
     Returns (table, step) with step the fraction spacing.
     """
     mat = chain.material
@@ -88,7 +89,11 @@ def stiffness_table(chain, scene, size=2049):
     theta0 = mat["theta0"]
     rho_p = mat.get("particle_density")
     relation = scene.get("model.theta_relation")
-    if relation == "density" and rho_p:
+    if relation == "contact":
+        # Ch. 5 (Figs. 5-1, 5-2): the layer spacing shrinks from h to h - dh while the
+        # horizontal spacing AB stays, so tan(theta) = h / AB falls with the closure
+        th = np.degrees(np.arctan((1.0 - q) * math.tan(math.radians(theta0))))
+    elif relation == "density" and rho_p:
         ratio = np.clip(rho_p * (1.0 - q) / rho0, RATIO_DENSEST, RATIO_LOOSEST)
         th = np.array([structure_angle_from_ratio(r) for r in ratio])
         th = np.minimum(theta0 + th - th[0], THETA_DENSEST)
@@ -298,7 +303,7 @@ class Simulation:
         flags[L.F_FORM] = 1 if damping.form == "appendix-a" else 0
         consolidate = m["consolidation"] == "wedge-in"
         flags[L.F_CONSOLIDATION] = int(consolidate)
-        flags[L.F_THETA] = 0 if m["theta_relation"] == "density" else 1
+        flags[L.F_THETA] = 0 if m["theta_relation"] != "fixed" else 1
         est = 0
         if consolidate or (damping.kind == "friction" and not damping.relative):
             est |= L.EST_ABS

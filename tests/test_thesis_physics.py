@@ -137,3 +137,30 @@ def test_table_4_2_thesis_compatible_protocol(freq, tmp_path):
     a = summary["max_settlement_amplitude"] * 1e3
     assert a == pytest.approx(TABLE_4_2_PREDICTED[freq], rel=0.12)
     assert summary["protocol"][-1]["settlement"] == pytest.approx(0.030, rel=2e-3)  # 30 mm, 10.3 %
+
+
+@pytest.mark.parametrize("relation", ["density", "contact", "fixed"])
+def test_theta_follows_the_closure(relation):
+    """Recorded theta against its relation at the recorded closure (q = closure / thickness)."""
+    from sim.model.packing import structure_angle_from_ratio
+
+    sc = load_scene("wheat-protocol-30hz-thesis", [
+        'excitation.type="sine"', "excitation.amplitude=0.3e-3", "run.duration=2", f'model.theta_relation="{relation}"',
+        'model.closure_cap="layer"', "material.particle_density=1439.0", "material.structure_angle=56.0",
+        'run.record=["consolidation", "structure_angle"]'])
+    _, out = simulate(sc)
+    chain = build_chain(sc)
+    q = out["consolidation"][-1, :-1] / chain.thickness[:-1]
+    theta = out["structure_angle"][-1, :-1]
+    assert q.max() > 0.01
+    if relation == "fixed":
+        expected = np.full_like(q, 56.0)
+    elif relation == "contact":
+        expected = np.degrees(np.arctan((1 - q) * math.tan(math.radians(56.0))))
+    else:
+        rho0 = chain.material["bulk_density"]
+        eq = np.array([structure_angle_from_ratio(1439.0 * (1 - qi) / rho0) for qi in q])
+        expected = np.minimum(56.0 + eq - structure_angle_from_ratio(1439.0 / rho0), 60.0)
+    assert np.max(np.abs(theta - expected)) < 1e-3
+    direction = {"density": 1, "contact": -1, "fixed": 0}[relation]
+    assert np.sign(np.round(theta.mean() - 56.0, 6)) == direction

@@ -282,7 +282,8 @@ def open_history(path):
     if not is_hdf5:
         raise HistoryError("not an HDF5 file", path=path)
     try:
-        handle = h5py.File(path, "r")
+        # no file lock: a running `sim run` holds it, and reading its flushed records is useful
+        handle = h5py.File(path, "r", locking=False)
     except OSError as exc:
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise HistoryError(f"cannot open HDF5 file (truncated or corrupt): {detail}", path=path) from None

@@ -141,8 +141,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                                default=0.0),
         "amplitude_window": Key("float", "periods", "averaging window of the amplitude estimate", lo=0.25,
                                 hi=1000, default=1.0),
-        "theta_relation": Key("str", "", "how theta follows consolidation: density (Eq. 4-26, Ch. 4) or fixed",
-                              choices=("density", "fixed"), default="density"),
+        "theta_relation": Key("str", "", "how theta follows consolidation: density (Eq. 4-26, Ch. 4: rises "
+                              "toward 60 deg), contact (Ch. 5: tan theta shrinks with the layer spacing) or fixed",
+                              choices=("density", "contact", "fixed"), default="density"),
     },
     "run": {
         "duration": Key("float", "s", "simulated time", lo=0, lo_open=True, hi=1e7, required=lambda s: True),

@@ -1,34 +1,65 @@
 """Kernel throughput: compiled kernel vs the numpy reference, measured in one run.
 
-Both backends step the same scene from the same state; the figure is layer-steps
-per second (layers x steps / wall seconds) of the stepping alone (no file IO),
-best of ``repeats`` timings to damp machine noise. The reference is timed over
-fewer steps (it is about 100x slower) and its rate extrapolated linearly, which
-is exact for a per-step loop.
+Both backends step the same scene from the same state with the same drive samples.
+``kernel`` figures time the kernel call alone (the drive is sampled beforehand, as the
+driver does per chunk); ``stepping`` times the driver's ``advance`` (kernel plus drive
+sampling and chunk bookkeeping). Figures are layer-steps per second (layers x steps /
+wall seconds), best of ``repeats`` timings to damp machine noise. The reference is
+timed over fewer steps (it is about 100x slower), which is exact for a per-step loop.
 """
 
 import time
 
-from sim.integrate import Simulation
+import numpy as np
+
+from sim.core import layout as L
+from sim.integrate import BACKENDS, Simulation
 
 
-def _rate(scene, backend, n_steps, repeats):
+def _kernel_rate(scene, backend, n_steps, repeats):
+    sim = Simulation(scene, backend=backend)
+    sim.set_initial()
+    t = np.arange(n_steps + 1) * sim.dt
+    z, zd, om, ph = sim.excitation.sample(t)
+    kernel = BACKENDS[backend]()
+    rec = sim.make_recorder(capacity=n_steps // sim.rec_every + 2)
+    state0, acc0 = sim.state.copy(), sim.acc.copy()
+
+    def call(n):
+        sim.state[...] = state0
+        sim.acc[...] = acc0
+        sim.params[L.P_STEP0] = 0
+        kernel(n, sim.flags, sim.params, sim.const, sim.state, sim.acc, sim.modal, sim.table, sim.qtable,
+               z[:n + 1], zd[:n + 1], om[:n + 1], ph[:, :n + 1], sim.rec_every, 0, rec.scalar, rec.layer, 0,
+               sim.fs, sim.vnew, sim.work)
+
+    call(min(n_steps, 10))  # compile / warm caches outside the timing
     best = float("inf")
     for _ in range(repeats):
-        sim = Simulation(scene, backend=backend)
+        t0 = time.perf_counter()
+        call(n_steps)
+        best = min(best, time.perf_counter() - t0)
+    return sim.chain.n * n_steps / best
+
+
+def _stepping_rate(scene, n_steps, repeats):
+    best = float("inf")
+    for _ in range(repeats):
+        sim = Simulation(scene)
         sim.set_initial()
-        rec = sim.make_recorder(capacity=max(16, n_steps // sim.rec_every + 2))
-        sim.advance(min(n_steps, 10), rec)  # compile / warm caches outside the timing
-        rec.count = 0
+        rec = sim.make_recorder(capacity=n_steps // sim.rec_every + 2)
+        sim.advance(10, rec)
         t0 = time.perf_counter()
         sim.advance(n_steps, rec)
         best = min(best, time.perf_counter() - t0)
     return sim.chain.n * n_steps / best
 
 
-def bench(scene, kernel_steps=200_000, reference_steps=2_000, repeats=3):
-    """Return {kernel_layer_steps_per_s, reference_layer_steps_per_s, ratio, n_layers, scene}."""
-    k = _rate(scene, "numba", kernel_steps, repeats)
-    r = _rate(scene, "numpy", reference_steps, 1)
+def bench(scene, kernel_steps=200_000, reference_steps=2_000, repeats=5):
+    """Return {kernel_layer_steps_per_s, reference_layer_steps_per_s, ratio,
+    stepping_layer_steps_per_s, n_layers, scene}."""
+    k = _kernel_rate(scene, "numba", kernel_steps, repeats)
+    r = _kernel_rate(scene, "numpy", reference_steps, 1)
+    s = _stepping_rate(scene, kernel_steps, max(1, repeats // 2))
     return {"scene": scene.name, "n_layers": Simulation(scene).chain.n, "kernel_layer_steps_per_s": k,
-            "reference_layer_steps_per_s": r, "ratio": k / r}
+            "reference_layer_steps_per_s": r, "ratio": k / r, "stepping_layer_steps_per_s": s}

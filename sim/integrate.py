@@ -325,6 +325,7 @@ class Simulation:
         f_drive = self.excitation.max_frequency
         every = max(1, int(1.0 / (8.0 * f_drive * self.dt))) if f_drive > 0 else 1
         params[L.P_CONS_EVERY] = every
+        params[L.P_EST_EVERY] = max(1, int(1.0 / (25.0 * f_drive * self.dt))) if f_drive > 0 else 1
         tau = m["relaxation_time"]
         params[L.P_RELAX] = 1.0 if tau <= 0 else min(1.0, every * self.dt / tau)
         const = np.zeros((L.N_CONST, n))
@@ -334,8 +335,14 @@ class Simulation:
         if damping.kind in ("friction", "coulomb"):
             const[L.C_VISC] = damping.capacity
             const[L.C_CAP] = damping.cap
+        if damping.kind == "friction" and not self._quadrature:
+            # at rest (zero amplitude) until the first estimate: the capped coefficient
+            w0 = 2.0 * math.pi * max(self.excitation.max_frequency, 1e-9)
+            state_coef0 = damping.equivalent(np.zeros(n), w0)
         state = np.zeros((L.N_STATE, n))
         state[L.S_STIFF] = chain.stiffness
+        if damping.kind == "friction" and not self._quadrature:
+            state[L.S_COEF] = state_coef0
         if damping.kind == "viscous":
             state[L.S_COEF] = damping.coefficient
         if self._quadrature and self.excitation.kind != "none":

@@ -1,7 +1,8 @@
 """Kernel throughput benchmark: compiled kernel vs numpy reference, in one run.
 
 Prints layer-steps per second of both backends on the default scene (and a few
-component combinations) and their ratio. Goal: >= 1e8 layer-steps/s on one core
+component combinations), their ratio, and the driver's stepping rate (kernel plus
+drive sampling). Goal: >= 1e8 layer-steps/s on one core
 and >= 30x the reference. Usage: ``python validation/bench_kernel.py``.
 """
 
@@ -19,8 +20,8 @@ CASES = [
 ]
 
 if __name__ == "__main__":
-    print(f"{'case':32s} {'kernel':>12s} {'reference':>12s} {'ratio':>7s}")
+    print(f"{'case':32s} {'kernel':>12s} {'reference':>12s} {'ratio':>7s} {'stepping':>12s}")
     for label, ov in CASES:
         r = bench(load_scene("wheat-model-bin", ov))
         print(f"{label:32s} {r['kernel_layer_steps_per_s']:12.3e} {r['reference_layer_steps_per_s']:12.3e} "
-              f"{r['ratio']:7.1f}")
+              f"{r['ratio']:7.1f} {r['stepping_layer_steps_per_s']:12.3e}")

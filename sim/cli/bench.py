@@ -26,5 +26,7 @@ def run(args):
         print(f"scene {out['scene']} ({out['n_layers']} layers)\n"
               f"  compiled kernel  {out['kernel_layer_steps_per_s']:.3e} layer-steps/s\n"
               f"  numpy reference  {out['reference_layer_steps_per_s']:.3e} layer-steps/s\n"
-              f"  ratio            {out['ratio']:.1f}x", file=sys.stdout)
+              f"  ratio            {out['ratio']:.1f}x\n"
+              f"  stepping (kernel + drive sampling) {out['stepping_layer_steps_per_s']:.3e} layer-steps/s",
+              file=sys.stdout)
     return 0

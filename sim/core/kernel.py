@@ -43,6 +43,7 @@ are the instantaneous phase and frequency of sweeps and steps.
 
 import math
 
+import numpy as np
 
 from sim.core.friction import coefficient
 from sim.core.jit import jit
@@ -51,7 +52,7 @@ from sim.core.layout import (
     DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, DAMP_VISCOUS, EST_ABS, EST_REL,
     F_COLUMN_CAP, F_CONSOLIDATION, F_QUADRATURE,
     F_CONTACT, F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X,
-    F_REFERENCE, F_THETA, P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
+    F_REFERENCE, F_THETA, P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_EST_EVERY, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
     R_KINETIC, R_SETTLEMENT, R_TOP, R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2,
     S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA, S_V, S_X,
 )
@@ -116,7 +117,16 @@ def _estimate(u, du, omega, sph, cph, alpha, m1, m2, re, im, amp2, amp, i):
 
 
 @jit(inline="always")
-def _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass, invm, coef,
+def damper_factors(h, coef, invm, fa, fb):
+    """Implicit diagonal damper update v+ = fa v- + fb F: fa = (1-g)/(1+g), fb = h/(m(1+g)), g = h c/2m."""
+    for i in range(coef.size):
+        g = 0.5 * h * coef[i] * invm[i]
+        fa[i] = (1.0 - g) / (1.0 + g)
+        fb[i] = h * invm[i] / (1.0 + g)
+
+
+@jit(inline="always")
+def _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass, invm, fa, fb,
                     unilateral, damped, started, fext, forced):
     """Springs, absolute (diagonal) damper update and damper-force bookkeeping in one pass.
 
@@ -141,8 +151,7 @@ def _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weigh
         else:
             fnet_t = fnet
         if damped:
-            g = 0.5 * h * coef[i] * invm[i]
-            vn = (vi * (1.0 - g) + h * fnet_t * invm[i]) / (1.0 + g)
+            vn = vi * fa[i] + fnet_t * fb[i]
         else:
             vn = vi + h * fnet_t * invm[i]
         if damped or forced:
@@ -347,6 +356,10 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
     column_limit = params[P_COLUMN_LIMIT]
     cons_every = int(params[P_CONS_EVERY])
     step0 = int(params[P_STEP0])
+    est_every = int(params[P_EST_EVERY])
+    fa = np.empty(n)
+    fb = np.empty(n)
+    damper_factors(h, coef, 1.0 / mass, fa, fb)
     fast = (not relative) and (damping == DAMP_NONE or damping == DAMP_VISCOUS or damping == DAMP_FRICTION)
     damped = damping != DAMP_NONE
     k = 0
@@ -357,10 +370,6 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
         zk = z[k]
         w = omega[k]
         # ---- friction coefficients from the amplitude estimates (previous step) ----
-        if damping == DAMP_FRICTION and not quadrature:
-            for i in range(n):
-                a = ramp[i] if relative else xamp[i]
-                coef[i] = coefficient(form, visc[i], mass[i], cap[i], a, w)
         started = acc[A_STARTED] > 0.0
         fdfl = 0.0  # force of a relative floor element on the bottom layer
         if quadrature:
@@ -377,21 +386,21 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
                 xi_ = qtable[2, jq, i] + bq * (qtable[2, jq + 1, i] - qtable[2, jq, i])
                 work[i] = -dq * cph + coef[i] * w * (xr * cph - xi_ * sph)
             diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                   invm, coef, unilateral, transient_damped, started, work, True)
+                                   invm, fa, fb, unilateral, transient_damped, started, work, True)
         elif fast:
             # literal flags at each call site let the compiler drop the branches of the inlined loop
             if unilateral and damped:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, True, True, started, work, False)
+                                       invm, fa, fb, True, True, started, work, False)
             elif unilateral:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, True, False, started, work, False)
+                                       invm, fa, fb, True, False, started, work, False)
             elif damped:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, False, True, started, work, False)
+                                       invm, fa, fb, False, True, started, work, False)
             else:
                 diss = _fused_absolute(n, h, zk, x, v, vnew, fs, fd, preload, stiff, closure, weight, mass,
-                                       invm, coef, False, False, started, work, False)
+                                       invm, fa, fb, False, False, started, work, False)
         else:
             spring_forces(x, zk, const, state, unilateral, fs)
             diss, fdfl = _general_update(n, h, zk, zd[k], x, v, vnew, fs, fd, weight, mass, visc, coef, modal,
@@ -442,8 +451,10 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
                 j += 1
             rec_count += 1
         # ---- amplitude estimators at step n ----
-        if est != 0:
-            alpha = h * w / (2.0 * math.pi * window)
+        # sampled every est_every steps (about 25 samples per period): the lock-in products
+        # are exact at every instant, so sparse sampling loses nothing in steady state
+        if est != 0 and (step0 + k) % est_every == 0:
+            alpha = est_every * h * w / (2.0 * math.pi * window)
             if alpha > 1.0:
                 alpha = 1.0
             sph, cph = phase[0, k], phase[1, k]
@@ -456,6 +467,12 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
                     vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zd[k]
                     _estimate(x[i] - xb, 0.5 * (v[i] + vnew[i]) - vb, w, sph, cph, alpha, r1, r2, rre, rim,
                               ramp2, ramp, i)
+            # friction coefficients follow the new amplitude estimates (used from the next step)
+            if damping == DAMP_FRICTION and not quadrature:
+                for i in range(n):
+                    a = ramp[i] if relative else xamp[i]
+                    coef[i] = coefficient(form, visc[i], mass[i], cap[i], a, w)
+                damper_factors(h, coef, invm, fa, fb)
         # ---- drift ----
         for i in range(n):
             v[i] = vnew[i]

@@ -39,7 +39,8 @@ P_TABLE_STEP = 3  # closure fraction step of the stiffness table
 P_COLUMN_LIMIT = 4  # total closure allowed with the column cap (m)
 P_CONS_EVERY = 5  # steps between wedge-in closure updates
 P_STEP0 = 6  # global index of the chunk's first step (set by the driver before each call)
-N_PARAMS = 7
+P_EST_EVERY = 7  # steps between amplitude-estimate (and friction coefficient) updates
+N_PARAMS = 8
 
 # --- constant per-layer rows ------------------------------------------------------
 C_MASS = 0

@@ -14,7 +14,7 @@ from sim.core.layout import (
     DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, EST_ABS, EST_REL, F_COLUMN_CAP,
     F_CONSOLIDATION, F_CONTACT, F_QUADRATURE,
     F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X, F_REFERENCE, F_THETA,
-    P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
+    P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_EST_EVERY, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
     R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_MEAN2, S_RAMP2, S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RMEAN2, S_RRE, S_STIFF, S_THETA,
     S_V, S_X,
 )
@@ -103,9 +103,6 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
         f = forces(x, z[k], preload, stiff, closure, unilateral)
         w = omega[k]
         quadrature = flags[F_QUADRATURE] == 1
-        if damping == DAMP_FRICTION and not quadrature:
-            amp = state[S_RAMP] if relative else state[S_AMP]
-            coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)
         force = net(f, weight)
         fdfl = 0.0
         invm = 1.0 / mass  # same operation order as the kernel: chaotic (impact) runs stay bit-close
@@ -117,7 +114,7 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
             fext = -dq * cph + coef * w * (xr * cph - xi_ * sph)
             if np.any(coef != 0.0):
                 g = 0.5 * h * coef * invm
-                vn = (v * (1.0 - g) + h * (force + fext) * invm) / (1.0 + g)
+                vn = v * ((1.0 - g) / (1.0 + g)) + (force + fext) * (h * invm / (1.0 + g))
             else:
                 vn = v + h * (force + fext) * invm
         elif damping == DAMP_NONE:
@@ -134,7 +131,7 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
             vn = np.array([sum((modal[0][i] * v + modal[1][i] * force).tolist()) for i in range(n)])
         elif not relative:
             g = 0.5 * h * coef * invm
-            vn = (v * (1.0 - g) + h * force * invm) / (1.0 + g)
+            vn = v * ((1.0 - g) / (1.0 + g)) + force * (h * invm / (1.0 + g))
         else:
             a = np.diag(2.0 * mass / h) + _relative_matrix(coef, n)
             rhs = 2.0 * mass * v / h + force
@@ -163,8 +160,9 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
                 rec_layer[j, rec_count, :] = values[kind]
             rec_count += 1
         est = flags[F_ESTIMATE]
-        if est:
-            alpha = min(h * w / (2.0 * np.pi * params[P_WINDOW]), 1.0)
+        every = int(params[P_EST_EVERY])
+        if est and (int(params[P_STEP0]) + k) % every == 0:
+            alpha = min(every * h * w / (2.0 * np.pi * params[P_WINDOW]), 1.0)
             sph, cph = phase[0, k], phase[1, k]
             for bit, rows, u, du in (
                 (EST_ABS, (S_MEAN1, S_MEAN2, S_RE, S_IM, S_AMP2, S_AMP), x, vbar),
@@ -180,6 +178,9 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
                     state[ri] += alpha * (d * cph - q * sph - state[ri])
                     state[r3] = state[rr] * state[rr] + state[ri] * state[ri]
                     state[ra] = np.sqrt(state[r3])
+            if damping == DAMP_FRICTION and not quadrature:
+                amp = state[S_RAMP] if relative else state[S_AMP]
+                coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)
         v[:] = vn
         x += h * vn
         if flags[F_CONSOLIDATION] and (int(params[P_STEP0]) + k + 1) % int(params[P_CONS_EVERY]) == 0:

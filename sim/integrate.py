@@ -399,8 +399,8 @@ class Simulation:
         a0 = net(f, self.const[L.C_WEIGHT]) / self.chain.mass
         self.state[L.S_X] = x
         self.state[L.S_V] = v - 0.5 * self.dt * a0
-        self.energy_ref += float(0.5 * np.sum(self.chain.mass * v**2) + 0.5 * x @ self.chain.stiffness_matrix() @ x
-                                 if self.chain.n <= 2000 else 0.0)
+        stretch = np.append(x[1:], 0.0) - x
+        self.energy_ref += float(0.5 * np.sum(self.chain.mass * v**2) + 0.5 * np.sum(self.chain.stiffness * stretch**2))
 
     def make_recorder(self, capacity=1024, sink=None):
         return Recorder(self.chain.n, len(self.layer_names), capacity, self.dt, sink)

@@ -108,3 +108,18 @@ def test_write_error_keeps_a_readable_file(tmp_path, monkeypatch, capsys):
     with h5py.File(out, "r") as f:
         assert f.attrs["status"] in ("failed", "running")
         assert f["observables/settlement/value"].shape[0] > 0
+
+
+def test_blow_up_exit_3_keeps_the_history(tmp_path, capsys):
+    out = tmp_path / "b.h5"
+    code = main(["run", "three-dof", "-o", str(out), "--quiet", "--allow-unstable", "--set", "run.dt=0.05",
+                 "--set", 'excitation.type="sine"', "--set", "excitation.frequency=1.0",
+                 "--set", "excitation.amplitude=1e-3", "--set", "run.duration=200",
+                 "--set", "run.record_interval=0.05"])
+    assert code == 3
+    err = capsys.readouterr().err
+    assert "unstable" in err and "history kept" in err
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] == "failed" and not f.attrs["complete"]
+        assert f["observables/settlement/value"].shape[0] > 0
+        assert "message" in f["run"].attrs

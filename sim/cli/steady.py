@@ -32,7 +32,8 @@ def add_args(parser):
     parser.add_argument("--amplitude", type=float, action="append", help="m (repeatable; default: the scene's)")
     parser.add_argument("--method", choices=METHODS, default="banded",
                         help="banded (default): tridiagonal solve, either boundary; thesis: Appendix A recurrence")
-    parser.add_argument("--cap", choices=CAPS, default="layer", help="densest-packing cap (default: layer)")
+    parser.add_argument("--cap", choices=CAPS, default=None,
+                        help="densest-packing cap (default: the scene's model.closure_cap, layer)")
     parser.add_argument("--max-settlement-amplitude", action="store_true",
                         help="also find the amplitude of maximum settlement at each frequency (Table 4-2)")
     parser.add_argument("--tol", type=float, default=1e-9, help="banded: coefficient tolerance (default 1e-9)")
@@ -44,7 +45,12 @@ def add_args(parser):
 
 
 def _values(given, scene_value, name, unit, positive):
-    values = given if given else ([scene_value] if scene_value is not None else [])
+    if given:
+        values = given
+    elif isinstance(scene_value, list):
+        values = scene_value
+    else:
+        values = [scene_value] if scene_value is not None else []
     if not values:
         raise InputError(f"no `--{name}` given and the scene has no `excitation.{name}`")
     for v in values:
@@ -68,7 +74,10 @@ def run(args):
     scene = load_scene(args.scene, args.overrides)
     ex = scene.section("excitation")
     freqs = _values(args.frequency, ex.get("frequency"), "frequency", "Hz", True)
-    amps = _values(args.amplitude, ex.get("amplitude"), "amplitude", "m", False)
+    # a steps scene contributes its amplitude steps (the protocol), a sine its amplitude
+    amps = _values(args.amplitude, ex.get("amplitudes", ex.get("amplitude")), "amplitude", "m", False)
+    if args.cap is None:
+        args.cap = scene.get("model.closure_cap", "layer")
     applied_at = ex.get("applied_at", "floor")
     if args.method == "thesis" and applied_at != "top":
         raise InputError('method `thesis` prescribes the top amplitude (Eq. 4-15): set '

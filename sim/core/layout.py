@@ -3,6 +3,10 @@
 The kernel takes a handful of 2-D float64 arrays whose rows are per-layer vectors,
 plus small parameter/flag vectors, so that its signature stays stable while
 components are added. Nothing here is computed; it is only the map.
+
+numba compiles these values into the cached kernel, and its cache is keyed on
+``kernel.py`` only: after changing a value here, change ``kernel.py`` too (or
+delete ``sim/core/__pycache__``) so that the kernel is compiled again.
 """
 
 # --- flags (int64 vector) -------------------------------------------------------
@@ -57,22 +61,20 @@ S_X = 0  # displacement at step n (m, up, from static equilibrium)
 S_V = 1  # velocity at step n - 1/2 (m/s)
 S_STIFF = 2  # current stiffness of spring i
 S_COEF = 3  # current equivalent damping coefficient of element i
-S_MEAN1 = 4  # amplitude estimator, absolute (layers): two-stage running mean
-S_MEAN2 = 5
-S_AMP2 = 6  # squared amplitude at the drive frequency, re^2 + im^2
-S_RMEAN1 = 7  # amplitude estimator, relative (springs)
-S_RMEAN2 = 8
-S_RAMP2 = 9
-S_CLOSURE = 10  # irreversible wedge-in closure of spring i (m)
-S_THETA = 11  # current structure angle (deg)
-S_FD = 12  # damper/friction force on each layer at the previous step (energy bookkeeping)
-S_RE = 13  # lock-in (in-phase, quadrature) parts of each layer's amplitude at the drive frequency
-S_IM = 14
-S_RRE = 15  # the same for the relative motion across each spring
-S_RIM = 16
-S_AMP = 17  # amplitude at the drive frequency, sqrt(S_AMP2) (absolute estimator)
-S_RAMP = 18  # the same, relative estimator
-N_STATE = 19
+S_MEAN1 = 4  # amplitude estimator, absolute (layers): running mean of the residual
+S_AMP2 = 5  # squared amplitude at the drive frequency, re^2 + im^2
+S_RMEAN1 = 6  # amplitude estimator, relative (springs): running mean
+S_RAMP2 = 7
+S_CLOSURE = 8  # irreversible wedge-in closure of spring i (m)
+S_THETA = 9  # current structure angle (deg)
+S_FD = 10  # damper/friction force on each layer at the previous step (energy bookkeeping)
+S_RE = 11  # lock-in (in-phase, quadrature) parts of each layer's amplitude at the drive frequency
+S_IM = 12
+S_RRE = 13  # the same for the relative motion across each spring
+S_RIM = 14
+S_AMP = 15  # amplitude at the drive frequency, sqrt(S_AMP2) (absolute estimator)
+S_RAMP = 16  # the same, relative estimator
+N_STATE = 17
 
 # --- scalar accumulators -------------------------------------------------------------
 A_WORK = 0  # work done by the floor on the chain

@@ -64,6 +64,7 @@ CASES = {
                     {"damping": "viscous", "damping_reference": "relative"}),
     "top": ("applied at top", {"applied_at": "top"}),
     "theta-fixed": ("theta fixed", {"theta_relation": "fixed"}),
+    "theta-contact": ("theta contact (Ch. 5: falls with the closure)", {"theta_relation": "contact"}),
     "rho-eq426": ("rho_max Eq. 4-26 default", {"max_bulk_density": "eq-4-26"}),
 }
 

@@ -216,3 +216,24 @@ def test_unilateral_lift_off_at_3g():
     # it lands again: contact force positive after a flight
     first = np.argmax(lost)
     assert (fc[first:, 0] > 0).any()
+
+
+def test_second_order_convergence_of_the_steady_amplitude():
+    """Halving dt divides the steady-amplitude error by 4 (central difference, implicit damping)."""
+    n, f = 6, 12.0
+    omega = 2 * math.pi * f
+    ref = exact_floor_response(np.ones(n), np.full(n, 1e4), np.full(n, 50.0), omega) * 1e-3
+    errs = []
+    for dt in (1e-3, 5e-4):
+        sc = chain_scene(n, 1.0, 1e4, model={"damping": "viscous", "damping_coefficient": 50.0},
+                         excitation={"type": "sine", "frequency": f, "amplitude": 1e-3},
+                         run={"duration": 8.0, "record_interval": dt, "dt": dt})
+        sc.data["run"]["record"] = ["displacement"]
+        _, out = simulate(sc)
+        t = out["time"]
+        sel = t >= t[-1] - 10 / f
+        basis = np.column_stack([np.sin(omega * t[sel]), np.cos(omega * t[sel]), np.ones(sel.sum())])
+        coef, *_ = np.linalg.lstsq(basis, out["displacement"][sel], rcond=None)
+        errs.append(np.max(np.abs(coef[0] + 1j * coef[1] - ref)) / np.max(np.abs(ref)))
+    order = math.log2(errs[0] / errs[1])
+    assert 1.8 < order < 2.2, (errs, order)

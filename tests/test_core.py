@@ -237,3 +237,15 @@ def test_second_order_convergence_of_the_steady_amplitude():
         errs.append(np.max(np.abs(coef[0] + 1j * coef[1] - ref)) / np.max(np.abs(ref)))
     order = math.log2(errs[0] / errs[1])
     assert 1.8 < order < 2.2, (errs, order)
+
+
+def test_thin_unilateral_layers_stay_stable_at_auto_dt():
+    """1000 layers of 0.29 mm at 1.6 g: impacts resolved by run.contact_steps (was unstable at 3 steps)."""
+    from sim.scene import load_scene
+
+    sc = load_scene("wheat-model-bin", ["layers.count=1000", 'model.damping="none"', 'model.consolidation="none"',
+                                        "run.duration=20", "run.record_interval=0.01"])
+    sim, out = simulate(sc)
+    assert sim.dt <= math.pi / (2.0 / sim.dt_limit) / 8 * (1 + 1e-12)
+    e = out["energy_kinetic"] + out["energy_elastic"]
+    assert np.all(np.isfinite(e)) and np.max(e) <= 1.1 * np.max(out["work_input"])

@@ -76,6 +76,54 @@ def agreement():
     return out
 
 
+def figures(rows):
+    """Settlement against amplitude (as Figs. 4-5..4-7) and along the depth (as Fig. 4-8)."""
+    try:
+        import matplotlib
+    except ImportError:
+        return []
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = os.path.join(HERE, "report", "figures")
+    os.makedirs(out, exist_ok=True)
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), sharey=True)
+    for ax, f in zip(axes, FREQS):
+        for kind, style in (("-thesis", "o-"), ("", "s--")):
+            prot = rows[f"wheat-protocol-{f}hz{kind}"]["protocol"]
+            ax.semilogx([p["amplitude"] * 1e3 for p in prot], [p["settlement"] * 1e3 for p in prot], style,
+                        label="thesis twin (top prescribed)" if kind else "physical defaults (floor)")
+        ax.axvline(PREDICTED[f], color="C2", lw=1, label="Table 4-2 predicted")
+        ax.axvline(MEASURED[f], color="C3", lw=1, ls=":", label="Table 4-2 measured")
+        ax.set_title(f"{f} Hz")
+        ax.set_xlabel("amplitude (mm)")
+    axes[0].set_ylabel("settlement (mm)")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    names = ["protocol_settlement.png"]
+    fig.savefig(os.path.join(out, names[0]), dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(4.5, 4))
+    for amp in (0.1e-3, 0.2e-3, 0.3e-3):
+        sc = load_scene("wheat-protocol-30hz-thesis", ['excitation.type="sine"', f"excitation.amplitude={amp}",
+                                                       "run.duration=4", 'run.record=["consolidation"]'])
+        sim, rec = simulate(sc)
+        chain = build_chain(sc)
+        closure = rec["consolidation"][-1]
+        # settlement of the surface above each height: closures of the pairs below it
+        below = np.cumsum(closure[::-1])[::-1]
+        ax.plot(below * 1e3, chain.height * 1e3, label=f"{amp * 1e3:.1f} mm (top)")
+    ax.set_xlabel("settlement of the layer (mm)")
+    ax.set_ylabel("height above the floor (mm)")
+    ax.set_title("30 Hz, thesis twin (cf. Fig. 4-8)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    names.append("protocol_depth_profile.png")
+    fig.savefig(os.path.join(out, names[1]), dpi=110)
+    plt.close(fig)
+    return names
+
+
 def main():
     tmp = tempfile.mkdtemp()
     rows, timing = protocols(tmp)
@@ -136,6 +184,9 @@ def main():
               f"3 x 15-step protocol, physical defaults: {timing['physical']:.1f} s of wall time; "
               f"thesis twins: {timing['-thesis']:.1f} s (goal: under 30 s each set), "
               f"{sum(r['steps'] for n, r in rows.items() if not n.endswith('thesis'))} steps of 60 layers."]
+    names = figures(rows)
+    if names:
+        lines += ["", "## Figures", ""] + [f"![{n}](figures/{n})" for n in names]
     text = "\n".join(lines) + "\n"
     os.makedirs(os.path.join(HERE, "report"), exist_ok=True)
     with open(os.path.join(HERE, "report", "thesis_physics.md"), "w") as fh:

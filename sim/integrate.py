@@ -284,11 +284,12 @@ class Simulation:
         ex = self.excitation
         zero = np.zeros(self.chain.n)
         rows = [(zero, zero, zero)]
+        if ex.applied_at != "top" or ex.kind not in ("sine", "steps"):
+            raise SceneError('friction_form = "appendix-a" (the code\'s quadrature force) is defined for a sine '
+                             'or amplitude steps with the top amplitude prescribed; use excitation.applied_at = '
+                             '"top" with type "sine" or "steps", or friction_form = "eq-4-3"',
+                             key="model.friction_form", source=self.scene.source)
         for amp in ex.prescribed:
-            if ex.applied_at != "top":
-                raise SceneError('friction_form = "appendix-a" (the code\'s quadrature force) is defined '
-                                 'with the top amplitude prescribed; use excitation.applied_at = "top" or '
-                                 'friction_form = "eq-4-3"', key="model.friction_form", source=self.scene.source)
             res = recurrence(self.chain, self.damping, 2.0 * math.pi * ex.frequency, amp)
             rows.append((res.force.imag.copy(), res.x.real.copy(), res.x.imag.copy()))
         return np.ascontiguousarray(np.array(rows).transpose(1, 0, 2))
@@ -314,7 +315,6 @@ class Simulation:
             flags[L.F_QUADRATURE] = 1
             self.qtable = self._quadrature_table()
             est |= L.EST_ABS
-            flags[L.F_ESTIMATE] = est
         flags[L.F_ESTIMATE] = est
         flags[L.F_COLUMN_CAP] = 1 if m["closure_cap"] == "column" else 0
         for name in self.layer_names:

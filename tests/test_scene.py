@@ -83,3 +83,14 @@ def test_named_scenes_all_load():
     assert "wheat-model-bin" in names
     for name in names:
         build_chain(load_scene(name))
+
+
+@pytest.mark.parametrize("overrides", [
+    ['excitation.applied_at="floor"'],
+    ['excitation.type="sweep"', "excitation.f_start=20", "excitation.f_end=40", "excitation.amplitude=1e-4"],
+])
+def test_appendix_a_friction_needs_a_top_prescribed_sine_or_steps(overrides):
+    from sim.integrate import Simulation
+
+    with pytest.raises(SceneError, match="appendix-a"):
+        Simulation(load_scene("wheat-protocol-30hz-thesis", overrides))

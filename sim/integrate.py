@@ -402,6 +402,16 @@ class Simulation:
         stretch = np.append(x[1:], 0.0) - x
         self.energy_ref += float(0.5 * np.sum(self.chain.mass * v**2) + 0.5 * np.sum(self.chain.stiffness * stretch**2))
 
+    def warm_up(self):
+        """Compile (or load from numba's cache) the kernel with a zero-step call; return seconds."""
+        t0 = time.perf_counter()
+        one = np.zeros(1)
+        rec = self.make_recorder(1)
+        self.kernel(0, self.flags, self.params, self.const, self.state, self.acc, self.modal, self.table,
+                    self.qtable, one, one, one + 1.0, np.zeros((4, 1)), self.rec_every, 0, rec.scalar, rec.layer, 0,
+                    self.fs, self.vnew, self.work)
+        return time.perf_counter() - t0
+
     def make_recorder(self, capacity=1024, sink=None):
         return Recorder(self.chain.n, len(self.layer_names), capacity, self.dt, sink)
 

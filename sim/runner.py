@@ -150,6 +150,10 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
             model["friction_capacity"] = (sim.damping.capacity, sim.chain.force_unit)
         writer.create(scene_text, scene.source, model,
                       attrs={"scene_sha256": scene_digest(scene_text), "dt": sim.dt, "record_every": sim.rec_every})
+    compile_time = sim.warm_up()
+    if compile_time > 1.0 and not quiet:
+        print(f"sim run: compiled the time-stepping kernel in {compile_time:.1f} s (cached for later runs)",
+              file=sys.stderr)
     flush_every = scene.get("run.flush_interval")
     status, code, message = "complete", 0, ""
     t_start = time.perf_counter()
@@ -215,6 +219,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "dt_limit": sim.dt_limit,
         "wall_time": wall,
         "layer_steps_per_s": rate,
+        "compile_time": compile_time,
     }
     if status == "complete" and sim.excitation.kind == "steps":
         summary["protocol"] = _write_protocol(writer, sim)

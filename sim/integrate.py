@@ -110,14 +110,16 @@ def a_max(excitation):
 
 
 def _modal_operators(chain, ratio, dt):
-    from scipy.linalg import eigh
+    """Implicit update of modal damping: C = M Phi diag(2 zeta w_j) Phi^T M (Phi mass-normalised).
 
-    k = chain.stiffness_matrix()
+    Returns A, B with v_{n+1/2} = A v_{n-1/2} + B F_n, from (M/h + C/2) v+ = (M/h - C/2) v- + F.
+    """
+    from sim.modes import natural_modes
+
+    modes = natural_modes(chain.mass, chain.stiffness)
+    mphi = chain.mass[:, None] * modes.shapes.T
+    c = mphi @ np.diag(2.0 * ratio * np.sqrt(np.maximum(modes.omega2, 0.0))) @ mphi.T
     m = np.diag(chain.mass)
-    w2, phi = eigh(k, m)
-    w = np.sqrt(np.maximum(w2, 0.0))
-    mphi = m @ phi
-    c = mphi @ np.diag(2.0 * ratio * w) @ mphi.T
     lhs = m / dt + 0.5 * c
     return np.stack([np.linalg.solve(lhs, m / dt - 0.5 * c), np.linalg.solve(lhs, np.eye(chain.n))])
 

@@ -113,16 +113,10 @@ def friction_capacity(chain, form):
 
 
 def omega_first(chain):
-    """Fundamental angular frequency of the chain (rad/s), exact (LAPACK)."""
-    from scipy.linalg import eigh_tridiagonal
+    """Fundamental angular frequency of the chain (rad/s), from :func:`sim.modes.natural_modes`."""
+    from sim.modes import natural_modes
 
-    from sim.model.chain import tridiagonal
-
-    d, e = tridiagonal(chain.stiffness)
-    sm = 1.0 / np.sqrt(chain.mass)
-    w2 = eigh_tridiagonal(d * sm * sm, e * sm[:-1] * sm[1:], eigvals_only=True, select="i",
-                          select_range=(0, 0))
-    return float(math.sqrt(max(w2[0], 0.0)))
+    return float(math.sqrt(max(natural_modes(chain.mass, chain.stiffness, count=1, vectors=False).omega2[0], 0.0)))
 
 
 def build_damping(scene, chain):

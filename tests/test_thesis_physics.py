@@ -54,7 +54,7 @@ def test_time_domain_steady_state_matches_banded(applied_at, freq):
         ref = solve(chain, damping, 2 * math.pi * freq, amp, applied_at)
         s_ref = settlement(chain, ref.x, cap="layer").total
         assert abs(out["settlement"][-1] - s_ref) <= 0.02 * s_ref, (amp, out["settlement"][-1], s_ref)
-        est = np.sqrt(sim.state[L.S_AMP2])
+        est = sim.state[L.S_AMP]
         xa = np.abs(ref.x)
         big = xa >= 0.1 * xa.max()
         assert np.all(np.abs(est[big] - xa[big]) <= 0.02 * xa[big]), amp

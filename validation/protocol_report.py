@@ -67,7 +67,7 @@ def agreement():
                 chain = build_chain(sc)
                 ref = solve(chain, build_damping(sc, chain), 2 * math.pi * f, amp, at)
                 s_ref = settlement(chain, ref.x, cap="layer").total
-                est = np.sqrt(sim.state[L.S_AMP2])
+                est = sim.state[L.S_AMP]
                 xa = np.abs(ref.x)
                 rel = np.abs(est / xa - 1)
                 errs.append((rec["settlement"][-1] / s_ref - 1, np.max(rel[xa >= 0.1 * xa.max()]),

@@ -53,7 +53,7 @@ from sim.core.layout import (
     F_COLUMN_CAP, F_CONSOLIDATION, F_QUADRATURE,
     F_CONTACT, F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X,
     F_REFERENCE, F_THETA, P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_EST_EVERY, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR,
-    R_KINETIC, R_SETTLEMENT, R_TOP, R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_RAMP2,
+    R_KINETIC, R_SETTLEMENT, R_TOP, R_WORK, S_CLOSURE, S_COEF, S_MEAN1,
     S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RRE, S_STIFF, S_THETA, S_V, S_X,
 )
 
@@ -103,7 +103,7 @@ def mechanical_energy(x, v_minus, v_plus, fs, const, state, unilateral):
 
 
 @jit(inline="always")
-def _estimate(u, du, omega, sph, cph, alpha, m1, re, im, amp2, amp, i):
+def _estimate(u, du, omega, sph, cph, alpha, m1, re, im, amp, i):
     """Lock-in amplitude at the drive frequency (see module doc)."""
     # mean of the residual after the fitted sinusoid: no ripple at the drive frequency
     m1[i] += alpha * (u - re[i] * sph - im[i] * cph - m1[i])
@@ -111,8 +111,7 @@ def _estimate(u, du, omega, sph, cph, alpha, m1, re, im, amp2, amp, i):
     q = du / omega
     re[i] += alpha * (d * sph + q * cph - re[i])
     im[i] += alpha * (d * cph - q * sph - im[i])
-    amp2[i] = re[i] * re[i] + im[i] * im[i]
-    amp[i] = math.sqrt(amp2[i])
+    amp[i] = math.sqrt(re[i] * re[i] + im[i] * im[i])
 
 
 @jit(inline="always")
@@ -336,8 +335,8 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
     coef = state[S_COEF]
     closure = state[S_CLOSURE]
     theta = state[S_THETA]
-    m1, amp2 = state[S_MEAN1], state[S_AMP2]
-    r1, ramp2 = state[S_RMEAN1], state[S_RAMP2]
+    m1 = state[S_MEAN1]
+    r1 = state[S_RMEAN1]
     lre, lim, rre, rim = state[S_RE], state[S_IM], state[S_RRE], state[S_RIM]
     xamp, ramp = state[S_AMP], state[S_RAMP]
     n_rec_max = rec_scalar.shape[0]
@@ -459,13 +458,13 @@ def run_chunk(n_steps, flags, params, const, state, acc, modal, table, qtable, z
             sph, cph = phase[0, k], phase[1, k]
             if est & EST_ABS:
                 for i in range(n):
-                    _estimate(x[i], 0.5 * (v[i] + vnew[i]), w, sph, cph, alpha, m1, lre, lim, amp2, xamp, i)
+                    _estimate(x[i], 0.5 * (v[i] + vnew[i]), w, sph, cph, alpha, m1, lre, lim, xamp, i)
             if est & EST_REL:
                 for i in range(n):
                     xb = x[i + 1] if i + 1 < n else zk
                     vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zd[k]
                     _estimate(x[i] - xb, 0.5 * (v[i] + vnew[i]) - vb, w, sph, cph, alpha, r1, rre, rim,
-                              ramp2, ramp, i)
+                              ramp, i)
             # friction coefficients follow the new amplitude estimates (used from the next step)
             if damping == DAMP_FRICTION and not quadrature:
                 for i in range(n):

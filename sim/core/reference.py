@@ -15,7 +15,7 @@ from sim.core.layout import (
     F_CONSOLIDATION, F_CONTACT, F_QUADRATURE,
     F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X, F_REFERENCE, F_THETA,
     P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_EST_EVERY, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
-    R_WORK, S_AMP2, S_CLOSURE, S_COEF, S_MEAN1, S_RAMP2, S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RRE, S_STIFF, S_THETA,
+    R_WORK, S_CLOSURE, S_COEF, S_MEAN1, S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RRE, S_STIFF, S_THETA,
     S_V, S_X,
 )
 
@@ -165,18 +165,17 @@ def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table,
             alpha = min(every * h * w / (2.0 * np.pi * params[P_WINDOW]), 1.0)
             sph, cph = phase[0, k], phase[1, k]
             for bit, rows, u, du in (
-                (EST_ABS, (S_MEAN1, S_RE, S_IM, S_AMP2, S_AMP), x, vbar),
-                (EST_REL, (S_RMEAN1, S_RRE, S_RIM, S_RAMP2, S_RAMP), x - np.append(x[1:], z[k]),
+                (EST_ABS, (S_MEAN1, S_RE, S_IM, S_AMP), x, vbar),
+                (EST_REL, (S_RMEAN1, S_RRE, S_RIM, S_RAMP), x - np.append(x[1:], z[k]),
                  vbar - np.append(vbar[1:], zd[k])),
             ):
                 if est & bit:
-                    r1, rr, ri, r3, ra = rows
+                    r1, rr, ri, ra = rows
                     state[r1] += alpha * (u - state[rr] * sph - state[ri] * cph - state[r1])
                     d, q = u - state[r1], du / w
                     state[rr] += alpha * (d * sph + q * cph - state[rr])
                     state[ri] += alpha * (d * cph - q * sph - state[ri])
-                    state[r3] = state[rr] * state[rr] + state[ri] * state[ri]
-                    state[ra] = np.sqrt(state[r3])
+                    state[ra] = np.sqrt(state[rr] * state[rr] + state[ri] * state[ri])
             if damping == DAMP_FRICTION and not quadrature:
                 amp = state[S_RAMP] if relative else state[S_AMP]
                 coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)

@@ -254,16 +254,18 @@ def _write_protocol(writer, sim):
     return [{"amplitude": a, "settlement": s} for a, s in zip(rows["amplitude"], rows["settlement"])]
 
 
-def _check_resume(path, scene_text):
-    import h5py
+def _stored(path):
+    """(scene toml, scene source, status, has checkpoint) of a history, via the reader."""
+    from sim.history.reader import open_history
 
-    try:
-        with h5py.File(path, "r") as f:
-            stored = f["scene"].attrs["toml"]
-            status = f.attrs.get("status")
-            has_cp = "checkpoint" in f
-    except (OSError, KeyError) as exc:
-        raise HistoryError(f"cannot resume: not a readable history ({exc})", path=path) from None
+    with open_history(path) as h:
+        if h.scene_toml is None:
+            raise HistoryError("cannot resume: the history stores no scene", path=path)
+        return h.scene_toml, h.scene_source, h.status, "checkpoint" in h.groups
+
+
+def _check_resume(path, scene_text):
+    stored, _source, status, has_cp = _stored(path)
     if not has_cp:
         raise HistoryError("cannot resume: the history holds no checkpoint", path=path)
     if status == "complete":
@@ -274,11 +276,5 @@ def _check_resume(path, scene_text):
 
 
 def stored_scene_text(path):
-    """The resolved scene TOML stored in a history (for --resume without a scene)."""
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as f:
-            return f["scene"].attrs["toml"], f["scene"].attrs["source"]
-    except (OSError, KeyError) as exc:
-        raise HistoryError(f"cannot resume: not a readable history ({exc})", path=path) from None
+    """The resolved scene TOML and its source stored in a history (for --resume without a scene)."""
+    return _stored(path)[:2]

@@ -337,14 +337,12 @@ class Simulation:
         if damping.kind in ("friction", "coulomb"):
             const[L.C_VISC] = damping.capacity
             const[L.C_CAP] = damping.cap
-        if damping.kind == "friction" and not self._quadrature:
-            # at rest (zero amplitude) until the first estimate: the capped coefficient
-            w0 = 2.0 * math.pi * max(self.excitation.max_frequency, 1e-9)
-            state_coef0 = damping.equivalent(np.zeros(n), w0)
         state = np.zeros((L.N_STATE, n))
         state[L.S_STIFF] = chain.stiffness
         if damping.kind == "friction" and not self._quadrature:
-            state[L.S_COEF] = state_coef0
+            # at rest (zero amplitude) until the first estimate: the capped coefficient
+            w0 = 2.0 * math.pi * max(self.excitation.max_frequency, 1e-9)
+            state[L.S_COEF] = damping.equivalent(np.zeros(n), w0)
         if damping.kind == "viscous":
             state[L.S_COEF] = damping.coefficient
         if self._quadrature and self.excitation.kind != "none":

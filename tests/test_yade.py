@@ -12,6 +12,8 @@ import sys
 
 import pytest
 
+from sim.system_python import system_python_env
+
 pytestmark = pytest.mark.yade
 
 if shutil.which("yade") is None:
@@ -26,7 +28,7 @@ G = 9.81
 
 
 def yade(script, *args, timeout=300):
-    env = dict(os.environ, OMP_NUM_THREADS="1")
+    env = system_python_env(OMP_NUM_THREADS=1)
     return subprocess.run(["yade", "-n", "-x", os.path.join(SCRIPTS, script), *map(str, args)],
                           check=False, capture_output=True, text=True, timeout=timeout, env=env,
                           cwd=ROOT)
@@ -130,7 +132,7 @@ def test_vibration_history(tiny):
     ("vibrate.py", ["missing.yade.gz", "--history", "v.h5"], "file not found: missing.yade.gz"),
 ])
 def test_bad_arguments(tmp_path, script, args, needle):
-    env = dict(os.environ, OMP_NUM_THREADS="1")
+    env = system_python_env(OMP_NUM_THREADS=1)
     r = subprocess.run(["yade", "-n", "-x", os.path.join(SCRIPTS, script), *args],
                        check=False, capture_output=True, text=True, timeout=120, env=env,
                        cwd=tmp_path)
@@ -145,7 +147,8 @@ def test_plain_python_mode_bad_argument(tmp_path):
     """The port-free way (Debian's python3 importing YADE's modules) reports the same."""
     r = subprocess.run(["/usr/bin/python3", os.path.join(SCRIPTS, "deposit.py"),
                         "--out", "x.yade.gz", "--en", "2"],
-                       check=False, capture_output=True, text=True, timeout=120, cwd=tmp_path)
+                       check=False, capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                       env=system_python_env())
     if "No module named" in r.stderr:
         pytest.skip("Debian's python3 cannot import YADE's modules here")
     assert r.returncode == 2

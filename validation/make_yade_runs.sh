@@ -19,8 +19,14 @@ WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 mkdir -p "$OUT"
 
+# YADE runs on Debian's Python: it must not see the project's virtual environment
+# (IPython adds $VIRTUAL_ENV's site-packages, whose scipy fails beside Debian's numpy)
+if [ -n "${VIRTUAL_ENV:-}" ]; then
+    PATH=$(printf '%s' "$PATH" | tr ':' '\n' | grep -vx "$VIRTUAL_ENV/bin" | paste -sd: -)
+fi
 run() {
-    OMP_NUM_THREADS=1 nice -n 10 $RUNNER "$@"
+    env -u VIRTUAL_ENV -u VIRTUAL_ENV_PROMPT -u PYTHONPATH -u PYTHONHOME -u PYTHONSTARTUP \
+        -u PYTHONUSERBASE PYTHONNOUSERSITE=1 PATH="$PATH" OMP_NUM_THREADS=1 nice -n 10 $RUNNER "$@"
 }
 
 for BIN in r27 r20; do

@@ -20,6 +20,8 @@ class Key:
     choices : allowed strings.
     required : predicate ``f(scene) -> bool``; None means optional.
     default : value used when absent (None: absent stays absent).
+    needs : which components need the key, in words (``required`` cannot be printed);
+            also the conditions the loader's cross-checks impose. Empty: optional.
     """
 
     kind: str
@@ -33,6 +35,7 @@ class Key:
     default: Any = None
     required: Callable | None = None
     min_len: int = 0
+    needs: str = ""
 
 
 def _get(scene, dotted):
@@ -67,96 +70,166 @@ DAMPING = ("none", "viscous", "friction", "coulomb", "modal")
 RECORDABLE = ("displacement", "velocity", "contact_force", "consolidation", "structure_angle")
 
 SCHEMA: dict[str, dict[str, Key] | Key] = {
-    "name": Key("str", doc="scene name"),
-    "description": Key("str", doc="free text"),
+    "name": Key("str", doc="scene name, stored in every history (default: the file name without .toml)"),
+    "description": Key("str", doc="free text, listed by `sim scenes`"),
     "bin": {
-        "diameter": Key("float", "m", "bin diameter", lo=0, lo_open=True),
-        "height": Key("float", "m", "fill depth Y0", lo=0, lo_open=True, required=_material_form),
+        "diameter": Key("float", "m", "inside diameter of the (cylindrical) bin; the per-unit-area chain "
+                        "does not use it (see the notes of docs/keys.md)", lo=0, lo_open=True),
+        "height": Key("float", "m", "fill depth Y0: height of the grain surface above the floor at rest, before "
+                       "vibration (Table 4-1: 292 mm)", lo=0, lo_open=True, required=_material_form,
+                       needs="material form (no [chain])"),
     },
     "material": {
-        "particle_density": Key("float", "kg/m^3", "kernel density", lo=0, lo_open=True,
-                                required=_all(_material_form, _none_of("material.structure_angle"))),
-        "bulk_density": Key("float", "kg/m^3", "initial bulk density", lo=0, lo_open=True,
-                            required=_material_form),
-        "friction_angle": Key("float", "deg", "internal friction angle phi", lo=0, hi=90, hi_open=True,
-                              required=_needs_friction),
-        "unit_area_rigidity": Key("float", "N/m per m^2", "inter-layer rigidity k_A", lo=0, lo_open=True,
-                                  required=_material_form),
-        "structure_angle": Key("float", "deg", "theta; omit to derive it from the density ratio (Eq. 4-26)",
+        "particle_density": Key("float", "kg/m^3", "density of one kernel (solid, no voids); with bulk_density it "
+                                "gives the structure angle (Eq. 4-24..4-26) and the densest packing",
+                                lo=0, lo_open=True,
+                                required=_all(_material_form, _none_of("material.structure_angle")),
+                                needs="material form without `material.structure_angle`; also "
+                                "consolidation without `material.max_bulk_density`"),
+        "bulk_density": Key("float", "kg/m^3", "bulk density as filled, before vibration; each layer's mass per m^2 is "
+                            "bulk_density x layer thickness", lo=0, lo_open=True, required=_material_form,
+                            needs="material form (no [chain])"),
+        "friction_angle": Key("float", "deg", "internal friction angle phi; sets each layer's friction capacity, "
+                              "overburden x tan(phi) x sin(theta) per contact (Eq. 4-1, 4-2)", lo=0, hi=90,
+                              hi_open=True, required=_needs_friction,
+                              needs='`model.damping` = "friction" or "coulomb" (material form)'),
+        "unit_area_rigidity": Key("float", "N/m per m^2", "inter-layer rigidity k_A: stiffness of the contact "
+                                  "between two adjacent kernel layers per m^2 of cross-section (Sec. 4.5, "
+                                  "wheat 6.63e5); each spring is 2 k_A sin^2(theta) (Eq. 4-5, 4-14)",
+                                  lo=0, lo_open=True,
+                                  required=_material_form, needs="material form (no [chain])"),
+        "structure_angle": Key("float", "deg", "structure angle theta between the line joining a kernel to one it "
+                               "rests on and the horizontal (Fig. 4-1b); omit to derive it from particle_density / "
+                               "bulk_density (Eq. 4-26: 56.1 deg for 1439/798)",
                                lo=0, hi=90, lo_open=True, hi_open=True),
-        "max_bulk_density": Key("float", "kg/m^3", "densest packing (default: Eq. 4-26 at theta = 60 deg)",
+        "max_bulk_density": Key("float", "kg/m^3", "densest bulk density vibration can reach; it caps the wedge-in "
+                                "closure (default: Eq. 4-26 at theta = 60 deg; measured 890.6 for wheat, Sec. 4.5)",
                                 lo=0, lo_open=True),
     },
     "layers": {
-        "count": Key("int", "", "number of layers", lo=1, hi=10_000_000),
-        "thickness": Key("float", "m", "layer thickness (alternative to count)", lo=0, lo_open=True),
+        "count": Key("int", "", "number of layers in the fill depth; a physical choice, one kernel per layer "
+                      "in the thesis, not a mesh refinement (see the notes of docs/keys.md)", lo=1,
+                      hi=10_000_000, needs="material form: exactly one of `layers.count` and `layers.thickness`"),
+        "thickness": Key("float", "m", "layer thickness, the alternative to count (count = round(height / thickness)); "
+                          "one kernel diameter in the thesis (Table 4-1: 5 mm)", lo=0, lo_open=True,
+                          needs="material form: exactly one of `layers.count` and `layers.thickness`"),
     },
     "chain": {
-        "mass": Key("floats", "kg", "layer masses, top first (one value: uniform)", lo=0, lo_open=True,
-                    required=lambda s: "chain" in s),
-        "stiffness": Key("floats", "N/m", "spring below each layer, top first; the last one sits on the floor",
-                         lo=0, lo_open=True, required=lambda s: "chain" in s),
-        "count": Key("int", "", "number of layers when mass and stiffness are single values", lo=1, hi=10_000_000),
+        "mass": Key("floats", "kg", "layer masses, top first (one value: all equal); a raw [chain] replaces "
+                    "[material]/[layers] for verification problems (Sec. 6.4)", lo=0, lo_open=True,
+                    required=lambda s: "chain" in s, needs="[chain] scenes"),
+        "stiffness": Key("floats", "N/m", "spring below each layer, top first; the last one joins the bottom layer to "
+                         "the floor (one value: all equal)", lo=0, lo_open=True, required=lambda s: "chain" in s,
+                         needs="[chain] scenes"),
+        "count": Key("int", "", "number of layers when mass and stiffness are single values (with lists: their "
+                     "length)", lo=1, hi=10_000_000, needs="[chain] whose mass and stiffness are single values"),
     },
     "excitation": {
-        "type": Key("str", "", "drive", choices=("none", "sine", "steps", "sweep"), default="none"),
-        "frequency": Key("float", "Hz", "drive frequency", lo=0, lo_open=True,
-                         required=_is("excitation.type", "sine", "steps")),
-        "amplitude": Key("float", "m", "displacement amplitude", lo=0, hi=1.0,
-                         required=_is("excitation.type", "sine", "sweep")),
-        "amplitudes": Key("floats", "m", "amplitude of each step", lo=0, hi=1.0, min_len=1,
-                          required=_is("excitation.type", "steps")),
-        "hold": Key("floats", "s", "hold time of each step (one value: all steps)", lo=0, lo_open=True,
-                    required=_is("excitation.type", "steps")),
-        "ramp_time": Key("float", "s", "smooth (cosine) ramp at the start and between steps", lo=0, default=None),
-        "f_start": Key("float", "Hz", "sweep start frequency", lo=0, lo_open=True,
-                       required=_is("excitation.type", "sweep")),
-        "f_end": Key("float", "Hz", "sweep end frequency", lo=0, lo_open=True,
-                     required=_is("excitation.type", "sweep")),
-        "sweep": Key("str", "", "sweep law", choices=("linear", "log"), default="linear"),
-        "sweep_time": Key("float", "s", "sweep duration (default: run.duration)", lo=0, lo_open=True),
-        "applied_at": Key("str", "", "floor = base excitation; top = top amplitude prescribed (Eq. 4-15)",
+        "type": Key("str", "", "the vibration: none; sine (one frequency and amplitude); steps (a staircase of "
+                     "amplitudes at one frequency, the Sec. 4.4 test protocol); sweep (the frequency moves "
+                     "from f_start to f_end at one amplitude, to find resonances)",
+                     choices=("none", "sine", "steps", "sweep"), default="none"),
+        "frequency": Key("float", "Hz", "vibration frequency of a sine or of the steps", lo=0, lo_open=True,
+                         required=_is("excitation.type", "sine", "steps"),
+                         needs='`excitation.type` = "sine" or "steps"'),
+        "amplitude": Key("float", "m", "displacement amplitude (half the peak-to-peak stroke) of the floor, or of the "
+                         "grain surface when applied_at = top; acceleration = amplitude x (2 pi f)^2",
+                         lo=0, hi=1.0, required=_is("excitation.type", "sine", "sweep"),
+                         needs='`excitation.type` = "sine" or "sweep"'),
+        "amplitudes": Key("floats", "m", "displacement amplitude of each step, in order (Sec. 4.4: 15 steps, "
+                          "0.011 to 2.22 mm)", lo=0, hi=1.0, min_len=1, required=_is("excitation.type", "steps"),
+                          needs='`excitation.type` = "steps"'),
+        "hold": Key("floats", "s", "how long each step is held after its ramp (one value: every step; "
+                    "Sec. 4.4 held 15 min = 900 s)", lo=0, lo_open=True, required=_is("excitation.type", "steps"),
+                    needs='`excitation.type` = "steps"'),
+        "ramp_time": Key("float", "s", "length of the smooth (cosine) ramp that starts the vibration from rest and "
+                          "moves from one step to the next (default: 3 periods of the first frequency)", lo=0,
+                          default=None),
+        "f_start": Key("float", "Hz", "frequency at the start of a sweep", lo=0, lo_open=True,
+                       required=_is("excitation.type", "sweep"), needs='`excitation.type` = "sweep"'),
+        "f_end": Key("float", "Hz", "frequency at the end of a sweep; after sweep_time the drive stays there "
+                     "(f_end below f_start sweeps down)", lo=0, lo_open=True,
+                     required=_is("excitation.type", "sweep"), needs='`excitation.type` = "sweep"'),
+        "sweep": Key("str", "", "how a sweep moves the frequency: linear (the same number of Hz every second) "
+                      "or log (the same ratio every second: as long from 5 to 10 Hz as from 20 to 40 Hz)",
+                      choices=("linear", "log"), default="linear"),
+        "sweep_time": Key("float", "s", "time a sweep takes from f_start to f_end (default: run.duration)", lo=0,
+                            lo_open=True),
+        "applied_at": Key("str", "", "floor: the shaker moves the floor by the amplitude (base excitation, as in "
+                          "the Sec. 4.4 tests); top: the amplitude is that of the grain surface (thesis "
+                          "Eq. 4-15) and the floor gets the motion that produces it in steady state",
                           choices=("floor", "top"), default="floor"),
     },
     "model": {
-        "contact": Key("str", "", "linear (bilateral, thesis) or unilateral (compression only)",
+        "contact": Key("str", "", "linear: the springs between layers also pull (the thesis); unilateral: layers "
+                       "only push on each other, so they can lift off and land again (compression only)",
                        choices=("linear", "unilateral"), default="linear"),
-        "gravity": Key("bool", "", "gravity preload and weight", default=True),
-        "g": Key("float", "m/s^2", "gravitational acceleration", lo=0, hi=100, default=9.81),
-        "damping": Key("str", "", "damper model", choices=DAMPING, default="none"),
-        "damping_reference": Key("str", "", "absolute (thesis, diagonal) or relative (between layers)",
+        "gravity": Key("bool", "", "weight of the grain: the springs carry the overburden as a static preload "
+                       "(false: vibration about a weightless rest state)", default=True),
+        "g": Key("float", "m/s^2", "gravitational acceleration (also used for the friction overburden)", lo=0,
+                 hi=100, default=9.81),
+        "damping": Key("str", "", "energy loss in the grain: none; viscous (a dashpot, set by damping_ratio or "
+                       "damping_coefficient); friction (the thesis' dry-friction damper as an amplitude-"
+                       "dependent dashpot, Eq. 4-3); coulomb (a true stick-slip friction element of the same "
+                       "capacity); modal (every natural mode damped by damping_ratio)", choices=DAMPING,
+                       default="none"),
+        "damping_reference": Key("str", "", "what a damper resists: absolute, each layer's own velocity (the thesis' "
+                                 "diagonal damping matrix, Eq. 4-13); relative, the velocity of a layer against "
+                                 "the one below (a dashpot beside each spring)",
                                  choices=("absolute", "relative"), default="absolute"),
-        "damping_ratio": Key("float", "", "viscous/modal damping ratio of mode 1", lo=0, hi=10),
-        "damping_coefficient": Key("float", "N s/m per m^2", "viscous coefficient (alternative to ratio)", lo=0),
-        "friction_form": Key("str", "", "eq-4-3 (8F/(pi w X)) or appendix-a (min(friction, inertial))",
+        "damping_ratio": Key("float", "", "damping as a fraction of critical (0.05 = 5 %): for viscous, that of the "
+                               "lowest mode (c = 2 zeta w1 m absolute, 2 zeta s / w1 relative); for modal, that "
+                               "of every mode", lo=0, hi=10,
+                               needs='`model.damping` = "modal"; "viscous" needs it or `model.damping_coefficient`'),
+        "damping_coefficient": Key("float", "N s/m per m^2", "dashpot coefficient per m^2 of cross-section, "
+                                     "the same for every layer (the alternative to damping_ratio)", lo=0,
+                                     needs='`model.damping` = "viscous" without `model.damping_ratio`'),
+        "friction_form": Key("str", "", "eq-4-3: the friction damper dissipates per cycle what a dry-friction "
+                             "slider of the layer's capacity C would, c = 4 C / (pi w X) (Eq. 4-3); "
+                             "appendix-a: the thesis program's force min(C, w^2 m X) (Appendix A; "
+                             "top-prescribed sine or steps only)",
                              choices=("eq-4-3", "appendix-a"), default="eq-4-3"),
-        "consolidation": Key("str", "", "irreversible wedge-in closure", choices=("none", "wedge-in"),
+        "consolidation": Key("str", "", "settlement: wedge-in, each pair of adjacent layers closes irreversibly by "
+                             "their relative vibration amplitude, up to the densest packing (Sec. 4.2, 4.3); "
+                             "none, the layers never settle", choices=("none", "wedge-in"),
                              default="none"),
-        "transient_damping": Key("float", "", "appendix-a friction: damping ratio (at the drive frequency) of a "
-                                 "dashpot relative to the recurrence's steady motion; zero in steady state",
+        "transient_damping": Key("float", "", "appendix-a friction only: a damping ratio (at the drive frequency) that "
+                                 "lets the start-up and step transients die out; it resists only the departure from "
+                                 "the thesis' steady motion, so the steady state is unchanged (0: they never decay)",
                                  lo=0, hi=10, default=0.0),
-        "closure_cap": Key("str", "", "densest-packing cap on each layer's closure, or on the column total "
-                           "(the thesis' reading, Figs. 4-5..4-7)", choices=("layer", "column"), default="layer"),
-        "relaxation_time": Key("float", "s", "time constant of the closure approaching its level", lo=0,
-                               default=0.0),
-        "amplitude_window": Key("float", "periods", "averaging window of the amplitude estimate", lo=0.25,
+        "closure_cap": Key("str", "", "where the densest-packing limit applies: layer, every pair of layers closes "
+                           "at most to max_bulk_density; column, only the total settlement is capped (the thesis' "
+                           "reading, 30 mm in Figs. 4-5..4-7)", choices=("layer", "column"), default="layer"),
+        "relaxation_time": Key("float", "s", "time constant of the settlement approaching the level the present "
+                               "vibration sets (0: at once)", lo=0, default=0.0),
+        "amplitude_window": Key("float", "periods", "averaging time, in drive periods, of the running estimate of each "
+                                "layer's vibration amplitude that friction and wedge-in use: longer is smoother, "
+                                "shorter follows steps and sweeps faster", lo=0.25,
                                 hi=1000, default=1.0),
-        "theta_relation": Key("str", "", "how theta follows consolidation: density (Eq. 4-26, Ch. 4: rises "
-                              "toward 60 deg), contact (Ch. 5: tan theta shrinks with the layer spacing) or fixed",
+        "theta_relation": Key("str", "", "how the structure angle, and with it the spring (Eq. 4-5), follows the "
+                              "settlement: density (Eq. 4-26 at the new density, Ch. 4: rises toward 60 deg, "
+                              "stiffer); contact (Ch. 5, Fig. 5-1: tan theta falls with the layer spacing, softer); "
+                              "fixed (the thesis program)",
                               choices=("density", "contact", "fixed"), default="density"),
     },
     "run": {
-        "duration": Key("float", "s", "simulated time", lo=0, lo_open=True, hi=1e7, required=lambda s: True),
-        "dt": Key("dt", "s", '"auto" or a time step', lo=0, lo_open=True, default="auto"),
-        "dt_safety": Key("float", "", "fraction of the stability limit used by dt = auto", lo=0, hi=1,
+        "duration": Key("float", "s", "simulated time of a run", lo=0, lo_open=True, hi=1e7, required=lambda s: True,
+                         needs="always"),
+        "dt": Key("dt", "s", '"auto" (the largest stable step, see dt_safety) or a fixed time step', lo=0,
+                   lo_open=True, default="auto"),
+        "dt_safety": Key("float", "", "fraction of the stability limit 2 / w_max that dt = auto uses", lo=0, hi=1,
                          lo_open=True, default=0.8),
-        "steps_per_period": Key("int", "", "minimum steps per excitation period for dt = auto", lo=10,
+        "steps_per_period": Key("int", "", "dt = auto takes at least this many steps per vibration period", lo=10,
                                 hi=100000, default=100),
-        "contact_steps": Key("int", "", "minimum steps per contact duration (unilateral contact, dt = auto)",
+        "contact_steps": Key("int", "", "with unilateral contact, dt = auto resolves each landing of a layer with at "
+                              "least this many steps",
                              lo=2, hi=1000, default=8),
-        "record_interval": Key("float", "s", "time between records", lo=0, lo_open=True, default=1e-3),
-        "record": Key("strs", "", "per-layer observables to write", choices=RECORDABLE, default=()),
-        "flush_interval": Key("float", "s", "wall time between flushes to disk", lo=0.01, hi=5.0, default=2.0),
+        "record_interval": Key("float", "s", "simulated time between rows written to the history", lo=0, lo_open=True,
+                                default=1e-3),
+        "record": Key("strs", "", "per-layer observables to write besides the scalar ones (settlement, energies, "
+                       "floor and top motion)", choices=RECORDABLE, default=()),
+        "flush_interval": Key("float", "s", "wall-clock time between writes to disk (a crash loses at most this much)",
+                               lo=0.01, hi=5.0, default=2.0),
     },
 }
 

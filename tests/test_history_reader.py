@@ -4,6 +4,12 @@
 test_info.
 """
 
+import os
+import random
+import struct
+import subprocess
+import sys
+
 import h5py
 import numpy as np
 import pytest
@@ -11,11 +17,17 @@ import pytest
 import sim
 from sim.errors import HistoryError
 from sim.history import History, open_history
+from sim.history import reader
 
 N_LAYERS = 4
 DT_RECORD = 1e-3  # s
 SCENE_TOML = 'name = "three-dof"\n[layers]\ncount = 4\n'
 RUN_STATS = {"steps": 4000, "dt": 2.5e-4, "wall_time": 0.5, "layer_steps_per_s": 3.2e4}
+#: a /protocol table of two amplitude steps (SI), as ``sim run`` writes for a steps scene
+PROTOCOL = {"amplitude": ([2e-4, 4e-4], "m"), "floor_amplitude": ([2.1e-4, 4.1e-4], "m"),
+            "top_amplitude": ([3e-4, 6e-4], "m"), "settlement": ([1e-4, 3e-4], "m"), "t_end": ([0.5, 1.0], "s")}
+PROTOCOL_ATTRS = {"applied_at": "floor", "frequency": 30.0, "settlement_limit": 5e-4,
+                  "max_settlement_amplitude": 6e-4}
 
 
 def f_settlement(t):
@@ -98,6 +110,52 @@ def write_yade_history(path):
         model=None, shared=False, scene=None, run=None, groups=("yade",),
         root={"creator": "yade 2023.02a"},
     )
+
+
+def add_checkpoint(path, step=2000, dt=2.5e-4, n_records=501):
+    """Give a history a complete checkpoint slot, as the writer leaves one (t = step * dt)."""
+    with h5py.File(path, "a") as f:
+        cp = f.require_group("checkpoint")
+        cp.require_group("slot0").attrs.update({"step": step, "dt": dt, "n_records": n_records, "wall_time": 0.2})
+        cp.attrs.update({"current": 0, "n_records": n_records})
+    return path
+
+
+def add_protocol(path, columns=PROTOCOL, attrs=PROTOCOL_ATTRS):
+    """Write a /protocol table (one 1-D dataset per column, attr unit), replacing any."""
+    with h5py.File(path, "a") as f:
+        if "protocol" in f:
+            del f["protocol"]
+        group = f.create_group("protocol")
+        for name, (data, unit) in columns.items():
+            group.create_dataset(name, data=np.asarray(data, dtype=np.float64)).attrs["unit"] = unit
+        group.attrs.update(attrs)
+    return path
+
+
+def damaged_copy(source, target, offset, fill, size=4096):
+    """Copy of ``source`` with ``size`` bytes from ``offset`` zeroed (fill "zero") or random (seeded)."""
+    data = bytearray(source.read_bytes())
+    end = min(offset + size, len(data))
+    rng = random.Random(offset)
+    data[offset:end] = bytes(end - offset) if fill == "zero" else bytes(rng.getrandbits(8) for _ in range(end - offset))
+    target.write_bytes(bytes(data))
+    return target
+
+
+def offsets(path, stride=2048):
+    """Byte offsets every ``stride`` bytes of a file (damage of 4 KiB there overlaps the next one)."""
+    return range(0, path.stat().st_size, stride)
+
+
+def read_everything(path):
+    """Touch every part of a history through the reader API (what info and compare read, and more)."""
+    with open_history(path) as h:
+        for name in h.names:
+            h.time(name), h.step(name), h.value(name), h.unit(name), h.shape(name)
+        for name in h.model:
+            h.model_unit(name)
+        return h.time_span, h.n_records, h.groups, h.protocol, h.checkpoint, h.attrs, h.run_stats
 
 
 @pytest.fixture
@@ -211,7 +269,7 @@ def _lacking_value(tmp_path):
 BAD_FILES = {
     "missing": (_missing, "no such file"),
     "text": (_text, "not an HDF5 file"),
-    "truncated": (_truncated, r"truncated or corrupt.*truncated file"),
+    "truncated": (_truncated, r"damaged or truncated history: .*truncated file"),
     "no-format": (_with_root(format=None), "not a sim history .no 'format' attribute"),
     "other-format": (_with_root(format="h5md"), "not a sim history .format 'h5md'"),
     "future-version": (_with_root(format_version=2),
@@ -237,3 +295,202 @@ def test_bad_file_raises_one_line_history_error(tmp_path, kind):
 def test_unknown_name_lists_the_available_ones(history_path, call):
     with open_history(history_path) as h, pytest.raises(HistoryError, match="available: "):
         call(h)
+
+
+# -- damaged files: every access gives one HistoryError line ------------------------------
+
+DAMAGE = "damaged or truncated history: "
+
+
+def _assert_one_line_error(error, path):
+    assert str(error).startswith(f"{path}: ") and "\n" not in str(error)
+
+
+def outcome(path):
+    """What reading everything in a damaged file gives: "read", or the error's type and text."""
+    try:
+        read_everything(path)
+    except Exception as exc:  # the scan classifies outcomes; the test asserts which are allowed
+        return f"{type(exc).__name__}: {exc}"
+    return "read"
+
+
+@pytest.mark.parametrize("fill", ["zero", "random"])
+def test_damage_anywhere_reads_or_raises_one_history_error(tmp_path, fill):
+    good = write_history(tmp_path / "good.h5")
+    add_protocol(add_checkpoint(good))
+    path = tmp_path / "dam.h5"
+    seen = {offset: outcome(damaged_copy(good, path, offset, fill)) for offset in offsets(good)}
+    wrong = {offset: text for offset, text in seen.items()
+             if text != "read" and not (text.startswith(f"HistoryError: {path}: ") and "\n" not in text)}
+    assert wrong == {}
+    assert any(text != "read" for text in seen.values())  # the damage did hit the structure
+
+
+def break_root_group(source, target):
+    """Copy of ``source`` with the root group's B-tree zeroed: HDF5 says ``wrong B-tree signature``.
+
+    Superblock version 0 (what h5py writes by default): the root symbol table entry's
+    scratch pad, at byte 80, holds the B-tree address.
+    """
+    data = bytearray(source.read_bytes())
+    assert data[8] == 0
+    btree = struct.unpack("<Q", data[80:88])[0]
+    data[btree:btree + 64] = bytes(64)
+    target.write_bytes(bytes(data))
+    return target
+
+
+def test_wrong_b_tree_signature(tmp_path):
+    """The reported case: the root group's B-tree overwritten by a second writer."""
+    path = break_root_group(write_history(tmp_path / "run.h5"), tmp_path / "dam.h5")
+    with pytest.raises(HistoryError, match=DAMAGE + ".*wrong B-tree signature") as info:
+        open_history(path)
+    _assert_one_line_error(info.value, path)
+
+
+def _cut_datasets(tmp_path):
+    """Superblock and groups fine, but the datasets' last chunks lie past the (patched) end of file.
+
+    The history gets 3000 more records appended after it was written (their chunks go
+    to the end of the file), then the file is cut in the middle of those chunks and the
+    superblock's end-of-file address set to the new length, so HDF5 opens it normally.
+    """
+    path = write_history(tmp_path / "cut.h5")
+    with h5py.File(path, "a") as f:
+        n = 4001
+        for name, shape in (("settlement", (n,)), ("displacement", (n, N_LAYERS))):
+            f[f"observables/{name}/value"].resize(shape)
+            f[f"observables/{name}/value"][1001:] = 1.0
+        f["observables/settlement/time"].resize((n,))
+        f["observables/settlement/time"][1001:] = np.arange(1001, n) * DT_RECORD
+        f["observables/settlement/step"].resize((n,))
+        f["observables/settlement/step"][1001:] = np.arange(1001, n) * 4
+    data = bytearray(path.read_bytes())
+    assert data[8] == 0  # superblock version 0: end-of-file address at byte 40
+    cut = len(data) * 2 // 3
+    data = data[:cut]
+    data[40:48] = struct.pack("<Q", cut)
+    path.write_bytes(bytes(data))
+    return path
+
+
+def test_datasets_cut_past_the_end_of_file(tmp_path):
+    path = _cut_datasets(tmp_path)
+    with open_history(path) as h:  # opens: the structure is intact
+        assert h.names == ["displacement", "settlement"]
+        with pytest.raises(HistoryError, match=DAMAGE + r"observables/displacement/value: .*addr overflow"):
+            h.value("displacement")
+
+
+def test_time_going_backwards_is_damage(tmp_path):
+    """Zeroed records of an uncompressed time dataset read without an HDF5 error: the reader checks."""
+    path = write_history(tmp_path / "zeroed.h5")
+    with h5py.File(path, "a") as f:
+        f["observables/settlement/time"][600:] = 0.0
+    with open_history(path) as h, pytest.raises(
+            HistoryError, match=DAMAGE + r"observables/settlement/time is not increasing at record 600 "
+                                         r"\(0.599 s, then 0 s\)"):
+        h.time("settlement")
+
+
+@pytest.mark.parametrize("key, bad, shown", [("step", "repeat", "36, then 36"), ("time", "repeat", "0.009 s, then 0.009 s"),
+                                            ("time", np.nan, "0.009 s, then nan s")])
+def test_repeated_or_nan_time_or_step_is_damage(tmp_path, key, bad, shown):
+    path = write_history(tmp_path / "bad.h5")
+    with h5py.File(path, "a") as f:
+        dataset = f[f"observables/settlement/{key}"]
+        dataset[10] = dataset[9] if bad == "repeat" else bad
+    read = {"step": History.step, "time": History.time}[key]
+    with open_history(path) as h, pytest.raises(
+            HistoryError, match=f"{key} is not increasing at record 10 \\({shown}\\)"):
+        read(h, "settlement")
+
+
+def spliced(head, tail, at, target):
+    """``head``'s bytes up to ``at``, then ``tail``'s from ``at`` on (two writers of one file)."""
+    data = head.read_bytes()[:at]
+    target.write_bytes(data + tail.read_bytes()[len(data):])
+    return target
+
+
+def test_second_writer_over_the_first(tmp_path):
+    """A second writer truncated the file and wrote a fresh history; the first one went on writing.
+
+    Where the first writer's later bytes land inside the second's structures, the file
+    is damaged (or, by luck, still reads); the second's bytes alone over the first's
+    tail read as the second history.
+    """
+    first = write_history(tmp_path / "first.h5", time=sim_time(3.0))
+    second = write_history(tmp_path / "second.h5", time=sim_time(0.5), root={"status": "running", "complete": False})
+    path = tmp_path / "both.h5"
+    size = second.stat().st_size
+    with open_history(spliced(second, first, size, path)) as h:
+        assert h.attrs["status"] == "running" and h.n_records == 501
+    seen = {at: outcome(spliced(second, first, at, path)) for at in range(0, size, 1024)}
+    wrong = {at: text for at, text in seen.items()
+             if text != "read" and not (text.startswith(f"HistoryError: {path}: ") and "\n" not in text)}
+    assert wrong == {}
+    assert any(text.startswith(f"HistoryError: {path}: {DAMAGE}") for text in seen.values())
+
+
+def test_close_after_damage_does_not_raise(tmp_path):
+    path = _cut_datasets(tmp_path)
+    h = open_history(path)
+    with pytest.raises(HistoryError):
+        h.value("displacement")
+    h.close()
+
+
+# -- checkpoint, protocol and the writer's file lock -------------------------------------
+
+def test_checkpoint_and_protocol(tmp_path):
+    path = add_protocol(add_checkpoint(write_history(tmp_path / "run.h5")))
+    with open_history(path) as h:
+        assert h.checkpoint == {"n_records": 501, "step": 2000, "time": pytest.approx(0.5), "wall_time": 0.2}
+        table = h.protocol
+        assert list(table.columns) == ["amplitude", "floor_amplitude", "top_amplitude", "settlement", "t_end"]
+        np.testing.assert_array_equal(table.columns["settlement"], [1e-4, 3e-4])
+        assert table.units["t_end"] == "s" and table.attrs == PROTOCOL_ATTRS
+
+
+def test_no_checkpoint_slot_or_protocol(tmp_path):
+    """The fixture's empty /checkpoint group holds no complete slot: nothing to resume from."""
+    with open_history(write_history(tmp_path / "run.h5", groups=("checkpoint",))) as h:
+        assert h.checkpoint is None and h.protocol is None
+
+
+HOLD_OPEN = "import sys, time, h5py; f = h5py.File(sys.argv[1], 'r+'); print('open', flush=True); time.sleep(60)"
+
+
+@pytest.fixture
+def held_open(tmp_path):
+    """A history that another process holds open for writing (the HDF5 file lock)."""
+    path = write_history(tmp_path / "held.h5", root={"status": "running", "complete": False})
+    env = {k: v for k, v in os.environ.items() if k != "HDF5_USE_FILE_LOCKING"}
+    proc = subprocess.Popen([sys.executable, "-c", HOLD_OPEN, str(path)], stdout=subprocess.PIPE, text=True, env=env)
+    assert proc.stdout.readline() == "open\n"
+    yield path, proc
+    proc.kill()
+    proc.wait()
+
+
+def test_writer_holds_lock(held_open, monkeypatch):
+    path, proc = held_open
+    monkeypatch.delenv("HDF5_USE_FILE_LOCKING", raising=False)
+    assert reader.writer_holds_lock(path) is True
+    proc.kill()
+    proc.wait()
+    assert reader.writer_holds_lock(path) is False
+
+
+@pytest.mark.parametrize("value", ["FALSE", "0"])
+def test_lock_cannot_tell_when_locking_is_disabled(history_path, monkeypatch, value):
+    monkeypatch.setenv("HDF5_USE_FILE_LOCKING", value)
+    assert reader.writer_holds_lock(history_path) is None
+
+
+def test_lock_cannot_tell_while_open_here(history_path, monkeypatch):
+    monkeypatch.delenv("HDF5_USE_FILE_LOCKING", raising=False)
+    with open_history(history_path):
+        assert reader.writer_holds_lock(history_path) is None

@@ -9,13 +9,23 @@ run opens normally with ``status="running"`` and ``complete=False``. A kill betw
 two appends may also leave one of ``step``/``time``/``value`` a record longer than
 the others; the reader then uses the records all three hold (their common prefix).
 
+A damaged file (cut, or overwritten by a second writer while the first was writing)
+can make any h5py access fail: opening, iterating a group, reading an attribute, a
+shape or a chunk. Every access of :class:`History` goes through one guard that turns
+those errors into a one-line :class:`~sim.errors.HistoryError` ("damaged or truncated
+history: <what>: <HDF5's first line>"), also for data read lazily after opening.
+Uncompressed records that were zeroed or overwritten read without an HDF5 error, so
+``step`` and ``time`` are checked when read: finite and strictly increasing.
+
 Examples
 --------
 >>> with open_history("run.h5") as h:                       # doctest: +SKIP
 ...     t, s = h.time("settlement"), h.value("settlement")  # s, m
 """
 
+import functools
 import os
+from collections import namedtuple
 
 import h5py
 import numpy as np
@@ -28,17 +38,56 @@ FORMAT = "sim-history"
 FORMAT_VERSION = 1
 #: members every ``/observables/<name>`` group must hold
 TRIPLET = ("step", "time", "value")
+#: start of the message of every error caused by a damaged file
+DAMAGED = "damaged or truncated history"
+#: what h5py raises on a damaged file (HDF5's error classes map onto these): a bad
+#: signature, an address past the end of file, an undecodable chunk, a garbled type
+H5_ERRORS = (OSError, KeyError, RuntimeError, ValueError, TypeError)
+#: the columns of ``/protocol`` in the writer's order (others follow, sorted)
+PROTOCOL_COLUMNS = ("amplitude", "floor_amplitude", "top_amplitude", "settlement", "t_end")
+
+#: a small table of 1-D columns (``/protocol``): name -> ndarray, name -> unit, group attrs
+Table = namedtuple("Table", "columns units attrs")
+
+
+def _detail(exc):
+    """First line of an h5py error (a KeyError's text without the quotes)."""
+    text = str(exc.args[0] if isinstance(exc, KeyError) and exc.args else exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _damaged(path, detail, what=None):
+    return HistoryError(f"{DAMAGED}: {what + ': ' if what else ''}{detail}", path=path)
+
+
+def _guarded(what=None):
+    """Decorate a :class:`History` method: h5py errors inside it become one HistoryError line.
+
+    ``what`` names what was read, formatted with the method's positional arguments
+    (``"observables/{0}/{1}"``).
+    """
+    def decorate(method):
+        @functools.wraps(method)
+        def guarded(self, *args):
+            try:
+                return method(self, *args)
+            except H5_ERRORS as exc:
+                raise _damaged(self.path, _detail(exc), what and what.format(*args)) from None
+        return guarded
+    return decorate
 
 
 def _plain(value):
-    """An HDF5 attribute value as a plain Python object (str, int, float, bool, list)."""
+    """An HDF5 attribute value as a plain Python object (str, int, float, bool, list; else its text)."""
     if isinstance(value, bytes):
         return value.decode("utf-8", "replace")
     if isinstance(value, np.ndarray):
         return [_plain(v) for v in value.tolist()]
     if isinstance(value, np.generic):
         return _plain(value.item())
-    return value
+    if value is None or isinstance(value, (str, int, float, bool, list)):
+        return value
+    return str(value)  # an odd type (e.g. a damaged attribute): text keeps JSON output valid
 
 
 def _plain_attrs(node):
@@ -81,8 +130,12 @@ class History:
     groups : list of str
         Names of the top-level groups, sorted (e.g. ``checkpoint``, ``model``,
         ``observables``, ``protocol``, ``run``, ``scene``, ``yade``).
+
+    Every method raises :class:`~sim.errors.HistoryError` (one line) when the file
+    turns out to be damaged where it reads.
     """
 
+    @_guarded("file structure")
     def __init__(self, path, handle):
         self.path = str(path)
         self._h5 = handle
@@ -142,12 +195,22 @@ class History:
             raise self._error(f"no observable {name!r} (available: {', '.join(self.names) or 'none'})")
         return self._obs[name][key]
 
+    @_guarded("observables/{0}/{1}")
     def _read(self, name, key):
-        dataset = self._member(name, key)
-        try:
-            return np.asarray(dataset[: self._lengths[name]])
-        except OSError as exc:
-            raise self._error(f"cannot read observables/{name}/{key} (truncated or corrupt file): {exc}") from None
+        array = np.asarray(self._member(name, key)[: self._lengths[name]])
+        if key in ("step", "time"):
+            self._check_increasing(f"observables/{name}/{key}", array, " s" if key == "time" else "")
+        return array
+
+    def _check_increasing(self, label, array, unit):
+        """Raise the damage error if ``array`` is not finite and strictly increasing."""
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(array)
+            bad[1:] |= ~(np.diff(array) > 0)
+        if bad.any():
+            k = int(np.argmax(bad))
+            seen = f"{array[k - 1]:g}{unit}, then {array[k]:g}{unit}" if k else f"{array[k]:g}{unit}"
+            raise _damaged(self.path, f"{label} is not increasing at record {k} ({seen})")
 
     def time(self, name):
         """Simulated time of each record.
@@ -176,10 +239,12 @@ class History:
         """
         return self._read(name, "value")
 
+    @_guarded("observables/{0}/value")
     def unit(self, name):
         """The ``unit`` attribute of ``observables/<name>/value`` ('' if absent)."""
         return _plain(self._member(name, "value").attrs.get("unit", ""))
 
+    @_guarded("observables/{0}/value")
     def shape(self, name):
         """Shape of :meth:`value` without reading it: ``(T,)`` or ``(T, n_layers)``."""
         trailing = tuple(self._member(name, "value").shape[1:])
@@ -211,6 +276,7 @@ class History:
     # -- model constants ----------------------------------------------------------
 
     @property
+    @_guarded("model")
     def model(self):
         """Per-layer constants under ``/model``: dict name -> ndarray, shape (n_layers,).
 
@@ -218,27 +284,76 @@ class History:
         """
         if self._model is None:
             group = self._h5.get("model")
-            self._model = {}
+            model = {}
             if isinstance(group, h5py.Group):
                 for key in sorted(group):
                     if isinstance(group[key], h5py.Dataset):
-                        try:
-                            self._model[key] = np.asarray(group[key][()])
-                        except OSError as exc:
-                            raise self._error(f"cannot read model/{key} (truncated or corrupt file): {exc}") from None
+                        model[key] = np.asarray(group[key][()])
+            self._model = model
         return self._model
 
+    @_guarded("model/{0}")
     def model_unit(self, name):
         """The ``unit`` attribute of ``/model/<name>`` ('' if absent)."""
         if name not in self.model:
             raise self._error(f"no model array {name!r} (available: {', '.join(self.model) or 'none'})")
         return _plain(self._h5["model"][name].attrs.get("unit", ""))
 
+    # -- checkpoint and tables ----------------------------------------------------
+
+    @property
+    @_guarded("checkpoint")
+    def checkpoint(self):
+        """The last complete checkpoint slot (what ``sim run --resume`` restarts from), or None.
+
+        Returns
+        -------
+        dict or None
+            ``n_records``, ``step``, ``time`` (s, ``step * dt``; None without ``dt``)
+            and ``wall_time`` (s) of the slot named by ``/checkpoint`` attr ``current``;
+            None if there is no such slot.
+        """
+        group = self._h5.get("checkpoint")
+        if not isinstance(group, h5py.Group) or "current" not in group.attrs:
+            return None
+        slot = group.get(f"slot{int(group.attrs['current'])}")
+        if not isinstance(slot, h5py.Group):
+            return None
+        attrs = _plain_attrs(slot)
+        step, dt = attrs.get("step"), attrs.get("dt")
+        numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (step, dt))
+        return {"n_records": attrs.get("n_records"), "step": step, "time": step * dt if numbers else None,
+                "wall_time": attrs.get("wall_time")}
+
+    @property
+    @_guarded("protocol")
+    def protocol(self):
+        """The ``/protocol`` table of a steps run (one row per amplitude step), or None.
+
+        Returns
+        -------
+        Table or None
+            ``columns`` {name: ndarray, shape (n_steps,)} (SI, in :data:`PROTOCOL_COLUMNS`
+            order, then any others sorted), ``units`` {name: unit}, ``attrs`` (e.g.
+            ``applied_at``, ``frequency``, ``settlement_limit``, ``max_settlement_amplitude``).
+        """
+        group = self._h5.get("protocol")
+        if not isinstance(group, h5py.Group):
+            return None
+        names = [k for k in group if isinstance(group.get(k), h5py.Dataset) and group[k].ndim == 1]
+        names.sort(key=lambda k: (PROTOCOL_COLUMNS.index(k) if k in PROTOCOL_COLUMNS else len(PROTOCOL_COLUMNS), k))
+        columns = {k: np.asarray(group[k][()]) for k in names}
+        units = {k: _plain(group[k].attrs.get("unit", "")) for k in names}
+        return Table(columns, units, _plain_attrs(group))
+
     # -- lifetime -----------------------------------------------------------------
 
     def close(self):
         """Close the file; arrays already returned stay valid."""
-        self._h5.close()
+        try:
+            self._h5.close()
+        except H5_ERRORS:
+            pass  # read-only: nothing is lost, and the damage was reported where it was read
 
     def __enter__(self):
         return self
@@ -266,9 +381,10 @@ def open_history(path):
     Raises
     ------
     HistoryError
-        One line naming the file: missing, not HDF5, truncated or corrupt HDF5,
-        not a sim history, a newer ``format_version``, or an observable group
-        lacking ``step``/``time``/``value``.
+        One line naming the file: missing, not HDF5, damaged or truncated, not a
+        sim history, a newer ``format_version``, or an observable group lacking
+        ``step``/``time``/``value``. The :class:`History` methods raise it too
+        when they find damage while reading.
     """
     path = os.fspath(path)
     if not os.path.exists(path):
@@ -284,11 +400,39 @@ def open_history(path):
     try:
         # no file lock: a running `sim run` holds it, and reading its flushed records is useful
         handle = h5py.File(path, "r", locking=False)
-    except OSError as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise HistoryError(f"cannot open HDF5 file (truncated or corrupt): {detail}", path=path) from None
+    except H5_ERRORS as exc:
+        raise _damaged(path, _detail(exc)) from None
     try:
         return History(path, handle)
     except BaseException:
-        handle.close()
+        try:
+            handle.close()
+        except H5_ERRORS:
+            pass  # the error being raised says what is wrong
         raise
+
+
+def writer_holds_lock(path):
+    """Whether a process holds ``path`` open for writing (HDF5's file lock), if that can be known.
+
+    A writer (``sim run``) holds an exclusive lock while the file is open; the kernel
+    drops it when the process dies, also on SIGKILL. The probe opens the file read-only
+    with locking and closes it at once.
+
+    Returns
+    -------
+    bool or None
+        True if the lock is held, False if not, None if it cannot tell: locking is
+        switched off here (``HDF5_USE_FILE_LOCKING=FALSE``), this process has the
+        file open already, or the file does not open at all. A writer that ran with
+        locking off holds no lock and reads as False.
+    """
+    if os.environ.get("HDF5_USE_FILE_LOCKING", "").strip().upper() in ("FALSE", "0"):
+        return None
+    try:
+        h5py.File(os.fspath(path), "r", locking=True).close()
+    except BlockingIOError:
+        return True
+    except H5_ERRORS:
+        return None
+    return False

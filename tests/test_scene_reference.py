@@ -10,7 +10,7 @@ import pytest
 from sim.cli.main import main
 from sim.model.chain import build_chain
 from sim.scene import load_scene, named_scenes
-from sim.scene.load import _read_source, _toml_value, scene_from_text
+from sim.scene.load import _read_source, scene_from_text
 from sim.scene.schema import ALL_KEYS
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "keys.md"
@@ -105,7 +105,8 @@ def test_reference_row_has_unit_default_and_doc(dotted):
     assert cell["kind"] == spec.kind
     assert cell["unit"] == (spec.unit or "-")
     if spec.default is not None:
-        assert cell["default"] == f"`{_toml_value(spec.default)}`"
+        default = list(spec.default) if isinstance(spec.default, tuple) else spec.default
+        assert tomllib.loads(f"v = {cell['default'].strip('`')}")["v"] == default
     assert spec.doc.split(";")[0].replace("|", "\\|") in cell["meaning"]
 
 

@@ -13,7 +13,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from sim.scene.load import _fmt_range, _toml_value
+from sim.scene.load import _fmt_range, dump_toml
 from sim.scene.schema import SCHEMA, Key
 
 DEFAULT_PATH = Path("docs") / "keys.md"
@@ -185,8 +185,13 @@ def _allowed(spec: Key):
     return names or "text"
 
 
+def _toml(value):
+    """``value`` as a scene file writes it (the loader's own TOML writer)."""
+    return dump_toml({"v": value}).split(" = ", 1)[1].strip()
+
+
 def _default(spec: Key):
-    return "(none)" if spec.default is None else f"`{_toml_value(spec.default)}`"
+    return "(none)" if spec.default is None else f"`{_toml(spec.default)}`"
 
 
 def _needed(spec: Key):

@@ -1,0 +1,268 @@
+"""Tests of sim.history.export and ``sim export``: CSV tables that read back to the bit.
+
+``run_history`` and the module fixtures (a short layered run, a two-step protocol)
+are also used by test_plot.
+"""
+
+import csv
+import io
+import json
+import re
+
+import h5py
+import numpy as np
+import pytest
+
+from sim.cli.main import main
+from sim.errors import InputError
+from sim.history.export import CsvTable, column_label, layer_labels, tables, write_table
+from sim.history.reader import open_history
+from test_history_reader import BAD_FILES, f_settlement, sim_time, write_history, write_yade_history
+
+#: a stored YADE (DEM) history: the same layout, no /model
+YADE = "validation/data/yade/r27_30hz_gamma1.5.h5"
+HEADER_CELL = re.compile(r"^(?P<name>.+?)(?: \[(?P<unit>[^\]]*)\])?$")
+
+
+def run_history(path, scene, *overrides):
+    """Write a history with ``sim run`` (in-process, quiet) and return its path."""
+    argv = ["run", scene, "-o", str(path), "--quiet"]
+    for override in overrides:
+        argv += ["--set", override]
+    assert main(argv) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def layered(tmp_path_factory):
+    """0.2 s of the default scene recording displacement and consolidation per layer."""
+    return run_history(tmp_path_factory.mktemp("layered") / "r.h5", "wheat-model-bin", "run.duration=0.2",
+                       'run.record=["displacement", "consolidation"]')
+
+
+@pytest.fixture(scope="module")
+def protocol(tmp_path_factory):
+    """A two-step protocol (0.1 and 0.2 mm, 0.1 s ramp + 0.1 s hold each): /protocol has two rows."""
+    return run_history(tmp_path_factory.mktemp("protocol") / "p.h5", "wheat-protocol-30hz",
+                       "excitation.amplitudes=[1e-4, 2e-4]", "excitation.hold=0.1", "run.duration=0.4")
+
+
+def run_cli(capsys, *argv):
+    """Run ``sim export`` in-process; return (exit code, stdout, stderr)."""
+    code = main(["export", *map(str, argv)])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def read_csv(path_or_text):
+    """(header, columns as float64 arrays) of a CSV file or text."""
+    text = path_or_text if isinstance(path_or_text, str) else path_or_text.read_text()
+    rows = list(csv.reader(io.StringIO(text)))
+    header, body = rows[0], rows[1:]
+    columns = [np.array([float(row[k]) for row in body]) for k in range(len(header))]
+    return header, columns
+
+
+def split_cell(cell):
+    """(name, unit) of a header cell ``name [unit]``; unit '' when absent."""
+    match = HEADER_CELL.match(cell)
+    return match["name"], match["unit"] or ""
+
+
+def assert_bits_equal(actual, expected):
+    """Equal to the bit (no tolerance), float64."""
+    expected = np.asarray(expected, dtype=np.float64)
+    assert actual.shape == expected.shape
+    assert np.array_equal(actual.view(np.int64), expected.view(np.int64))
+
+
+# -- the tables -------------------------------------------------------------------------
+
+
+def test_csv_dir_holds_one_file_per_table(capsys, layered, tmp_path):
+    out = tmp_path / "new" / "csv"  # made, parents too
+    code, stdout, err = run_cli(capsys, layered, "--csv", out, "--json")
+    assert code == 0
+    names = ["scalars.csv", "consolidation.csv", "displacement.csv", "model.csv"]
+    assert json.loads(stdout) == {"files": [str(out / n) for n in names]}
+    assert sorted(p.name for p in out.iterdir()) == sorted(names)
+
+
+def test_scalars_round_trip_to_the_bit_with_units(capsys, layered, tmp_path):
+    assert run_cli(capsys, layered, "--csv", tmp_path)[0] == 0
+    header, columns = read_csv(tmp_path / "scalars.csv")
+    with open_history(layered) as h:
+        scalars = [n for n in h.names if len(h.shape(n)) == 1]
+        assert header == ["time [s]"] + [f"{n} [{h.unit(n)}]" for n in scalars]
+        assert_bits_equal(columns[0], h.time("settlement"))
+        for cell, column in zip(header[1:], columns[1:]):
+            name, unit = split_cell(cell)
+            assert unit == h.unit(name)
+            assert_bits_equal(column, h.value(name))
+
+
+@pytest.mark.parametrize("name", ["displacement", "consolidation"])
+def test_per_layer_table_top_layer_first(capsys, layered, tmp_path, name):
+    assert run_cli(capsys, layered, "--csv", tmp_path)[0] == 0
+    header, columns = read_csv(tmp_path / f"{name}.csv")
+    with open_history(layered) as h:
+        value = h.value(name)
+        n_layers = value.shape[1]
+        assert header[0] == "time [s]"
+        assert header[1] == "layer_1 (top) [m]" and header[-1] == f"layer_{n_layers} (bottom) [m]"
+        assert [split_cell(c) for c in header[1:]] == [(f"layer_{k}" + (" (top)" if k == 1 else " (bottom)"
+                                                        if k == n_layers else ""), h.unit(name))
+                                                       for k in range(1, n_layers + 1)]
+        assert_bits_equal(columns[0], h.time(name))
+        assert_bits_equal(np.column_stack(columns[1:]), value)
+
+
+def test_model_table(capsys, layered, tmp_path):
+    assert run_cli(capsys, layered, "--csv", tmp_path)[0] == 0
+    header, columns = read_csv(tmp_path / "model.csv")
+    with open_history(layered) as h:
+        assert header == ["layer"] + [f"{n} [{h.model_unit(n)}]" for n in h.model]
+        n_layers = len(h.model["height"])
+        np.testing.assert_array_equal(columns[0], np.arange(1, n_layers + 1))
+        for cell, column in zip(header[1:], columns[1:]):
+            assert_bits_equal(column, h.model[split_cell(cell)[0]])
+        # layer 1 is the top: the highest above the floor
+        assert columns[header.index("height [m]")][0] == columns[header.index("height [m]")].max()
+    assert (tmp_path / "model.csv").read_text().splitlines()[1].startswith("1,")  # integers stay integers
+
+
+def test_protocol_table_against_the_hdf5_group(capsys, protocol, tmp_path):
+    assert run_cli(capsys, protocol, "--csv", tmp_path)[0] == 0
+    header, columns = read_csv(tmp_path / "protocol.csv")
+    assert [split_cell(c)[0] for c in header[:4]] == ["amplitude", "floor_amplitude", "top_amplitude", "settlement"]
+    with h5py.File(protocol, "r") as f:
+        group = f["protocol"]
+        assert sorted(split_cell(c)[0] for c in header) == sorted(group)
+        for cell, column in zip(header, columns):
+            name, unit = split_cell(cell)
+            assert unit == group[name].attrs["unit"]
+            assert_bits_equal(column, group[name][()])
+    assert len(columns[0]) == 2
+    assert_bits_equal(columns[0], [1e-4, 2e-4])
+
+
+def test_stdout_is_the_scalars_file(capsys, layered, tmp_path):
+    assert run_cli(capsys, layered, "--csv", tmp_path)[0] == 0
+    code, stdout, err = run_cli(capsys, layered, "-o", "-")
+    assert code == 0 and err == ""
+    assert stdout == (tmp_path / "scalars.csv").read_text()
+
+
+def test_output_file_of_one_named_table(capsys, layered, tmp_path):
+    target = tmp_path / "d.csv"
+    assert run_cli(capsys, layered, "-o", target, "--only", "displacement")[0] == 0
+    assert run_cli(capsys, layered, "--csv", tmp_path / "all")[0] == 0
+    assert target.read_text() == (tmp_path / "all" / "displacement.csv").read_text()
+
+
+def test_only_keeps_the_named_scalars_and_tables(capsys, layered, tmp_path):
+    code, _, _ = run_cli(capsys, layered, "--csv", tmp_path, "--only", "settlement", "--only", "top_displacement",
+                         "--only", "model")
+    assert code == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.csv", "scalars.csv"]
+    assert read_csv(tmp_path / "scalars.csv")[0] == ["time [s]", "settlement [m]", "top_displacement [m]"]
+
+
+def test_yade_history_has_no_model_or_protocol(capsys, tmp_path):
+    assert run_cli(capsys, YADE, "--csv", tmp_path)[0] == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["scalars.csv"]
+    header, columns = read_csv(tmp_path / "scalars.csv")
+    with open_history(YADE) as h:
+        assert header[1:] == [column_label(n, h.unit(n)) for n in h.names]
+        assert_bits_equal(columns[header.index("settlement [m]")], h.value("settlement"))
+
+
+def test_scalar_with_its_own_times_gets_its_own_file(tmp_path):
+    t = sim_time(0.1)
+    own = sim_time(0.1, 2e-3)
+    path = write_history(tmp_path / "h.h5", time=t, model=None,
+                         observables={"settlement": (f_settlement(t), "m"),
+                                      "energy_kinetic": (f_settlement(own), "J/m^2", own)})
+    with open_history(path) as h:
+        found = tables(h)
+    assert [(tb.name, tb.header) for tb in found] == [("scalars", ["time [s]", "settlement [m]"]),
+                                                      ("energy_kinetic", ["time [s]", "energy_kinetic [J/m^2]"])]
+    assert_bits_equal(found[1].columns[0], own)
+
+
+def test_awkward_floats_read_back_exactly():
+    values = np.array([0.1, 1 / 3, 5e-324, 1.7976931348623157e308, -0.0, 2.0**-1074 * 3, np.pi * 1e-17])
+    stream = io.StringIO()
+    write_table(CsvTable("x", ["x [m]"], [values]), stream)
+    _, columns = read_csv(stream.getvalue())
+    assert_bits_equal(columns[0], values)
+
+
+def test_layer_labels_of_one_layer():
+    assert layer_labels(1, "m") == ["layer_1 [m]"]
+    assert layer_labels(3, "") == ["layer_1 (top)", "layer_2", "layer_3 (bottom)"]
+
+
+# -- writing: never over an existing file without --force --------------------------------
+
+
+def test_existing_csv_is_refused_and_left_unchanged(capsys, layered, tmp_path):
+    (tmp_path / "displacement.csv").write_text("mine\n")
+    code, out, err = run_cli(capsys, layered, "--csv", tmp_path)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "displacement.csv: exists" in err and "--force" in err
+    assert (tmp_path / "displacement.csv").read_text() == "mine\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["displacement.csv"]  # nothing else written
+
+
+def test_force_overwrites(capsys, layered, tmp_path):
+    (tmp_path / "scalars.csv").write_text("mine\n")
+    assert run_cli(capsys, layered, "--csv", tmp_path, "--force")[0] == 0
+    assert read_csv(tmp_path / "scalars.csv")[0][0] == "time [s]"
+
+
+def test_existing_output_file_is_refused(capsys, layered, tmp_path):
+    target = tmp_path / "s.csv"
+    target.write_text("mine\n")
+    code, _, err = run_cli(capsys, layered, "-o", target)
+    assert code == 2 and "exists; use --force" in err
+    assert target.read_text() == "mine\n"
+
+
+# -- bad input: exit 2, one line ---------------------------------------------------------
+
+BAD_ARGS = {
+    "unknown-name": (["--csv", "{tmp}/o", "--only", "velocity"],
+                     r"no observable or table 'velocity' \(available: consolidation, displacement, .*, model\)"),
+    "no-protocol": (["--csv", "{tmp}/o", "--only", "protocol"], "no observable or table 'protocol'"),
+    "two-tables-to-one-file": (["-o", "-", "--only", "displacement", "--only", "model"],
+                               r"-o writes one table, the selection gives 2 \(displacement, model\); use --csv"),
+    "json-and-stdout": (["-o", "-", "--json"], "--json and -o - would both write to stdout"),
+    "dir-is-a-file": (["--csv", "{tmp}/file"], "exists and is not a directory"),
+    "output-is-the-history": (["-o", "{history}", "--force"], "is the history being read"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_ARGS)
+def test_bad_arguments_exit_2_with_one_line(capsys, layered, tmp_path, case):
+    args, message = BAD_ARGS[case]
+    (tmp_path / "file").write_text("")
+    args = [a.format(tmp=tmp_path, history=layered) for a in args]
+    code, out, err = run_cli(capsys, layered, *args)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("sim export: error: ")
+    assert re.search(message, err)
+
+
+def test_model_of_a_yade_history_is_an_unknown_table(tmp_path):
+    with open_history(write_yade_history(tmp_path / "y.h5")) as h, pytest.raises(InputError, match="'model'"):
+        tables(h, ["model"])
+
+
+@pytest.mark.parametrize("kind", BAD_FILES)
+def test_bad_history_file_exits_2(capsys, tmp_path, kind):
+    make, message = BAD_FILES[kind]
+    code, out, err = run_cli(capsys, make(tmp_path), "--csv", tmp_path / "out")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert re.search(message, err)
+    assert not (tmp_path / "out").exists()

@@ -21,6 +21,7 @@ COMMANDS = {
     "info": ("sim.cli.info", "summarise an HDF5 history"),
     "scenes": ("sim.cli.scenes", "list the named scenes shipped with the package"),
     "bench": ("sim.cli.bench", "kernel throughput: compiled vs numpy reference"),
+    "plot": ("sim.cli.plot", "draw histories: time series, depth-time maps, profiles, protocol"),
     "export": ("sim.cli.export", "write a history's observables as CSV files"),
 }
 

@@ -1,6 +1,7 @@
 """Run a time-domain shaker simulation of a scene and write its history (HDF5)."""
 
 import json
+import math
 import sys
 
 from sim.scene.load import load_scene, scene_from_text
@@ -9,7 +10,12 @@ from sim.scene.load import load_scene, scene_from_text
 def add_args(p):
     p.add_argument("scene", nargs="?", default=None,
                    help="named scene (see `sim scenes`) or path to a .toml file (default: wheat-model-bin)")
-    p.add_argument("-o", "--output", default=None, help="history file to write (default: run.h5)")
+    p.add_argument("-o", "--output", default=None,
+                   help="history file to write (default: run.h5, or run-1.h5, run-2.h5, ... when it exists); "
+                        "an existing file is refused unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing -o file (never the scene being read, a file another run is "
+                        "writing, or an unfinished run that --resume can continue)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key, value in TOML syntax (repeatable)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
@@ -22,8 +28,15 @@ def add_args(p):
 
 
 def run(args):
+    from sim.errors import InputError
+    from sim.history.writer import free_name
     from sim.runner import run_to_file, stored_scene_text
 
+    if args.resume and args.output is not None:
+        raise InputError(f"--resume continues {args.resume} in place; drop `-o {args.output}` "
+                         "(copy the file first to keep the interrupted one)")
+    if args.output is not None and not args.output.strip():
+        raise InputError("`-o` must name a history file, got an empty name")
     if args.resume:
         path = args.resume
         if args.scene is None and not args.overrides:
@@ -33,18 +46,29 @@ def run(args):
             scene = load_scene(args.scene, args.overrides)
     else:
         scene = load_scene(args.scene, args.overrides)
-        path = args.output or "run.h5"
+        path = args.output if args.output is not None else free_name("run.h5")
     summary = run_to_file(scene, path, quiet=args.quiet or args.json, allow_unstable=args.allow_unstable,
-                          resume=bool(args.resume), backend=args.backend)
+                          resume=bool(args.resume), backend=args.backend, force=args.force)
     code = summary.pop("exit_code")
     message = summary.pop("message")
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps(finite_json(summary), allow_nan=False))
     if not args.quiet:
         _summary(scene, summary, message)
     if code == 3:
         print(f"sim run: error: {message} (history kept in {path}, status failed)", file=sys.stderr)
     return code
+
+
+def finite_json(value):
+    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_json(v) for v in value]
+    return value
 
 
 def _summary(scene, s, message):

@@ -7,6 +7,15 @@ that a killed run leaves a file that opens and holds every record up to the last
 flush (and can be resumed). ``status``/``complete`` are finalised only at the end.
 All observables share one ``step``/``time`` pair (hard links).
 
+Never destroying a file. The history is built under a temporary name in the target's
+directory and only then published under its own name: without ``force`` by an atomic
+no-clobber claim of the name (``O_CREAT | O_EXCL``), so an existing file is never
+touched, with ``force`` by ``os.replace`` after checking that no other process holds
+the target (HDF5's file lock, which every writer takes). A second ``sim run`` on a
+running history therefore fails before it writes a byte. :func:`check_output` states
+the policy (scene file, running or resumable history, existing file) before any work
+starts; the publish step closes the race between that check and the creation.
+
 Crash safety of compressed chunks: a chunk that is only partly filled at a flush is
 rewritten whole at the next one, and a kill during that rewrite can leave it
 unreadable. Every checkpoint therefore also stores, uncompressed, the records of
@@ -18,6 +27,8 @@ the checkpoint, then the run continues bit-identically.
 """
 
 import datetime as _dt
+import os
+import uuid
 
 import h5py
 import numpy as np
@@ -30,6 +41,84 @@ FORMAT_VERSION = 1
 _SHARED = "settlement"  # the group owning the shared step/time datasets
 
 
+def held_by_another(path):
+    """True when another process holds ``path`` open for writing (HDF5 file lock).
+
+    A reader asking for the lock fails while a writer holds it; a file that is not
+    HDF5 (or is damaged) is not "held". Without file locking (``HDF5_USE_FILE_LOCKING=
+    FALSE``) nothing can be told and the answer is False.
+    """
+    try:
+        with h5py.File(path, "r", locking=True):
+            return False
+    except (OSError, ValueError) as exc:
+        return "lock" in str(exc).lower()
+
+
+def _resumable(path):
+    """The status of a history that holds a checkpoint and is not complete, else None."""
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            status = f.attrs.get("status")
+            status = status.decode() if isinstance(status, bytes) else status
+            if f.attrs.get("format") in (FORMAT, FORMAT.encode()) and "checkpoint" in f and status != "complete":
+                return str(status)
+    except (OSError, ValueError, KeyError, RuntimeError):
+        pass
+    return None
+
+
+def check_output(path, force=False, protect=()):
+    """Refuse an output path that would destroy something; return it as a str.
+
+    Parameters
+    ----------
+    path : str  the history to write
+    force : bool  allow replacing an existing file that is none of the below
+    protect : sequence of str  files that must never be written (the scene being read)
+
+    Raises
+    ------
+    HistoryError  (exit 2) for an empty name, a directory, a missing directory, a
+        protected file, a file another run holds, an interrupted history that
+        ``--resume`` can continue, or (without ``force``) any existing file.
+    """
+    path = os.fspath(path)
+    if not path.strip():
+        raise HistoryError("the output file name is empty (give -o FILE.h5)")
+    parent = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise HistoryError("is a directory; give a file name for the history", path=path)
+    if not os.path.isdir(parent):
+        raise HistoryError(f"directory {parent} does not exist", path=path)
+    if not os.path.lexists(path):
+        return path
+    for other in protect:
+        if other and os.path.exists(other) and os.path.samefile(path, other):
+            raise HistoryError("is the scene being read; write the history to another file (-o OUT.h5)",
+                               path=path)
+    if held_by_another(path):
+        raise HistoryError("another run is writing this file; choose another -o", path=path)
+    status = _resumable(path)
+    if status is not None:
+        raise HistoryError(f"holds an unfinished run (status {status}) that can be continued with "
+                           f"`sim run --resume {path}`; delete the file to start over", path=path)
+    if not force:
+        raise HistoryError("exists; use --force to overwrite it, or choose another -o", path=path)
+    return path
+
+
+def free_name(path):
+    """``path`` if it does not exist, else the first free ``stem-1.h5``, ``stem-2.h5``, ..."""
+    if not os.path.lexists(path):
+        return path
+    stem, ext = os.path.splitext(path)
+    k = 1
+    while os.path.lexists(f"{stem}-{k}{ext}"):
+        k += 1
+    return f"{stem}-{k}{ext}"
+
+
 def _now():
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
@@ -39,28 +128,68 @@ class HistoryWriter:
 
     Parameters
     ----------
-    path : str  output file (overwritten)
+    path : str or None  output file; None keeps the history in memory (``self.f``
+        stays readable until :meth:`close`)
     scalars : dict name -> unit  scalar observables, in record-column order
     layers : dict name -> unit  per-layer observables (T, n)
     n_layers : int
+    force : bool  replace an existing file (never one another process holds)
     """
 
-    def __init__(self, path, scalars, layers, n_layers):
-        self.path = str(path)
+    def __init__(self, path, scalars, layers, n_layers, force=False):
+        self.path = None if path is None else str(path)
+        self.force = force
+        self.keep_open = path is None
         self.scalars = dict(scalars)
         self.layers = dict(layers)
         self.n = n_layers
         self.f = None
         self.n_records = 0
-        #: records per chunk, the same for every dataset (so one tail length serves all)
-        self.rows = max(16, min(4096, 65536 // max(self.n, 1)))
+        #: records per chunk, the same for every dataset (so one tail length serves all);
+        #: a per-layer chunk holds at most ~64k values (512 kB) whatever the layer count
+        self.rows = max(1, min(4096, 65536 // max(self.n, 1)))
+        self.layer_chunk = min(self.n, 65536)
 
     # -- creation ---------------------------------------------------------------
     def create(self, scene_toml, scene_source, model_arrays, attrs=None):
+        if self.path is None:
+            self.f = h5py.File(f"memory-{uuid.uuid4().hex}.h5", "w", driver="core", backing_store=False)
+            tmp = None
+        else:
+            tmp = os.path.join(os.path.dirname(os.path.abspath(self.path)),
+                               f".{os.path.basename(self.path)}.{uuid.uuid4().hex[:12]}.partial")
+            try:
+                self.f = h5py.File(tmp, "w")
+            except OSError as exc:
+                raise HistoryError(f"cannot create history: {exc}", path=self.path) from None
         try:
-            self.f = h5py.File(self.path, "w")
+            self._write_header(scene_toml, scene_source, model_arrays, attrs)
+            if tmp is not None:
+                self._publish(tmp)
+        except BaseException:
+            self.f.close()
+            self.f = None
+            if tmp is not None and os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+    def _publish(self, tmp):
+        """Give the finished header its name (see the module docstring); the file stays open."""
+        if self.force:
+            check_output(self.path, force=True)
+            os.replace(tmp, self.path)
+            return
+        try:
+            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            raise HistoryError("exists (created by another process meanwhile); choose another -o",
+                               path=self.path) from None
         except OSError as exc:
-            raise HistoryError(f"cannot create history: {exc}", path=self.path) from None
+            raise HistoryError(f"cannot create history: {exc.strerror or exc}", path=self.path) from None
+        os.close(fd)
+        os.replace(tmp, self.path)
+
+    def _write_header(self, scene_toml, scene_source, model_arrays, attrs):
         f = self.f
         f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "creator": f"sim {__version__}",
                         "created": _now(), "status": "running", "complete": False})
@@ -90,7 +219,7 @@ class HistoryWriter:
                                      compression="gzip", compression_opts=4, shuffle=True)
             else:
                 v = g.create_dataset("value", shape=(0, self.n), maxshape=(None, self.n), dtype="f8",
-                                     chunks=(rows, self.n), compression="gzip", compression_opts=4, shuffle=True)
+                                     chunks=(rows, self.layer_chunk), compression="gzip", compression_opts=4, shuffle=True)
             v.attrs["unit"] = unit
         for k, val in (attrs or {}).items():
             f.attrs[k] = val
@@ -102,10 +231,25 @@ class HistoryWriter:
 
         Returns (arrays, attrs) of the last complete checkpoint.
         """
+        if held_by_another(self.path):
+            raise HistoryError("another run is writing this file; it cannot be resumed now", path=self.path)
         try:
             self.f = h5py.File(self.path, "r+")
         except OSError as exc:
-            raise HistoryError(f"cannot reopen history for resume: {exc}", path=self.path) from None
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise HistoryError(f"cannot reopen history for resume (damaged or unwritable): {detail}",
+                               path=self.path) from None
+        try:
+            return self._restore()
+        except HistoryError:
+            self.close()
+            raise
+        except (OSError, KeyError, ValueError, RuntimeError) as exc:
+            self.close()
+            detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise HistoryError(f"damaged history, cannot resume: {detail}", path=self.path) from None
+
+    def _restore(self):
         cp = self.f.get("checkpoint")
         if cp is None or "current" not in cp.attrs:
             raise HistoryError("no checkpoint in this history: it cannot be resumed", path=self.path)
@@ -208,8 +352,9 @@ class HistoryWriter:
             self.f.attrs["complete"] = status == "complete"
             self.f.flush()
         finally:
-            self.f.close()
-            self.f = None
+            if not self.keep_open:
+                self.f.close()
+                self.f = None
 
     def close(self):
         if self.f is not None:

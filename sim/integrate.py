@@ -51,21 +51,32 @@ def _numpy_backend():
 BACKENDS = {"numba": _kernel_backend, "numpy": _numpy_backend}
 
 
+#: floor acceleration (in g) above which a run is warned about: vibrating tables and bin
+#: vibrators reach a few g, compaction studies rarely go beyond 10 g
+GAMMA_WARN = 20.0
+
+
+def needed_dt(chain, excitation, run, unilateral=False):
+    """The step ``dt = "auto"`` needs before it is fitted to ``record_interval`` (s)."""
+    w_max = gershgorin_omega_max(chain.mass, chain.stiffness_max)
+    dt = run["dt_safety"] * 2.0 / w_max
+    if unilateral:
+        # impacts must be resolved: a contact lasts at least pi / w_max; give it
+        # run.contact_steps steps (at ~3 steps per contact a 1000-layer bed at 1.6 g
+        # gains energy from impact to impact and blows up; at 8 it is stable)
+        dt = min(dt, math.pi / w_max / run["contact_steps"])
+    f_max = excitation.max_frequency
+    if f_max > 0:
+        dt = min(dt, 1.0 / (f_max * run["steps_per_period"]))
+    return dt
+
+
 def choose_dt(chain, excitation, run, unilateral=False):
     """Return (dt, dt_limit) in seconds for a scene's run section."""
-    w_max = gershgorin_omega_max(chain.mass, chain.stiffness_max)
-    limit = 2.0 / w_max
-    f_max = excitation.max_frequency
+    limit = 2.0 / gershgorin_omega_max(chain.mass, chain.stiffness_max)
     if run["dt"] == "auto":
-        dt = run["dt_safety"] * limit
-        if unilateral:
-            # impacts must be resolved: a contact lasts at least pi / w_max; give it
-            # run.contact_steps steps (at ~3 steps per contact a 1000-layer bed at 1.6 g
-            # gains energy from impact to impact and blows up; at 8 it is stable)
-            dt = min(dt, math.pi / w_max / run["contact_steps"])
-        if f_max > 0:
-            dt = min(dt, 1.0 / (f_max * run["steps_per_period"]))
         ri = run["record_interval"]
+        dt = needed_dt(chain, excitation, run, unilateral)
         dt = ri / math.ceil(ri / dt - 1e-9)
     else:
         dt = float(run["dt"])
@@ -191,6 +202,30 @@ class CentralDifference(Integrator):
         return True, ""
 
 
+    def record_current(self, recorder):
+        """Record the state at the current step without advancing it.
+
+        The kernel records step n inside the step n -> n+1 (the time-centred velocity
+        needs v_{n+1/2}), so the last step of a run is never recorded by the stepping
+        itself. This takes that one step on copies of the state, keeps its record and
+        discards the copies: the history then ends on the final state, the one the
+        summary reports.
+        """
+        s = self.sim
+        if recorder.full:
+            recorder.drain()
+        t = (s.step + np.arange(2)) * s.dt
+        params = s.params.copy()
+        params[L.P_STEP0] = s.step
+        z, zd, om, ph = s.excitation.sample(t)
+        _taken, count = s.kernel(1, s.flags, params, s.const, s.state.copy(), s.acc.copy(), s.modal, s.table,
+                                 s.qtable, z, zd, om, ph, 1, 0, recorder.scalar, recorder.layer, recorder.count,
+                                 s.fs.copy(), s.vnew.copy(), s.work.copy())
+        if count > recorder.count:
+            recorder.steps[recorder.count] = s.step
+            recorder.count = count
+
+
 INTEGRATORS = {"central-difference": CentralDifference}
 
 
@@ -232,19 +267,39 @@ class Simulation:
                             and not self.damping.relative)
         self.excitation = build_excitation(scene, self._floor_for_top)
         run = scene.section("run")
-        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run,
-                                           scene.get("model.contact") == "unilateral")
+        self.unilateral = scene.get("model.contact") == "unilateral"
+        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run, self.unilateral)
         if run["dt"] != "auto" and self.dt >= self.dt_limit and not allow_unstable:
             raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s "
                              f"(2 / w_max, w_max = {2 / self.dt_limit:.6g} rad/s), got {self.dt:g}; "
                              "use --allow-unstable to run anyway", key="run.dt", source=scene.source)
         self.rec_every = max(1, round(run["record_interval"] / self.dt))
         self.n_steps = int(round(run["duration"] / self.dt))
+        #: things the user should know before the run starts (printed by the CLI)
+        self.warnings = self._warnings(run)
+        self.backend = backend
         self.kernel = BACKENDS[backend]()
         self.integrator = INTEGRATORS[integrator](self)
         self.layer_names = [k for k in L.LAYER_OBSERVABLES if k in run["record"]]
         self._pack()
         self.step = 0
+
+    def _warnings(self, run):
+        out = []
+        ri = run["record_interval"]
+        if run["dt"] == "auto":
+            if self.dt >= ri * (1 - 1e-9) and self.dt < needed_dt(self.chain, self.excitation, run, self.unilateral):
+                out.append(f"`run.record_interval` = {ri:g} s is shorter than the time step the scene needs; "
+                           f"the step is shortened to it ({self.dt:.4g} s) and every step is recorded")
+        elif abs(self.rec_every * self.dt - ri) > 1e-9 * ri:
+            out.append(f"`run.record_interval` = {ri:g} s is not a whole number of steps of `run.dt` = "
+                       f"{self.dt:g} s: records are taken every {self.rec_every * self.dt:.6g} s")
+        gamma = a_max(self.excitation) * (2 * math.pi * self.excitation.max_frequency) ** 2 / 9.81
+        if gamma > GAMMA_WARN:
+            out.append(f"the floor acceleration reaches {gamma:.3g} g (Gamma = A w^2 / g): far beyond shaker "
+                       f"tables and vibrators (at most about {GAMMA_WARN:g} g) and outside the range the layered "
+                       "model was checked in; check `excitation.amplitude` (m) and `frequency` (Hz)")
+        return out
 
     # -- assembly ----------------------------------------------------------------
     def _floor_for_top(self, amplitude, frequency):
@@ -414,6 +469,10 @@ class Simulation:
 
     def make_recorder(self, capacity=1024, sink=None):
         return Recorder(self.chain.n, len(self.layer_names), capacity, self.dt, sink)
+
+    def record_final(self, recorder):
+        """Add a record of the current (final) state; see :meth:`CentralDifference.record_current`."""
+        self.integrator.record_current(recorder)
 
     def advance(self, n_steps, recorder):
         """Take n_steps steps; raise NumericalError on blow-up."""

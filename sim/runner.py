@@ -11,6 +11,8 @@ full) stops the run, marks the file ``failed`` if it still can, and raises.
 
 import hashlib
 import math
+import os
+import shutil
 import signal
 import sys
 import time
@@ -19,8 +21,17 @@ import numpy as np
 
 from sim.core import layout as L
 from sim.errors import HistoryError, NumericalError, SceneError
-from sim.history.writer import HistoryWriter
+from sim.history.writer import HistoryWriter, check_output
 from sim.integrate import Simulation
+
+#: layer-steps per second assumed for the estimate printed before a run starts (the
+#: compiled kernel does 0.5-1e8 with friction and wedge-in; the progress bar then
+#: measures the real rate)
+NOMINAL_RATE = {"numba": 5e7, "numpy": 5e5}
+#: a run whose estimated wall time exceeds this (s) gets its estimate printed
+LONG_RUN = 60.0
+#: records held in memory between flushes are bounded to about this many bytes
+RECORD_BUFFER_BYTES = 16e6
 
 
 class _Signals:
@@ -128,20 +139,137 @@ def max_settlement_amplitude(amplitudes, settlements, limit, rtol=1e-3):
     return float(min(a1 + (limit - s1) * (a1 - a0) / (s1 - s0), a[k]))
 
 
-def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, backend="numba", stop_after=None):
+def _gb(nbytes):
+    return f"{nbytes / 1e9:.3g} GB" if nbytes >= 1e8 else f"{nbytes / 1e6:.3g} MB"
+
+
+def _available_memory():
+    """Bytes of memory available to a new allocation (MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def record_capacity(sim):
+    """Records buffered in memory between sinks: at most :data:`RECORD_BUFFER_BYTES`, 1..8192."""
+    row = 8 * (L.N_REC + 1 + len(sim.layer_names) * sim.chain.n)
+    return int(max(1, min(8192, RECORD_BUFFER_BYTES // row)))
+
+
+def estimate(sim, writer_rows):
+    """What a run will cost, before it steps: dict of steps, records, seconds and bytes.
+
+    ``memory`` counts the packed state and tables already built, the record buffer,
+    the drive samples of one kernel call and the HDF5 chunk buffers (about three
+    chunks per per-layer dataset: data, compressed copy, checkpoint tail). ``file``
+    is the uncompressed size of every record (step, time, scalars, per-layer values)
+    and of the model arrays: an upper bound, gzip usually writes 2-5x less.
+    """
+    n, kinds = sim.chain.n, len(sim.layer_names)
+    steps = sim.n_steps - sim.step
+    records = steps // sim.rec_every + 2
+    row = 8 * (2 + L.N_REC + kinds * n)
+    arrays = sum(a.nbytes for a in (sim.const, sim.state, sim.table, sim.qtable, sim.modal, sim.fs, sim.vnew,
+                                    sim.work))
+    buffers = record_capacity(sim) * row + 5 * 8 * sim.integrator.max_chunk
+    chunks = 3 * kinds * 8 * writer_rows * n
+    return {"steps": steps, "records": records, "layer_steps": steps * n,
+            "wall_time": steps * n / NOMINAL_RATE.get(sim.backend, NOMINAL_RATE["numpy"]),
+            "memory": arrays + buffers + chunks, "file": records * row + 8 * n * 8}
+
+
+def check_resources(sim, est, path):
+    """Refuse (SceneError, exit 2) a run whose estimate exceeds the memory or disk limit."""
+    run = sim.scene.section("run")
+    kinds = len(sim.layer_names)
+    what = (f"{est['records']} records x {sim.chain.n} layers x {kinds} per-layer observable(s)" if kinds
+            else f"{est['records']} records")
+    avail = _available_memory()
+    limit = run.get("memory_limit")
+    mem_limit = limit * 1e9 if limit is not None else (0.8 * avail if avail else None)
+    if mem_limit is not None and est["memory"] > mem_limit:
+        source = "`run.memory_limit`" if limit is not None else "80 % of the available memory"
+        raise SceneError(f"the run needs about {_gb(est['memory'])} of memory ({sim.chain.n} layers), above "
+                         f"{source} ({_gb(mem_limit)}): use fewer layers (`layers.count`), record fewer per-layer "
+                         "observables (`run.record`), or raise `run.memory_limit` (GB)", key="run.memory_limit",
+                         source=sim.scene.source)
+    if path is None:
+        if mem_limit is not None and est["memory"] + est["file"] > mem_limit:
+            raise SceneError(f"a history kept in memory would need about {_gb(est['file'])} ({what}), above "
+                             f"the memory limit ({_gb(mem_limit)}): write it to a file, record less "
+                             "(`run.record`, `run.record_interval`) or raise `run.memory_limit` (GB)",
+                             key="run.memory_limit", source=sim.scene.source)
+        return
+    limit = run.get("disk_limit")
+    free = shutil.disk_usage(os.path.dirname(os.path.abspath(path))).free
+    disk_limit = limit * 1e9 if limit is not None else 0.95 * free
+    if est["file"] > disk_limit:
+        source = "`run.disk_limit`" if limit is not None else f"the free space ({_gb(free)}, less 5 %)"
+        raise SceneError(f"the history would need up to {_gb(est['file'])} on disk ({what}, uncompressed), above "
+                         f"{source}: record fewer per-layer observables (`run.record`), a longer "
+                         "`run.record_interval`, a shorter `run.duration`, or raise `run.disk_limit` (GB; the "
+                         "compressed file is usually 2-5x smaller)", key="run.disk_limit", source=sim.scene.source)
+
+
+def _duration_text(seconds):
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
+def estimate_text(sim, est):
+    """One line: steps, dt, records, wall time, memory and file size of a run."""
+    return (f"{est['steps']:.4g} steps of {sim.dt:.4g} s x {sim.chain.n} layers, {est['records']:.4g} records: "
+            f"about {_duration_text(est['wall_time'])} of wall time (at {NOMINAL_RATE.get(sim.backend, 0):.0e} "
+            f"layer-steps/s), {_gb(est['memory'])} of memory, up to {_gb(est['file'])} on disk")
+
+
+def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, backend="numba", stop_after=None,
+                force=False, keep_open=False):
     """Run a scene into an HDF5 history; return the summary dict (CLI JSON).
 
+    path : str or None  the history; None keeps it in memory (``keep_open`` implied)
+    force : bool  replace an existing file (never the scene, a held or a resumable one)
+    keep_open : bool  return the open writer as ``summary["writer"]`` (its ``f`` is the file)
     stop_after : float or None  wall seconds after which to stop as if interrupted (tests)
+
+    Before anything is built the output is checked (:func:`sim.history.writer.check_output`);
+    before stepping the run's cost is estimated and refused when it exceeds the memory
+    or disk limit (:func:`check_resources`), and printed when it is long.
     """
-    sim = Simulation(scene, backend=backend, allow_unstable=allow_unstable)
+    if path is not None and not resume:
+        protect = [scene.source] if scene.source and os.path.exists(scene.source) else []
+        check_output(path, force=force, protect=protect)
+    try:
+        sim = Simulation(scene, backend=backend, allow_unstable=allow_unstable)
+    except MemoryError:
+        raise SceneError("the scene's arrays do not fit in memory: use fewer layers (`layers.count`)",
+                         key="layers.count", source=scene.source) from None
     scene_text = scene.to_toml()
     writer = HistoryWriter(path, _scalar_units(),
-                           {k: L.LAYER_OBSERVABLES[k][1] for k in sim.layer_names}, sim.chain.n)
-    wall_before = 0.0
+                           {k: L.LAYER_OBSERVABLES[k][1] for k in sim.layer_names}, sim.chain.n, force=force)
+    for note in sim.warnings:
+        if not quiet:
+            print(f"sim run: warning: {note}", file=sys.stderr)
     if resume:
         _check_resume(path, scene_text)
         arrays, attrs = writer.reopen()
         sim.restore(arrays, attrs["step"])
+    est = estimate(sim, writer.rows)
+    check_resources(sim, est, path)
+    if not quiet and est["wall_time"] > LONG_RUN:
+        print(f"sim run: {estimate_text(sim, est)}", file=sys.stderr)
+    wall_before = 0.0
+    if resume:
         wall_before = float(attrs.get("wall_time", 0.0))
     else:
         sim.set_initial()
@@ -163,8 +291,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     def sink(steps, times, scal, lay):
         writer.append(steps, times, scal, lay)
 
-    rec = sim.make_recorder(capacity=max(64, min(8192, 250_000 // max(1, sim.chain.n * max(1, len(sim.layer_names))))),
-                            sink=sink)
+    rec = sim.make_recorder(capacity=record_capacity(sim), sink=sink)
 
     def flush():
         rec.drain()
@@ -190,6 +317,8 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
                     code = 130 if signum == signal.SIGINT else 143
                     message = f"interrupted by {signal.Signals(signum).name} at t = {sim.step * sim.dt:.4g} s"
                     break
+            if status == "complete":
+                sim.record_final(rec)
             flush()
     except NumericalError as exc:
         status, code, message = "failed", 3, str(exc)
@@ -209,7 +338,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     layer_steps = (sim.step - steps_start) * sim.chain.n
     rate = layer_steps / max(time.perf_counter() - t_start, 1e-9)
     summary = {
-        "output": str(path),
+        "output": None if path is None else str(path),
         "complete": status == "complete",
         "status": status,
         "settlement": float(np.sum(sim.state[L.S_CLOSURE])),
@@ -220,20 +349,27 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "wall_time": wall,
         "layer_steps_per_s": rate,
         "compile_time": compile_time,
+        "warnings": list(sim.warnings),
     }
     if status == "complete" and sim.excitation.kind == "steps":
         summary["protocol"] = _write_protocol(writer, sim)
         summary["max_settlement_amplitude"] = sim.max_settlement_amplitude
     stats = {k: v for k, v in summary.items()
-             if k not in ("output", "protocol", "complete", "status") and v is not None}
+             if k not in ("output", "protocol", "complete", "status", "warnings") and v is not None}
+    stats["record_interval"] = sim.rec_every * sim.dt
+    if sim.warnings:
+        stats["warnings"] = "; ".join(sim.warnings)
     stats["n_layers"] = sim.chain.n
     stats["integrator"] = sim.integrator.name
     if message:
         stats["message"] = message
     progress.close()
+    writer.keep_open = writer.keep_open or keep_open
     writer.finalize(status, stats)
     summary["message"] = message
     summary["exit_code"] = code
+    if writer.keep_open:
+        summary["writer"] = writer
     return summary
 
 

@@ -32,7 +32,10 @@ def test_run_json_and_layout(tmp_path, capsys):
     with h5py.File(out) as f:
         assert f.attrs["format"] == "sim-history" and f.attrs["status"] == "complete"
         assert "toml" in f["scene"].attrs
-        assert f["observables/settlement/value"].shape == (500,)
+        # records at 0, 1 ms, ..., 0.5 s: the last one is the final state the summary reports
+        assert f["observables/settlement/value"].shape == (501,)
+        assert f["observables/settlement/time"][-1] == pytest.approx(0.5, rel=1e-12)
+        assert f["observables/settlement/value"][-1] == summary["settlement"]
         assert f["observables/work_input/value"].attrs["unit"] == "J/m^2"
         assert "displacement" not in f["observables"]  # not asked for: not written
 

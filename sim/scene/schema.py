@@ -230,6 +230,11 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                        "floor and top motion)", choices=RECORDABLE, default=()),
         "flush_interval": Key("float", "s", "wall-clock time between writes to disk (a crash loses at most this much)",
                                lo=0.01, hi=5.0, default=2.0),
+        "memory_limit": Key("float", "GB", "largest memory a run may need (estimated before it starts); "
+                            "default: 80 % of the memory available when it starts", lo=0, lo_open=True),
+        "disk_limit": Key("float", "GB", "largest history a run may write (estimated before it starts, "
+                          "uncompressed bound); default: the free space of the output's file system less 5 %",
+                          lo=0, lo_open=True),
     },
 }
 

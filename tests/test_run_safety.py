@@ -1,0 +1,199 @@
+"""sim run never destroys a file, refuses what cannot fit, and says what it silently changed.
+
+Each test reproduces a defect of a new user's report (a second writer truncating a
+running history, silent overwrites, a binary file read as a scene, runs that could
+not fit in memory or on disk, silent changes of the record interval).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import pytest
+
+from sim.cli.main import main
+from sim.cli.run import finite_json
+from sim.integrate import GAMMA_WARN, Simulation
+from sim.runner import run_to_file
+from sim.scene import load_scene
+
+QUICK = ["--quiet", "--set", "run.duration=0.2"]
+
+
+def _one_error_line(err):
+    lines = [ln for ln in err.strip().splitlines() if ln]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+def _long_run(path):
+    args = ["run", "wheat-model-bin", "--set", "run.duration=100", "--set", "layers.count=1000",
+            "--set", "run.flush_interval=0.2", "--quiet", "-o", str(path)]
+    return subprocess.Popen([sys.executable, "-m", "sim.cli.main", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_records(path, timeout=60):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        time.sleep(0.3)
+        try:
+            with h5py.File(path, "r", locking=False) as f:
+                if "checkpoint" in f and f["observables/settlement/value"].shape[0] > 0:
+                    return
+        except OSError:
+            pass
+    raise AssertionError("no records flushed")
+
+
+def test_second_writer_leaves_a_running_history_alone(tmp_path, capsys):
+    path = tmp_path / "s.h5"
+    first = _long_run(path)
+    try:
+        _wait_for_records(path)
+        for extra in ([], ["--force"]):
+            assert main(["run", "wheat-model-bin", "-o", str(path), *QUICK, *extra]) == 2
+            assert "another run is writing" in _one_error_line(capsys.readouterr().err)
+        assert main(["run", "--resume", str(path), "--quiet"]) == 2
+        assert "another run is writing" in _one_error_line(capsys.readouterr().err)
+        assert first.poll() is None  # still running, unharmed
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.wait(timeout=60)
+    assert first.returncode == 130, first.stderr.read()
+    assert main(["info", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["status"] == "interrupted" and info["n_records"] > 0
+    assert not [p for p in os.listdir(tmp_path) if p.endswith(".partial")]
+
+
+@pytest.mark.parametrize("extra", [[], ["--force"]])
+def test_the_scene_being_read_is_never_overwritten(tmp_path, capsys, extra):
+    scene = tmp_path / "v.toml"
+    scene.write_text((load_scene("wheat-model-bin").to_toml()))
+    before = scene.read_bytes()
+    assert main(["run", str(scene), "-o", str(scene), *QUICK, *extra]) == 2
+    assert "scene being read" in _one_error_line(capsys.readouterr().err)
+    assert scene.read_bytes() == before
+
+
+def test_existing_file_needs_force(tmp_path, capsys):
+    out = tmp_path / "mine.h5"
+    out.write_text("a user's file")
+    assert main(["run", "-o", str(out), *QUICK]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "exists" in line and "--force" in line
+    assert out.read_text() == "a user's file"
+    assert main(["run", "-o", str(out), *QUICK, "--force"]) == 0
+    assert h5py.is_hdf5(out)
+
+
+def test_resumable_history_is_not_overwritten_even_with_force(tmp_path, capsys):
+    out = tmp_path / "k.h5"
+    assert main(["run", "-o", str(out), *QUICK]) == 0
+    with h5py.File(out, "r+") as f:
+        f.attrs["status"] = "interrupted"
+        f.attrs["complete"] = False
+    before = out.read_bytes()
+    assert main(["run", "-o", str(out), *QUICK, "--force"]) == 2
+    assert "--resume" in _one_error_line(capsys.readouterr().err)
+    assert out.read_bytes() == before
+
+
+def test_empty_output_name_and_resume_with_output_are_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "-o", "", *QUICK]) == 2
+    assert "empty" in _one_error_line(capsys.readouterr().err)
+    assert not os.path.exists("run.h5")
+    assert main(["run", "-o", "k.h5", *QUICK]) == 0
+    assert main(["run", "--resume", "k.h5", "-o", "other.h5"]) == 2
+    assert "in place" in _one_error_line(capsys.readouterr().err)
+    assert not os.path.exists("other.h5")
+
+
+def test_default_output_takes_a_free_name(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "run.h5").write_text("earlier")
+    assert main(["run", *QUICK[1:], "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["output"] == "run-1.h5"
+    assert (tmp_path / "run.h5").read_text() == "earlier"
+    assert h5py.is_hdf5(tmp_path / "run-1.h5")
+
+
+def test_a_history_or_binary_file_as_scene_is_one_line(tmp_path, capsys):
+    hist = tmp_path / "run.h5"
+    assert main(["run", "-o", str(hist), *QUICK]) == 0
+    assert main(["run", str(hist), "-o", str(tmp_path / "x.h5")]) == 2
+    assert "HDF5 history, not a scene" in _one_error_line(capsys.readouterr().err)
+    blob = tmp_path / "blob.toml"
+    blob.write_bytes(b"name = \"x\"\n\xff\xfe\x00garbage")
+    assert main(["run", str(blob), "-o", str(tmp_path / "y.h5")]) == 2
+    assert "not UTF-8" in _one_error_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("key,needle", [
+    ("run.disk_limit=1e-4", "on disk"),
+    ("run.memory_limit=1e-4", "of memory"),
+])
+def test_runs_beyond_a_limit_are_refused_before_writing(tmp_path, capsys, key, needle):
+    out = tmp_path / "a.h5"
+    code = main(["run", "-o", str(out), "--set", 'run.record=["displacement"]', "--set", key])
+    assert code == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert needle in line and key.split("=")[0] in line  # which limit, and how to raise it
+    assert not out.exists() and not os.listdir(tmp_path)
+
+
+def test_ten_million_layers_recorded_every_ms_do_not_fit_on_disk(tmp_path, capsys):
+    out = tmp_path / "a.h5"
+    code = main(["run", "-o", str(out), "--set", "layers.count=10000000", "--set", 'run.record=["displacement"]',
+                 "--set", f"run.disk_limit={100.0}"])
+    assert code == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "GB on disk" in line and "run.disk_limit" in line
+    assert not out.exists()
+
+
+def test_long_runs_print_their_estimate(tmp_path, capsys):
+    scene = load_scene("wheat-model-bin", ["run.dt=1e-8"])
+    summary = run_to_file(scene, tmp_path / "a.h5", stop_after=0.0)
+    err = capsys.readouterr().err
+    assert summary["status"] == "interrupted"
+    line = [ln for ln in err.splitlines() if "wall time" in ln]
+    assert line and f"{int(round(5.0 / 1e-8)):.4g} steps" in line[0] and "on disk" in line[0]
+
+
+def test_record_interval_below_the_step_is_said():
+    sim = Simulation(load_scene("wheat-model-bin", ["run.record_interval=1e-9", "run.duration=1e-6"]))
+    assert sim.dt == pytest.approx(1e-9)
+    assert any("record_interval" in w and "shortened" in w for w in sim.warnings)
+    assert not Simulation(load_scene("wheat-model-bin")).warnings
+
+
+def test_user_dt_that_does_not_divide_the_record_interval_is_said(tmp_path, capsys):
+    out = tmp_path / "a.h5"
+    assert main(["run", "-o", str(out), "--json", "--quiet", "--set", "run.dt=1.5e-3", "--set", "run.duration=0.3",
+                 "--set", 'model.contact="linear"']) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert any("every 0.0015 s" in w for w in summary["warnings"])
+    with h5py.File(out) as f:
+        t = f["observables/settlement/time"][:]
+        assert f["run"].attrs["record_interval"] == pytest.approx(1.5e-3)
+    assert t[1] - t[0] == pytest.approx(1.5e-3)
+
+
+def test_absurd_floor_acceleration_is_warned():
+    sim = Simulation(load_scene("wheat-model-bin", ["excitation.amplitude=1.0"]))
+    gamma = 1.0 * (2 * 3.141592653589793 * 30.0) ** 2 / 9.81
+    assert gamma > GAMMA_WARN
+    assert any(f"{gamma:.3g} g" in w for w in sim.warnings)
+
+
+def test_json_never_holds_nan():
+    out = finite_json({"a": float("nan"), "b": [1.0, float("inf")], "c": {"d": -float("inf")}, "e": "x"})
+    assert out == {"a": None, "b": [1.0, None], "c": {"d": None}, "e": "x"}
+    json.dumps(out, allow_nan=False)

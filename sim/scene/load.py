@@ -65,10 +65,20 @@ def _read_source(ref):
     """Return (toml text, source label) for a scene name or path."""
     path = Path(ref)
     if ref.endswith(".toml") or path.exists():
+        if path.is_dir():
+            raise SceneError("is a directory, not a scene file", source=str(ref))
         try:
-            return path.read_text(), str(ref)
+            data = path.read_bytes()
         except OSError as exc:
             raise SceneError(f"cannot read scene file: {exc.strerror}", source=str(ref)) from None
+        if data.startswith(b"\x89HDF"):
+            raise SceneError("is an HDF5 history, not a scene (TOML); `sim info` reads it, "
+                             "`sim run --resume` continues it", source=str(ref))
+        try:
+            return data.decode("utf-8"), str(ref)
+        except UnicodeDecodeError as exc:
+            raise SceneError(f"is not a text (TOML) scene file: byte {exc.start} is not UTF-8",
+                             source=str(ref)) from None
     res = resources.files(_SCENE_PACKAGE) / f"{ref}.toml"
     if res.is_file():
         return res.read_text(), ref
@@ -325,7 +335,7 @@ def scene_from_dict(raw, source="<dict>"):
     return Scene(validate(raw, source), source)
 
 
-def _toml_value(v):
+def toml_value(v):
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
@@ -335,15 +345,18 @@ def _toml_value(v):
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(type(v))
+
+
+_toml_value = toml_value  # the former private name
 
 
 def dump_toml(data):
     """Write a resolved scene dict as TOML text (round-trips through tomllib exactly)."""
-    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    lines = [f"{k} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
     for sect in SECTIONS:
         if sect in data:
             lines.append(f"\n[{sect}]")
-            lines.extend(f"{k} = {_toml_value(v)}" for k, v in data[sect].items())
+            lines.extend(f"{k} = {toml_value(v)}" for k, v in data[sect].items())
     return "\n".join(lines) + "\n"

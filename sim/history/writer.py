@@ -35,6 +35,7 @@ import numpy as np
 
 from sim import __version__
 from sim.errors import HistoryError
+from sim.history.reader import open_history, writer_holds_lock
 
 FORMAT = "sim-history"
 FORMAT_VERSION = 1
@@ -42,28 +43,20 @@ _SHARED = "settlement"  # the group owning the shared step/time datasets
 
 
 def held_by_another(path):
-    """True when another process holds ``path`` open for writing (HDF5 file lock).
+    """True when another process holds ``path`` open for writing (HDF5's file lock).
 
-    A reader asking for the lock fails while a writer holds it; a file that is not
-    HDF5 (or is damaged) is not "held". Without file locking (``HDF5_USE_FILE_LOCKING=
-    FALSE``) nothing can be told and the answer is False.
+    Unknown (locking switched off, or not an HDF5 file) counts as not held.
     """
-    try:
-        with h5py.File(path, "r", locking=True):
-            return False
-    except (OSError, ValueError) as exc:
-        return "lock" in str(exc).lower()
+    return writer_holds_lock(path) is True
 
 
 def _resumable(path):
     """The status of a history that holds a checkpoint and is not complete, else None."""
     try:
-        with h5py.File(path, "r", locking=False) as f:
-            status = f.attrs.get("status")
-            status = status.decode() if isinstance(status, bytes) else status
-            if f.attrs.get("format") in (FORMAT, FORMAT.encode()) and "checkpoint" in f and status != "complete":
-                return str(status)
-    except (OSError, ValueError, KeyError, RuntimeError):
+        with open_history(path) as h:
+            if h.checkpoint is not None and h.status != "complete":
+                return str(h.status)
+    except HistoryError:
         pass
     return None
 

@@ -9,11 +9,16 @@ inter-layer springs set by the structure angle (Eq. 4-5, 4-14), friction dampers
 __version__ = "0.1.0"
 
 
-def open_history(path):
-    """Open a history file for reading; see :class:`sim.history.reader.History`."""
-    from sim.history.reader import open_history as _open
+from sim.api import RunResult, load_scene, open_history, run  # noqa: E402
 
-    return _open(path)
+__all__ = ["__version__", "RunResult", "load_scene", "modes", "open_history", "run", "steady"]
 
 
-__all__ = ["__version__", "open_history"]
+def __getattr__(name):
+    # ``sim.steady(...)`` and ``sim.modes(...)``: the solver packages, imported on first use
+    # (scipy is slow to import); each package module is itself callable (see its __init__)
+    if name in ("steady", "modes"):
+        import importlib
+
+        return importlib.import_module(f"sim.{name}")
+    raise AttributeError(f"module 'sim' has no attribute {name!r}")

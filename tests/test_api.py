@@ -1,0 +1,68 @@
+"""The Python API (sim.load_scene, sim.run, sim.open_history): the same runs as the CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+import sim
+from sim.cli.main import main
+from sim.errors import HistoryError, NumericalError, SceneError
+
+
+def test_load_scene_overrides_by_keyword_and_dict():
+    a = sim.load_scene("wheat-model-bin", run__duration=0.5, overrides={"layers.count": 30})
+    assert a.get("run.duration") == 0.5 and a.get("layers.count") == 30
+    b = sim.load_scene(a, excitation__frequency=23.0)
+    assert b.get("excitation.frequency") == 23.0 and b.get("run.duration") == 0.5
+    c = sim.load_scene(a.data)
+    assert c.to_toml() == a.to_toml()
+
+
+@pytest.mark.parametrize("kw,needle", [({"run__duration": -1.0}, "run.duration"),
+                                       ({"run__durashun": 1.0}, "did you mean `run.duration`")])
+def test_load_scene_refuses_bad_keys(kw, needle):
+    with pytest.raises(SceneError, match=needle):
+        sim.load_scene("wheat-model-bin", **kw)
+
+
+def test_run_in_memory_equals_the_cli_history(tmp_path, capsys):
+    scene = sim.load_scene("wheat-model-bin", run__duration=0.3, run__record=["displacement"])
+    mem = sim.run(scene)
+    assert mem.path is None and mem.status == "complete"
+    out = tmp_path / "cli.h5"
+    assert main(["run", "-o", str(out), "--json", "--quiet", "--set", "run.duration=0.3",
+                 "--set", 'run.record=["displacement"]']) == 0
+    cli = json.loads(capsys.readouterr().out)
+    assert mem.settlement == cli["settlement"]
+    with sim.open_history(out) as h:
+        for name in h.names:
+            assert np.array_equal(mem.values[name], h.value(name)), name
+            assert mem.units[name] == h.unit(name)
+        assert np.array_equal(mem.time, h.time("settlement"))
+        assert np.array_equal(mem.model["mass"], h.model["mass"])
+    assert mem.values["displacement"].shape == (301, 60) and mem.units["settlement"] == "m"
+    assert mem.time[-1] == pytest.approx(0.3) and mem.values["settlement"][-1] == mem.settlement
+
+
+def test_run_to_a_file_and_refusal_of_an_existing_one(tmp_path):
+    path = tmp_path / "a.h5"
+    r = sim.run("wheat-model-bin", path, run__duration=0.2)
+    assert r.path == str(path) and r.values["settlement"][-1] == r.settlement
+    with pytest.raises(HistoryError, match="exists"):
+        sim.run("wheat-model-bin", path, run__duration=0.2)
+    assert sim.run("wheat-model-bin", path, force=True, run__duration=0.1).summary["duration"] == pytest.approx(0.1)
+
+
+def test_protocol_table_in_memory():
+    r = sim.run("wheat-protocol-30hz", excitation__amplitudes=[1e-4, 2e-4], excitation__hold=0.1,
+                run__duration=0.4)
+    assert list(r.protocol["amplitude"]) == [1e-4, 2e-4]
+    assert r.protocol["settlement"][-1] <= r.settlement + 1e-15
+
+
+def test_blow_up_raises_with_what_was_recorded():
+    with pytest.raises(NumericalError, match="unstable") as info:
+        sim.run("three-dof", run__dt=0.05, excitation__type="sine", excitation__frequency=1.0,
+                excitation__amplitude=1e-3, run__duration=200.0, run__record_interval=0.05, allow_unstable=True)
+    assert info.value.result.status == "failed" and info.value.result.values["settlement"].size > 0

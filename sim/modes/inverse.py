@@ -26,7 +26,7 @@ stretches of all springs below it (O(n), any spring values).
 
 import numpy as np
 
-from sim.errors import InputError
+from sim.modes.checks import check_int, check_tol
 from sim.modes.lapack import Modes, _sign_bottom_positive, check_count
 
 #: Appendix C's stopping rule: |dif| < 0.005 or count > 30
@@ -66,10 +66,8 @@ def inverse_superposition(mass, stiffness, count=None, tol=THESIS_TOL, max_iter=
     stiffness = np.asarray(stiffness, float)
     n = mass.size
     count = check_count(count, n)
-    if not (np.isfinite(tol) and tol > 0.0):
-        raise InputError(f"`--tol` must be a positive number, got {tol}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise InputError(f"`--max-iter` must be a positive integer, got {max_iter}")
+    tol = check_tol(tol)
+    max_iter = check_int("--max-iter", max_iter)
     found, lams, its, conv = [], [], [], []
     for j in range(count):
         x1 = np.zeros(n)

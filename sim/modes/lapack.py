@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import eigh_tridiagonal
 
-from sim.errors import InputError
 from sim.model.chain import tridiagonal
+from sim.modes.checks import check_int
 
 #: refine every eigenvalue whose LAPACK relative error may exceed this
 REFINE_BELOW = 1e-12
@@ -55,9 +55,7 @@ def check_count(count, n):
     """Number of modes to compute: ``count`` in [1, n], default all."""
     if count is None:
         return n
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or not 1 <= count <= n:
-        raise InputError(f"`--count` must be an integer in [1, {n}] (the number of layers), got {count}")
-    return int(count)
+    return check_int("--count", count, 1, n, "the number of layers")
 
 
 def scaled_tridiagonal(mass, stiffness):

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.linalg import solve_banded
 
 from sim.errors import InputError, NumericalError
+from sim.modes.checks import check_int, check_number, check_tol
 
 BOUNDARIES = ("floor", "top")
 
@@ -61,6 +62,12 @@ class SteadyResult:
         return float(abs(self.z))
 
 
+def check_options(tol, max_iter, relaxation):
+    """(tol, max_iter, relaxation) of the fixed point, checked: tol > 0, max_iter >= 1, relaxation in (0, 1]."""
+    return (check_tol(tol), check_int("--max-iter", max_iter),
+            check_number("--relaxation", relaxation, lo=0.0, hi=1.0, lo_open=True))
+
+
 def floor_driven(mass, stiffness, omega, c_abs, z=1.0):
     """Layer amplitudes (complex (n,)) for floor amplitude ``z`` (the tridiagonal solve).
 
@@ -86,6 +93,11 @@ def _check(damping, omega, amplitude, applied_at):
         raise InputError(f"frequency must be a positive finite number, got {omega / (2 * np.pi):g} Hz")
     if not (np.isfinite(amplitude) and amplitude >= 0.0):
         raise InputError(f"amplitude must be a finite number >= 0 m, got {amplitude:g}")
+    check_damping(damping)
+
+
+def check_damping(damping):
+    """InputError for a damper without per-element coefficients (modal): no steady solver takes it."""
     if damping.kind == "modal":
         raise InputError("`model.damping` = modal has no per-element coefficient; the steady solvers take "
                          "none, viscous, friction or coulomb")
@@ -101,8 +113,8 @@ def solve(chain, damping, omega, amplitude, applied_at="floor", tol=1e-9, max_it
     omega : float  rad/s
     amplitude : float  m, real amplitude of the prescribed boundary (phase reference)
     applied_at : "floor" | "top"
-    tol : float  relative change of the coefficients that ends the iteration
-    max_iter : int  linear solves allowed (amplitude-dependent dampers)
+    tol : float > 0  relative change of the coefficients that ends the iteration
+    max_iter : int >= 1  linear solves allowed (amplitude-dependent dampers)
     relaxation : float in (0, 1]  under-relaxation factor of the fixed point
 
     Returns
@@ -110,8 +122,7 @@ def solve(chain, damping, omega, amplitude, applied_at="floor", tol=1e-9, max_it
     SteadyResult
     """
     _check(damping, omega, amplitude, applied_at)
-    if not 0.0 < relaxation <= 1.0:
-        raise InputError(f"`--relaxation` must be in (0, 1], got {relaxation}")
+    tol, max_iter, relaxation = check_options(tol, max_iter, relaxation)
     s = chain.stiffness
 
     def respond(c):

@@ -201,3 +201,88 @@ def test_cli_errors(capsys, argv, match):
     assert main(["steady", "wheat-model-bin", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert match in err and len(err.splitlines()) == 1
+
+
+# -- defects of `sim steady` found by running it (each test failed before its fix) --------------
+
+THESIS_30 = "wheat-protocol-30hz-thesis"
+
+
+def _cli(capsys, *argv):
+    code = main(["steady", *argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.mark.parametrize("freq, what", [("1e6", "overflows"), ("200", "exceeds 1 m")])
+@pytest.mark.parametrize("json_flag", [[], ["--json"]])
+def test_cli_thesis_above_cutoff_is_a_numerical_error(capsys, freq, what, json_flag):
+    """Above the 157 Hz cut-off the top-prescribed recurrence grows without bound: exit 3, no NaN."""
+    code, out, err = _cli(capsys, THESIS_30, "--method", "thesis", "--frequency", freq, "--amplitude", "1e-4",
+                          *json_flag)
+    assert code == 3
+    assert out == ""
+    (line,) = err.strip().splitlines()
+    assert what in line and "cut-off" in line and f"{float(freq):g} Hz" in line and "0.0001 m" in line
+
+
+def test_cli_json_is_strict(capsys):
+    code, out, _ = _cli(capsys, THESIS_30, "--json", "--frequency", "30", "--frequency", "48")
+    assert code == 0
+    json.loads(out, parse_constant=lambda token: pytest.fail(f"non-JSON token {token}"))
+
+
+def test_cli_default_method_follows_appendix_a_scene(capsys):
+    """Appendix A friction with the top prescribed is the recurrence's model: the default method."""
+    code, out, err = _cli(capsys, THESIS_30, "--max-settlement-amplitude", "--json")
+    assert code == 0 and err == ""
+    res = json.loads(out)
+    assert res["method"] == "thesis" and res["warnings"] == []
+    (best,) = res["max_settlement_amplitude"]
+    assert best["amplitude"] == pytest.approx(PORT_4_2[30], rel=2e-3)
+    assert best["floor_amplitude"] == pytest.approx(4.945e-3, rel=1e-3)  # 10.9 x the top: no warning
+
+
+def test_cli_explicit_banded_on_appendix_a_warns(capsys):
+    code, out, err = _cli(capsys, THESIS_30, "--method", "banded", "--json")
+    assert code == 0
+    res = json.loads(out)
+    assert res["method"] == "banded"
+    assert any("appendix-a" in w for w in res["warnings"])
+    assert any("times the prescribed top" in w for w in res["warnings"])
+    assert all(f"warning: {w}" in err for w in res["warnings"])
+
+
+def test_cli_default_method_banded_for_floor_drive(capsys):
+    code, out, _ = _cli(capsys, "wheat-model-bin", "--json")
+    assert code == 0
+    assert json.loads(out)["method"] == "banded" and json.loads(out)["warnings"] == []
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["--max-iter", "-1"], "`--max-iter` must be an integer >= 1, got -1"),
+    (["--max-iter", "0"], "`--max-iter` must be an integer >= 1, got 0"),
+    (["--tol", "nan"], "`--tol` must be a finite number > 0, got nan"),
+    (["--tol", "0"], "`--tol` must be a finite number > 0, got 0"),
+    (["--tol", "inf"], "`--tol` must be a finite number > 0, got inf"),
+    (["--relaxation", "0"], "`--relaxation` must be a finite number in (0, 1], got 0"),
+    (["--relaxation", "1.5"], "`--relaxation` must be a finite number in (0, 1], got 1.5"),
+    (["--relaxation", "nan"], "`--relaxation` must be a finite number in (0, 1], got nan"),
+    (["--amplitude", "10"], "`--amplitude` must be a finite number in [0, 1] m, got 10"),
+    (["--amplitude", "inf"], "`--amplitude` must be a finite number in [0, 1] m, got inf"),
+    (["--frequency", "0"], "`--frequency` must be a finite number > 0 Hz, got 0"),
+])
+@pytest.mark.parametrize("scene", ["wheat-model-bin", THESIS_30])
+def test_cli_bad_options_exit_2(capsys, scene, argv, expected):
+    code, out, err = _cli(capsys, scene, *argv)
+    assert code == 2 and out == ""
+    assert err.strip() == f"sim steady: error: {expected}"
+
+
+def test_cli_text_units(capsys):
+    code, out, err = _cli(capsys, THESIS_30, "--max-settlement-amplitude", "--frequency", "30")
+    assert code == 0
+    header, *rows, best = out.strip().splitlines()
+    assert header.split() == ["f", "(Hz)", "amp", "(mm)", "settl", "(mm)", "top", "(mm)", "floor", "(mm)"]
+    assert len(rows) == 15 and best.endswith(" mm)") and "30 Hz: 0.4553 mm" in best
+    assert "column limit 30.0015 mm" in err

@@ -81,18 +81,21 @@ def settlement(chain, x, cap="layer"):
     return Settlement(pairs, total, uncapped, limit)
 
 
-def max_settlement_amplitude(total_of, target, start=1e-4, rtol=1e-6, max_doublings=60):
+def max_settlement_amplitude(total_of, target, start=1e-4, rtol=1e-6, max_doublings=60, upper=None):
     """Smallest amplitude ``a`` with ``total_of(a) >= target``, by bisection.
 
     total_of : callable  amplitude (m) -> uncapped total settlement (m), assumed
         nondecreasing (it is linear in the recurrence up to the friction switch)
     target : float  m, usually :func:`column_limit`
+    upper : float or None  m, largest amplitude tried (the doubling stops there)
     """
-    lo, hi = 0.0, start
+    lo, hi = 0.0, start if upper is None else min(start, upper)
     for _ in range(max_doublings):
         if total_of(hi) >= target:
             break
-        lo, hi = hi, 2.0 * hi
+        if upper is not None and hi >= upper:
+            raise NumericalError(f"settlement stays below {target:g} m up to the largest amplitude, {hi:g} m")
+        lo, hi = hi, 2.0 * hi if upper is None else min(2.0 * hi, upper)
     else:
         raise NumericalError(f"settlement stays below {target:g} m up to an amplitude of {hi:g} m")
     while hi - lo > rtol * hi:

@@ -25,6 +25,13 @@ initial-value problem: it amplifies the part of each rounding error that grows
 downward, which is harmless while the true response itself grows (a single
 evanescent wave above the cut-off) and ruinous when the response must stay
 bounded over many layers (the validation report measures where).
+
+Above the chain's cut-off frequency (:func:`cutoff_frequency`) every solution of
+the layer equations grows or decays exponentially with depth; with the top
+prescribed the march follows the growing one, so the floor amplitude it returns
+grows like ``|lambda|^n`` and overflows for a long chain. The recurrence returns
+what it computed (possibly inf or nan); :func:`sim.steady.api.steady` refuses
+such results.
 """
 
 from dataclasses import dataclass
@@ -44,11 +51,34 @@ class ThesisResult:
     force: np.ndarray
 
 
+def cutoff_frequency(chain):
+    """Cut-off frequency of the chain (Hz): ``sqrt(s_i / m_i) / pi``, lowest over the layers.
+
+    A uniform chain of masses m on springs s passes waves up to ``w = 2 sqrt(s / m)``;
+    above it the response is evanescent (grows or decays geometrically from layer to layer).
+    """
+    return float(np.min(np.sqrt(chain.stiffness / chain.mass)) / np.pi)
+
+
+def is_appendix_a(damping):
+    """The scene's damper is Appendix A's friction (force in quadrature with the top): this model only."""
+    return damping.kind == "friction" and damping.form == "appendix-a" and not damping.relative
+
+
+def check_damping(damping):
+    """InputError for a damper the recurrence does not model (it takes none, viscous, Appendix A friction)."""
+    if damping.kind not in ("none", "viscous") and not is_appendix_a(damping):
+        raise InputError(f"method `thesis` models `model.damping` = none, viscous or friction with "
+                         f"`model.friction_form` = appendix-a and absolute reference (Appendix A); got "
+                         f"{damping.kind} ({damping.form}, {damping.reference})")
+
+
 def damping_terms(chain, damping, omega):
     """(absolute viscous c (n,), complex springs k (n,), friction capacity or None).
 
     Raises InputError for a damper the recurrence does not model.
     """
+    check_damping(damping)
     k = chain.stiffness.astype(complex)
     zero = np.zeros(chain.n)
     if damping.kind == "none":
@@ -57,11 +87,7 @@ def damping_terms(chain, damping, omega):
         if damping.relative:
             return zero, k + 1j * omega * damping.coefficient, None
         return damping.coefficient, k, None
-    if damping.kind == "friction" and damping.form == "appendix-a" and not damping.relative:
-        return zero, k, damping.capacity
-    raise InputError(f"method `thesis` models `model.damping` = none, viscous or friction with "
-                     f"`model.friction_form` = appendix-a and absolute reference (Appendix A); got "
-                     f"{damping.kind} ({damping.form}, {damping.reference})")
+    return zero, k, damping.capacity  # Appendix A friction (check_damping)
 
 
 def recurrence(chain, damping, omega, top):

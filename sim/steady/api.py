@@ -1,0 +1,265 @@
+"""Python API of the steady-state solvers: ``sim.steady(scene, ...)``, what ``sim steady`` prints.
+
+Settlement of a scene in steady state (Sec. 4.3, Appendix A) at each frequency and
+prescribed amplitude, by the recurrence (Eq. 4-20, 4-22) or the banded solve. Every
+option is checked here, so Python callers and the command line share one set of
+errors (:class:`sim.errors.InputError`, exit 2).
+
+Default method. ``thesis`` when the scene's damper is Appendix A's friction
+(``model.damping = "friction"``, ``model.friction_form = "appendix-a"``, absolute
+reference) AND the top amplitude is prescribed (``excitation.applied_at = "top"``):
+that friction is a force ``min(C_i, w^2 m_i Re X_i)`` in FIXED quadrature with the
+top motion, which only the recurrence models
+(:func:`sim.steady.thesis.damping_terms`) and which ``sim run`` reproduces for such a
+scene. Every other scene defaults to ``banded``.
+
+``banded`` on an Appendix A scene (asked for explicitly, or forced by a floor drive,
+which the recurrence cannot do): computed, with a warning. The banded solve replaces
+the quadrature force by a describing function in phase with each layer's own
+velocity, ``c_i = min(C_i / (w |X_i|), w m_i)`` (:mod:`sim.core.friction`): the
+consistent reading of the same friction capacity (``THESIS_NOTES.md``), a different
+model rather than a wrong computation. Comparing the two is how the thesis'
+quadrature assumption is judged, so it is not refused; the warning says that the
+answer is not the scene's model (wheat-protocol-30hz-thesis: amplitude of maximum
+settlement 0.014 mm banded against 0.455 mm by the recurrence and 0.451 mm in the
+time domain, validation/report/thesis_physics.md).
+
+Bounds on a result (the floor is an output where the top is prescribed, an input,
+already checked, where the floor is):
+
+* a non-finite amplitude anywhere: :class:`sim.errors.NumericalError` (exit 3).
+  Above the chain's cut-off frequency (:func:`sim.steady.thesis.cutoff_frequency`)
+  the solutions of the layer equations grow or decay geometrically with depth; a
+  prescribed top needs the growing one, and the recurrence amplifies it layer by
+  layer until it overflows (wheat-protocol-30hz-thesis at 1 MHz);
+* a floor amplitude above :data:`MAX_AMPLITUDE` (the upper end of the scene key
+  ``excitation.amplitude``, 1 m: the largest motion a scene, and so ``sim run``, may
+  prescribe, already beyond any bin on a shaker) or above :data:`ABSURD_RATIO`
+  (1e6) times the top (the same verdict for a tiny top, where 1 m is never reached):
+  NumericalError. wheat-protocol-30hz-thesis at 200 Hz asks for 2e35 m;
+* any layer amplitude above :data:`MAX_AMPLITUDE`, for either boundary: NumericalError
+  (an undamped chain driven at a natural frequency: three-dof at 2.23986 Hz moves
+  its top 825 m for a 1 mm floor);
+* a floor amplitude above :data:`WARN_RATIO` (100) times the top: a warning (in the
+  result's ``warnings`` and, from the CLI, on stderr). The thesis' own recurrence
+  asks for 4.4, 8.1 and 11.2 times the top at 48, 23 and 30 Hz (0.44 mm at the top
+  needs 4.8 mm at the floor, Sec. 4.3): that is the known gap between the thesis'
+  top-prescribed model and the floor-driven experiment, reported as such, not a
+  failure; a bound of 10 would flag the thesis' reference case itself. 100 is an
+  order of magnitude past it and catches a top that barely responds to the floor
+  (a damper locking the column, a zero of the floor-to-top transfer): 2750 times
+  for the banded solve of wheat-protocol-30hz-thesis.
+"""
+
+import math
+
+import numpy as np
+
+from sim.errors import InputError, NumericalError
+from sim.model.chain import build_chain
+from sim.model.damping import build_damping
+from sim.modes.checks import as_scene, check_choice, check_key
+from sim.scene.schema import SCHEMA
+from sim.steady import banded
+from sim.steady.settlement import CAPS, column_limit, settlement
+from sim.steady.settlement import max_settlement_amplitude as amplitude_of_max_settlement
+from sim.steady.thesis import check_damping, cutoff_frequency, is_appendix_a, recurrence
+
+METHODS = ("banded", "thesis")
+
+#: m, largest floor amplitude accepted: the range of the scene key (module doc)
+MAX_AMPLITUDE = SCHEMA["excitation"]["amplitude"].hi
+#: floor / top amplitude ratio refused as absurd (module doc)
+ABSURD_RATIO = 1e6
+#: floor / top amplitude ratio that gets a warning (module doc)
+WARN_RATIO = 100.0
+
+
+def default_method(damping, applied_at):
+    """``thesis`` for Appendix A friction with the top prescribed (the recurrence's model), else ``banded``."""
+    return "thesis" if is_appendix_a(damping) and applied_at == "top" else "banded"
+
+
+def _values(given, scene_value, name, key):
+    """The list of frequencies or amplitudes asked for (``given``, else the scene's), each checked."""
+    if given is None:
+        given = scene_value
+    values = [] if given is None else [given] if np.ndim(given) == 0 else list(given)
+    if not values:
+        raise InputError(f"no `--{name}` given and the scene has no `excitation.{name}`")
+    return [check_key(f"--{name}", v, key) for v in values]
+
+
+def _respond(chain, damping, method, omega, amplitude, applied_at, options):
+    """(x, z, iterations, converged) of one frequency and amplitude; overflow is judged by _check_response."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        if method == "thesis":
+            r = recurrence(chain, damping, omega, amplitude)
+            return r.x, r.z, 1, True
+        r = banded.solve(chain, damping, omega, amplitude, applied_at, **options)
+        return r.x, r.z, r.iterations, r.converged
+
+
+def _runaway(chain, frequency, method, applied_at):
+    """Why a response runs away at ``frequency`` (one clause of an error message)."""
+    if applied_at != "top":
+        return "the chain resonates at a natural frequency with too little damping to bound it"
+    fc = cutoff_frequency(chain)
+    if frequency > fc:
+        how = ("the recurrence amplifies it layer by layer" if method == "thesis"
+               else "its floor amplitude grows with each layer")
+        return (f"{frequency:g} Hz is above the chain's cut-off frequency {fc:.4g} Hz, where the layer equations' "
+                f"solutions grow or decay geometrically with depth: a prescribed top needs the growing one, and "
+                f'{how}; prescribe the floor (excitation.applied_at = "floor") or stay below {fc:.4g} Hz')
+    return ("the top barely responds to the floor at this frequency (near a zero of the floor-to-top transfer); "
+            'prescribe the floor (excitation.applied_at = "floor")')
+
+
+def _check_response(chain, method, frequency, amplitude, applied_at, x, z, bounds=True):
+    """NumericalError for a non-finite response or (``bounds``) an absurd one (module doc).
+
+    Returns the floor / top amplitude ratio of a top-prescribed response (else None).
+    """
+    where = f"steady state at {frequency:g} Hz, {applied_at} amplitude {amplitude:g} m"
+    finite = np.isfinite(x)
+    if not (finite.all() and np.isfinite(z)):
+        bad = np.flatnonzero(~finite)
+        what = []
+        if bad.size:
+            what.append((f"layers {bad[0]}..{bad[-1]}" if bad.size > 1 else f"layer {bad[0]}") + " (top = 0)")
+        if not np.isfinite(z):
+            what.append("the floor")
+        raise NumericalError(f"{where}: the response overflows, {' and '.join(what)} not finite; "
+                             f"{_runaway(chain, frequency, method, applied_at)}")
+    top, floor = abs(x[0]), abs(z)
+    ratio = floor / top if top > 0 else (0.0 if floor == 0 else math.inf)
+    if bounds and applied_at == "top" and (floor > MAX_AMPLITUDE or ratio > ABSURD_RATIO):
+        bound = (f"{MAX_AMPLITUDE:g} m (the largest `excitation.amplitude` a scene may prescribe)"
+                 if floor > MAX_AMPLITUDE else f"{ABSURD_RATIO:g} times the top")
+        raise NumericalError(f"{where}: the floor amplitude {floor:.3g} m ({ratio:.3g} times the top) exceeds "
+                             f"{bound}; {_runaway(chain, frequency, method, applied_at)}")
+    peak = int(np.argmax(np.abs(x)))
+    if bounds and abs(x[peak]) > MAX_AMPLITUDE:
+        raise NumericalError(f"{where}: layer {peak} (top = 0) moves {abs(x[peak]):.3g} m, more than "
+                             f"{MAX_AMPLITUDE:g} m (the largest `excitation.amplitude` a scene may prescribe): "
+                             f"{abs(x[peak]) / amplitude:.3g} times the prescribed amplitude; "
+                             f"{_runaway(chain, frequency, method, 'floor')}")
+    return ratio if applied_at == "top" else None
+
+
+def _ratio_warnings(ratios):
+    """One warning per frequency whose floor moves more than WARN_RATIO times the prescribed top."""
+    out = []
+    for f, rs in ratios.items():
+        big = [r for r in rs if r > WARN_RATIO]
+        if big:
+            out.append(f"{f:g} Hz: the floor moves up to {max(big):.3g} times the prescribed top ({len(big)} of "
+                       f"{len(rs)} solutions above {WARN_RATIO:g}x): the top barely responds to the floor in this "
+                       f"model; the settlement of such a drive is not a physical prediction")
+    return out
+
+
+def steady(scene, frequency=None, amplitude=None, method=None, cap=None, tol=1e-9, max_iter=500, relaxation=0.5,
+           max_settlement_amplitude=False):
+    """Steady-state settlement of a scene at each frequency and prescribed amplitude.
+
+    Parameters
+    ----------
+    scene : Scene, str or dict  a loaded :class:`sim.scene.load.Scene`, a named scene, a path to a
+        .toml file or a scene dict
+    frequency : float or sequence of float or None  Hz, > 0 (default: the scene's ``excitation.frequency``)
+    amplitude : float or sequence of float or None  m, in [0, 1] as ``excitation.amplitude``, of the
+        boundary the scene prescribes (``excitation.applied_at``); default the scene's amplitude, or its
+        amplitude steps
+    method : "banded" | "thesis" | None  None: the scene's (module doc)
+    cap : "layer" | "column" | "none" | None  densest-packing cap; None: ``model.closure_cap`` (layer)
+    tol : float > 0  banded: relative change of the damper coefficients that ends the fixed point
+    max_iter : int >= 1  banded: linear solves allowed
+    relaxation : float in (0, 1]  banded: under-relaxation of the fixed point
+    max_settlement_amplitude : bool  also find, per frequency, the smallest amplitude at which the
+        uncapped settlement reaches the column limit (Table 4-2)
+
+    Returns
+    -------
+    dict
+        ``scene`` (name), ``method``, ``applied_at``, ``cap``, ``limit`` (m, the column's
+        densest-packing settlement, or None), ``warnings`` (list of str) and ``results``, one dict
+        per (frequency, amplitude), frequency-major: ``frequency`` (Hz), ``amplitude`` (m,
+        prescribed), ``settlement`` (m, capped), ``settlement_uncapped`` (m), ``top_amplitude``,
+        ``floor_amplitude`` (m), ``floor_phase`` (rad, relative to the top layer), ``iterations``,
+        ``converged``, ``pairs`` (ndarray, shape (n_layers - 1,)  m, closure of each layer pair, top
+        first). With ``max_settlement_amplitude`` also ``max_settlement_amplitude``: list of
+        {``frequency`` (Hz), ``amplitude`` (m, prescribed), ``floor_amplitude`` (m)}.
+
+    Raises
+    ------
+    InputError  an option out of range or a method the scene's damper does not allow (exit 2);
+    SceneError  an invalid scene; NumericalError  a response that overflows, is absurd (module doc)
+        or does not converge (exit 3)
+    """
+    scene = as_scene(scene)
+    if method is not None:
+        check_choice("--method", method, METHODS)
+    cap = check_choice("--cap", scene.get("model.closure_cap", "layer") if cap is None else cap, CAPS)
+    ex = scene.section("excitation")
+    applied_at = ex.get("applied_at", "floor")
+    chain = build_chain(scene)
+    damping = build_damping(scene, chain)
+    banded.check_damping(damping)
+    method = default_method(damping, applied_at) if method is None else method
+    warnings = []
+    if method == "thesis":
+        if applied_at != "top":
+            raise InputError('method `thesis` prescribes the top amplitude (Eq. 4-15): set '
+                             '`excitation.applied_at = "top"` or use --method banded')
+        check_damping(damping)
+    elif is_appendix_a(damping):
+        warnings.append('method banded linearises `model.friction_form = "appendix-a"` as a describing function '
+                        "in phase with each layer's velocity, c_i = min(C_i / (w |X_i|), w m_i), not the "
+                        "thesis' force in fixed quadrature with the top (Appendix A): a different model from "
+                        "the scene's; its own is --method thesis" + ("" if applied_at == "top" else
+                                                                      ', with excitation.applied_at = "top"'))
+    tol, max_iter, relaxation = banded.check_options(tol, max_iter, relaxation)
+    options = {"tol": tol, "max_iter": max_iter, "relaxation": relaxation}
+    freqs = _values(frequency, ex.get("frequency"), "frequency", SCHEMA["excitation"]["frequency"])
+    # a steps scene contributes its amplitude steps (the protocol), a sine its amplitude
+    amps = _values(amplitude, ex.get("amplitudes", ex.get("amplitude")), "amplitude",
+                   SCHEMA["excitation"]["amplitude"])
+
+    ratios = {f: [] for f in freqs}
+    results = []
+    for f in freqs:
+        omega = 2.0 * math.pi * f
+        for a in amps:
+            x, z, its, ok = _respond(chain, damping, method, omega, a, applied_at, options)
+            ratios[f].append(_check_response(chain, method, f, a, applied_at, x, z))
+            st = settlement(chain, x, cap)
+            results.append({"frequency": f, "amplitude": a, "settlement": st.total,
+                            "settlement_uncapped": st.uncapped, "top_amplitude": float(abs(x[0])),
+                            "floor_amplitude": float(abs(z)),
+                            "floor_phase": float(np.angle(z / x[0])) if x[0] != 0 else 0.0,
+                            "iterations": int(its), "converged": bool(ok), "pairs": st.pairs})
+    out = {"scene": scene.name, "method": method, "applied_at": applied_at, "cap": cap,
+           "limit": column_limit(chain), "results": results, "warnings": warnings}
+    if max_settlement_amplitude:
+        if out["limit"] is None:
+            raise InputError("--max-settlement-amplitude needs a densest packing: [material] with "
+                             "`max_bulk_density` or `particle_density`")
+        out["max_settlement_amplitude"] = []
+        for f in freqs:
+            omega = 2.0 * math.pi * f
+
+            def total_of(a):
+                x, z, *_ = _respond(chain, damping, method, omega, a, applied_at, options)
+                # the bisection overshoots: only the answer's floor is held to the bounds
+                _check_response(chain, method, f, a, applied_at, x, z, bounds=False)
+                return settlement(chain, x, "none").uncapped
+
+            a = amplitude_of_max_settlement(total_of, out["limit"], upper=MAX_AMPLITUDE)
+            x, z, *_ = _respond(chain, damping, method, omega, a, applied_at, options)
+            ratios[f].append(_check_response(chain, method, f, a, applied_at, x, z))
+            out["max_settlement_amplitude"].append({"frequency": f, "amplitude": a,
+                                                    "floor_amplitude": float(abs(z))})
+    if applied_at == "top":
+        warnings.extend(_ratio_warnings(ratios))
+    return out

@@ -147,3 +147,33 @@ def test_cli_errors(capsys, argv, match):
     assert main(["modes", "three-dof", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert match in err and len(err.splitlines()) == 1
+
+
+# -- defects of `sim modes` found by running it (each test failed before its fix) --------------
+
+@pytest.mark.parametrize("method", ["lapack", "inverse-superposition"])
+@pytest.mark.parametrize("argv, expected", [
+    (["--tol", "nan"], "`--tol` must be a finite number > 0, got nan"),
+    (["--tol", "0"], "`--tol` must be a finite number > 0, got 0"),
+    (["--max-iter", "0"], "`--max-iter` must be an integer >= 1, got 0"),
+    (["--count", "0"], "`--count` must be an integer in [1, 3] (the number of layers), got 0"),
+    (["--count", "4"], "`--count` must be an integer in [1, 3] (the number of layers), got 4"),
+])
+def test_cli_bad_options_exit_2(capsys, method, argv, expected):
+    assert main(["modes", "three-dof", "--method", method, *argv]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and out.err.strip() == f"sim modes: error: {expected}"
+
+
+def test_cli_text_units(capsys):
+    assert main(["modes", "wheat-column", "--count", "2"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0] == "mode 1: 2.04368 Hz, peaks at 0.292 m above the floor"
+    assert lines[1] == "mode 2: 6.12967 Hz, peaks at 0.09733, 0.292 m above the floor"
+
+
+def test_cli_text_units_raw_chain(capsys):
+    """A raw [chain] has no geometry: peak heights are counted in layer spacings, and say so."""
+    assert main(["modes", "three-dof"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[1] == "mode 2: 6.27595 Hz, peaks at 1, 3 layer spacings above the floor"

@@ -11,17 +11,29 @@ top layer free, bottom layer on the floor. Two solvers share one result type:
 
 :func:`sim.modes.shapes.peak_heights` finds the amplitude peaks of each shape
 (Appendix D's ``shape()``).
+
+The package is callable: ``sim.modes(scene, count=3, ...)`` is
+:func:`sim.modes.api.modes` (frequencies, shapes and peaks of a scene), while
+``sim.modes.natural_modes`` and the other solvers stay attributes of it.
 """
 
+import sys
+import types
+
+from sim.modes.api import METHODS, modes
 from sim.modes.inverse import inverse_superposition
 from sim.modes.lapack import Modes, natural_modes
 from sim.modes.shapes import peak_heights, peak_indices, thesis_normalised
 
-#: --method name -> solver(mass, stiffness, count, **options) -> Modes
-METHODS = {
-    "lapack": natural_modes,
-    "inverse-superposition": inverse_superposition,
-}
+__all__ = ["METHODS", "Modes", "inverse_superposition", "modes", "natural_modes", "peak_heights",
+           "peak_indices", "thesis_normalised"]
 
-__all__ = ["METHODS", "Modes", "inverse_superposition", "natural_modes", "peak_heights", "peak_indices",
-           "thesis_normalised"]
+
+class _CallableModule(types.ModuleType):
+    """This package, callable as :func:`sim.modes.api.modes` (module ``__class__`` assignment)."""
+
+    def __call__(self, *args, **kwargs):
+        return modes(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

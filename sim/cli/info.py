@@ -3,15 +3,54 @@
 The text report goes to stdout; ``--json`` prints one JSON object instead, with keys
 ``file``, ``scene`` {``name``, ``source``}, ``creator``, ``created``,
 ``format_version``, ``status``, ``complete``, ``time`` {``start``, ``end``,
-``span``} (simulated s, None when nothing is recorded), ``n_records``,
+``span``} (simulated s, None when nothing is recorded; and ``unreadable``, why the
+times could not be read, or None), ``n_records``,
 ``observables`` {name: {``shape``, ``unit``}}, ``model`` {name: {``shape``,
-``unit``}}, ``run`` (run statistics, {} if absent) and ``groups``.
+``unit``}}, ``run`` (run statistics, {} if absent) and ``groups``; and
+``status_text`` (the status line of the text report), ``resumable`` (bool: ``sim
+run --resume`` can continue it), ``writer_holds_lock`` (for a file whose status is
+``running``: True if a process holds it open for writing, False if none does, None
+if that cannot be told or was not asked), ``run_units`` {statistic: unit, ""
+for counts and names}, ``protocol`` (list of row dicts, SI; None without
+``/protocol``), ``protocol_attrs`` and ``final_settlement`` {``recorded``,
+``recorded_time`` (last record of ``observables/settlement``), ``final``,
+``final_time`` (the run statistics' final state), ``at_final_time``, ``agree``,
+``unreadable`` (why the last record could not be read, or None)} (m, s; None where
+unknown).
+
+A status ``running`` does not say whether the writer still runs: a killed run leaves
+it too. HDF5's file lock tells (the writer holds it until it closes the file, the
+kernel drops it when the process dies), unless locking is switched off.
+
+Files are written without SWMR, so a read may catch a live writer in the middle of a
+flush: while a writer holds the file, a failed read is tried again a few times. A
+killed writer can leave the chunks written since its last flush torn; for a history
+that is not complete, unreadable times or last settlement record are reported, not
+an error (``sim run --resume`` cuts the datasets back to the checkpoint). In a
+complete history they are damage: one line, exit 2.
 """
 
 import json
+import time
 import tomllib
 
-from sim.history.reader import open_history, shape_text
+from sim.errors import HistoryError
+from sim.history.reader import file_locking_disabled, open_history, shape_text, writer_holds_lock
+
+#: unit of each run statistic ``sim run`` stores in ``/run`` ("" for counts and names)
+RUN_STAT_UNITS = {
+    "duration": "s", "dt": "s", "dt_limit": "s", "wall_time": "s", "compile_time": "s",
+    "settlement": "m", "max_settlement_amplitude": "m", "layer_steps_per_s": "1/s",
+    "record_interval": "s", "steps": "", "n_layers": "", "integrator": "", "message": "", "error": "",
+}
+#: display unit and factor of each protocol column (stored in SI)
+PROTOCOL_DISPLAY = {"amplitude": ("mm", 1e3), "floor_amplitude": ("mm", 1e3), "top_amplitude": ("mm", 1e3),
+                    "settlement": ("mm", 1e3), "t_end": ("s", 1.0)}
+#: relative agreement of the recorded and the final settlement (the same sum, maybe reordered)
+SETTLEMENT_RTOL = 1e-9
+#: reads of a file that a live writer holds: attempts, and wall seconds between them
+LIVE_ATTEMPTS = 10
+LIVE_RETRY_S = 0.1
 
 
 def add_args(parser):
@@ -30,11 +69,110 @@ def scene_name(toml_text):
     return name if isinstance(name, str) else None
 
 
+def _resumability(path, status, has_scene, checkpoint):
+    """(resumable, the clause that says so) of a history."""
+    if status == "complete":
+        return False, "complete"
+    if checkpoint is None:
+        return False, "no checkpoint: not resumable"
+    if not has_scene:
+        return False, "no scene stored: not resumable"
+    return True, f"resumable with sim run --resume {path}"
+
+
+def status_text(path, status, complete, run_stats, resume_clause, lock):
+    """One coherent status line from the root attrs, the run statistics and the writer lock.
+
+    ``lock`` is :func:`~sim.history.reader.writer_holds_lock` (asked only for ``running``).
+    """
+    if status == "complete":
+        return "complete" if complete else \
+            "complete? (status 'complete' but complete = false: the writer did not finish)"
+    if status == "interrupted":
+        return f"interrupted ({resume_clause})"
+    if status == "failed":
+        message = run_stats.get("message") or run_stats.get("error")
+        return f"failed: {message}" if message else "failed (no message stored)"
+    if status == "running":
+        if lock is True:
+            return "running (a writer holds the file)"
+        if lock is False:
+            return f"interrupted or killed (the writer did not finish and no process holds the file; {resume_clause})"
+        why = "HDF5 file locking is off" if file_locking_disabled() else "the file lock could not be probed"
+        return f"running or killed (the writer did not finish; cannot tell whether it still runs: {why}; {resume_clause})"
+    return "unknown (no status attribute)" if status is None else f"unknown ({status!r})"
+
+
+def _unless_torn(h, read, unreadable):
+    """``(read(), None)``, or ``(unreadable, why)`` when a history that is not complete has a torn end.
+
+    A killed writer can leave its last chunks unreadable (the records since its last
+    flush); in a complete history that is damage, and the error is raised.
+    """
+    try:
+        return read(), None
+    except HistoryError as exc:
+        if h.complete:
+            raise
+        return unreadable, str(exc).removeprefix(f"{h.path}: ")
+
+
+def _last_settlement(h):
+    """(value m, time s) of the last settlement record; (None, None) if there is none."""
+    if "settlement" not in h.names or not h.shape("settlement")[0]:
+        return None, None
+    return float(h.value("settlement")[-1]), float(h.time("settlement")[-1])
+
+
+def _final_settlement(h):
+    """The last record of ``settlement`` against the run statistics' final state (m, s; None if unknown)."""
+    (recorded, recorded_time), unreadable = _unless_torn(h, lambda: _last_settlement(h), (None, None))
+    stats = h.run_stats
+    final = stats.get("settlement")
+    final_time = stats.get("duration")
+    if final_time is None and isinstance(stats.get("steps"), int) and isinstance(stats.get("dt"), float):
+        final_time = stats["steps"] * stats["dt"]
+    at_final = agree = None
+    if recorded_time is not None and final_time is not None:
+        dt = stats.get("dt") if isinstance(stats.get("dt"), float) else 0.0
+        at_final = abs(recorded_time - final_time) <= max(0.5 * dt, 1e-12 * abs(final_time))
+    if at_final and final is not None:
+        agree = abs(recorded - final) <= SETTLEMENT_RTOL * max(abs(final), abs(recorded))
+    return {"recorded": recorded, "recorded_time": recorded_time, "final": final, "final_time": final_time,
+            "at_final_time": at_final, "agree": agree, "unreadable": unreadable}
+
+
+def _protocol_rows(table):
+    if table is None:
+        return None
+    n = min((len(column) for column in table.columns.values()), default=0)
+    return [{name: float(column[k]) for name, column in table.columns.items()} for k in range(n)]
+
+
 def summary(path):
-    """The report of one history as a plain dict (the ``--json`` object)."""
+    """The report of one history as a plain dict (the ``--json`` object).
+
+    Raises
+    ------
+    HistoryError
+        The file is missing, not a history, or damaged where the report reads it
+        (after :data:`LIVE_ATTEMPTS` tries while a writer holds it).
+    """
+    for attempt in range(LIVE_ATTEMPTS):
+        try:
+            return _summary(path)
+        except HistoryError:
+            if attempt + 1 == LIVE_ATTEMPTS or writer_holds_lock(path) is not True:
+                raise
+            time.sleep(LIVE_RETRY_S)  # a live writer may be in the middle of a flush
+
+
+def _summary(path):
     with open_history(path) as h:
-        start, end = h.time_span
-        return {
+        (start, end), time_unreadable = _unless_torn(h, lambda: h.time_span, (None, None))
+        resumable, clause = _resumability(path, h.status, h.scene_toml is not None, h.checkpoint)
+        protocol = h.protocol
+        info = {
             "file": str(path),
             "scene": {"name": scene_name(h.scene_toml), "source": h.scene_source},
             "creator": h.attrs.get("creator"),
@@ -42,14 +180,41 @@ def summary(path):
             "format_version": h.attrs.get("format_version"),
             "status": h.status,
             "complete": h.complete,
-            "time": {"start": start, "end": end, "span": None if start is None else end - start},
+            "time": {"start": start, "end": end, "span": None if start is None else end - start,
+                     "unreadable": time_unreadable},
             "n_records": h.n_records,
             "observables": {name: {"shape": list(h.shape(name)), "unit": h.unit(name)} for name in h.names},
             "model": {name: {"shape": list(array.shape), "unit": h.model_unit(name)}
                       for name, array in h.model.items()},
             "run": h.run_stats,
             "groups": h.groups,
+            "resumable": resumable,
+            "run_units": {key: RUN_STAT_UNITS[key] for key in h.run_stats if key in RUN_STAT_UNITS},
+            "protocol": _protocol_rows(protocol),
+            "protocol_attrs": None if protocol is None else protocol.attrs,
+            "final_settlement": _final_settlement(h),
         }
+    # the lock is probed with the file closed here: HDF5 refuses a second open with other lock flags
+    lock = writer_holds_lock(path) if info["status"] == "running" else None
+    info["writer_holds_lock"] = lock
+    info["status_text"] = status_text(path, info["status"], info["complete"], info["run"], clause, lock)
+    return info
+
+
+def _number(value):
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def _metres(value):
+    """A length in m with its value in mm: ``6e-05 m (0.06 mm)``."""
+    return f"{value:.6g} m ({value * 1e3:.6g} mm)"
+
+
+def _quantity(value, unit):
+    """A run statistic with its unit (lengths also in mm); text and counts as they are."""
+    if unit == "m" and isinstance(value, float):
+        return _metres(value)
+    return f"{_number(value)} {unit}" if unit else _number(value)
 
 
 def _datasets(title, entries):
@@ -61,6 +226,55 @@ def _datasets(title, entries):
     return lines
 
 
+def _protocol_lines(rows, attrs):
+    drive = f"applied at {attrs.get('applied_at', '-')}"
+    if isinstance(attrs.get("frequency"), (int, float)) and not isinstance(attrs["frequency"], bool):
+        drive += f", {attrs['frequency']:g} Hz"
+    lines = [f"protocol ({drive}): {len(rows)} steps"]
+    if rows:
+        names = list(rows[0])
+        shown = {name: PROTOCOL_DISPLAY.get(name, ("", 1.0)) for name in names}
+        width = max(len(name) for name in names)
+        lines.append("  " + "  ".join(f"{name:>{width}}" for name in names))
+        lines.append("  " + "  ".join(f"{shown[name][0] or '-':>{width}}" for name in names))
+        lines += ["  " + "  ".join(f"{row[name] * shown[name][1]:>{width}.6g}" for name in names) for row in rows]
+    for key in ("settlement_limit", "max_settlement_amplitude"):
+        if isinstance(attrs.get(key), float) and attrs[key] > 0:  # the writer stores limit 0.0 for "none"
+            lines.append(f"  {key} = {_metres(attrs[key])}")
+    return lines
+
+
+def _settlement_lines(final):
+    if final["unreadable"]:
+        return [f"settlement: last record unreadable ({final['unreadable']}): the writer did not finish and may "
+                "have left its last chunk torn; sim run --resume cuts it back to the checkpoint"]
+    if final["recorded"] is None:
+        return ["settlement: nothing recorded" + ("" if final["final"] is None else
+                                                 f"; final state {_metres(final['final'])} (run statistics)")]
+    last = f"{_metres(final['recorded'])} at t = {final['recorded_time']:g} s"
+    if final["final"] is None:
+        return [f"settlement: last record {last} (no final state stored)"]
+    if final["at_final_time"] and final["agree"]:
+        return [f"settlement: {last} (last record = final state)"]
+    lines = [f"settlement: last record {last}; final state {_metres(final['final'])} at t = "
+             f"{final['final_time']:g} s (run statistics)"]
+    if final["at_final_time"] is False:
+        gap = final["final_time"] - final["recorded_time"]
+        lines.append(f"  note: the last record is {gap:.6g} s before the final time: the final state is not recorded")
+    elif final["at_final_time"]:
+        lines.append("  MISMATCH: the last record is at the final time but differs from the final state by "
+                     f"{abs(final['final'] - final['recorded']):.6g} m")
+    return lines
+
+
+def _time_line(span):
+    if span["unreadable"]:
+        return f"time:      unreadable ({span['unreadable']})"
+    if span["start"] is None:
+        return "time:      nothing recorded"
+    return f"time:      {span['start']:g} .. {span['end']:g} s ({span['span']:g} s simulated)"
+
+
 def format_report(info):
     """The human-readable text of a :func:`summary` dict."""
     scene = info["scene"]
@@ -69,18 +283,21 @@ def format_report(info):
         f"file:      {info['file']}",
         f"scene:     {scene['name'] or '-'} (source: {scene['source'] or '-'})",
         f"creator:   {info['creator'] or '-'}, created {info['created'] or '-'}",
-        f"status:    {info['status'] or '-'} ({'complete' if info['complete'] else 'not complete'})",
-        (f"time:      {span['start']:g} .. {span['end']:g} s ({span['span']:g} s simulated)"
-         if span["start"] is not None else "time:      nothing recorded"),
+        f"status:    {info['status_text']}",
+        _time_line(span),
         f"records:   {info['n_records']}",
     ]
     lines += _datasets("observables", info["observables"])
     lines += _datasets("model", info["model"])
     if info["run"]:
         lines.append("run:")
-        lines += [f"  {key} = {value}" for key, value in info["run"].items()]
+        lines += [f"  {key} = {_quantity(value, info['run_units'].get(key, ''))}"
+                  for key, value in info["run"].items()]
     else:
         lines.append("run: no statistics")
+    if info["protocol"] is not None:
+        lines += _protocol_lines(info["protocol"], info["protocol_attrs"])
+    lines += _settlement_lines(info["final_settlement"])
     lines.append(f"groups:    {', '.join(info['groups']) or 'none'}")
     return "\n".join(lines)
 

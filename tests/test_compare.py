@@ -264,3 +264,75 @@ def test_unreadable_file_exits_2_with_one_line(capsys, tmp_path, kind, side):
     assert code == 2 and out == ""
     assert err.startswith(f"sim compare: error: {bad}: ") and err.count("\n") == 1
     assert "Traceback" not in err
+
+
+# -- scenes: reported, never the verdict --------------------------------------------------
+
+SCENE_A = 'name = "three-dof"\n[excitation]\namplitude = 0.00044\ntype = "sine"\n[run]\nduration = 5.0\n'
+SCENE_B = 'name = "three-dof"\n[excitation]\namplitude = 0.00078\ntype = "sine"\n[run]\nduration = 2.0\n'
+
+
+def test_scene_difference_is_listed_but_the_data_decide(capsys, tmp_path):
+    a = write_history(tmp_path / "a.h5", scene=SCENE_A)
+    b = write_history(tmp_path / "b.h5", scene=SCENE_B)
+    code, out, _ = run_cli(capsys, a, b)
+    assert code == 0
+    assert "scene differs: excitation.amplitude 0.00044 vs 0.00078; run.duration 5 vs 2" in out.splitlines()
+    code, result = run_json(capsys, a, b)
+    assert code == 0 and result["match"] is True
+    assert result["scene_diff"] == [{"key": "excitation.amplitude", "a": 0.00044, "b": 0.00078},
+                                    {"key": "run.duration", "a": 5.0, "b": 2.0}]
+    assert result["scene_note"] is None
+
+
+def test_same_scene_says_nothing(capsys, pair):
+    code, out, _ = run_cli(capsys, *pair)
+    assert not [line for line in out.splitlines() if line.startswith("scene")]
+    _, result = run_json(capsys, *pair)
+    assert result["scene_diff"] == [] and result["scene_note"] is None
+
+
+def test_keys_in_one_scene_only_and_values_of_other_types(capsys, tmp_path):
+    a = write_history(tmp_path / "a.h5", scene='name = "a"\n[layers]\ncount = 60\n[run]\nrecord = ["velocity"]\n')
+    b = write_history(tmp_path / "b.h5", scene='name = "b"\n[layers]\nthickness = 0.005\n[model]\ngravity = false\n')
+    _, out, _ = run_cli(capsys, a, b)
+    assert ('scene differs: name "a" vs "b"; layers.count 60 vs (absent); layers.thickness (absent) vs 0.005; '
+            'model.gravity (absent) vs false; run.record ["velocity"] vs (absent)') in out
+    _, result = run_json(capsys, a, b)
+    assert result["scene_diff"][:2] == [{"key": "name", "a": "a", "b": "b"}, {"key": "layers.count", "a": 60, "b": None}]
+
+
+def test_long_scene_differences_are_cut_after_ten(capsys, tmp_path):
+    keys = [f"k{i:02d}" for i in range(14)]
+    a = write_history(tmp_path / "a.h5", scene="[run]\n" + "".join(f"{k} = 1\n" for k in keys))
+    b = write_history(tmp_path / "b.h5", scene="[run]\n" + "".join(f"{k} = 2\n" for k in keys))
+    _, out, _ = run_cli(capsys, a, b)
+    line = next(line for line in out.splitlines() if line.startswith("scene differs: "))
+    assert line.count(" vs ") == 10 and line.endswith("; and 4 more")
+    assert len(run_json(capsys, a, b)[1]["scene_diff"]) == 14
+
+
+@pytest.mark.parametrize("scene_a, scene_b, note", [
+    (None, SCENE_B, "A stores no scene: scenes not compared"),
+    (SCENE_A, None, "B stores no scene: scenes not compared"),
+    ("name = \n", SCENE_B, "the scene stored in A is not valid TOML (Invalid value (at line 1, column 8)): "
+                            "scenes not compared"),
+])
+def test_missing_or_unparsable_scene_is_a_note(capsys, tmp_path, scene_a, scene_b, note):
+    a = write_history(tmp_path / "a.h5", scene=scene_a)
+    b = write_history(tmp_path / "b.h5", scene=scene_b)
+    code, out, _ = run_cli(capsys, a, b)
+    assert code == 0 and f"scene: {note}" in out.splitlines()
+    _, result = run_json(capsys, a, b)
+    assert result["scene_diff"] == [] and result["scene_note"] == note
+
+
+def test_yade_history_scene_against_a_sim_scene(capsys, tmp_path):
+    """A YADE history stores its own scene (a [dem] table, other keys): listed, not an error."""
+    from pathlib import Path
+
+    yade = Path(__file__).parent.parent / "validation" / "data" / "yade" / "r20_rest.h5"
+    code, out, _ = run_cli(capsys, yade, write_history(tmp_path / "sim.h5"))
+    assert code in (0, 1)
+    line = next(line for line in out.splitlines() if line.startswith("scene differs: "))
+    assert line.startswith('scene differs: name "yade-wheat-r20" vs "three-dof"; ') and line.endswith(" more")

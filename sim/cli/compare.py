@@ -8,7 +8,10 @@ make the files differ. Defaults: ``--rtol 1e-6`` (catches any change of physics,
 tolerates reordered floating-point sums) and ``--atol 0`` (one absolute number
 cannot suit m, J and N at once; give one when comparing values that cross zero).
 Exit codes: 0 all within tolerance, 1 some dataset differs, 2 a file is missing,
-unreadable or not a history, or a bad option.
+unreadable, damaged or truncated (also when found while reading the values) or not
+a history, or a bad option. When the two stored scenes differ, the differing keys
+are listed (``scene differs: ...``; JSON ``scene_diff``); that alone does not change
+the exit code.
 """
 
 import json
@@ -16,6 +19,8 @@ import json
 from sim.history.compare import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance, compare
 
 COLUMNS = ("dataset", "max_abs", "max_rel", "rms", "t_max", "ok")
+#: differing scene keys named in the text before "and N more" (JSON lists them all)
+SCENE_KEYS_SHOWN = 10
 
 
 def add_args(parser):
@@ -34,6 +39,34 @@ def _number(x):
     return "-" if x is None else f"{x:.3e}"
 
 
+def _scene_value(value):
+    """A scene value as short TOML-like text; None (absent from that scene) as ``(absent)``."""
+    if value is None:
+        return "(absent)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_scene_value(v) for v in value) + "]"
+    return str(value)
+
+
+def scene_line(result):
+    """One line on the scenes (``scene differs: ...``, or the note); None when they agree."""
+    if result["scene_note"]:
+        return f"scene: {result['scene_note']}"
+    diff = result["scene_diff"]
+    if not diff:
+        return None
+    shown = [f"{d['key']} {_scene_value(d['a'])} vs {_scene_value(d['b'])}" for d in diff[:SCENE_KEYS_SHOWN]]
+    if len(diff) > SCENE_KEYS_SHOWN:
+        shown.append(f"and {len(diff) - SCENE_KEYS_SHOWN} more")
+    return "scene differs: " + "; ".join(shown)
+
+
 def format_table(result):
     """The human-readable report of a :func:`sim.history.compare.compare` result."""
     rows = [COLUMNS]
@@ -49,6 +82,9 @@ def format_table(result):
             lines.append(f"only in {side.upper()} (not compared): {', '.join(result[f'only_in_{side}'])}")
     if result["interpolated"]:
         lines.append(f"interpolated: {', '.join(result['interpolated'])} ({result['note']})")
+    scenes = scene_line(result)
+    if scenes:
+        lines.append(scenes)
     differing = [name for name, entry in result["datasets"].items() if not entry["ok"]]
     verdict = f"DIFFER in {', '.join(differing)}" if differing else "match"
     lines.append(f"{result['a']} vs {result['b']} (rtol {result['rtol']:g}, atol {result['atol']:g}): {verdict}")

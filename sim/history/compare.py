@@ -26,8 +26,18 @@ added to ``atol`` so that coarse and fine sampling of the same run compare equal
 a real difference larger than the bound is still detected.
 
 Shape mismatches along the layer axis and the absence of a time overlap are
-reported in the dataset entry (``ok`` false, ``note``), never raised.
+reported in the dataset entry (``ok`` false, ``note``), never raised. A damaged
+file raises :class:`~sim.errors.HistoryError` wherever it is read, also while the
+values are read one dataset at a time (the CLI: exit 2, never 1).
+
+Scenes. Both files normally store their resolved scene (``/scene`` attr ``toml``;
+YADE histories store theirs too). The differing dotted keys are listed in
+``scene_diff``; they do not decide ``match`` (the data do). A missing or unparsable
+scene is a ``scene_note``, not an error.
 """
+
+import datetime
+import tomllib
 
 import numpy as np
 
@@ -49,6 +59,7 @@ INTERP_NOTE = (
     "differences) is added to atol"
 )
 MODEL_PREFIX = "model/"
+_ABSENT = object()  # a scene key missing from one side
 
 
 def check_tolerance(label, value):
@@ -115,7 +126,7 @@ def _interp_bound(ta, va):
 
     Parameters
     ----------
-    ta : ndarray, shape (T,) s, strictly increasing
+    ta : ndarray, shape (T,) s, strictly increasing (the reader checks it)
     va : ndarray, shape (T, k)
 
     Returns
@@ -160,8 +171,6 @@ def _align(ta, va, tb, vb):
     pick = np.clip(np.searchsorted(ta, tb), 0, len(ta) - 1)
     if np.array_equal(ta[pick], tb):
         return (va[pick], vb, tb, np.zeros(va.shape[1:]), notes, False), None
-    if not (np.diff(ta) > 0).all():
-        return None, "time of A is not strictly increasing: cannot interpolate"
     columns = va.reshape(len(ta), -1)
     a = np.column_stack([np.interp(tb, ta, col) for col in columns.T]).reshape((len(tb),) + va.shape[1:])
     bound, note = _interp_bound(ta, columns)
@@ -193,6 +202,61 @@ def _compare_model(ma, mb, rtol, atol):
     return _differences(ma, mb, rtol, atol)
 
 
+def _flatten(table, prefix=""):
+    """(dotted key, value) pairs of a parsed TOML table, nested tables unrolled."""
+    for key, value in table.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{key}.")
+        else:
+            yield prefix + key, value
+
+
+def _plain(value):
+    """A parsed TOML value as JSON can hold it (dates and times become ISO text); absent -> None."""
+    if value is _ABSENT:
+        return None
+    if isinstance(value, (datetime.date, datetime.time)):
+        return value.isoformat()
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _scene_keys(history, side):
+    """(dotted key -> value, None) of a history's stored scene, or (None, why not)."""
+    if history.scene_toml is None:
+        return None, f"{side} stores no scene"
+    try:
+        return dict(_flatten(tomllib.loads(history.scene_toml))), None
+    except tomllib.TOMLDecodeError as exc:
+        return None, f"the scene stored in {side} is not valid TOML ({exc})"
+
+
+def scene_diff(ha, hb):
+    """The keys whose values differ between the scenes stored in two histories.
+
+    Returns
+    -------
+    diff : list of {``key``, ``a``, ``b``}
+        Top-level keys first, then by dotted key; a key absent from one side has
+        None there.
+        Numbers compare by value (``5`` equals ``5.0``).
+    note : str or None
+        Why the scenes were not compared (one is missing or not valid TOML).
+    """
+    a, why_a = _scene_keys(ha, "A")
+    b, why_b = _scene_keys(hb, "B")
+    if why_a or why_b:
+        return [], "; ".join(why for why in (why_a, why_b) if why) + ": scenes not compared"
+    return [{"key": key, "a": _plain(a.get(key, _ABSENT)), "b": _plain(b.get(key, _ABSENT))}
+            for key in sorted(set(a) | set(b), key=_scene_order) if a.get(key, _ABSENT) != b.get(key, _ABSENT)], None
+
+
+def _scene_order(key):
+    """Top-level keys (``name``) first, then the dotted ones, each alphabetically."""
+    return "." in key, key
+
+
 def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
     """Compare history A against the reference history B.
 
@@ -217,12 +281,13 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
         relevant ``layer_of_max`` (0-based column), ``interp_error_bound``,
         ``note``}}, ``only_in_a``, ``only_in_b`` (sorted names), ``interpolated``
         (names compared after interpolation; with a top-level ``note`` if any),
-        and the inputs ``a``, ``b``, ``rtol``, ``atol``.
+        ``scene_diff`` and ``scene_note`` (see :func:`scene_diff`), and the inputs
+        ``a``, ``b``, ``rtol``, ``atol``.
 
     Raises
     ------
     HistoryError
-        Either file is unreadable or not a history.
+        Either file is unreadable, not a history, or damaged where it is read.
     InputError
         A negative or non-finite tolerance, or a name in ``only`` that is in
         neither file.
@@ -230,6 +295,7 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
     rtol = check_tolerance("rtol", rtol)
     atol = check_tolerance("atol", atol)
     with open_history(a_path) as ha, open_history(b_path) as hb:
+        scenes, scene_note = scene_diff(ha, hb)
         names_a = set(ha.names) | {MODEL_PREFIX + k for k in ha.model}
         names_b = set(hb.names) | {MODEL_PREFIX + k for k in hb.model}
         wanted = names_a | names_b
@@ -260,6 +326,8 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
         "only_in_a": sorted((names_a - names_b) & wanted),
         "only_in_b": sorted((names_b - names_a) & wanted),
         "interpolated": interpolated,
+        "scene_diff": scenes,
+        "scene_note": scene_note,
     }
     if interpolated:
         result["note"] = INTERP_NOTE

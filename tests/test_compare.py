@@ -8,7 +8,8 @@ import pytest
 from sim.cli.main import main
 from sim.errors import InputError
 from sim.history.compare import INTERP_SAFETY, compare
-from test_history_reader import BAD_FILES, N_LAYERS, f_displacement, f_settlement, sim_time, write_history
+from test_history_reader import (BAD_FILES, N_LAYERS, cut_datasets, f_displacement, f_settlement, sim_time,
+                                 write_history)
 
 OMEGA = 2 * np.pi * 5.0  # rad/s of the sine in the fixture signals
 AMPLITUDE = 1e-4  # m
@@ -336,3 +337,13 @@ def test_yade_history_scene_against_a_sim_scene(capsys, tmp_path):
     assert code in (0, 1)
     line = next(line for line in out.splitlines() if line.startswith("scene differs: "))
     assert line.startswith('scene differs: name "yade-wheat-r20" vs "three-dof"; ') and line.endswith(" more")
+
+
+@pytest.mark.parametrize("side", ["a", "b"])
+def test_damage_found_while_reading_values_exits_2_not_1(capsys, tmp_path, side):
+    """The file opens and lists its datasets; a chunk past the end shows only when compare reads it."""
+    bad = cut_datasets(tmp_path)
+    good = write_history(tmp_path / "good.h5", time=sim_time(4.0))
+    code, out, err = run_cli(capsys, *((bad, good) if side == "a" else (good, bad)))
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(f"sim compare: error: {bad}: damaged or truncated history: observables/")

@@ -349,14 +349,14 @@ def test_wrong_b_tree_signature(tmp_path):
     _assert_one_line_error(info.value, path)
 
 
-def _cut_datasets(tmp_path):
+def cut_datasets(tmp_path, **history):
     """Superblock and groups fine, but the datasets' last chunks lie past the (patched) end of file.
 
     The history gets 3000 more records appended after it was written (their chunks go
     to the end of the file), then the file is cut in the middle of those chunks and the
     superblock's end-of-file address set to the new length, so HDF5 opens it normally.
     """
-    path = write_history(tmp_path / "cut.h5")
+    path = write_history(tmp_path / "cut.h5", **history)
     with h5py.File(path, "a") as f:
         n = 4001
         for name, shape in (("settlement", (n,)), ("displacement", (n, N_LAYERS))):
@@ -376,7 +376,7 @@ def _cut_datasets(tmp_path):
 
 
 def test_datasets_cut_past_the_end_of_file(tmp_path):
-    path = _cut_datasets(tmp_path)
+    path = cut_datasets(tmp_path)
     with open_history(path) as h:  # opens: the structure is intact
         assert h.names == ["displacement", "settlement"]
         with pytest.raises(HistoryError, match=DAMAGE + r"observables/displacement/value: .*addr overflow"):
@@ -435,7 +435,7 @@ def test_second_writer_over_the_first(tmp_path):
 
 
 def test_close_after_damage_does_not_raise(tmp_path):
-    path = _cut_datasets(tmp_path)
+    path = cut_datasets(tmp_path)
     h = open_history(path)
     with pytest.raises(HistoryError):
         h.value("displacement")

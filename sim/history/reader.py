@@ -412,6 +412,11 @@ def open_history(path):
         raise
 
 
+def file_locking_disabled():
+    """True if HDF5 file locking is switched off in this process (``HDF5_USE_FILE_LOCKING``)."""
+    return os.environ.get("HDF5_USE_FILE_LOCKING", "").strip().upper() in ("FALSE", "0")
+
+
 def writer_holds_lock(path):
     """Whether a process holds ``path`` open for writing (HDF5's file lock), if that can be known.
 
@@ -427,7 +432,7 @@ def writer_holds_lock(path):
         file open already, or the file does not open at all. A writer that ran with
         locking off holds no lock and reads as False.
     """
-    if os.environ.get("HDF5_USE_FILE_LOCKING", "").strip().upper() in ("FALSE", "0"):
+    if file_locking_disabled():
         return None
     try:
         h5py.File(os.fspath(path), "r", locking=True).close()

@@ -434,6 +434,14 @@ def test_second_writer_over_the_first(tmp_path):
     assert any(text.startswith(f"HistoryError: {path}: {DAMAGE}") for text in seen.values())
 
 
+def test_scene_text_that_is_not_text_is_damage(tmp_path):
+    path = write_history(tmp_path / "run.h5")
+    with h5py.File(path, "a") as f:
+        f["scene"].attrs["toml"] = np.arange(3)
+    with pytest.raises(HistoryError, match=DAMAGE + "scene attr toml is list, not text"):
+        open_history(path)
+
+
 def test_close_after_damage_does_not_raise(tmp_path):
     path = cut_datasets(tmp_path)
     h = open_history(path)

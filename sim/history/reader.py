@@ -152,6 +152,8 @@ class History:
         scene_attrs = _plain_attrs(scene) if scene is not None else {}
         self.scene_toml = scene_attrs.get("toml")
         self.scene_source = scene_attrs.get("source")
+        if not isinstance(self.scene_toml, (str, type(None))):
+            raise _damaged(self.path, f"scene attr toml is {type(self.scene_toml).__name__}, not text")
         run = handle.get("run")
         self.run_stats = _plain_attrs(run) if run is not None else {}
         self.groups = sorted(k for k in handle if isinstance(handle.get(k), h5py.Group))

@@ -303,6 +303,15 @@ def test_keys_in_one_scene_only_and_values_of_other_types(capsys, tmp_path):
     assert result["scene_diff"][:2] == [{"key": "name", "a": "a", "b": "b"}, {"key": "layers.count", "a": 60, "b": None}]
 
 
+def test_long_scene_values_are_shortened_in_the_text_only(capsys, tmp_path):
+    text = "Ch. 4 model bin: 150 mm x 292 mm of red spring wheat (Table 4-1)"
+    a = write_history(tmp_path / "a.h5", scene=f'description = "{text}"\n')
+    b = write_history(tmp_path / "b.h5", scene="")
+    _, out, _ = run_cli(capsys, a, b)
+    assert 'scene differs: description "Ch. 4 model bin: 150 mm x 292 mm of ... vs (absent)' in out.splitlines()
+    assert run_json(capsys, a, b)[1]["scene_diff"] == [{"key": "description", "a": text, "b": None}]
+
+
 def test_long_scene_differences_are_cut_after_ten(capsys, tmp_path):
     keys = [f"k{i:02d}" for i in range(14)]
     a = write_history(tmp_path / "a.h5", scene="[run]\n" + "".join(f"{k} = 1\n" for k in keys))

@@ -21,6 +21,8 @@ from sim.history.compare import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance, com
 COLUMNS = ("dataset", "max_abs", "max_rel", "rms", "t_max", "ok")
 #: differing scene keys named in the text before "and N more" (JSON lists them all)
 SCENE_KEYS_SHOWN = 10
+#: longest scene value in the text (a longer one, e.g. a description, is cut with "...")
+SCENE_VALUE_CHARS = 40
 
 
 def add_args(parser):
@@ -54,6 +56,10 @@ def _scene_value(value):
     return str(value)
 
 
+def _short(text):
+    return text if len(text) <= SCENE_VALUE_CHARS else text[:SCENE_VALUE_CHARS - 3] + "..."
+
+
 def scene_line(result):
     """One line on the scenes (``scene differs: ...``, or the note); None when they agree."""
     if result["scene_note"]:
@@ -61,7 +67,8 @@ def scene_line(result):
     diff = result["scene_diff"]
     if not diff:
         return None
-    shown = [f"{d['key']} {_scene_value(d['a'])} vs {_scene_value(d['b'])}" for d in diff[:SCENE_KEYS_SHOWN]]
+    shown = [f"{d['key']} {_short(_scene_value(d['a']))} vs {_short(_scene_value(d['b']))}"
+             for d in diff[:SCENE_KEYS_SHOWN]]
     if len(diff) > SCENE_KEYS_SHOWN:
         shown.append(f"and {len(diff) - SCENE_KEYS_SHOWN} more")
     return "scene differs: " + "; ".join(shown)

@@ -347,3 +347,16 @@ def test_torn_chunk_of_a_complete_run_is_damage(capsys, tmp_path):
     code, out, err = run_cli(capsys, path)
     assert code == 2 and out == "" and err.count("\n") == 1
     assert err.startswith(f"sim info: error: {path}: damaged or truncated history: observables/")
+
+
+def test_odd_run_statistics_and_protocol_attrs_are_shown_not_computed(capsys, tmp_path):
+    """Text where numbers belong (a garbled or foreign file): listed as they are, no arithmetic on them."""
+    path = write_history(tmp_path / "run.h5", run={"settlement": "n/a", "duration": "long", "dt": "auto"})
+    add_protocol(path, attrs={"frequency": "thirty", "max_settlement_amplitude": "none"})
+    code, out, _ = run_cli(capsys, path)
+    assert code == 0
+    lines = out.splitlines()
+    assert "  settlement = n/a m" in lines and "protocol (applied at -): 2 steps" in lines
+    assert not [line for line in lines if "max_settlement_amplitude" in line]
+    final = _json(capsys, path)["final_settlement"]
+    assert final["final"] is None and final["final_time"] is None and final["at_final_time"] is None

@@ -124,18 +124,22 @@ def _last_settlement(h):
     return float(h.value("settlement")[-1]), float(h.time("settlement")[-1])
 
 
+def _real(value):
+    """A number as float; None for anything else (text, a list, a bool)."""
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+
 def _final_settlement(h):
     """The last record of ``settlement`` against the run statistics' final state (m, s; None if unknown)."""
     (recorded, recorded_time), unreadable = _unless_torn(h, lambda: _last_settlement(h), (None, None))
-    stats = h.run_stats
+    stats = {key: _real(value) for key, value in h.run_stats.items()}
     final = stats.get("settlement")
     final_time = stats.get("duration")
-    if final_time is None and isinstance(stats.get("steps"), int) and isinstance(stats.get("dt"), float):
+    if final_time is None and stats.get("steps") is not None and stats.get("dt") is not None:
         final_time = stats["steps"] * stats["dt"]
     at_final = agree = None
     if recorded_time is not None and final_time is not None:
-        dt = stats.get("dt") if isinstance(stats.get("dt"), float) else 0.0
-        at_final = abs(recorded_time - final_time) <= max(0.5 * dt, 1e-12 * abs(final_time))
+        at_final = abs(recorded_time - final_time) <= max(0.5 * (stats.get("dt") or 0.0), 1e-12 * abs(final_time))
     if at_final and final is not None:
         agree = abs(recorded - final) <= SETTLEMENT_RTOL * max(abs(final), abs(recorded))
     return {"recorded": recorded, "recorded_time": recorded_time, "final": final, "final_time": final_time,
@@ -228,8 +232,8 @@ def _datasets(title, entries):
 
 def _protocol_lines(rows, attrs):
     drive = f"applied at {attrs.get('applied_at', '-')}"
-    if isinstance(attrs.get("frequency"), (int, float)) and not isinstance(attrs["frequency"], bool):
-        drive += f", {attrs['frequency']:g} Hz"
+    if _real(attrs.get("frequency")) is not None:
+        drive += f", {_real(attrs['frequency']):g} Hz"
     lines = [f"protocol ({drive}): {len(rows)} steps"]
     if rows:
         names = list(rows[0])
@@ -239,8 +243,8 @@ def _protocol_lines(rows, attrs):
         lines.append("  " + "  ".join(f"{shown[name][0] or '-':>{width}}" for name in names))
         lines += ["  " + "  ".join(f"{row[name] * shown[name][1]:>{width}.6g}" for name in names) for row in rows]
     for key in ("settlement_limit", "max_settlement_amplitude"):
-        if isinstance(attrs.get(key), float) and attrs[key] > 0:  # the writer stores limit 0.0 for "none"
-            lines.append(f"  {key} = {_metres(attrs[key])}")
+        if (_real(attrs.get(key)) or 0.0) > 0:  # the writer stores limit 0.0 for "none"
+            lines.append(f"  {key} = {_metres(_real(attrs[key]))}")
     return lines
 
 

@@ -335,14 +335,16 @@ class History:
         Returns
         -------
         Table or None
-            ``columns`` {name: ndarray, shape (n_steps,)} (SI, in :data:`PROTOCOL_COLUMNS`
-            order, then any others sorted), ``units`` {name: unit}, ``attrs`` (e.g.
+            ``columns`` {name: ndarray, shape (n_steps,)} (the numeric 1-D datasets, SI,
+            in :data:`PROTOCOL_COLUMNS` order, then any others sorted), ``units``
+            {name: unit}, ``attrs`` (e.g.
             ``applied_at``, ``frequency``, ``settlement_limit``, ``max_settlement_amplitude``).
         """
         group = self._h5.get("protocol")
         if not isinstance(group, h5py.Group):
             return None
-        names = [k for k in group if isinstance(group.get(k), h5py.Dataset) and group[k].ndim == 1]
+        names = [k for k in group if isinstance(group.get(k), h5py.Dataset) and group[k].ndim == 1
+                 and np.issubdtype(group[k].dtype, np.number)]
         names.sort(key=lambda k: (PROTOCOL_COLUMNS.index(k) if k in PROTOCOL_COLUMNS else len(PROTOCOL_COLUMNS), k))
         columns = {k: np.asarray(group[k][()]) for k in names}
         units = {k: _plain(group[k].attrs.get("unit", "")) for k in names}

@@ -16,9 +16,11 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-import demcommon as dc  # noqa: E402
+import dem_bed as db  # noqa: E402
+import dem_params as dp  # noqa: E402
+from dem_history import History, observable_names  # noqa: E402
 import numpy as np  # noqa: E402
-from demcommon import O, pack, utils  # noqa: E402
+from dem_bed import O, pack, utils  # noqa: E402
 
 
 def make_cloud(p, n):
@@ -41,7 +43,7 @@ def make_cloud(p, n):
         if len(inside) >= n:
             return inside[:n], rmax + height
         height *= 1.3
-    raise dc.UsageError("could not place %d spheres in the cloud (bin too narrow?)" % n)
+    raise dp.UsageError("could not place %d spheres in the cloud (bin too narrow?)" % n)
 
 
 def sphere_energy_p95(bed):
@@ -61,7 +63,7 @@ def sphere_energy_p95(bed):
 
 
 def main(argv):
-    ap = dc.OneLineParser("Pour and settle spheres in a cylindrical bin (YADE).")
+    ap = dp.OneLineParser("Pour and settle spheres in a cylindrical bin (YADE).")
     ap.add_argument("--out", required=True, metavar="PACK.yade.gz",
                     help="packing file to write (O.save; .yade.gz or .xml.bz2)")
     ap.add_argument("--history", metavar="H.h5", help="HDF5 history (default: next to --out)")
@@ -81,47 +83,45 @@ def main(argv):
     ap.add("--settle-max", "run.settle_max")
     ap.add("--record-interval", "run.record_interval")
     args, over = ap.parse(argv)
-    p = dc.resolve(over)
+    p = dp.resolve(over)
     out = args.out
     if not (out.endswith(".gz") or out.endswith(".bz2") or out.endswith(".xml") or out.endswith(".yade")):
-        raise dc.UsageError("--out must end in .yade.gz, .yade, .xml or .xml.bz2, got %r" % out)
+        raise dp.UsageError("--out must end in .yade.gz, .yade, .xml or .xml.bz2, got %r" % out)
     odir = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(odir):
-        raise dc.UsageError("--out: folder does not exist: %s" % odir)
+        raise dp.UsageError("--out: folder does not exist: %s" % odir)
     hpath = args.history or (out.split(".yade")[0].split(".xml")[0] + "_deposit.h5")
-    n = dc.particle_count(p)
+    n = dp.particle_count(p)
     wall0 = time.time()
 
     O.reset()
-    mat, wmat = dc.make_materials(p)
+    mat, wmat = db.make_materials(p)
     spheres, top = make_cloud(p, n)
     d = p["dem.particle_diameter"]
     fill_guess = p["dem.fill_height"] or p["bin.height"]
     wall_h = max(top + d, 1.5 * fill_guess)
-    dc.build_container(p, wmat, wall_h)
+    db.build_container(p, wmat, wall_h)
     for c, rad in spheres:
         O.bodies.append(utils.sphere(c, rad, material=mat))
-    O.engines = dc.engines(p["dem.damping"])
+    O.engines = db.engines(p["dem.damping"])
     O.dt = p["dem.timestep_factor"] * utils.PWaveTimeStep()
-    bed = dc.Bed()
-    names = ["settlement", "floor_displacement", "surface_height", "solid_fraction",
-             "structure_angle_mean", "structure_angle_median", "structure_angle_load_weighted",
-             "coordination_number", "energy_kinetic", "unbalanced_force"]
-    hist = dc.History(hpath, p, "deposit.py" + ("" if not args.scene else " --scene " + os.path.basename(args.scene)), names)
-    hist.set_attrs(dc.dem_attrs(p, bed))
+    bed = db.Bed()
+    source = "deposit.py" + ("" if not args.scene else " --scene " + os.path.basename(args.scene))
+    hist = History(hpath, p, source, observable_names(deposit=True), db.CREATOR)
+    hist.set_attrs(db.dem_attrs(p, bed))
     hist.set_attrs({"script": "deposit.py", "container_wall_height": wall_h,
                     "cloud_top": top,
                     "settlement_reference": "surface height of the first sample (the cloud)"})
     rec = max(1, int(round(p["run.record_interval"] / O.dt)))
     max_steps = int(round(p["run.settle_max"] / O.dt))
     m1 = float(bed.mass.mean())
-    clock = dc.Clock()
+    clock = db.Clock()
     h_first = None
     settled = False
     try:
         while O.iter < max_steps:
             clock.run(rec)
-            q = dc.quick_measure(p, bed, h_first)
+            q = db.quick_measure(p, bed, h_first)
             if h_first is None:
                 h_first = q["surface_height"]
                 q["settlement"] = 0.0
@@ -129,7 +129,7 @@ def main(argv):
             q["unbalanced_force"] = unb
             q["floor_displacement"] = 0.0
             hist.append(O.iter, O.time, q)
-            ek = sphere_energy_p95(bed) / (m1 * dc.G * d)
+            ek = sphere_energy_p95(bed) / (m1 * dp.G * d)
             if (O.time > 0.05 and math.isfinite(unb) and unb < p["run.unbalanced_max"]
                     and ek < p["run.kinetic_max"]):
                 settled = True
@@ -137,7 +137,7 @@ def main(argv):
     except BaseException:
         hist.close("interrupted")
         raise
-    sc, arrays = dc.full_measure(p, bed)
+    sc, arrays = db.full_measure(p, bed)
     hist.write_state("rest", sc, arrays)
     p_store = dict(p)
     O.tags["yade_scripts_params"] = json.dumps(p_store)
@@ -163,9 +163,9 @@ def main(argv):
                "structure_angle_load_weighted": sc["structure_angle_load_weighted"],
                "apparent_K_lower": sc["apparent_K_lower"]}
     if not settled:
-        dc.note("warning: not settled within run.settle_max = %g s (unbalanced %.3g)"
+        dp.note("warning: not settled within run.settle_max = %g s (unbalanced %.3g)"
                 % (p["run.settle_max"], utils.unbalancedForce()))
-    dc.note("deposit: %d spheres, h %.4f m, solid fraction %.4f, floor/weight %.3f, "
+    dp.note("deposit: %d spheres, h %.4f m, solid fraction %.4f, floor/weight %.3f, "
             "(floor+wall)/weight %.3f, %.0f s wall"
             % (len(bed.spheres), sc["surface_height"], sc["solid_fraction"],
                sc["floor_force_ratio"], sc["container_force_ratio"], wall))
@@ -174,4 +174,4 @@ def main(argv):
         sys.stdout.flush()
 
 
-dc.main_guard(main)
+dp.main_guard(main)

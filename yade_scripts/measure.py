@@ -13,12 +13,14 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-import demcommon as dc  # noqa: E402
-from demcommon import O  # noqa: E402
+import dem_bed as db  # noqa: E402
+import dem_params as dp  # noqa: E402
+from dem_history import History, observable_names  # noqa: E402
+from dem_bed import O  # noqa: E402
 
 
 def main(argv):
-    ap = dc.OneLineParser("Measure a packing made by deposit.py (YADE).")
+    ap = dp.OneLineParser("Measure a packing made by deposit.py (YADE).")
     ap.add_argument("packing", metavar="PACK.yade.gz", help="packing written by deposit.py")
     ap.add_argument("--history", required=True, metavar="H.h5", help="HDF5 history to write")
     ap.add_argument("--json", action="store_true", help="print the scalars as JSON on stdout")
@@ -27,25 +29,23 @@ def main(argv):
     ap.add("--band-height", "measure.band_height")
     args, over = ap.parse(argv)
     if not 1 <= args.steps <= 10_000_000:
-        raise dc.UsageError("--steps must be in [1, 10000000], got %d" % args.steps)
-    stored = dc.load_packing(args.packing)
+        raise dp.UsageError("--steps must be in [1, 10000000], got %d" % args.steps)
+    stored = db.load_packing(args.packing)
     p = dict(stored)
     for k, v in over.items():
         if k.startswith("measure."):
-            p[k] = dc.check_value(k, v)
+            p[k] = dp.check_value(k, v)
         else:
-            dc.note("%s ignored: only measure.* keys apply to a stored packing" % k)
-    bed = dc.Bed()
-    O.engines = dc.engines(p["dem.damping"])
+            dp.note("%s ignored: only measure.* keys apply to a stored packing" % k)
+    bed = db.Bed()
+    O.engines = db.engines(p["dem.damping"])
     O.run(args.steps, True)
-    names = ["settlement", "floor_displacement", "surface_height", "solid_fraction",
-             "structure_angle_mean", "structure_angle_median", "structure_angle_load_weighted",
-             "coordination_number", "energy_kinetic"]
-    hist = dc.History(args.history, p, "measure.py %s" % os.path.basename(args.packing), names)
-    hist.set_attrs(dc.dem_attrs(p, bed))
+    hist = History(args.history, p, "measure.py %s" % os.path.basename(args.packing),
+                   observable_names(), db.CREATOR)
+    hist.set_attrs(db.dem_attrs(p, bed))
     hist.set_attrs({"script": "measure.py", "packing_file": os.path.basename(args.packing)})
-    sc, arrays = dc.full_measure(p, bed)
-    q = dc.quick_measure(p, bed, sc["surface_height"])
+    sc, arrays = db.full_measure(p, bed)
+    q = db.quick_measure(p, bed, sc["surface_height"])
     q["floor_displacement"] = 0.0
     hist.append(0, 0.0, q)
     hist.write_state("rest", sc, arrays)
@@ -55,4 +55,4 @@ def main(argv):
         sys.stdout.flush()
 
 
-dc.main_guard(main)
+dp.main_guard(main)

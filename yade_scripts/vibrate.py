@@ -19,15 +19,17 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-import demcommon as dc  # noqa: E402
-from demcommon import O, HarmonicMotionEngine  # noqa: E402
+import dem_bed as db  # noqa: E402
+import dem_params as dp  # noqa: E402
+from dem_history import History, observable_names  # noqa: E402
+from dem_bed import O, HarmonicMotionEngine  # noqa: E402
 
 FIXED_SECTIONS = ("bin.", "material.", "dem.")
 FREE_KEYS_PREFIX = ("excitation.", "run.", "measure.", "name")
 
 
 def main(argv):
-    ap = dc.OneLineParser("Vibrate a packing made by deposit.py (YADE).")
+    ap = dp.OneLineParser("Vibrate a packing made by deposit.py (YADE).")
     ap.add_argument("packing", metavar="PACK.yade.gz", help="packing written by deposit.py")
     ap.add_argument("--history", required=True, metavar="H.h5", help="HDF5 history to write")
     ap.add_argument("--save", metavar="OUT.yade.gz", help="also save the final packing")
@@ -43,47 +45,44 @@ def main(argv):
     args, over = ap.parse(argv)
     # check the free keys before the (slower) load
     free = {k: v for k, v in over.items() if k.startswith(FREE_KEYS_PREFIX)}
-    probe = dc.resolve(free)
+    probe = dp.resolve(free)
     wall0 = time.time()
-    stored = dc.load_packing(args.packing)
+    stored = db.load_packing(args.packing)
     p = dict(stored)
     for k, v in over.items():
         if k.startswith(FIXED_SECTIONS):
-            if v is not None and stored.get(k) is not None and dc.check_value(k, v) != stored[k]:
-                dc.note("%s = %r ignored: fixed by the packing (%r)" % (k, v, stored[k]))
+            if v is not None and stored.get(k) is not None and dp.check_value(k, v) != stored[k]:
+                dp.note("%s = %r ignored: fixed by the packing (%r)" % (k, v, stored[k]))
             continue
-        p[k] = dc.check_value(k, v)
-    for k in dc.SCHEMA:
+        p[k] = dp.check_value(k, v)
+    for k in dp.SCHEMA:
         if k.startswith(FREE_KEYS_PREFIX) and k not in over:
-            p[k] = dc.SCHEMA[k][1]
+            p[k] = dp.SCHEMA[k][1]
     if p["excitation.amplitude"] is None and p["excitation.gamma"] is None:
         p["excitation.gamma"] = [1.5]
     if p["excitation.amplitude"] is not None and p["excitation.gamma"] is not None:
-        raise dc.UsageError("give --amplitude or --gamma, not both")
+        raise dp.UsageError("give --amplitude or --gamma, not both")
     del probe
     f = p["excitation.frequency"]
     w = 2 * math.pi * f
     if p["excitation.gamma"] is not None:
         gammas = list(p["excitation.gamma"])
-        amps = [g_ * dc.G / (w * w) for g_ in gammas]
+        amps = [g_ * dp.G / (w * w) for g_ in gammas]
     else:
         amps = list(p["excitation.amplitude"])
-        gammas = [a * w * w / dc.G for a in amps]
+        gammas = [a * w * w / dp.G for a in amps]
     nsteps_amp = len(amps)
     step_dur = p["excitation.step_duration"] or p["run.duration"] / nsteps_amp
     cycles = [max(1, int(round(step_dur * f))) for _ in amps]
 
-    bed = dc.Bed()
-    O.engines = dc.engines(p["dem.damping"])
+    bed = db.Bed()
+    O.engines = db.engines(p["dem.damping"])
     O.run(20, True)  # forces are empty after loading: a few resting steps
     dt = O.dt
-    names = ["settlement", "floor_displacement", "surface_height", "solid_fraction",
-             "structure_angle_mean", "structure_angle_median", "structure_angle_load_weighted",
-             "coordination_number", "energy_kinetic"]
     src = "vibrate.py %s" % os.path.basename(args.packing)
-    hist = dc.History(args.history, p, src, names)
-    hist.set_attrs(dc.dem_attrs(p, bed))
-    sc0, ar0 = dc.full_measure(p, bed)
+    hist = History(args.history, p, src, observable_names(), db.CREATOR)
+    hist.set_attrs(db.dem_attrs(p, bed))
+    sc0, ar0 = db.full_measure(p, bed)
     hist.write_state("before", sc0, ar0)
     h0 = sc0["surface_height"]
     zf0 = bed.floor_z()
@@ -103,7 +102,7 @@ def main(argv):
     phase = math.pi - w * t0  # v = -A w sin(w t + phase) = A w sin(w (t - t0)): at rest at t0
     shaker = HarmonicMotionEngine(ids=bed.walls, A=(0, 0, amps[0]), f=(0, 0, f),
                                   fi=(0, 0, phase), label="shaker")
-    O.engines = dc.engines(0.0, shaker=shaker)
+    O.engines = db.engines(0.0, shaker=shaker)
     hist.set_attrs({
         "script": "vibrate.py", "packing_file": os.path.basename(args.packing),
         "frequency": f, "amplitudes": amps, "gammas": gammas, "cycles": cycles,
@@ -115,10 +114,10 @@ def main(argv):
         "settlement_reference": "surface height of /yade/before (at rest, before shaking)",
         "start_time_in_packing": t0, "start_iter_in_packing": int(i0),
     })
-    clock = dc.Clock()
+    clock = db.Clock()
 
     def sample():
-        q = dc.quick_measure(p, bed, h0)
+        q = db.quick_measure(p, bed, h0)
         q["floor_displacement"] = bed.floor_z() - zf0
         hist.append(O.iter - i0, O.time - t0, q)
         return q
@@ -137,7 +136,7 @@ def main(argv):
             clock.run(target - done)
             done = O.iter - i0
             if done == n_vib:  # stop the container, back on local damping
-                O.engines = dc.engines(p["dem.damping"])
+                O.engines = db.engines(p["dem.damping"])
                 bed.set_wall_velocity((0, 0, 0))
             elif done in bounds and done < n_vib:
                 k += 1
@@ -147,7 +146,7 @@ def main(argv):
     except BaseException:
         hist.close("interrupted")
         raise
-    sc1, ar1 = dc.full_measure(p, bed)
+    sc1, ar1 = db.full_measure(p, bed)
     hist.write_state("after", sc1, ar1)
     if args.save:
         O.tags["yade_scripts_params"] = json.dumps(stored)
@@ -176,7 +175,7 @@ def main(argv):
                     if k not in ("history", "amplitudes", "gammas", "frequency", "particle_count")})
     hist.set_attrs({"steps": int(O.iter - i0)})
     hist.close("complete")
-    dc.note("vibrate: %d spheres, %g Hz, Gamma %s: h %.4f -> %.4f m (%.2f %%), solid fraction "
+    dp.note("vibrate: %d spheres, %g Hz, Gamma %s: h %.4f -> %.4f m (%.2f %%), solid fraction "
             "%.4f -> %.4f, %.0f s wall (%.1f s per simulated s)"
             % (len(bed.spheres), f, ",".join("%.3g" % g_ for g_ in gammas), h0,
                sc1["surface_height"], summary["settlement_percent"], sc0["solid_fraction"],
@@ -186,4 +185,4 @@ def main(argv):
         sys.stdout.flush()
 
 
-dc.main_guard(main)
+dp.main_guard(main)

@@ -1,4 +1,5 @@
-"""Fast check of the YADE cross-check: data loading, one comparison, report numbers finite."""
+"""Fast check of the YADE cross-check: data loading, one comparison, and a report whose
+every number comes from the analysis (no number typed into the templates)."""
 
 import importlib.util
 import math
@@ -10,6 +11,9 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(ROOT, "validation", "yade_crosscheck.py")
+#: layered runs of the render test: short, the report's shape does not depend on it
+SHORT = 0.05  # s
+OPEN, CLOSE = "\x00", "\x01"
 
 
 def _module():
@@ -20,13 +24,27 @@ def _module():
 
 
 @pytest.fixture(scope="module")
-def xc():
+def mod():
+    return _module()
+
+
+@pytest.fixture(scope="module")
+def xc(mod):
     pytest.importorskip("h5py")
-    mod = _module()
     bins = mod.load_runs()
     if not bins or not any(b["vib"] for b in bins.values()):
         pytest.skip("no stored YADE runs")
     return mod, bins
+
+
+@pytest.fixture(scope="module")
+def rendered(xc):
+    """The analysis of the stored runs (short layered runs), its numbers and the report
+    rendered plainly and with every field's text marked."""
+    mod, bins = xc
+    numbers = mod.numbers(mod.analyse(bins, duration=SHORT), elapsed=1.0)
+    return (mod, numbers, mod.render(numbers),
+            mod.render(numbers, mark=lambda text: OPEN + text + CLOSE))
 
 
 def test_loading(xc):
@@ -57,6 +75,53 @@ def test_one_comparison(xc):
         assert np.all(np.isfinite(P[key])) and np.all(P[key] > 0)
     assert np.isclose(mod.janssen([0.05], 800.0, 0.05, 0.6, mu=0.0)[0], 0.6 * 800.0 * mod.G * 0.05)
     assert math.isfinite(mod.eq426(run["attrs"]["bulk_density_after"]))
+
+
+def test_templates_type_no_number(mod):
+    """The templates' own words (literal text and word choices) hold no number: every
+    number of the report is a field filled from the analysis."""
+    typed = [(where, text, mod.typed_numbers(text)) for where, text in mod.template_texts()]
+    assert [t for t in typed if t[2]] == []
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("the median fell in 5 of 6 runs", ["5", "6"]),
+    ("20-40 times more", ["20", "40"]),
+    ("x1.5-1.6 the base", ["1.5", "1.6"]),
+    ("Eq. 4-26 at w^2, K = 1 - sin phi, R_h = D/4, zeta_1, Ch. 5, Table 4-1", []),
+])
+def test_typed_numbers_finds_numbers_not_names(mod, text, expected):
+    assert mod.typed_numbers(text) == expected
+
+
+def test_every_number_of_the_report_is_a_field(rendered):
+    """Rendered from the stored runs, the report's numbers all come from fields: with the
+    fields' text cut out, no number is left (names such as Eq. 4-26 aside)."""
+    mod, _numbers, plain, marked = rendered
+    assert marked.replace(OPEN, "").replace(CLOSE, "") == plain
+    words = re.sub(f"{OPEN}[^{OPEN}{CLOSE}]*{CLOSE}", "", marked)
+    assert OPEN not in words and CLOSE not in words
+    left = [(m.start(), words[max(0, m.start() - 40):m.end() + 10]) for m in
+            re.finditer(r"\d", mod.NOT_NUMBERS.sub(lambda n: "#" * len(n.group()), words))]
+    assert left == []
+    assert re.search(r"\d", plain)  # and the numbers are there
+
+
+def test_numbers_are_what_the_report_uses(rendered):
+    """Every number of the analysis dict appears in the report (none computed in vain)."""
+    mod, numbers, _plain, _marked = rendered
+    assert set(numbers) - mod.template_fields() == set()
+
+
+def test_report_tables_have_one_row_per_run(rendered, xc):
+    """Settlement, best case, structure angle and cost: one row per stored run in each."""
+    _mod, bins = xc
+    plain = rendered[2]
+    for name, entry in bins.items():
+        rows = re.findall(rf"^\| {name} \| [\d.]+ \|", plain, re.M)
+        assert len(rows) == 4 * len(entry["vib"]), name
+        pressure = re.findall(rf"^\| {name} \| (?:at rest|after Gamma [\d.]+) \|", plain, re.M)
+        assert len(pressure) == 1 + len(entry["vib"]), name
 
 
 def test_report_numbers_finite():

@@ -25,21 +25,28 @@ What is compared:
 * the wall pressure profile of the DEM vs Janssen (K = 1 - sin phi and the DEM's K);
 * the cost: DEM wall time per simulated second / per particle-step vs the layered
   model's, measured in this run.
+
+The report is computed, then written: :func:`analyse` runs the comparisons,
+:func:`numbers` returns every number the report states (in the report's units), and
+:func:`render` fills the templates (:data:`REPORT`, :data:`ITEMS`) with them; no
+number is typed into the prose (``tests/test_yade_crosscheck.py`` checks it).
 """
 
 import glob
 import math
 import os
 import re
+import string
 import sys
 import time
+from collections import ChainMap, namedtuple
 
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.join(HERE, "data", "yade")
-REPORT = os.path.join(HERE, "report")
-FIGURES = os.path.join(REPORT, "figures")
+REPORT_DIR = os.path.join(HERE, "report")
+FIGURES = os.path.join(REPORT_DIR, "figures")
 
 PARTICLE_DENSITY = 1439.0          # kg/m^3, as the DEM
 FRICTION_ANGLE = 25.0              # deg, particles and wall in the DEM
@@ -51,6 +58,8 @@ RELAXATION_TIME = 0.4              # s, as the protocol scenes
 VISCOUS_RATIO = 0.05               # damping ratio of mode 1 for the viscous option
 THESIS_THETA = 56.1                # deg, the thesis' assumption (Table 4-1)
 G = 9.81
+GAMMA_LIFT_OFF = 1.0               # peak floor acceleration / g above which a bed leaves the floor
+STEEP, FLAT = 60.0, 15.0           # deg, bounds of the "steep" and "flat" contact shares
 
 # Layered-model options: name -> (label, overrides of the base options)
 BASE = {"contact": "unilateral", "damping": "friction", "damping_reference": "absolute",
@@ -117,7 +126,8 @@ def densest(entry):
 
 
 # ----------------------------------------------------------------------------- layered model
-def layered_scene(run, rho_max_dem, options, record=("structure_angle", "contact_force")):
+def layered_scene(run, rho_max_dem, options, record=("structure_angle", "contact_force"),
+                  duration=DURATION):
     """Scene dict of the layered model for one DEM run and a set of options."""
     a = run["attrs"]
     fill = a["surface_height_before"]
@@ -133,7 +143,7 @@ def layered_scene(run, rho_max_dem, options, record=("structure_angle", "contact
                   "damping_reference": options["damping_reference"], "friction_form": "eq-4-3",
                   "consolidation": "wedge-in", "closure_cap": "layer", "relaxation_time": RELAXATION_TIME,
                   "theta_relation": options["theta_relation"]},
-        "run": {"duration": DURATION, "record_interval": 1e-3, "record": list(record)},
+        "run": {"duration": duration, "record_interval": 1e-3, "record": list(record)},
     }
     if options["damping"] == "viscous":
         d["model"]["damping_ratio"] = VISCOUS_RATIO
@@ -142,14 +152,14 @@ def layered_scene(run, rho_max_dem, options, record=("structure_angle", "contact
     return d
 
 
-def run_layered(run, rho_max_dem, case):
-    """Run one case on one DEM run; returns a dict of results (SI units)."""
+def run_layered(run, rho_max_dem, case, duration=DURATION):
+    """Run one case on one DEM run for ``duration`` s; returns a dict of results (SI units)."""
     from sim.integrate import simulate
     from sim.scene.load import scene_from_dict
 
     options = dict(BASE, **CASES[case][1])
     t0 = time.perf_counter()
-    sim, out = simulate(scene_from_dict(layered_scene(run, rho_max_dem, options)))
+    sim, out = simulate(scene_from_dict(layered_scene(run, rho_max_dem, options, duration=duration)))
     wall = time.perf_counter() - t0
     from sim.model.damping import omega_first
 
@@ -228,9 +238,9 @@ def pressure_profiles(run, state):
 
 
 # ----------------------------------------------------------------------------- analysis
-def analyse(bins, cases=tuple(CASES)):
-    """All comparisons -> results dict (no files written)."""
-    res = {"bins": {}, "cases": list(cases)}
+def analyse(bins, cases=tuple(CASES), duration=DURATION):
+    """All comparisons -> results dict (no files written); layered runs of ``duration`` s."""
+    res = {"bins": {}, "cases": list(cases), "duration": duration}
     for name, entry in bins.items():
         rho_max = densest(entry)
         rows = []
@@ -239,7 +249,7 @@ def analyse(bins, cases=tuple(CASES)):
             rows.append({"run": run, "gamma": run["gamma"], "amplitude": float(a["amplitudes"][0]),
                          "dem": a["settlement"], "dem_percent": a["settlement_percent"],
                          "fill": a["surface_height_before"],
-                         "layered": {c: run_layered(run, rho_max, c) for c in cases}})
+                         "layered": {c: run_layered(run, rho_max, c, duration) for c in cases}})
         res["bins"][name] = {"entry": entry, "rho_max": rho_max, "rows": rows}
     # ranking of the cases: mean |relative error| over all runs
     errs = {c: [abs(r["layered"][c]["rel_error"]) for b in res["bins"].values() for r in b["rows"]]
@@ -288,7 +298,7 @@ def fig_settlement_time(res, path, shown):
             for c in shown:
                 L = row["layered"][c]
                 ax.plot(L["time"], L["settlement"] * 1e3, lw=1.1, label=f"layered: {c}")
-            ax.axvline(DURATION, color="0.7", lw=0.8, ls=":")
+            ax.axvline(res["duration"], color="0.7", lw=0.8, ls=":")
             ax.set_title(f"{name}, Gamma {row['gamma']:g} (A {row['amplitude'] * 1e3:.3f} mm)", fontsize=9)
             ax.set_xlabel("time (s)")
             if j == 0:
@@ -307,7 +317,7 @@ def fig_settlement_amplitude(res, path):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("amplitude A (mm)")
-        ax.set_ylabel("settlement after 1.5 s (mm)")
+        ax.set_ylabel(f"settlement after {res['duration']:g} s (mm)")
         ax.set_title(f"{name}: fill {b['rows'][0]['fill'] * 1e3:.1f} mm", fontsize=10)
         ax.grid(alpha=0.3, which="both")
     _bin_figure(res, path, 5.5, 4.2, draw)
@@ -356,199 +366,7 @@ def fig_wall_pressure(res, path):
     _bin_figure(res, path, 5.2, 4.4, draw)
 
 
-# ----------------------------------------------------------------------------- report
-def _f(x, fmt="{:.3g}"):
-    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
-
-
-def _pct(x):
-    return f"{100 * x:+.1f} %"
-
-
-def write_report(res, path, figure_names, elapsed):
-    L = []
-    w = L.append
-    ranking = res["ranking"]
-    w("# Layered model vs YADE (DEM)")
-    w("")
-    w("Generated by `python3 validation/yade_crosscheck.py` from the stored DEM runs in "
-      "`validation/data/yade/` (regenerate those with `validation/make_yade_runs.sh`; "
-      "definitions in `yade_scripts/README.md`). The DEM: spheres d 5 mm (+-7 %), particle "
-      "density 1439 kg/m^3, friction 25 deg (particles and wall), shaken at 30 Hz for 1.5 s "
-      "(then 0.15 s at rest) at Gamma = A w^2/g = 0.5, 1.5, 3.")
-    w("")
-    w("## Set-up of the layered model")
-    w("")
-    w("Same bin (diameter; fill height = the DEM's measured surface height before shaking), "
-      "bulk density = the DEM's measured initial bulk density (central region), particle "
-      f"density {PARTICLE_DENSITY:g} kg/m^3, friction {FRICTION_ANGLE:g} deg, unit-area rigidity "
-      f"k_A = {UNIT_AREA_RIGIDITY:.3g} N/m per m^2 (the thesis' measured value; nothing in the DEM "
-      "calibrates another), one layer per 5 mm kernel (as the thesis' Table 4-1), 30 Hz sine of "
-      "the DEM's amplitude for 1.5 s, wedge-in consolidation with a per-layer densest-packing cap "
-      f"and relaxation time {RELAXATION_TIME} s (as the protocol scenes). Cases (each changes one "
-      "option of the base case):")
-    w("")
-    _head(w, ["case", "options"])
-    for c in res["cases"]:
-        w(f"| `{c}` | {CASES[c][0]} |")
-    w("")
-    w("rho_max DEM = the densest bulk density the DEM reached in that bin: " + ", ".join(
-        f"{n} {b['rho_max']:.0f} kg/m^3" for n, b in res["bins"].items())
-      + f"; the Eq. 4-26 default is {PARTICLE_DENSITY / 1.5714445873253744:.0f} kg/m^3 (theta = 60 deg).")
-    w("")
-    # --- settlement table
-    w("## Settlement")
-    w("")
-    w("Final settlement (mm; DEM after the 0.15 s rest, layered at 1.5 s) and the relative error "
-      "of each layered case, (layered - DEM) / DEM.")
-    w("")
-    _head(w, ["bin", "Gamma", "A mm", "DEM mm (%)"] + [f"`{c}`" for c in res["cases"]])
-    for name, r in _rows(res):
-        cells = [f"{r['layered'][c]['final'] * 1e3:.3f} ({_pct(r['layered'][c]['rel_error'])})"
-                 for c in res["cases"]]
-        w(f"| {name} | {r['gamma']:g} | {r['amplitude'] * 1e3:.3f} | {r['dem'] * 1e3:.2f} "
-          f"({r['dem_percent']:.2f} %) | " + " | ".join(cells) + " |")
-    w("| mean abs. rel. error | | | | " + " | ".join(
-        f"{100 * res['mean_abs_error'][c]:.0f} %" for c in res["cases"]) + " |")
-    w("")
-    w("Ranking by mean |relative error|: " + ", ".join(
-        f"`{c}` {100 * res['mean_abs_error'][c]:.0f} %" for c in ranking) + ".")
-    w("")
-    w("Best case per run:")
-    w("")
-    _head(w, ["bin", "Gamma", "DEM mm", "best case", "layered mm", "rel. error", "base case mm",
-              "base rel. error", "settlement / floor amplitude (base)"])
-    for name, r in _rows(res):
-        errors = {c: abs(r["layered"][c]["rel_error"]) for c in res["cases"]}
-        cb = min(errors, key=errors.get)
-        Lb, L0 = r["layered"][cb], r["layered"]["base"]
-        w(f"| {name} | {r['gamma']:g} | {r['dem'] * 1e3:.2f} | `{cb}` | {Lb['final'] * 1e3:.3f} | "
-          f"{_pct(Lb['rel_error'])} | {L0['final'] * 1e3:.3f} | {_pct(L0['rel_error'])} | "
-          f"{L0['final'] / r['amplitude']:.2f} |")
-    w("")
-    w(f"![settlement against time]({figure_names['time']})")
-    w("")
-    w(f"![final settlement against amplitude]({figure_names['amplitude']})")
-    w("")
-    w(_settlement_text(res))
-    w("")
-    # --- structure angle
-    w("## Structure angle")
-    w("")
-    w("DEM: angle of the sphere-sphere contact normals above the horizontal (all contacts of the "
-      "bed; random orientation gives mean 32.7, median 30 deg). Eq. 4-26: the structure angle "
-      "the layered model assigns to the DEM's measured bulk density (central region). Layered: "
-      "the mean over layers of the `base` case's theta (wedge-in, theta from density) at the "
-      "start and at 1.5 s.")
-    w("")
-    _head(w, ["bin", "Gamma", "DEM mean before -> after", "median before -> after",
-              "load-weighted before -> after", "bulk density kg/m^3", "Eq. 4-26 before -> after",
-              "layered theta start -> end", "thesis"])
-    for name, r in _rows(res):
-        a = r["run"]["attrs"]
-        L0 = r["layered"]["base"]
-        w(f"| {name} | {r['gamma']:g} | {a['structure_angle_mean_before']:.1f} -> "
-          f"{a['structure_angle_mean_after']:.1f} | {a['structure_angle_median_before']:.1f} -> "
-          f"{a['structure_angle_median_after']:.1f} | {a['structure_angle_load_weighted_before']:.1f} -> "
-          f"{a['structure_angle_load_weighted_after']:.1f} | {a['bulk_density_before']:.0f} -> "
-          f"{a['bulk_density_after']:.0f} | {eq426(a['bulk_density_before']):.1f} -> "
-          f"{eq426(a['bulk_density_after']):.1f} | {L0['theta_start']:.2f} -> {L0['theta_end']:.2f} | "
-          f"{THESIS_THETA} |")
-    w("")
-    w(f"![contact-angle histograms]({figure_names['angle']})")
-    w("")
-    w(_angle_text(res))
-    w("")
-    # --- pressure
-    w("## Wall pressure")
-    w("")
-    w("The layered model has no lateral-pressure tool yet, so the DEM's wall pressure is compared "
-      "with Janssen's formula only: p_h(y) = (rho g R_h / mu)(1 - exp(-mu K y / R_h)), R_h = D/4, "
-      f"mu = tan {FRICTION_ANGLE:g} deg (the DEM's wall friction), y = depth of the band centre below "
-      "the surface, rho = the DEM's overall bulk density (total mass / (pi R^2 h)), K = 1 - sin phi "
-      "(Rankine/Jaky, 0.577) and K = the DEM's apparent K of the lower bed; as a diagnostic also "
-      "with the DEM's K and the wall friction the DEM actually mobilises, mu_mob = (vertical wall "
-      "force) / (horizontal wall force), summed over the bands. The thesis' Ch. 5 "
-      "increase of the wall pressure under vibration is left out (the DEM pressures are measured "
-      "at rest, before and after shaking). Bands are 20 mm; the top band is cut at the surface and "
-      "is left out of the rms error.")
-    w("")
-    _head(w, ["bin", "state", "rho kg/m^3", "K DEM (lower bed)", "mu_mob", "floor force / weight",
-              "depth mm", "DEM Pa", "Janssen K=1-sin phi Pa", "Janssen K DEM Pa", "Janssen K DEM, mu_mob Pa",
-              "DEM K per band", "rms rel. error (K=1-sin phi / K DEM / K DEM + mu_mob)"])
-    for name, b in res["bins"].items():
-        states = [("at rest", b["entry"]["vib"][0], "before")] + [
-            (f"after Gamma {r['gamma']:g}", r["run"], "after") for r in b["rows"]]
-        for label, run, st in states:
-            P = pressure_profiles(run, st)
-            order = np.argsort(P["depth"])
-            def fmt(arr, order=order):
-                return ", ".join(f"{v:.0f}" for v in np.asarray(arr)[order])
-            w(f"| {name} | {label} | {P['rho']:.0f} | {P['K_dem']:.2f} | {P['mu_mob']:+.3f} | "
-              f"{P['floor_force_ratio']:.3f} | "
-              + ", ".join(f"{v * 1e3:.0f}" for v in P["depth"][order]) + f" | {fmt(P['dem'])} | "
-              f"{fmt(P['janssen_rankine'])} | {fmt(P['janssen_dem'])} | {fmt(P['janssen_mob'])} | "
-              + ", ".join(f"{v:.2f}" for v in np.asarray(P["K_bands"])[order])
-              + f" | {100 * P['err_rankine']:.0f} % / {100 * P['err_dem']:.0f} % / {100 * P['err_mob']:.0f} % |")
-    w("")
-    w(f"![wall pressure profiles]({figure_names['pressure']})")
-    w("")
-    w(_pressure_text(res))
-    w("")
-    # --- cost
-    w("## Cost")
-    w("")
-    w("DEM: stepping wall time (inside `O.run`, one thread, shared machine: varies about x2 between "
-      "runs) from the `/yade` attrs. Layered (`base` case, after a warm-up run of every case that "
-      "compiles the kernels), measured with `time.perf_counter` in this run: whole = scene check, "
-      "chain and table set-up and stepping (`scene_from_dict` + `simulate`); stepping = the time "
-      "inside the stepping loop only (`Simulation.wall_time`), the like of the DEM's figure; per "
-      "layer-step = stepping / (steps x layers).")
-    w("")
-    _head(w, ["bin", "Gamma", "spheres", "DEM wall s / simulated s", "DEM s / particle-step", "DEM steps",
-              "layers", "layered steps", "layered whole s / simulated s", "layered stepping s / simulated s",
-              "layered s / layer-step", "DEM / layered, whole", "DEM / layered, stepping"])
-    ratios, ratios_step = [], []
-    for name, r in _rows(res):
-        a = r["run"]["attrs"]
-        L0 = r["layered"]["base"]
-        lw = L0["wall"] / DURATION
-        ls = L0["wall_stepping"] / DURATION
-        ratio, ratio_s = a["wall_per_simulated_second"] / lw, a["wall_per_simulated_second"] / ls
-        ratios.append(ratio)
-        ratios_step.append(ratio_s)
-        w(f"| {name} | {r['gamma']:g} | {a['particle_count']} | {a['wall_per_simulated_second']:.0f} | "
-          f"{a['wall_per_particle_step']:.2e} | {a['steps']} | {L0['layers']} | {L0['steps']} | {lw:.3g} | "
-          f"{ls:.3g} | {L0['wall_stepping'] / (L0['steps'] * L0['layers']):.2e} | {ratio:.2g} | "
-          f"{ratio_s:.2g} |")
-    res["cost_ratio"] = (float(min(ratios)), float(max(ratios)))
-    res["cost_ratio_stepping"] = (float(min(ratios_step)), float(max(ratios_step)))
-    L0 = res["bins"][next(iter(res["bins"]))]["rows"][0]["layered"]["base"]
-    w("")
-    w(f"Per simulated second the layered model is {res['cost_ratio'][0]:.1e} to {res['cost_ratio'][1]:.1e} "
-      f"times cheaper counting its whole run, {res['cost_ratio_stepping'][0]:.1e} to "
-      f"{res['cost_ratio_stepping'][1]:.1e} times counting stepping only (as the DEM's figure). The "
-      f"whole run is dominated by the fixed set-up (about {L0['wall'] - L0['wall_stepping']:.2f} s per "
-      f"scene), not by the {L0['steps']} steps (dt {L0['dt'] * 1e6:.0f} us against the DEM's 14 us) of "
-      "a 15-19 layer chain. Everything in this report (all "
-      f"{sum(len(b['rows']) for b in res['bins'].values()) * len(res['cases'])} layered runs, the "
-      f"figures) took {elapsed:.1f} s.")
-    w("")
-    # --- account
-    w("## Where the layered model agrees and where it does not")
-    w("")
-    w(_account_text(res))
-    w("")
-    with open(path, "w") as fh:
-        fh.write("\n".join(L))
-
-
-def _head(w, cols):
-    """Write a Markdown table header."""
-    w("| " + " | ".join(cols) + " |")
-    w("|" + "---|" * len(cols))
-
-
+# ----------------------------------------------------------------------------- numbers
 def _rows(res):
     return [(n, r) for n, b in res["bins"].items() for r in b["rows"]]
 
@@ -559,192 +377,574 @@ def _t_half(t, s, final):
     return float(t[idx[0]]) if len(idx) and final > 0 else float("nan")
 
 
-def _rng(v, f="{:.2f}"):
-    lo, hi = f.format(min(v)), f.format(max(v))
-    if lo == hi:
-        return lo
-    return f"{lo} to {hi}" if lo[0] in "+-" or hi[0] in "+-" else f"{lo}-{hi}"
+class Span(namedtuple("Span", "lo hi")):
+    """A range of values; formats as ``lo-hi``, ``lo to hi`` when signed, or one value
+    when both ends format alike."""
+
+    def __format__(self, spec):
+        lo, hi = format(self.lo, spec), format(self.hi, spec)
+        if lo == hi:
+            return lo
+        return f"{lo} to {hi}" if lo[0] in "+-" or hi[0] in "+-" else f"{lo}-{hi}"
 
 
-def _settlement_text(res):
+def span(values):
+    values = [float(v) for v in values]
+    return Span(min(values), max(values))
+
+
+class Seq(list):
+    """Values formatted alike and joined with ``sep`` (``empty`` when there are none)."""
+
+    def __init__(self, values, sep=", ", empty="none"):
+        super().__init__(values)
+        self.sep, self.empty = sep, empty
+
+    def __format__(self, spec):
+        return self.sep.join(format(v, spec) for v in self) if self else self.empty
+
+
+class Named(namedtuple("Named", "name value unit")):
+    """A value with a name before it and a unit after it: ``r20 893 kg/m^3``."""
+
+    def __format__(self, spec):
+        return f"{self.name} {format(self.value, spec)}{self.unit}"
+
+
+class Pick:
+    """A choice of words: ``{flag:words if true|words if false}``."""
+
+    def __init__(self, flag):
+        self.flag = bool(flag)
+
+    def __format__(self, spec):
+        yes, _, no = spec.partition("|")
+        return yes if self.flag else no
+
+
+class Each(namedtuple("Each", "rows item sep")):
+    """Rows (dicts) rendered with the item template ``ITEMS[item]``, joined with ``sep``."""
+
+
+def _each(rows, item, sep="\n"):
+    return Each(list(rows), item, sep)
+
+
+def numbers(res, elapsed):
+    """Every number (and choice of words) the report states, in the report's units.
+
+    ``elapsed`` is the wall time of the whole report (s). Keys are the fields of
+    :data:`REPORT`; tables and lists are :class:`Each` rows with their own fields.
+    """
+    from sim.model.packing import THETA_DENSEST, densest_bulk_density
+
     rows = _rows(res)
+    cases = res["cases"]
+    runs = [r["run"] for _, r in rows]
+    attrs = [run["attrs"] for run in runs]
+    duration = res["duration"]
+    err = res["mean_abs_error"]
     best = res["ranking"][0]
-    fric = [c for c in res["cases"] if not c.startswith("viscous")]
-    bestf = min(fric, key=lambda c: res["mean_abs_error"][c])
-    def fr(case):
+    fric = [c for c in cases if not c.startswith("viscous")]
+    bestf = min(fric, key=lambda c: err[c])
+
+    def layered(case, key):
+        return [r["layered"][case][key] for _, r in rows]
+
+    def per_amp(case):
         return [r["layered"][case]["final"] / r["amplitude"] for _, r in rows]
 
-    rng = _rng
-    base_frac, dem_frac = fr("base"), [r["dem"] / r["amplitude"] for _, r in rows]
-    top_ratio = [r["layered"]["base"]["top_amplitude"] / r["amplitude"] for _, r in rows]
-    f1 = [r["layered"]["base"]["f1"] for _, r in rows]
-    caps = [r["layered"]["base"]["cap"] for _, r in rows]
-    fric_max = max(r["layered"][c]["final"] for _, r in rows for c in fric if c != "top")
-    cmin = min(r["layered"][c]["contact_min"] for _, r in rows for c in ("base", "linear"))
-    slack = [c for c in res["cases"] if min(r["layered"][c]["contact_min"] for _, r in rows) < 1e-9]
-    top_floor_mm = [r["layered"]["top"]["floor_amplitude"] * 1e3 for _, r in rows]
-    pre = min(r["layered"]["base"]["preload_top"] for _, r in rows)
-    d_lin = max(abs(r["layered"]["linear"]["final"] / r["layered"]["base"]["final"] - 1) for _, r in rows)
-    d_fix = [r["layered"]["theta-fixed"]["final"] / r["layered"]["base"]["final"] - 1 for _, r in rows]
-    d_rho = max(abs(r["layered"]["rho-eq426"]["final"] / r["layered"]["base"]["final"] - 1) for _, r in rows)
-    top_floor = [r["layered"]["top"]["floor_amplitude"] / r["amplitude"] for _, r in rows]
-    top_s = [r["layered"]["top"]["final"] * 1e3 for _, r in rows]
-    visc = fr("viscous")
-    th_dem = [_t_half(*r["run"]["obs"]["settlement"], r["dem"]) for _, r in rows]
-    th_lay = [_t_half(r["layered"]["base"]["time"], r["layered"]["base"]["settlement"],
-                      r["layered"]["base"]["final"]) for _, r in rows]
-    return "\n".join([
-        f"**Base case (the physical default).** The chain's fundamental is {rng(f1, '{:.1f}')} Hz, so the "
-        f"30 Hz floor drive is far above it: the top moves only {rng(top_ratio)} x the floor amplitude A "
-        f"and the layers move almost together; the amplitude-difference rule then gives a settlement of "
-        f"{rng(base_frac)} x A ({min(r['layered']['base']['final'] for _, r in rows) * 1e3:.3f}-"
-        f"{max(r['layered']['base']['final'] for _, r in rows) * 1e3:.3f} mm), linear in A. The DEM "
-        f"settles {rng(dem_frac, '{:.0f}')} x A ({min(r['dem'] for _, r in rows) * 1e3:.1f}-"
-        f"{max(r['dem'] for _, r in rows) * 1e3:.1f} mm), i.e. 20-40 times more: its compaction is "
-        "rearrangement (at Gamma > 1 the bed leaves the floor every cycle; at Gamma 0.5 it settles in "
-        "slips), which a chain of springs whose closure is set by steady amplitude differences does "
-        f"not have. Every floor-driven friction case stays below {fric_max * 1e3:.2f} mm.",
-        "",
-        f"**Options.** Unilateral vs linear contact: identical (largest difference {100 * d_lin:.2g} %); "
-        f"the smallest spring force of the base case in any run is {cmin:.1f} Pa against the top spring's "
-        f"preload of {pre:.1f} Pa, so no spring goes slack (the layered bed never leaves the floor, the "
-        "DEM's does at Gamma > 1); springs do go slack in the cases "
-        + ", ".join(f"`{c}`" for c in slack) + ", where unilateral contact matters. Theta fixed instead of "
-        f"from density: {min(d_fix) * 100:+.1f} to {max(d_fix) * 100:+.1f} %. rho_max (DEM densest vs "
-        "Eq. 4-26): " + ("no difference" if d_rho < 1e-8 else f"{100 * d_rho:.2g} %") + ", as the "
-        f"per-layer cap (column total {rng([c * 1e3 for c in caps], '{:.1f}')} mm with the DEM's densest) "
-        "is never reached. Relative friction: x1.5-1.6 the base. Viscous absolute (mass-proportional, "
-        f"zeta_1 = {VISCOUS_RATIO}, i.e. about {VISCOUS_RATIO * np.mean(f1) / FREQUENCY:.3f} of critical "
-        "at 30 Hz, close to the chain's third mode): the lightly damped chain rings and the "
-        f"amplitude differences grow to {rng(visc, '{:.1f}')} x A; this is the closest option overall "
-        "but its level is set by the assumed damping ratio, not by anything measured, and with springs "
-        "going slack it is the case most sensitive to integrator details (its values moved by up to "
-        "15 % between kernel revisions; the friction cases did not). Applied at top: "
-        f"prescribing the DEM's amplitude at the top makes the floor move {rng(top_floor_mm, '{:.1f}')} mm "
-        f"({rng(top_floor, '{:.0f}')} x A, a floor Gamma of about "
-        f"{max(top_floor_mm) * 1e-3 * (2 * math.pi * FREQUENCY) ** 2 / G:.0f}) almost whatever A is (the friction "
-        f"capacity, not A, sets the drive needed), settles {rng(top_s)} mm almost independently of A, and "
-        "is not the DEM's drive (the DEM drives the floor).",
-        "",
-        f"**Closest.** Overall `{best}` (mean |error| {100 * res['mean_abs_error'][best]:.0f} %); among "
-        f"the friction (thesis) dampers `{bestf}` ({100 * res['mean_abs_error'][bestf]:.0f} %"
-        + (", and only because its floor moves some 10 mm); " if bestf == "top" else "); ")
-        + "the physical base case is "
-        f"{100 * res['mean_abs_error']['base']:.0f} % low. No option reaches the DEM: all are low in every run.",
-        "",
-        f"**Time history.** The DEM reaches half its final settlement after {rng(th_dem)} s (mostly in the "
-        f"first 5-10 cycles); the layered closure relaxes with {RELAXATION_TIME} s toward a level fixed by "
-        f"the steady amplitude and reaches half after {rng(th_lay)} s. At Gamma > 1 the DEM's surface is "
-        "measured in flight during shaking (the scatter in the figure); read the settled value at the end.",
-    ])
+    N = {}
+    # --- the DEM runs and the layered set-up
+    N["dem_d_mm"] = span(1e3 * a["particle_diameter"] for a in attrs)
+    N["dem_spread_pct"] = span(100 * a["size_spread"] for a in attrs)
+    N["dem_particle_density"] = span(a["particle_density"] for a in attrs)
+    N["dem_friction_deg"] = span([a["friction_angle"] for a in attrs] + [a["wall_friction_angle"] for a in attrs])
+    N["dem_wall_friction_same"] = Pick(all(a["wall_friction_angle"] == a["friction_angle"] for a in attrs))
+    N["dem_frequency"] = span(a["frequency"] for a in attrs)
+    N["dem_duration_s"] = span(a["vibration_duration"] for a in attrs)
+    N["dem_rest_s"] = span(a["rest_duration"] for a in attrs)
+    gammas = sorted({r["gamma"] for _, r in rows})
+    N["dem_gammas"] = Seq(gammas)
+    N["gamma_low"], N["gamma_mid"] = gammas[0], gammas[min(1, len(gammas) - 1)]
+    N["gamma_lift_off"] = GAMMA_LIFT_OFF
+    N["particle_density"] = PARTICLE_DENSITY
+    N["friction_angle"] = FRICTION_ANGLE
+    N["k_A"] = UNIT_AREA_RIGIDITY
+    N["layer_mm"] = 1e3 * PARTICLE_DIAMETER
+    N["frequency"] = FREQUENCY
+    N["duration"] = duration
+    N["relaxation_time"] = RELAXATION_TIME
+    N["viscous_ratio"] = VISCOUS_RATIO
+    N["thesis_theta"] = THESIS_THETA
+    N["case_rows"] = _each(({"case": c, "label": CASES[c][0]} for c in cases), "case_row")
+    N["case_heads"] = _each(({"case": c} for c in cases), "case_head", " | ")
+    N["case_rules"] = _each(({} for _ in cases), "rule", "")
+    N["rho_max_bins"] = Seq(Named(n, b["rho_max"], " kg/m^3") for n, b in res["bins"].items())
+    N["rho_eq426"] = densest_bulk_density(PARTICLE_DENSITY)
+    N["theta_densest"] = THETA_DENSEST
 
+    # --- settlement, per run
+    run_rows = []
+    for name, r in rows:
+        a, L = r["run"]["attrs"], r["layered"]
+        base = L["base"]
+        cb = min(cases, key=lambda c: abs(L[c]["rel_error"]))
+        whole, stepping = base["wall"] / duration, base["wall_stepping"] / duration
+        run_rows.append({
+            "bin": name, "gamma": r["gamma"], "amp_mm": 1e3 * r["amplitude"], "dem_mm": 1e3 * r["dem"],
+            "dem_pct": r["dem_percent"],
+            "case_cells": _each(({"final_mm": 1e3 * L[c]["final"], "err_pct": 100 * L[c]["rel_error"]}
+                                 for c in cases), "settlement_cell", " | "),
+            "best": cb, "best_mm": 1e3 * L[cb]["final"], "best_err_pct": 100 * L[cb]["rel_error"],
+            "base_mm": 1e3 * base["final"], "base_err_pct": 100 * base["rel_error"],
+            "base_over_amp": base["final"] / r["amplitude"],
+            "mean_before": a["structure_angle_mean_before"], "mean_after": a["structure_angle_mean_after"],
+            "median_before": a["structure_angle_median_before"],
+            "median_after": a["structure_angle_median_after"],
+            "load_before": a["structure_angle_load_weighted_before"],
+            "load_after": a["structure_angle_load_weighted_after"],
+            "rho_before": a["bulk_density_before"], "rho_after": a["bulk_density_after"],
+            "eq426_before": eq426(a["bulk_density_before"]), "eq426_after": eq426(a["bulk_density_after"]),
+            "theta_start": base["theta_start"], "theta_end": base["theta_end"],
+            "spheres": int(a["particle_count"]), "dem_wall_per_s": a["wall_per_simulated_second"],
+            "dem_per_particle_step": a["wall_per_particle_step"], "dem_steps": int(a["steps"]),
+            "layers": base["layers"], "steps": base["steps"], "whole_per_s": whole,
+            "stepping_per_s": stepping,
+            "per_layer_step": base["wall_stepping"] / (base["steps"] * base["layers"]),
+            "ratio_whole": a["wall_per_simulated_second"] / whole,
+            "ratio_stepping": a["wall_per_simulated_second"] / stepping,
+        })
+    N["runs"] = _each(run_rows, "settlement_row")
+    N["best_runs"] = _each(run_rows, "best_row")
+    N["angle_runs"] = _each(run_rows, "angle_row")
+    N["cost_runs"] = _each(run_rows, "cost_row")
+    N["case_mean_errors"] = _each(({"err_pct": 100 * err[c]} for c in cases), "mean_error_cell", " | ")
+    N["ranking"] = Seq(Named(f"`{c}`", 100 * err[c], " %") for c in res["ranking"])
 
-def _angle_text(res):
-    rows = _rows(res)
-    dmean = [r["run"]["attrs"]["structure_angle_mean_after"] - r["run"]["attrs"]["structure_angle_mean_before"]
-             for _, r in rows]
-    dmed = [r["run"]["attrs"]["structure_angle_median_after"] - r["run"]["attrs"]["structure_angle_median_before"]
-            for _, r in rows]
-    dload = [r["run"]["attrs"]["structure_angle_load_weighted_after"]
-             - r["run"]["attrs"]["structure_angle_load_weighted_before"] for _, r in rows]
-    deq = [eq426(r["run"]["attrs"]["bulk_density_after"]) - eq426(r["run"]["attrs"]["bulk_density_before"])
-           for _, r in rows]
-    b0 = [r["run"]["attrs"]["structure_angle_mean_before"] for _, r in rows]
-    lw0 = [r["run"]["attrs"]["structure_angle_load_weighted_before"] for _, r in rows]
+    # --- settlement, the account
+    base_final = layered("base", "final")
+    dem = [r["dem"] for _, r in rows]
+    N["f1"] = span(layered("base", "f1"))
+    N["top_over_amp"] = span(r["layered"]["base"]["top_amplitude"] / r["amplitude"] for _, r in rows)
+    N["base_over_amp"] = span(per_amp("base"))
+    N["base_mm"] = span(1e3 * x for x in base_final)
+    N["dem_over_amp"] = span(r["dem"] / r["amplitude"] for _, r in rows)
+    N["dem_mm"] = span(1e3 * x for x in dem)
+    N["dem_pct"] = span(r["dem_percent"] for _, r in rows)
+    ratio = [d / b for d, b in zip(dem, base_final)]
+    N["dem_over_base_tens"] = Span(10 * math.floor(min(ratio) / 10), 10 * math.ceil(max(ratio) / 10))
+    N["friction_max_mm"] = 1e3 * max(r["layered"][c]["final"] for _, r in rows for c in fric if c != "top")
+    N["contact_identical"] = Pick(all(a == b for a, b in zip(layered("linear", "final"), base_final)))
+    N["linear_diff_pct"] = 100 * max(abs(a / b - 1) for a, b in zip(layered("linear", "final"), base_final))
+    N["contact_min"] = min(r["layered"][c]["contact_min"] for _, r in rows for c in ("base", "linear"))
+    N["no_slack"] = Pick(N["contact_min"] > 1e-9)
+    N["preload_top"] = min(layered("base", "preload_top"))
+    N["slack_cases"] = Seq(f"`{c}`" for c in cases if min(layered(c, "contact_min")) < 1e-9)
+    N["theta_fixed_pct"] = span(100 * (a / b - 1) for a, b in zip(layered("theta-fixed", "final"), base_final))
+    N["theta_fixed_abs_pct"] = span(abs(100 * (a / b - 1))
+                                    for a, b in zip(layered("theta-fixed", "final"), base_final))
+    rho_diff = max(abs(a / b - 1) for a, b in zip(layered("rho-eq426", "final"), base_final))
+    N["rho_effect"] = (_each([{}], "no_difference") if rho_diff < 1e-8
+                       else _each([{"pct": 100 * rho_diff}], "difference"))
+    N["cap_mm"] = span(1e3 * c for c in layered("base", "cap"))
+    N["relative_over_base"] = span(a / b for a, b in zip(layered("relative", "final"), base_final))
+    N["viscous_critical"] = VISCOUS_RATIO * float(np.mean(layered("base", "f1"))) / FREQUENCY
+    N["viscous_over_amp"] = span(per_amp("viscous"))
+    top_floor = layered("top", "floor_amplitude")
+    N["top_floor_mm"] = span(1e3 * x for x in top_floor)
+    N["top_floor_over_amp"] = span(f / r["amplitude"] for f, (_, r) in zip(top_floor, rows))
+    N["top_floor_gamma"] = max(top_floor) * (2 * math.pi * FREQUENCY) ** 2 / G
+    N["top_mm"] = span(1e3 * x for x in layered("top", "final"))
+    N["best_case"], N["best_err_pct"] = best, 100 * err[best]
+    N["best_friction_case"], N["best_friction_err_pct"] = bestf, 100 * err[bestf]
+    N["best_friction_is_top"] = Pick(bestf == "top")
+    N["base_err_pct"] = 100 * err["base"]
+    N["all_low"] = Pick(all(r["layered"][c]["rel_error"] < 0 for _, r in rows for c in cases))
+    t_half = [_t_half(*r["run"]["obs"]["settlement"], r["dem"]) for _, r in rows]
+    N["dem_t_half"] = span(t_half)
+    N["dem_t_half_cycles"] = span(t * a["frequency"] for t, a in zip(t_half, attrs))
+    N["layered_t_half"] = span(_t_half(r["layered"]["base"]["time"], r["layered"]["base"]["settlement"],
+                                       r["layered"]["base"]["final"]) for _, r in rows)
+    N["base_err_runs"] = span(100 * x for x in layered("base", "rel_error"))
+    N["best_err_runs"] = span(100 * x for x in layered(best, "rel_error"))
+
+    # --- structure angle
+    N["random_mean"] = 90.0 - math.degrees(1.0)     # mean of asin(u), u uniform in [0, 1]
+    N["random_median"] = math.degrees(math.asin(0.5))
+    N["mean_rest"] = span(a["structure_angle_mean_before"] for a in attrs)
+    N["load_rest"] = span(a["structure_angle_load_weighted_before"] for a in attrs)
+    N["eq426_rest"] = span(eq426(a["bulk_density_before"]) for a in attrs)
+    N["eq426_all"] = span([eq426(a["bulk_density_before"]) for a in attrs]
+                          + [eq426(a["bulk_density_after"]) for a in attrs])
+    N["load_gap"] = THESIS_THETA - N["load_rest"].hi
+    N["mean_all"] = span([a["structure_angle_mean_before"] for a in attrs]
+                         + [a["structure_angle_mean_after"] for a in attrs])
+    N["load_all"] = span([a["structure_angle_load_weighted_before"] for a in attrs]
+                         + [a["structure_angle_load_weighted_after"] for a in attrs])
+
+    def change(key):
+        return [a[f"structure_angle_{key}_after"] - a[f"structure_angle_{key}_before"] for a in attrs]
+
+    N["eq426_change"] = span(eq426(a["bulk_density_after"]) - eq426(a["bulk_density_before"]) for a in attrs)
+    N["mean_change"], N["median_change"], N["load_change"] = (
+        span(change("mean")), span(change("median")), span(change("load_weighted")))
+    N["median_down"] = sum(d < 0 for d in change("median"))
+    N["n_runs"] = len(rows)
+    N["max_change"] = max(abs(d) for key in ("mean", "median", "load_weighted") for d in change(key))
+    states = [s for run in runs for s in (run["states"]["before"], run["states"]["after"])]
+    N["angle_bin"] = span(np.diff(states[0]["angle_bin_edges"]))
+    N["contacts"] = span(s["contacts_sphere_sphere"] for s in states)
 
     def share(state, lo, hi):
         e, h = state["angle_bin_edges"], state["angle_histogram"]
-        return float(h[(e[:-1] >= lo) & (e[1:] <= hi)].sum() / h.sum())
+        return 100 * float(h[(e[:-1] >= lo) & (e[1:] <= hi)].sum() / h.sum())
 
-    st = [(r["run"]["states"]["before"], r["run"]["states"]["after"]) for _, r in rows]
-    steep0, steep1 = [share(b, 60, 90) for b, _ in st], [share(a, 60, 90) for _, a in st]
-    flat0, flat1 = [share(b, 0, 15) for b, _ in st], [share(a, 0, 15) for _, a in st]
-    return (
-        f"The DEM's contact angles are far below the model's theta: mean {min(b0):.1f}-{max(b0):.1f} deg "
-        f"at rest (close to random, 32.7), load-weighted {min(lw0):.1f}-{max(lw0):.1f} deg, against "
-        f"the thesis' {THESIS_THETA} deg and Eq. 4-26's {eq426(min(r['run']['attrs']['bulk_density_before'] for _, r in rows)):.1f}-"
-        f"{eq426(max(r['run']['attrs']['bulk_density_before'] for _, r in rows)):.1f} deg at the DEM's "
-        "density. Eq. 4-26 is a regular-packing geometry; the DEM's random packing at the same density "
-        "has a contact network with no single angle, and even weighting by vertical load leaves it "
-        f"{THESIS_THETA - max(lw0):.0f}+ deg below.\n\n"
-        f"What vibration did: the bed got denser (Eq. 4-26 therefore raises theta by "
-        f"{min(deq):+.1f} to {max(deq):+.1f} deg, toward 60, and the layered model's own theta rises "
-        "with its consolidation, though only by the little its small settlement allows), but the DEM's "
-        f"contact angles did not follow: the mean changed by {min(dmean):+.1f} to {max(dmean):+.1f} deg "
-        f"and the median by {min(dmed):+.1f} to {max(dmed):+.1f} deg (the median fell in "
-        f"{sum(d < 0 for d in dmed)} of {len(dmed)} runs), while the load-weighted angle rose by "
-        f"{min(dload):+.1f} to {max(dload):+.1f} deg (the load concentrates on steeper chains). So "
-        "densification by vibration lowered or kept the typical contact angle (as the thesis' Ch. 5: "
-        "consolidation lowers the contact angle) and did not raise it toward 60 deg as Ch. 4's "
-        "density relation (Eq. 4-26, theta_relation = density) assumes; only the load-carrying "
-        "contacts steepen a little. The changes are a few degrees at most, within 5 deg bins of a "
-        "few thousand contacts. The histograms spread rather than shift: the share of contacts "
-        f"steeper than 60 deg goes from {_rng([100 * x for x in steep0], '{:.1f}')} % to "
-        f"{_rng([100 * x for x in steep1], '{:.1f}')} %, and that flatter than 15 deg from "
-        f"{_rng([100 * x for x in flat0], '{:.1f}')} % to {_rng([100 * x for x in flat1], '{:.1f}')} %."
-    )
+    N["steep"], N["flat"] = STEEP, FLAT
+    N["steep_before"] = span(share(run["states"]["before"], STEEP, 90) for run in runs)
+    N["steep_after"] = span(share(run["states"]["after"], STEEP, 90) for run in runs)
+    N["flat_before"] = span(share(run["states"]["before"], 0, FLAT) for run in runs)
+    N["flat_after"] = span(share(run["states"]["after"], 0, FLAT) for run in runs)
 
-
-def _pressure_text(res):
-    parts = []
-    after = [pressure_profiles(r["run"], "after") for _, r in _rows(res)]
-    rest = [pressure_profiles(b["entry"]["vib"][0], "before") for b in res["bins"].values()]
-    mob_err = [P["err_mob"] for P in rest + after]
+    # --- wall pressure
+    rest = {n: pressure_profiles(b["entry"]["vib"][0], "before") for n, b in res["bins"].items()}
+    after = [pressure_profiles(r["run"], "after") for _, r in rows]
+    N["mu_full"] = math.tan(math.radians(FRICTION_ANGLE))
+    N["K_rankine"] = 1.0 - math.sin(math.radians(FRICTION_ANGLE))
+    N["band_mm"] = span(1e3 * (s["band_top"][0] - s["band_bottom"][0]) for s in states)
+    prows = []
     for name, b in res["bins"].items():
-        P = pressure_profiles(b["entry"]["vib"][0], "before")
-        parts.append(f"{name} at rest: rms error {100 * P['err_rankine']:.0f} % with K = 1 - sin phi, "
-                     f"{100 * P['err_dem']:.0f} % with the DEM's K = {P['K_dem']:.2f}, "
-                     f"{100 * P['err_mob']:.0f} % with the DEM's K and mobilised mu = {P['mu_mob']:.3f}")
-    return ("; ".join(parts) + ". Janssen with the full wall friction (mu = tan 25 deg = 0.466) "
-            "predicts about half the DEM's wall pressure even with the DEM's own K: the DEM's wall "
-            f"friction is far from fully mobilised (mu_mob {_rng([P['mu_mob'] for P in rest])} at rest, "
-            f"{_rng([P['mu_mob'] for P in after], '{:+.2f}')} after shaking, when the floor carries "
-            f"{_rng([P['floor_force_ratio'] for P in after])} of the weight; > 1 means the wall friction "
-            "has reversed and pulls the bed down), so the vertical stress, and with it "
-            "the wall pressure, stays close to hydrostatic, K rho g y, over these shallow beds "
-            "(1.8 bin diameters). With the mobilised friction the same formula follows the DEM "
-            f"within {_rng([100 * e for e in mob_err], '{:.0f}')} % rms (the top band, cut at the surface, "
-            "is left out). "
-            "Janssen's assumption of fully mobilised wall friction, not the K, is what fails here; the "
-            f"K = 1 - sin phi of the thesis is in addition below the DEM's "
-            f"{_rng([P['K_dem'] for P in rest + after])}.")
+        labelled = [(_each([{}], "state_rest"), b["entry"]["vib"][0], "before")] + [
+            (_each([{"gamma": r["gamma"]}], "state_after"), r["run"], "after") for r in b["rows"]]
+        for label, run, st in labelled:
+            P = pressure_profiles(run, st)
+            order = np.argsort(P["depth"])
+            prows.append({"bin": name, "state": label, "rho": P["rho"], "K_dem": P["K_dem"],
+                          "mu_mob": P["mu_mob"], "floor_ratio": P["floor_force_ratio"],
+                          "depth_mm": Seq(1e3 * P["depth"][order]),
+                          **{key: Seq(np.asarray(P[key])[order])
+                             for key in ("dem", "janssen_rankine", "janssen_dem", "janssen_mob", "K_bands")},
+                          "err_rankine": 100 * P["err_rankine"], "err_dem": 100 * P["err_dem"],
+                          "err_mob": 100 * P["err_mob"]})
+    N["pressure_rows"] = _each(prows, "pressure_row")
+    N["pressure_fits"] = _each(({"bin": n, "err_rankine": 100 * P["err_rankine"], "err_dem": 100 * P["err_dem"],
+                                 "err_mob": 100 * P["err_mob"], "K_dem": P["K_dem"], "mu_mob": P["mu_mob"]}
+                                for n, P in rest.items()), "pressure_fit", "; ")
+
+    def janssen_share(P, key):
+        return float(np.mean((P[key] / P["dem"])[P["full"]]))
+
+    N["janssen_rankine_share"] = span(janssen_share(P, "janssen_rankine") for P in rest.values())
+    N["janssen_dem_share"] = span(janssen_share(P, "janssen_dem") for P in rest.values())
+    N["janssen_share_all"] = span([janssen_share(P, k) for P in rest.values()
+                                   for k in ("janssen_rankine", "janssen_dem")])
+    N["mu_mob_rest"] = span(P["mu_mob"] for P in rest.values())
+    N["mu_mob_after"] = span(P["mu_mob"] for P in after)
+    N["floor_ratio_after"] = span(P["floor_force_ratio"] for P in after)
+    N["full_weight"] = 1.0
+    N["fill_diameters"] = span(r["fill"] / r["run"]["attrs"]["bin_diameter"] for _, r in rows)
+    N["mob_err"] = span(100 * P["err_mob"] for P in list(rest.values()) + after)
+    N["K_dem_all"] = span(P["K_dem"] for P in list(rest.values()) + after)
+
+    # --- cost
+    first = rows[0][1]["layered"]["base"]
+    N["cost_whole"] = span(r["ratio_whole"] for r in run_rows)
+    N["cost_stepping"] = span(r["ratio_stepping"] for r in run_rows)
+    N["setup_s"] = first["wall"] - first["wall_stepping"]
+    N["layered_steps"] = first["steps"]
+    N["layered_dt_us"] = 1e6 * first["dt"]
+    N["dem_cost_spread"] = (max(a["wall_per_particle_step"] for a in attrs)
+                            / min(a["wall_per_particle_step"] for a in attrs))
+    N["dem_dt_us"] = span(1e6 * a["timestep"] for a in attrs)
+    N["layers"] = span(layered("base", "layers"))
+    N["n_layered"] = len(rows) * len(cases)
+    N["elapsed"] = elapsed
+
+    # --- caveats
+    N["seeds_per_bin"] = max(len({r["run"]["attrs"]["seed"] for r in b["rows"]}) for b in res["bins"].values())
+    N["bin_over_d"] = span(a["bin_diameter"] / 2 / a["particle_diameter"] for a in attrs)
+    N["young"] = span(a["young"] for a in attrs)
+    for key in ("time", "amplitude", "angle", "pressure"):
+        N[f"fig_{key}"] = "figures/" + FIGURE_NAMES[key]
+    return N
 
 
+# ----------------------------------------------------------------------------- report template
+#: file names of the figures, under report/figures/
+FIGURE_NAMES = {"time": "yade_settlement_time.png", "amplitude": "yade_settlement_amplitude.png",
+                "angle": "yade_structure_angle.png", "pressure": "yade_wall_pressure.png"}
 
-def _account_text(res):
-    rows = _rows(res)
-    best = res["ranking"][0]
-    base_err = [r["layered"]["base"]["rel_error"] for _, r in rows]
-    best_err = [r["layered"][best]["rel_error"] for _, r in rows]
-    return "\n".join([
-        f"- Settlement: the DEM compacts {min(r['dem'] for _, r in rows) * 1e3:.1f}-"
-        f"{max(r['dem'] for _, r in rows) * 1e3:.1f} mm in 1.5 s (2.9-12.4 % of the fill), about linearly "
-        "in A from Gamma 0.5 to 1.5 and more slowly above. The layered model with the thesis' rule "
-        "(closure = amplitude difference) on a floor-driven chain gives "
-        f"{100 * min(base_err):+.0f} to {100 * max(base_err):+.0f} % (base case): settlements of about "
-        "half the floor amplitude, bounded by the small relative motion of a chain driven above its "
-        f"fundamental. The closest option, `{best}`, is {100 * min(best_err):+.0f} to "
-        f"{100 * max(best_err):+.0f} % off, with an assumed damping ratio. The sign of the trend "
-        "(more settlement at larger A) agrees; the magnitude and the mechanism do not.",
-        "- What would be needed: a settlement rule driven by loss of contact and rearrangement (the "
-        "DEM compacts most where the bed flies, Gamma > 1), or a closure rule calibrated on the "
-        "DEM's compaction per cycle; the present rule cannot produce several mm from sub-mm relative "
-        "amplitudes.",
-        "- Structure angle: Eq. 4-26 (57-60 deg) and the thesis' 56.1 deg are not what the DEM's "
-        "contacts show (mean ~35 deg, load-weighted ~48-52 deg), and the DEM's typical contact angle "
-        "does not rise as the bed densifies under vibration (median down in 5 of 6 runs), against "
-        "Ch. 4's theta_relation = density and closer to Ch. 5; in the layered model the choice changes "
-        "the settlement by 1-2 % only.",
-        "- Wall pressure: the layered model has no lateral-pressure tool; Janssen with fully mobilised "
-        "wall friction predicts half the DEM's wall pressure (either K), with the friction the DEM "
-        "mobilises it fits.",
-        f"- Cost: {res['cost_ratio'][0]:.0e}-{res['cost_ratio'][1]:.0e} x cheaper per simulated second "
-        f"(whole run), {res['cost_ratio_stepping'][0]:.0e}-{res['cost_ratio_stepping'][1]:.0e} x "
-        "stepping only.",
-        "- Caveats: one seed per bin; small bins (R/d = 4-5.5, strong wall effects); soft spheres (E 1e7 "
-        "Pa); k_A is the thesis' measured value, not fitted to the DEM; the DEM's settlement "
-        "includes the 0.15 s rest, the layered one is at the end of the 1.5 s drive.",
-    ])
+#: the report: Markdown blocks (joined by blank lines), fields from :func:`numbers`
+REPORT = [
+    "# Layered model vs YADE (DEM)",
+    "Generated by `python3 validation/yade_crosscheck.py` from the stored DEM runs in "
+    "`validation/data/yade/` (regenerate those with `validation/make_yade_runs.sh`; definitions "
+    "in `yade_scripts/README.md`). The DEM: spheres d {dem_d_mm:g} mm (+-{dem_spread_pct:.0f} %), "
+    "particle density {dem_particle_density:.0f} kg/m^3, friction {dem_friction_deg:g} deg "
+    "{dem_wall_friction_same:(particles and wall)|(particles; the wall's differs)}, shaken at "
+    "{dem_frequency:g} Hz for {dem_duration_s:.3g} s (then {dem_rest_s:.3g} s at rest) at "
+    "Gamma = A w^2/g = {dem_gammas:g}.",
+    "## Set-up of the layered model",
+    "Same bin (diameter; fill height = the DEM's measured surface height before shaking), bulk "
+    "density = the DEM's measured initial bulk density (central region), particle density "
+    "{particle_density:g} kg/m^3, friction {friction_angle:g} deg, unit-area rigidity k_A = {k_A:.3g} "
+    "N/m per m^2 (the thesis' measured value; nothing in the DEM calibrates another), one layer per "
+    "{layer_mm:g} mm kernel (as the thesis' Table 4-1), {frequency:g} Hz sine of the DEM's amplitude "
+    "for {duration:g} s, wedge-in consolidation with a per-layer densest-packing cap and relaxation "
+    "time {relaxation_time:g} s (as the protocol scenes). Cases (each changes one option of the base "
+    "case):",
+    "| case | options |\n|---|---|\n{case_rows}",
+    "rho_max DEM = the densest bulk density the DEM reached in that bin: {rho_max_bins:.0f}; the "
+    "Eq. 4-26 default is {rho_eq426:.0f} kg/m^3 (theta = {theta_densest:g} deg).",
+    "## Settlement",
+    "Final settlement (mm; DEM after the {dem_rest_s:.3g} s rest, layered at {duration:g} s) and the "
+    "relative error of each layered case, (layered - DEM) / DEM.",
+    "| bin | Gamma | A mm | DEM mm (%) | {case_heads} |\n|---|---|---|---|{case_rules}\n{runs}\n"
+    "| mean abs. rel. error | | | | {case_mean_errors} |",
+    "Ranking by mean |relative error|: {ranking:.0f}.",
+    "Best case per run:",
+    "| bin | Gamma | DEM mm | best case | layered mm | rel. error | base case mm | base rel. error "
+    "| settlement / floor amplitude (base) |\n|---|---|---|---|---|---|---|---|---|\n{best_runs}",
+    "![settlement against time]({fig_time})",
+    "![final settlement against amplitude]({fig_amplitude})",
+    "**Base case (the physical default).** The chain's fundamental is {f1:.1f} Hz, so the "
+    "{frequency:g} Hz floor drive is far above it: the top moves only {top_over_amp:.2f} x the floor "
+    "amplitude A and the layers move almost together; the amplitude-difference rule then gives a "
+    "settlement of {base_over_amp:.2f} x A ({base_mm:.3f} mm), linear in A. The DEM settles "
+    "{dem_over_amp:.0f} x A ({dem_mm:.1f} mm), i.e. {dem_over_base_tens:.0f} times more: its compaction "
+    "is rearrangement (at Gamma > {gamma_lift_off:g} the bed leaves the floor every cycle; at Gamma "
+    "{gamma_low:g} it settles in slips), which a chain of springs whose closure is set by steady "
+    "amplitude differences does not have. Every floor-driven friction case stays below "
+    "{friction_max_mm:.2f} mm.",
+    "**Options.** Unilateral vs linear contact: {contact_identical:identical|not identical} (largest "
+    "difference {linear_diff_pct:.2g} %); the smallest spring force of the base case in any run is "
+    "{contact_min:.1f} Pa against the top spring's preload of {preload_top:.1f} Pa, "
+    "{no_slack:so no spring goes slack (the layered bed never leaves the floor|so springs go slack "
+    "(the layered bed leaves the floor too}, the DEM's does at Gamma > {gamma_lift_off:g}); springs "
+    "do go slack in the cases {slack_cases}, where unilateral contact matters. Theta fixed instead "
+    "of from density: {theta_fixed_pct:+.1f} %. rho_max (DEM densest vs Eq. 4-26): "
+    "{rho_effect}, as the per-layer cap (column total {cap_mm:.1f} mm with the "
+    "DEM's densest) is never reached. Relative friction: x{relative_over_base:.1f} the base. Viscous "
+    "absolute (mass-proportional, zeta_1 = {viscous_ratio:g}, i.e. about {viscous_critical:.3f} of "
+    "critical at {frequency:g} Hz, close to the chain's third mode): the lightly damped chain rings "
+    "and the amplitude differences grow to {viscous_over_amp:.1f} x A; this is the closest option "
+    "overall but its level is set by the assumed damping ratio, not by anything measured, and with "
+    "springs going slack it is the case most sensitive to integrator details (its values have moved "
+    "between kernel revisions; the friction cases' have not). Applied at top: prescribing the DEM's "
+    "amplitude at the top makes the floor move {top_floor_mm:.1f} mm ({top_floor_over_amp:.0f} x A, "
+    "a floor Gamma of about {top_floor_gamma:.0f}) almost whatever A is (the friction capacity, not "
+    "A, sets the drive needed), settles {top_mm:.2f} mm almost independently of A, and is not the "
+    "DEM's drive (the DEM drives the floor).",
+    "**Closest.** Overall `{best_case}` (mean |error| {best_err_pct:.0f} %); among the friction "
+    "(thesis) dampers `{best_friction_case}` ({best_friction_err_pct:.0f} %"
+    "{best_friction_is_top:, and only because its floor is driven far harder than the DEM's|}); the "
+    "physical base case is {base_err_pct:.0f} % low. {all_low:No option reaches the DEM: all are "
+    "low in every run.|Some option reaches the DEM in some run.}",
+    "**Time history.** The DEM reaches half its final settlement after {dem_t_half:.2f} s (within "
+    "the first {dem_t_half_cycles:.0f} cycles); the layered closure relaxes with "
+    "{relaxation_time:g} s toward a level fixed by the steady amplitude and reaches half after "
+    "{layered_t_half:.2f} s. At Gamma > {gamma_lift_off:g} the DEM's surface is measured in flight "
+    "during shaking (the scatter in the figure); read the settled value at the end.",
+    "## Structure angle",
+    "DEM: angle of the sphere-sphere contact normals above the horizontal (all contacts of the "
+    "bed; random orientation gives mean {random_mean:.1f}, median {random_median:.0f} deg). "
+    "Eq. 4-26: the structure angle the layered model assigns to the DEM's measured bulk density "
+    "(central region). Layered: the mean over layers of the `base` case's theta (wedge-in, theta "
+    "from density) at the start and at {duration:g} s.",
+    "| bin | Gamma | DEM mean before -> after | median before -> after | load-weighted before -> "
+    "after | bulk density kg/m^3 | Eq. 4-26 before -> after | layered theta start -> end | thesis "
+    "|\n|---|---|---|---|---|---|---|---|---|\n{angle_runs}",
+    "![contact-angle histograms]({fig_angle})",
+    "The DEM's contact angles are far below the model's theta: mean {mean_rest:.1f} deg at rest "
+    "(close to random, {random_mean:.1f}), load-weighted {load_rest:.1f} deg, against the thesis' "
+    "{thesis_theta:g} deg and Eq. 4-26's {eq426_rest:.1f} deg at the DEM's density. Eq. 4-26 is a "
+    "regular-packing geometry; the DEM's random packing at the same density has a contact network "
+    "with no single angle, and even weighting by vertical load leaves it {load_gap:.0f}+ deg "
+    "below.\n\n"
+    "What vibration did: the bed got denser (Eq. 4-26 therefore raises theta by "
+    "{eq426_change:+.1f} deg, toward {theta_densest:g}, and the layered model's own theta rises with "
+    "its consolidation, though only by the little its small settlement allows), but the DEM's "
+    "contact angles did not follow: the mean changed by {mean_change:+.1f} deg and the median by "
+    "{median_change:+.1f} deg (the median fell in {median_down:d} of {n_runs:d} runs), while the "
+    "load-weighted angle rose by {load_change:+.1f} deg (the load concentrates on steeper chains). "
+    "So densification by vibration lowered or kept the typical contact angle (as the thesis' Ch. 5: "
+    "consolidation lowers the contact angle) and did not raise it toward {theta_densest:g} deg as "
+    "Ch. 4's density relation (Eq. 4-26, theta_relation = density) assumes; only the load-carrying "
+    "contacts steepen a little. The changes are {max_change:.1f} deg at most, within "
+    "{angle_bin:g} deg bins of {contacts:.0f} contacts. The histograms spread rather than shift: the "
+    "share of contacts steeper than {steep:g} deg goes from {steep_before:.1f} % to "
+    "{steep_after:.1f} %, and that flatter than {flat:g} deg from {flat_before:.1f} % to "
+    "{flat_after:.1f} %.",
+    "## Wall pressure",
+    "The layered model has no lateral-pressure tool yet, so the DEM's wall pressure is compared "
+    "with Janssen's formula only: p_h(y) = (rho g R_h / mu)(1 - exp(-mu K y / R_h)), R_h = D/4, "
+    "mu = tan {friction_angle:g} deg (the DEM's wall friction), y = depth of the band centre below "
+    "the surface, rho = the DEM's overall bulk density (total mass / (pi R^2 h)), K = 1 - sin phi "
+    "(Rankine/Jaky, {K_rankine:.3f}) and K = the DEM's apparent K of the lower bed; as a diagnostic "
+    "also with the DEM's K and the wall friction the DEM actually mobilises, mu_mob = (vertical "
+    "wall force) / (horizontal wall force), summed over the bands. The thesis' Ch. 5 increase of "
+    "the wall pressure under vibration is left out (the DEM pressures are measured at rest, before "
+    "and after shaking). Bands are {band_mm:.0f} mm; the top band is cut at the surface and is left "
+    "out of the rms error.",
+    "| bin | state | rho kg/m^3 | K DEM (lower bed) | mu_mob | floor force / weight | depth mm | "
+    "DEM Pa | Janssen K=1-sin phi Pa | Janssen K DEM Pa | Janssen K DEM, mu_mob Pa | DEM K per band "
+    "| rms rel. error (K=1-sin phi / K DEM / K DEM + mu_mob) |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{pressure_rows}",
+    "![wall pressure profiles]({fig_pressure})",
+    "{pressure_fits}. Janssen with the full wall friction (mu = tan {friction_angle:g} deg = "
+    "{mu_full:.3f}) predicts {janssen_rankine_share:.1f} (K = 1 - sin phi) and "
+    "{janssen_dem_share:.1f} (the DEM's own K) times the DEM's wall pressure at rest: the DEM's wall "
+    "friction is far from fully mobilised (mu_mob {mu_mob_rest:.2f} at rest, {mu_mob_after:+.2f} "
+    "after shaking, when the floor carries {floor_ratio_after:.2f} of the weight; more than "
+    "{full_weight:g} means the wall friction has reversed and pulls the bed down), so the vertical "
+    "stress, and with it the wall pressure, stays close to hydrostatic, K rho g y, over these "
+    "shallow beds ({fill_diameters:.1f} bin diameters). With the mobilised friction the same "
+    "formula follows the DEM within {mob_err:.0f} % rms (the top band, cut at the surface, is left "
+    "out). Janssen's assumption of fully mobilised wall friction, not the K, is what fails here; "
+    "the K = 1 - sin phi of the thesis is in addition below the DEM's {K_dem_all:.2f}.",
+    "## Cost",
+    "DEM: stepping wall time (inside `O.run`, one thread, shared machine: the stored runs' cost per "
+    "particle-step spans a factor {dem_cost_spread:.1f}) from the `/yade` attrs. Layered (`base` case, after a warm-up run of every case that "
+    "compiles the kernels), measured with `time.perf_counter` in this run: whole = scene check, "
+    "chain and table set-up and stepping (`scene_from_dict` + `simulate`); stepping = the time "
+    "inside the stepping loop only (`Simulation.wall_time`), the like of the DEM's figure; per "
+    "layer-step = stepping / (steps x layers).",
+    "| bin | Gamma | spheres | DEM wall s / simulated s | DEM s / particle-step | DEM steps | layers "
+    "| layered steps | layered whole s / simulated s | layered stepping s / simulated s | layered s "
+    "/ layer-step | DEM / layered, whole | DEM / layered, stepping |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{cost_runs}",
+    "Per simulated second the layered model is {cost_whole.lo:.1e} to {cost_whole.hi:.1e} times "
+    "cheaper counting its whole run, {cost_stepping.lo:.1e} to {cost_stepping.hi:.1e} times "
+    "counting stepping only (as the DEM's figure). The whole run is dominated by the fixed set-up "
+    "(about {setup_s:.2f} s per scene), not by the {layered_steps:d} steps (dt {layered_dt_us:.0f} us "
+    "against the DEM's {dem_dt_us:.0f} us) of a {layers:.0f} layer chain. Everything in this report "
+    "(all {n_layered:d} layered runs, the figures) took {elapsed:.1f} s.",
+    "## Where the layered model agrees and where it does not",
+    "- Settlement: the DEM compacts {dem_mm:.1f} mm in {dem_duration_s:.3g} s ({dem_pct:.1f} % of the "
+    "fill), about linearly in A from Gamma {gamma_low:g} to {gamma_mid:g} and more slowly above. The "
+    "layered model with the thesis' rule (closure = amplitude difference) on a floor-driven chain "
+    "gives {base_err_runs:+.0f} % (base case): settlements of about {base_over_amp:.1f} of the floor "
+    "amplitude, bounded by the small relative motion of a chain driven above its fundamental. The "
+    "closest option, `{best_case}`, is {best_err_runs:+.0f} % off, with an assumed damping ratio. The "
+    "sign of the trend (more settlement at larger A) agrees; the magnitude and the mechanism do "
+    "not.\n"
+    "- What would be needed: a settlement rule driven by loss of contact and rearrangement (the "
+    "DEM compacts most where the bed flies, Gamma > {gamma_lift_off:g}), or a closure rule "
+    "calibrated on the DEM's compaction per cycle; the present rule cannot produce several mm from "
+    "sub-mm relative amplitudes.\n"
+    "- Structure angle: Eq. 4-26 ({eq426_all:.0f} deg) and the thesis' {thesis_theta:g} deg are not "
+    "what the DEM's contacts show (mean ~{mean_all:.0f} deg, load-weighted ~{load_all:.0f} deg), and "
+    "the DEM's typical contact angle does not rise as the bed densifies under vibration (median down "
+    "in {median_down:d} of {n_runs:d} runs), against Ch. 4's theta_relation = density and closer to "
+    "Ch. 5; in the layered model the choice changes the settlement by {theta_fixed_abs_pct:.0f} % "
+    "only.\n"
+    "- Wall pressure: the layered model has no lateral-pressure tool; Janssen with fully mobilised "
+    "wall friction predicts {janssen_share_all:.1f} times the DEM's wall pressure (either K), with "
+    "the friction the DEM mobilises it fits.\n"
+    "- Cost: {cost_whole:.0e} x cheaper per simulated second (whole run), {cost_stepping:.0e} x "
+    "stepping only.\n"
+    "- Caveats: {seeds_per_bin:d} seed per bin; small bins (R/d = {bin_over_d:g}, strong wall "
+    "effects); soft spheres (E {young:.0e} Pa); k_A is the thesis' measured value, not fitted to the "
+    "DEM; the DEM's settlement includes the {dem_rest_s:.3g} s rest, the layered one is at the end "
+    "of the {duration:g} s drive.",
+]
+
+#: templates of the rows of :class:`Each` values, by name
+ITEMS = {
+    "case_row": "| `{case}` | {label} |",
+    "case_head": "`{case}`",
+    "rule": "---|",
+    "settlement_row": "| {bin} | {gamma:g} | {amp_mm:.3f} | {dem_mm:.2f} ({dem_pct:.2f} %) | {case_cells} |",
+    "settlement_cell": "{final_mm:.3f} ({err_pct:+.1f} %)",
+    "mean_error_cell": "{err_pct:.0f} %",
+    "best_row": "| {bin} | {gamma:g} | {dem_mm:.2f} | `{best}` | {best_mm:.3f} | {best_err_pct:+.1f} % | "
+                "{base_mm:.3f} | {base_err_pct:+.1f} % | {base_over_amp:.2f} |",
+    "angle_row": "| {bin} | {gamma:g} | {mean_before:.1f} -> {mean_after:.1f} | {median_before:.1f} -> "
+                 "{median_after:.1f} | {load_before:.1f} -> {load_after:.1f} | {rho_before:.0f} -> "
+                 "{rho_after:.0f} | {eq426_before:.1f} -> {eq426_after:.1f} | {theta_start:.2f} -> "
+                 "{theta_end:.2f} | {thesis_theta:g} |",
+    "no_difference": "no difference",
+    "difference": "up to {pct:.2g} %",
+    "state_rest": "at rest",
+    "state_after": "after Gamma {gamma:g}",
+    "pressure_row": "| {bin} | {state} | {rho:.0f} | {K_dem:.2f} | {mu_mob:+.3f} | {floor_ratio:.3f} | "
+                    "{depth_mm:.0f} | {dem:.0f} | {janssen_rankine:.0f} | {janssen_dem:.0f} | "
+                    "{janssen_mob:.0f} | {K_bands:.2f} | {err_rankine:.0f} % / {err_dem:.0f} % / "
+                    "{err_mob:.0f} % |",
+    "pressure_fit": "{bin} at rest: rms error {err_rankine:.0f} % with K = 1 - sin phi, {err_dem:.0f} % "
+                    "with the DEM's K = {K_dem:.2f}, {err_mob:.0f} % with the DEM's K and mobilised mu = "
+                    "{mu_mob:.3f}",
+    "cost_row": "| {bin} | {gamma:g} | {spheres:d} | {dem_wall_per_s:.0f} | {dem_per_particle_step:.2e} | "
+                "{dem_steps:d} | {layers:d} | {steps:d} | {whole_per_s:.3g} | {stepping_per_s:.3g} | "
+                "{per_layer_step:.2e} | {ratio_whole:.2g} | {ratio_stepping:.2g} |",
+}
+
+#: digits in the templates' own text that are names, not numbers: citations of the
+#: thesis, exponents and constants of formulas, and program names
+NOT_NUMBERS = re.compile(
+    r"\b(?:Eq\.|Ch\.|Sec\.|Table|Fig\.) \d+(?:[-.]\d+)*"   # Eq. 4-26, Ch. 5, Table 4-1
+    r"|\^\d"                                              # w^2, kg/m^3
+    r"|\b1 ?- ?(?:sin|exp)\b"                             # 1 - sin phi, 1 - exp(...)
+    r"|D/4|zeta_1|python3"
+)
+
+
+class _Renderer(string.Formatter):
+    """Fills templates from the numbers; ``mark(text)`` (optional) wraps every field's text."""
+
+    def __init__(self, numbers, mark=None):
+        super().__init__()
+        self.numbers, self.mark = numbers, mark
+
+    def fill(self, template, row=None):
+        return self.vformat(template, (), ChainMap(row or {}, self.numbers))
+
+    def format_field(self, value, spec):
+        if isinstance(value, Each):
+            return value.sep.join(self.fill(ITEMS[value.item], row) for row in value.rows)
+        if isinstance(value, Pick):  # words of the template, not a number
+            return format(value, spec)
+        text = format(value, spec)
+        return self.mark(text) if self.mark else text
+
+
+def render(numbers, mark=None):
+    """The report (Markdown) from :func:`numbers`; see :class:`_Renderer` for ``mark``."""
+    r = _Renderer(numbers, mark)
+    return "\n\n".join(r.fill(block) for block in REPORT) + "\n"
+
+
+def template_texts():
+    """(where, text) of every piece of the templates' own words: literal text and the
+    alternatives of the word choices (``{flag:yes|no}``)."""
+    out = []
+    for where, template in [(f"REPORT[{i}]", t) for i, t in enumerate(REPORT)] + [
+            (f"ITEMS[{k!r}]", t) for k, t in ITEMS.items()]:
+        for literal, field, spec, _conv in string.Formatter().parse(template):
+            out.append((where, literal))
+            if field is not None and spec and "|" in spec:
+                out.append((where, spec))
+    return out
+
+
+def template_fields():
+    """Names of the fields the templates use (first part of each field name)."""
+    names = set()
+    for template in REPORT + list(ITEMS.values()):
+        for _lit, field, _spec, _conv in string.Formatter().parse(template):
+            if field:
+                names.add(re.split(r"[.\[]", field)[0])
+    return names
+
+
+def typed_numbers(text):
+    """Digit sequences in ``text`` that are not names (:data:`NOT_NUMBERS`)."""
+    return re.findall(r"\d+(?:\.\d+)?", NOT_NUMBERS.sub("", text))
+
+
+def write_report(numbers_, path):
+    with open(path, "w") as fh:
+        fh.write(render(numbers_))
 
 
 def main(argv=None):
@@ -756,18 +956,16 @@ def main(argv=None):
     warm_up(bins)
     res = analyse(bins)
     os.makedirs(FIGURES, exist_ok=True)
-    names = {"time": "yade_settlement_time.png", "amplitude": "yade_settlement_amplitude.png",
-             "angle": "yade_structure_angle.png", "pressure": "yade_wall_pressure.png"}
     shown = list(dict.fromkeys([res["ranking"][0], "base",
                                 min((c for c in res["cases"] if not c.startswith("viscous")),
                                     key=lambda c: res["mean_abs_error"][c])]))
-    fig_settlement_time(res, os.path.join(FIGURES, names["time"]), shown)
-    fig_settlement_amplitude(res, os.path.join(FIGURES, names["amplitude"]))
-    fig_structure_angle(res, os.path.join(FIGURES, names["angle"]))
-    fig_wall_pressure(res, os.path.join(FIGURES, names["pressure"]))
-    write_report(res, os.path.join(REPORT, "yade.md"), {k: "figures/" + v for k, v in names.items()},
-                 time.perf_counter() - t_start)
-    print(f"wrote {os.path.join(REPORT, 'yade.md')} in {time.perf_counter() - t_start:.1f} s")
+    fig_settlement_time(res, os.path.join(FIGURES, FIGURE_NAMES["time"]), shown)
+    fig_settlement_amplitude(res, os.path.join(FIGURES, FIGURE_NAMES["amplitude"]))
+    fig_structure_angle(res, os.path.join(FIGURES, FIGURE_NAMES["angle"]))
+    fig_wall_pressure(res, os.path.join(FIGURES, FIGURE_NAMES["pressure"]))
+    path = os.path.join(REPORT_DIR, "yade.md")
+    write_report(numbers(res, time.perf_counter() - t_start), path)
+    print(f"wrote {path} in {time.perf_counter() - t_start:.1f} s")
     for c in res["ranking"]:
         print(f"  {c:12s} mean |rel. error| {100 * res['mean_abs_error'][c]:6.1f} %")
     return 0

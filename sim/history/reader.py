@@ -31,13 +31,8 @@ import h5py
 import numpy as np
 
 from sim.errors import HistoryError
+from sim.history.format import FORMAT, FORMAT_VERSION, TRIPLET  # noqa: F401 - also this module's names
 
-#: value of the root ``format`` attribute
-FORMAT = "sim-history"
-#: newest ``format_version`` this reader understands
-FORMAT_VERSION = 1
-#: members every ``/observables/<name>`` group must hold
-TRIPLET = ("step", "time", "value")
 #: start of the message of every error caused by a damaged file
 DAMAGED = "damaged or truncated history"
 #: what h5py raises on a damaged file (HDF5's error classes map onto these): a bad

@@ -12,8 +12,8 @@ import time
 
 import numpy as np
 
-from sim.core import layout as L
-from sim.integrate import BACKENDS, Simulation
+from sim.core.state import Drive
+from sim.integrate import Simulation
 
 
 def _kernel_rate(scene, backend, n_steps, repeats):
@@ -21,17 +21,14 @@ def _kernel_rate(scene, backend, n_steps, repeats):
     sim.set_initial()
     t = np.arange(n_steps + 1) * sim.dt
     z, zd, om, ph = sim.excitation.sample(t)
-    kernel = BACKENDS[backend]()
     rec = sim.make_recorder(capacity=n_steps // sim.rec_every + 2)
-    state0, acc0 = sim.state.copy(), sim.acc.copy()
+    bundles = sim.bundles._replace(records=rec.records)
+    state0, acc0 = sim.state_block.copy(), sim.acc_block.copy()
 
     def call(n):
-        sim.state[...] = state0
-        sim.acc[...] = acc0
-        sim.params[L.P_STEP0] = 0
-        kernel(n, sim.flags, sim.params, sim.const, sim.state, sim.acc, sim.modal, sim.table, sim.qtable,
-               z[:n + 1], zd[:n + 1], om[:n + 1], ph[:, :n + 1], sim.rec_every, 0, rec.scalar, rec.layer, 0,
-               sim.fs, sim.vnew, sim.work)
+        sim.state_block[...] = state0
+        sim.acc_block[...] = acc0
+        sim.kernel(n, 0, 0, bundles, Drive(z[:n + 1], zd[:n + 1], om[:n + 1], *ph[:, :n + 1]))
 
     call(min(n_steps, 10))  # compile / warm caches outside the timing
     best = float("inf")

@@ -2,8 +2,11 @@
 
 Contract (after scipy's ``OdeSolver``): :meth:`Integrator.step` owns the status and
 the step/time bookkeeping; the scheme-specific :meth:`_step_impl` advances the
-packed state and returns ``(ok, message)``. Schemes are registered in
-:data:`INTEGRATORS`; backends (compiled kernel, numpy oracle) in :data:`BACKENDS`.
+named state (:mod:`sim.core.state`) and returns ``(ok, message)``. Schemes are
+registered in :data:`INTEGRATORS`; backends (compiled kernel, numpy oracle) in
+:data:`BACKENDS`, each a factory of the kernel of a scene's variant. The driver
+drives: the model (chain, dampers, tables, the floor motion of a top prescription)
+comes from :mod:`sim.model` through :func:`sim.assemble.assemble`.
 
 Time step (``run.dt = "auto"``)::
 
@@ -25,31 +28,30 @@ import time
 
 import numpy as np
 
-from sim.core import layout as L
-from sim.errors import NumericalError, SceneError
+from sim.assemble import assemble
+from sim.core.state import (ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES, Bundles, Drive,
+                            Records)
+from sim.errors import HistoryError, NumericalError, SceneError
 from sim.excitation import build_excitation
-from sim.model.chain import build_chain, gershgorin_omega_max
+from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces
 from sim.model.damping import build_damping
-from sim.model.packing import RATIO_DENSEST, RATIO_LOOSEST, THETA_DENSEST, structure_angle_from_ratio
-
-_DAMP_CODES = {"none": L.DAMP_NONE, "viscous": L.DAMP_VISCOUS, "friction": L.DAMP_FRICTION,
-               "coulomb": L.DAMP_COULOMB, "modal": L.DAMP_MODAL}
+from sim.model.drive import floor_for_top
 
 
-def _kernel_backend():
-    from sim.core.kernel import run_chunk
+def _kernel_backend(variant):
+    from sim.core.kernel import kernel_for
 
-    return run_chunk
-
-
-def _numpy_backend():
-    from sim.core.reference import run_chunk_reference
-
-    return run_chunk_reference
+    return kernel_for(variant)
 
 
+def _numpy_backend(variant):
+    from sim.core.reference import reference_for
+
+    return reference_for(variant)
+
+
+#: backend name -> factory(variant) -> kernel(n_steps, step0, rec_count, bundles, drive)
 BACKENDS = {"numba": _kernel_backend, "numpy": _numpy_backend}
-
 
 #: floor acceleration (in g) above which a run is warned about: vibrating tables and bin
 #: vibrators reach a few g, compaction studies rarely go beyond 10 g
@@ -83,56 +85,9 @@ def choose_dt(chain, excitation, run, unilateral=False):
     return dt, limit
 
 
-def stiffness_table(chain, scene, size=2049):
-    """Stiffness and theta against closure fraction (wedge-in), shape (2, size).
-
-    ``density`` (Ch. 4: denser packing -> theta closer to 60 deg): a layer thinned by a
-    fraction q has density rho0 / (1 - q), ratio R = rho_p / rho and theta from Eq.
-    (4-26). When the scene gives theta explicitly the Eq. (4-26) change is added to it
-    (theta0 + theta(R) - theta(R0)); theta is capped at 60 deg. ``contact`` (Ch. 5):
-    tan(theta) = (1 - q) tan(theta0), the contact angle falls. ``fixed``: theta0.
-    Returns (table, step) with step the fraction spacing.
-    """
-    mat = chain.material
-    rho0, rho_max = mat["bulk_density"], mat["max_bulk_density"]
-    q_max = max(1.0 - rho0 / rho_max, 1e-12)
-    q = np.linspace(0.0, q_max, size)
-    theta0 = mat["theta0"]
-    rho_p = mat.get("particle_density")
-    relation = scene.get("model.theta_relation")
-    if relation == "contact":
-        # Ch. 5 (Figs. 5-1, 5-2): the layer spacing shrinks from h to h - dh while the
-        # horizontal spacing AB stays, so tan(theta) = h / AB falls with the closure
-        th = np.degrees(np.arctan((1.0 - q) * math.tan(math.radians(theta0))))
-    elif relation == "density" and rho_p:
-        ratio = np.clip(rho_p * (1.0 - q) / rho0, RATIO_DENSEST, RATIO_LOOSEST)
-        th = np.array([structure_angle_from_ratio(r) for r in ratio])
-        th = np.minimum(theta0 + th - th[0], THETA_DENSEST)
-    else:
-        th = np.full(size, theta0)
-    k_a = mat["unit_area_rigidity"]
-    stiff = 2.0 * k_a * np.sin(np.radians(th)) ** 2
-    return np.vstack([stiff, th]), q_max / (size - 1)
-
-
 def a_max(excitation):
     """Largest floor amplitude of a drive (m)."""
     return float(np.max(np.abs(excitation.levels))) if excitation.levels.size else 0.0
-
-
-def _modal_operators(chain, ratio, dt):
-    """Implicit update of modal damping: C = M Phi diag(2 zeta w_j) Phi^T M (Phi mass-normalised).
-
-    Returns A, B with v_{n+1/2} = A v_{n-1/2} + B F_n, from (M/h + C/2) v+ = (M/h - C/2) v- + F.
-    """
-    from sim.modes import natural_modes
-
-    modes = natural_modes(chain.mass, chain.stiffness)
-    mphi = chain.mass[:, None] * modes.shapes.T
-    c = mphi @ np.diag(2.0 * ratio * np.sqrt(np.maximum(modes.omega2, 0.0))) @ mphi.T
-    m = np.diag(chain.mass)
-    lhs = m / dt + 0.5 * c
-    return np.stack([np.linalg.solve(lhs, m / dt - 0.5 * c), np.linalg.solve(lhs, np.eye(chain.n))])
 
 
 class Integrator:
@@ -162,45 +117,32 @@ class CentralDifference(Integrator):
 
     name = "central-difference"
     order = 2
-    max_chunk = 16384  # steps per kernel call: bounds the excitation sample arrays
+    max_chunk = 16384  # steps per kernel call: bounds the drive sample arrays
+
+    def _call(self, n_steps, recorder, bundles):
+        s = self.sim
+        t = (s.step + np.arange(n_steps + 1)) * s.dt
+        z, zd, omega, phase = s.excitation.sample(t)
+        drive = Drive(z, zd, omega, *phase)
+        taken, count = s.kernel(n_steps, s.step, recorder.count, bundles._replace(records=recorder.records), drive)
+        new_records = count - recorder.count
+        if new_records:
+            every = bundles.params.rec_every
+            first = s.step + (-s.step) % every
+            recorder.steps[recorder.count:count] = first + every * np.arange(new_records)
+        recorder.count = count
+        return taken
 
     def _step_impl(self, n_steps, recorder):
         s = self.sim
         done_total = 0
         while done_total < n_steps:
-            step0 = s.step
-            todo = min(n_steps - done_total, self.max_chunk)
-            t = (step0 + np.arange(todo + 1)) * s.dt
-            s.params[L.P_STEP0] = step0
-            z, zd, om, ph = s.excitation.sample(t)
-            taken, count = s.kernel(todo, s.flags, s.params, s.const, s.state, s.acc, s.modal,
-                                    s.table, s.qtable, z, zd, om, ph, s.rec_every, step0 % s.rec_every, recorder.scalar,
-                                    recorder.layer, recorder.count, s.fs, s.vnew, s.work)
-            new_records = count - recorder.count
-            if new_records:
-                first = step0 + (-step0) % s.rec_every
-                recorder.steps[recorder.count:count] = first + s.rec_every * np.arange(new_records)
-            recorder.count = count
+            taken = self._call(min(n_steps - done_total, self.max_chunk), recorder, s.bundles)
             s.step += taken
             done_total += taken
             if recorder.full:
                 recorder.drain()
-        x, v = s.state[L.S_X], s.state[L.S_V]
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v)) and np.all(np.isfinite(s.acc))):
-            return False, ("the state became non-finite: the integration is unstable "
-                           f"(dt = {s.dt:.4g} s, stability limit {s.dt_limit:.4g} s); "
-                           "likely cause: a time step above the limit or a stiffness/mass out of range")
-        if np.max(np.abs(x)) > s.x_bound:
-            return False, (f"a layer moved {np.max(np.abs(x)):.3g} m from its rest position (bound {s.x_bound:.3g} m): "
-                           f"the integration is unstable (dt = {s.dt:.4g} s, limit {s.dt_limit:.4g} s) or the "
-                           "drive is far outside the model's range")
-        bound = 10.0 * (s.energy_ref + abs(s.acc[L.A_WORK])) + 1e-300
-        if s.acc[L.A_MAXE] > bound:
-            return False, ("runaway energy: the chain holds more than 10x the work put in "
-                           f"({s.acc[L.A_MAXE]:.3g} vs {s.acc[L.A_WORK]:.3g} J/m^2); the integration is "
-                           f"unstable (dt = {s.dt:.4g} s, limit {s.dt_limit:.4g} s)")
-        return True, ""
-
+        return s.check()
 
     def record_current(self, recorder):
         """Record the state at the current step without advancing it.
@@ -214,16 +156,11 @@ class CentralDifference(Integrator):
         s = self.sim
         if recorder.full:
             recorder.drain()
-        t = (s.step + np.arange(2)) * s.dt
-        params = s.params.copy()
-        params[L.P_STEP0] = s.step
-        z, zd, om, ph = s.excitation.sample(t)
-        _taken, count = s.kernel(1, s.flags, params, s.const, s.state.copy(), s.acc.copy(), s.modal, s.table,
-                                 s.qtable, z, zd, om, ph, 1, 0, recorder.scalar, recorder.layer, recorder.count,
-                                 s.fs.copy(), s.vnew.copy(), s.work.copy())
-        if count > recorder.count:
-            recorder.steps[recorder.count] = s.step
-            recorder.count = count
+        b = s.bundles
+        copies = b._replace(state=type(b.state)(*s.state_block.copy()), acc=type(b.acc)(*s.acc_block.copy()),
+                            params=b.params._replace(rec_every=1),
+                            scratch=type(b.scratch)(*(a.copy() for a in b.scratch)))
+        self._call(1, recorder, copies)
 
 
 INTEGRATORS = {"central-difference": CentralDifference}
@@ -233,8 +170,7 @@ class Recorder:
     """Fixed-size record buffers; ``drain`` hands full buffers to a sink."""
 
     def __init__(self, n_layers, n_layer_kinds, capacity, dt, sink=None):
-        self.scalar = np.zeros((capacity, L.N_REC))
-        self.layer = np.zeros((n_layer_kinds, capacity, n_layers))
+        self.records = Records(np.zeros((capacity, N_SCALARS)), np.zeros((n_layer_kinds, capacity, n_layers)))
         self.steps = np.zeros(capacity, np.int64)
         self.count = 0
         self.dt = dt
@@ -242,30 +178,31 @@ class Recorder:
 
     @property
     def full(self):
-        return self.count >= self.scalar.shape[0]
+        return self.count >= self.records.scalar.shape[0]
 
     def drain(self):
         if self.count and self.sink is not None:
             c = self.count
-            self.sink(self.steps[:c].copy(), self.steps[:c] * self.dt, self.scalar[:c].copy(),
-                      self.layer[:, :c].copy())
+            self.sink(self.steps[:c].copy(), self.steps[:c] * self.dt, self.records.scalar[:c].copy(),
+                      self.records.layer[:, :c].copy())
         self.count = 0
 
 
 class Simulation:
-    """A scene assembled into packed arrays, ready to step.
+    """A scene assembled for the kernel, ready to step.
 
     Attributes: ``chain``, ``damping``, ``excitation``, ``dt``, ``dt_limit``,
-    ``step`` (steps taken), packed ``flags``/``params``/``const``/``state``/``acc``.
+    ``n_steps``, ``rec_every``, ``step`` (steps taken), ``variant`` (the components
+    the kernel is compiled for), ``state`` / ``acc`` / ``const`` (named bundles,
+    see :mod:`sim.core.state`), ``layer_names`` and ``scalar_names`` (what is recorded),
+    ``settlement_limit`` (m or None), ``warnings``.
     """
 
     def __init__(self, scene, backend="numba", allow_unstable=False, integrator="central-difference"):
         self.scene = scene
         self.chain = chain = build_chain(scene)
         self.damping = build_damping(scene, chain)
-        self._quadrature = (self.damping.kind == "friction" and self.damping.form == "appendix-a"
-                            and not self.damping.relative)
-        self.excitation = build_excitation(scene, self._floor_for_top)
+        self.excitation = build_excitation(scene, floor_for_top(chain, self.damping))
         run = scene.section("run")
         self.unilateral = scene.get("model.contact") == "unilateral"
         self.dt, self.dt_limit = choose_dt(chain, self.excitation, run, self.unilateral)
@@ -278,10 +215,16 @@ class Simulation:
         #: things the user should know before the run starts (printed by the CLI)
         self.warnings = self._warnings(run)
         self.backend = backend
-        self.kernel = BACKENDS[backend]()
         self.integrator = INTEGRATORS[integrator](self)
-        self.layer_names = [k for k in L.LAYER_OBSERVABLES if k in run["record"]]
-        self._pack()
+        self.layer_names = [k for k in LAYER_OBSERVABLES if k in run["record"]]
+        a = assemble(scene, chain, self.damping, self.excitation, self.dt, self.rec_every)
+        self.variant, self.settlement_limit = a.variant, a.settlement_limit
+        self.const, self.state, self.acc = a.const, a.state, a.acc
+        self.state_block, self.acc_block = a.state_block, a.acc_block
+        self.bundles = Bundles(a.const, a.state, a.acc, a.params, a.tables, None, a.scratch)
+        self.scalar_names = [k for k in SCALAR_OBSERVABLES if self.variant.energy or k not in ENERGY_OBSERVABLES]
+        self.kernel = BACKENDS[backend](self.variant)
+        self._bounds()
         self.step = 0
 
     def _warnings(self, run):
@@ -301,140 +244,16 @@ class Simulation:
                        "model was checked in; check `excitation.amplitude` (m) and `frequency` (Hz)")
         return out
 
-    # -- assembly ----------------------------------------------------------------
-    def _floor_for_top(self, amplitude, frequency):
-        """Floor phasor giving the top amplitude in steady state, in the scene's own model.
-
-        Appendix A friction (quadrature force) is the thesis recurrence itself (Eq. 4-20,
-        4-22, continued one layer to the floor); every other damper uses the banded,
-        self-consistent describing-function solve.
-        """
-        omega = 2.0 * math.pi * frequency
-        if self._quadrature:
-            from sim.steady.thesis import recurrence
-
-            return complex(recurrence(self.chain, self.damping, omega, amplitude).z)
-        from sim.steady.banded import floor_for_top
-
-        return floor_for_top(self.chain, self.damping, omega, amplitude)
-
-    def _quadrature_table(self):
-        """Appendix A friction force amplitudes per drive level, from the thesis recurrence.
-
-        The code's damping force ``min(C_a, w^2 m Re X_i)`` in quadrature with the top is
-        a frequency-domain construct: made a feedback on a running estimate of Re X_i in
-        the time domain it is unstable (the loop gain through the chain's resonances
-        exceeds 1; tried, it grows 1e12-fold per second). It is therefore applied open
-        loop, with the amplitudes of the recurrence's steady state at each level of the
-        drive, blended through the same ramps: the time-domain steady state is then the
-        recurrence solution exactly (the chain is linear in the floor motion and these
-        forces), and the settlement follows each layer's amplitude as in the thesis.
-        The thesis model has no other damping, so free vibration started by the ramps
-        would never decay; ``model.transient_damping`` (a damping ratio at the drive
-        frequency) adds a dashpot on the velocity relative to the recurrence's steady
-        motion Im(X_i e^{i phi}) (open loop too): it damps free vibration and vanishes
-        in steady state. A dashpot on the velocity minus a lock-in estimate of its
-        drive-frequency part was tried first and did not converge (feedback again).
-        """
-        from sim.steady.thesis import recurrence
-
-        ex = self.excitation
-        zero = np.zeros(self.chain.n)
-        rows = [(zero, zero, zero)]
-        if ex.applied_at != "top" or ex.kind not in ("sine", "steps"):
-            raise SceneError('friction_form = "appendix-a" (the code\'s quadrature force) is defined for a sine '
-                             'or amplitude steps with the top amplitude prescribed; use excitation.applied_at = '
-                             '"top" with type "sine" or "steps", or friction_form = "eq-4-3"',
-                             key="model.friction_form", source=self.scene.source)
-        for amp in ex.prescribed:
-            res = recurrence(self.chain, self.damping, 2.0 * math.pi * ex.frequency, amp)
-            rows.append((res.force.imag.copy(), res.x.real.copy(), res.x.imag.copy()))
-        return np.ascontiguousarray(np.array(rows).transpose(1, 0, 2))
-
-    def _pack(self):
-        chain, damping, m = self.chain, self.damping, self.scene.section("model")
-        n = chain.n
-        flags = np.zeros(L.N_FLAGS, np.int64)
-        flags[L.F_CONTACT] = 1 if m["contact"] == "unilateral" else 0
-        flags[L.F_DAMPING] = _DAMP_CODES[damping.kind]
-        flags[L.F_REFERENCE] = 1 if damping.relative else 0
-        flags[L.F_FORM] = 1 if damping.form == "appendix-a" else 0
-        consolidate = m["consolidation"] == "wedge-in"
-        flags[L.F_CONSOLIDATION] = int(consolidate)
-        flags[L.F_THETA] = 0 if m["theta_relation"] != "fixed" else 1
-        est = 0
-        if consolidate or (damping.kind == "friction" and not damping.relative):
-            est |= L.EST_ABS
-        if damping.kind == "friction" and damping.relative:
-            est |= L.EST_REL
-        self.qtable = np.zeros((3, 2, n))
-        if self._quadrature:
-            flags[L.F_QUADRATURE] = 1
-            self.qtable = self._quadrature_table()
-            est |= L.EST_ABS
-        flags[L.F_ESTIMATE] = est
-        flags[L.F_COLUMN_CAP] = 1 if m["closure_cap"] == "column" else 0
-        for name in self.layer_names:
-            flags[L.LAYER_OBSERVABLES[name][0]] = 1
-        params = np.zeros(L.N_PARAMS)
-        params[L.P_DT] = self.dt
-        params[L.P_WINDOW] = m["amplitude_window"]
-        f_drive = self.excitation.max_frequency
-        every = max(1, int(1.0 / (8.0 * f_drive * self.dt))) if f_drive > 0 else 1
-        params[L.P_CONS_EVERY] = every
-        params[L.P_EST_EVERY] = max(1, int(1.0 / (25.0 * f_drive * self.dt))) if f_drive > 0 else 1
-        tau = m["relaxation_time"]
-        params[L.P_RELAX] = 1.0 if tau <= 0 else min(1.0, every * self.dt / tau)
-        const = np.zeros((L.N_CONST, n))
-        const[L.C_MASS] = chain.mass
-        const[L.C_WEIGHT] = chain.weight
-        const[L.C_PRELOAD] = chain.preload
-        if damping.kind in ("friction", "coulomb"):
-            const[L.C_VISC] = damping.capacity
-            const[L.C_CAP] = damping.cap
-        state = np.zeros((L.N_STATE, n))
-        state[L.S_STIFF] = chain.stiffness
-        if damping.kind == "friction" and not self._quadrature:
-            # at rest (zero amplitude) until the first estimate: the capped coefficient
-            w0 = 2.0 * math.pi * max(self.excitation.max_frequency, 1e-9)
-            state[L.S_COEF] = damping.equivalent(np.zeros(n), w0)
-        if damping.kind == "viscous":
-            state[L.S_COEF] = damping.coefficient
-        if self._quadrature and self.excitation.kind != "none":
-            # free-vibration damper of the quadrature model (see _quadrature_table)
-            state[L.S_COEF] = 2.0 * m["transient_damping"] * 2.0 * math.pi * self.excitation.frequency * chain.mass
-        if chain.theta is not None:
-            state[L.S_THETA] = chain.theta
-        if consolidate:
-            if chain.material.get("max_bulk_density") is None:
-                raise SceneError("consolidation needs `material.max_bulk_density` or `material.particle_density`",
-                                 key="material.max_bulk_density", source=self.scene.source)
-            rho0 = chain.material["bulk_density"]
-            const[L.C_CLOSURE_MAX] = chain.thickness * (1.0 - rho0 / chain.material["max_bulk_density"])
-            const[L.C_THICKNESS] = chain.thickness
-            params[L.P_COLUMN_LIMIT] = float(np.sum(const[L.C_CLOSURE_MAX]))
-            # closures are on the n-1 pairs of layers (Appendix A): the bottom one never closes
-            self.settlement_limit = (params[L.P_COLUMN_LIMIT] if m["closure_cap"] == "column"
-                                     else float(np.sum(const[L.C_CLOSURE_MAX][:-1])))
-            self.table, params[L.P_TABLE_STEP] = stiffness_table(chain, self.scene)
-        else:
-            self.table = np.zeros((2, 2))
-            params[L.P_TABLE_STEP] = 1.0
-            self.settlement_limit = None
-        self.modal = (_modal_operators(chain, damping.ratio, self.dt) if damping.kind == "modal"
-                      else np.zeros((2, 0, 0)))
-        self.flags, self.params, self.const, self.state = flags, params, const, state
-        self.acc = np.zeros(L.N_ACC)
-        self.fs = np.zeros(n)
-        self.vnew = np.zeros(n)
-        self.work = np.zeros(n)
+    def _bounds(self):
+        """Scales of the blow-up checks: the run's energy and the largest sane displacement."""
+        chain = self.chain
         # energy scale for the runaway check: static spring energy, or the drive's
         e_static = float(np.sum(0.5 * chain.preload**2 / chain.stiffness))
         a = a_max(self.excitation)
         # no layer of a bin moves kilometres: a displacement bound catches blow-ups that the
         # energy check misses because the work input grows with them
         height = float(np.sum(chain.thickness)) if chain.thickness is not None else 1.0
-        self.x_bound = 1e3 * max(height, 1.0) + 1e3 * a_max(self.excitation)
+        self.x_bound = 1e3 * max(height, 1.0) + 1e3 * a
         self.energy_ref = e_static + 0.5 * float(np.sum(chain.stiffness)) * a * a + 1e-30
 
     def set_initial(self, x=None, v=None):
@@ -446,14 +265,11 @@ class Simulation:
         n = self.chain.n
         x = np.zeros(n) if x is None else np.asarray(x, float)
         v = np.zeros(n) if v is None else np.asarray(v, float)
-        from sim.core.reference import forces, net
-
         z0 = self.excitation.sample(np.zeros(1))[0][0]
-        f = forces(x, z0, self.const[L.C_PRELOAD], self.state[L.S_STIFF], self.state[L.S_CLOSURE],
-                   self.flags[L.F_CONTACT] == 1)
-        a0 = net(f, self.const[L.C_WEIGHT]) / self.chain.mass
-        self.state[L.S_X] = x
-        self.state[L.S_V] = v - 0.5 * self.dt * a0
+        f = spring_forces(x, z0, self.const.preload, self.state.stiff, self.state.closure, self.unilateral)
+        a0 = net_forces(f, self.const.weight) / self.chain.mass
+        self.state.x[:] = x
+        self.state.v[:] = v - 0.5 * self.dt * a0
         stretch = np.append(x[1:], 0.0) - x
         self.energy_ref += float(0.5 * np.sum(self.chain.mass * v**2) + 0.5 * np.sum(self.chain.stiffness * stretch**2))
 
@@ -461,10 +277,8 @@ class Simulation:
         """Compile (or load from numba's cache) the kernel with a zero-step call; return seconds."""
         t0 = time.perf_counter()
         one = np.zeros(1)
-        rec = self.make_recorder(1)
-        self.kernel(0, self.flags, self.params, self.const, self.state, self.acc, self.modal, self.table,
-                    self.qtable, one, one, one + 1.0, np.zeros((4, 1)), self.rec_every, 0, rec.scalar, rec.layer, 0,
-                    self.fs, self.vnew, self.work)
+        drive = Drive(one, one, one + 1.0, one, one, one, one)
+        self.kernel(0, 0, 0, self.bundles._replace(records=self.make_recorder(1).records), drive)
         return time.perf_counter() - t0
 
     def make_recorder(self, capacity=1024, sink=None):
@@ -475,39 +289,73 @@ class Simulation:
         self.integrator.record_current(recorder)
 
     def advance(self, n_steps, recorder):
-        """Take n_steps steps; raise NumericalError on blow-up."""
-        if not self.integrator.step(n_steps, recorder):
+        """Take n_steps steps; raise NumericalError on blow-up. Adds the stepping time to ``wall_time``."""
+        t0 = time.perf_counter()
+        ok = self.integrator.step(n_steps, recorder)
+        self.wall_time += time.perf_counter() - t0
+        if not ok:
             raise NumericalError(self.integrator.message)
 
-    def checkpoint_arrays(self):
-        return {"state": self.state, "acc": self.acc}
+    wall_time = 0.0  # s spent stepping (advance), kernel and drive sampling
 
-    def restore(self, arrays, step):
-        self.state[...] = arrays["state"]
-        self.acc[...] = arrays["acc"]
+    def check(self):
+        """Blow-up checks after a stretch of steps: (ok, message)."""
+        s, acc = self.state, self.acc
+        if not (np.all(np.isfinite(s.x)) and np.all(np.isfinite(s.v)) and np.all(np.isfinite(self.acc_block))):
+            return False, ("the state became non-finite: the integration is unstable "
+                           f"(dt = {self.dt:.4g} s, stability limit {self.dt_limit:.4g} s); "
+                           "likely cause: a time step above the limit or a stiffness/mass out of range")
+        if np.max(np.abs(s.x)) > self.x_bound:
+            return False, (f"a layer moved {np.max(np.abs(s.x)):.3g} m from its rest position (bound "
+                           f"{self.x_bound:.3g} m): the integration is unstable (dt = {self.dt:.4g} s, limit "
+                           f"{self.dt_limit:.4g} s) or the drive is far outside the model's range")
+        bound = 10.0 * (self.energy_ref + abs(acc.work[0])) + 1e-300
+        if acc.maxe[0] > bound:
+            return False, ("runaway energy: the chain holds more than 10x the work put in "
+                           f"({acc.maxe[0]:.3g} vs {acc.work[0]:.3g} J/m^2); the integration is "
+                           f"unstable (dt = {self.dt:.4g} s, limit {self.dt_limit:.4g} s)")
+        return True, ""
+
+    def checkpoint_arrays(self):
+        """The state to resume from: the packed ``state`` and ``acc`` blocks."""
+        return {"state": self.state_block, "acc": self.acc_block}
+
+    def checkpoint_attrs(self):
+        """The row names of the checkpoint blocks (a resume checks that they are this version's)."""
+        return {"state_fields": ",".join(type(self.state)._fields), "acc_fields": ",".join(type(self.acc)._fields)}
+
+    def restore(self, arrays, step, attrs=None):
+        """Continue from a checkpoint written by :meth:`checkpoint_arrays` (and its attrs)."""
+        expected = self.checkpoint_attrs()
+        found = {k: (attrs or {}).get(k) for k in expected}
+        if found != expected or arrays["state"].shape != self.state_block.shape:
+            raise HistoryError("the checkpoint was written by another version of the kernel state "
+                               "(different fields); it cannot be resumed by this sim")
+        self.state_block[...] = arrays["state"]
+        self.acc_block[...] = arrays["acc"]
         self.step = int(step)
 
 
 def simulate(scene, n_steps=None, backend="numba", capacity=None, x0=None, v0=None):
-    """Run a scene in memory (no file); return (Simulation, steps, records dict).
+    """Run a scene in memory (no file); return (Simulation, records dict).
 
     records: name -> (T,) or (T, n) arrays for every scalar and recorded per-layer
-    observable, plus "time". Convenient for tests and validation scripts.
+    observable, plus "step" and "time". Convenient for tests and validation scripts;
+    ``sim.wall_time`` is the stepping time.
     """
     sim = Simulation(scene, backend=backend)
     sim.set_initial(x0, v0)
     n_steps = sim.n_steps if n_steps is None else n_steps
     chunks = []
     rec = sim.make_recorder(capacity or 4096, sink=lambda *a: chunks.append(a))
-    t0 = time.perf_counter()
     sim.advance(n_steps, rec)
     rec.drain()
-    sim.wall_time = time.perf_counter() - t0
     out = {"step": np.concatenate([c[0] for c in chunks]) if chunks else np.zeros(0, np.int64)}
     out["time"] = out["step"] * sim.dt
-    scal = np.concatenate([c[2] for c in chunks]) if chunks else np.zeros((0, L.N_REC))
-    for name, (col, _unit) in L.SCALAR_OBSERVABLES.items():
-        out[name] = scal[:, col]
+    scal = np.concatenate([c[2] for c in chunks]) if chunks else np.zeros((0, N_SCALARS))
+    for col, name in enumerate(SCALAR_OBSERVABLES):
+        if name in sim.scalar_names:
+            out[name] = scal[:, col]
     for j, name in enumerate(sim.layer_names):
         out[name] = np.concatenate([c[3][j] for c in chunks])
     return sim, out

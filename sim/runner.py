@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from sim.core import layout as L
+from sim.core.state import LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.history.writer import HistoryWriter, check_output
 from sim.integrate import Simulation
@@ -91,8 +91,9 @@ def scene_digest(text):
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _scalar_units():
-    return {name: unit for name, (_col, unit) in L.SCALAR_OBSERVABLES.items()}
+def _scalar_units(sim):
+    """Units of the scalar observables this run writes, in record-column order."""
+    return {name: SCALAR_OBSERVABLES[name] for name in sim.scalar_names}
 
 
 def protocol_table(exc, times, top, floor, settlement):
@@ -116,7 +117,7 @@ def protocol_table(exc, times, top, floor, settlement):
     return rows
 
 
-def max_settlement_amplitude(amplitudes, settlements, limit, rtol=1e-3):
+def amplitude_at_limit(amplitudes, settlements, limit, rtol=1e-3):
     """Amplitude at which the settlement reaches its densest-packing limit (m), or None.
 
     Settlement grows about linearly with amplitude until the cap (Sec. 4.5, Figs.
@@ -160,7 +161,7 @@ def _available_memory():
 
 def record_capacity(sim):
     """Records buffered in memory between sinks: at most :data:`RECORD_BUFFER_BYTES`, 1..8192."""
-    row = 8 * (L.N_REC + 1 + len(sim.layer_names) * sim.chain.n)
+    row = 8 * (N_SCALARS + 1 + len(sim.layer_names) * sim.chain.n)
     return int(max(1, min(8192, RECORD_BUFFER_BYTES // row)))
 
 
@@ -176,9 +177,9 @@ def estimate(sim, writer_rows):
     n, kinds = sim.chain.n, len(sim.layer_names)
     steps = sim.n_steps - sim.step
     records = steps // sim.rec_every + 2
-    row = 8 * (2 + L.N_REC + kinds * n)
-    arrays = sum(a.nbytes for a in (sim.const, sim.state, sim.table, sim.qtable, sim.modal, sim.fs, sim.vnew,
-                                    sim.work))
+    row = 8 * (2 + len(sim.scalar_names) + kinds * n)
+    b = sim.bundles
+    arrays = sum(a.nbytes for bundle in (b.const, b.state, b.tables, b.scratch) for a in bundle)
     buffers = record_capacity(sim) * row + 5 * 8 * sim.integrator.max_chunk
     chunks = 3 * kinds * 8 * writer_rows * n
     return {"steps": steps, "records": records, "layer_steps": steps * n,
@@ -233,14 +234,13 @@ def estimate_text(sim, est):
             f"layer-steps/s), {_gb(est['memory'])} of memory, up to {_gb(est['file'])} on disk")
 
 
-def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, backend="numba", stop_after=None,
-                force=False, keep_open=False):
+def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, backend="numba", force=False,
+                keep_open=False):
     """Run a scene into an HDF5 history; return the summary dict (CLI JSON).
 
     path : str or None  the history; None keeps it in memory (``keep_open`` implied)
     force : bool  replace an existing file (never the scene, a held or a resumable one)
     keep_open : bool  return the open writer as ``summary["writer"]`` (its ``f`` is the file)
-    stop_after : float or None  wall seconds after which to stop as if interrupted (tests)
 
     Before anything is built the output is checked (:func:`sim.history.writer.check_output`);
     before stepping the run's cost is estimated and refused when it exceeds the memory
@@ -255,15 +255,15 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         raise SceneError("the scene's arrays do not fit in memory: use fewer layers (`layers.count`)",
                          key="layers.count", source=scene.source) from None
     scene_text = scene.to_toml()
-    writer = HistoryWriter(path, _scalar_units(),
-                           {k: L.LAYER_OBSERVABLES[k][1] for k in sim.layer_names}, sim.chain.n, force=force)
+    writer = HistoryWriter(path, _scalar_units(sim), {k: LAYER_OBSERVABLES[k] for k in sim.layer_names},
+                           sim.chain.n, force=force)
     for note in sim.warnings:
         if not quiet:
             print(f"sim run: warning: {note}", file=sys.stderr)
     if resume:
         _check_resume(path, scene_text)
         arrays, attrs = writer.reopen()
-        sim.restore(arrays, attrs["step"])
+        sim.restore(arrays, attrs["step"], attrs)
     est = estimate(sim, writer.rows)
     check_resources(sim, est, path)
     if not quiet and est["wall_time"] > LONG_RUN:
@@ -288,14 +288,16 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     steps_start = sim.step
     progress = Progress(sim.n_steps, not quiet)
 
+    columns = [list(SCALAR_OBSERVABLES).index(name) for name in sim.scalar_names]
+
     def sink(steps, times, scal, lay):
-        writer.append(steps, times, scal, lay)
+        writer.append(steps, times, scal[:, columns], lay)
 
     rec = sim.make_recorder(capacity=record_capacity(sim), sink=sink)
 
     def flush():
         rec.drain()
-        writer.checkpoint(sim.checkpoint_arrays(), {"step": sim.step, "dt": sim.dt,
+        writer.checkpoint(sim.checkpoint_arrays(), {"step": sim.step, "dt": sim.dt, **sim.checkpoint_attrs(),
                                                     "wall_time": wall_before + time.perf_counter() - t_start})
         writer.flush()
 
@@ -311,7 +313,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
                     flush()
                     last_flush = now
                 progress.update(sim.step)
-                if sigs.received is not None or (stop_after is not None and now - t_start > stop_after):
+                if sigs.received is not None:
                     signum = sigs.received or signal.SIGINT
                     status = "interrupted"
                     code = 130 if signum == signal.SIGINT else 143
@@ -341,7 +343,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "output": None if path is None else str(path),
         "complete": status == "complete",
         "status": status,
-        "settlement": float(np.sum(sim.state[L.S_CLOSURE])),
+        "settlement": float(np.sum(sim.state.closure)),
         "duration": sim.step * sim.dt,
         "steps": sim.step,
         "dt": sim.dt,
@@ -352,8 +354,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "warnings": list(sim.warnings),
     }
     if status == "complete" and sim.excitation.kind == "steps":
-        summary["protocol"] = _write_protocol(writer, sim)
-        summary["max_settlement_amplitude"] = sim.max_settlement_amplitude
+        summary["protocol"], summary["max_settlement_amplitude"] = _write_protocol(writer, sim)
     stats = {k: v for k, v in summary.items()
              if k not in ("output", "protocol", "complete", "status", "warnings") and v is not None}
     stats["record_interval"] = sim.rec_every * sim.dt
@@ -374,20 +375,19 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
 
 
 def _write_protocol(writer, sim):
-    obs = writer.f["observables"]
-    times = obs["settlement"]["time"][...]
-    rows = protocol_table(sim.excitation, times, obs["top_displacement"]["value"][...],
-                          obs["floor_displacement"]["value"][...], obs["settlement"]["value"][...])
+    """Write /protocol; return (rows for the summary, amplitude of maximum settlement m or None)."""
+    times, settlement = writer.series("settlement")
+    rows = protocol_table(sim.excitation, times, writer.series("top_displacement")[1],
+                          writer.series("floor_displacement")[1], settlement)
     limit = sim.settlement_limit
-    a_max = max_settlement_amplitude(rows["amplitude"], rows["settlement"], limit) if limit else None
+    a_max = amplitude_at_limit(rows["amplitude"], rows["settlement"], limit) if limit else None
     attrs = {"applied_at": sim.excitation.applied_at, "frequency": sim.excitation.frequency,
              "settlement_limit": limit or 0.0}
     if a_max is not None:
         attrs["max_settlement_amplitude"] = a_max
     writer.write_group("protocol", rows, {"amplitude": "m", "floor_amplitude": "m", "top_amplitude": "m",
                                           "settlement": "m", "t_end": "s"}, attrs=attrs)
-    sim.max_settlement_amplitude = a_max
-    return [{"amplitude": a, "settlement": s} for a, s in zip(rows["amplitude"], rows["settlement"])]
+    return [{"amplitude": a, "settlement": s} for a, s in zip(rows["amplitude"], rows["settlement"])], a_max
 
 
 def _stored(path):

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.core import layout as L
+
 from sim.integrate import Simulation, simulate
 from sim.scene.load import scene_from_dict
 
@@ -150,8 +150,8 @@ def test_kernel_matches_numpy_reference(contact, di, ci):
     for name in ["displacement", "velocity", "work_input", "energy_dissipated", "settlement"]:
         scale = np.max(np.abs(b[name])) + 1e-300
         assert np.max(np.abs(a[name] - b[name])) <= 1e-12 * scale, name
-    scale = np.max(np.abs(b_sim.state[L.S_X])) + 1e-300
-    assert np.max(np.abs(a_sim.state[L.S_X] - b_sim.state[L.S_X])) <= 1e-11 * scale
+    scale = np.max(np.abs(b_sim.state.x)) + 1e-300
+    assert np.max(np.abs(a_sim.state.x - b_sim.state.x)) <= 1e-11 * scale
 
 
 def test_user_dt_above_limit_is_refused():

@@ -158,13 +158,18 @@ def test_ten_million_layers_recorded_every_ms_do_not_fit_on_disk(tmp_path, capsy
     assert not out.exists()
 
 
-def test_long_runs_print_their_estimate(tmp_path, capsys):
-    scene = load_scene("wheat-model-bin", ["run.dt=1e-8"])
-    summary = run_to_file(scene, tmp_path / "a.h5", stop_after=0.0)
+def test_long_runs_print_their_estimate(tmp_path, capsys, monkeypatch):
+    import sim.runner
+
+    monkeypatch.setattr(sim.runner, "NOMINAL_RATE", {"numba": 1e3, "numpy": 1e3})  # 1e3 layer-steps/s: "long"
+    scene = load_scene("wheat-model-bin", ["run.duration=1.0"])
+    summary = run_to_file(scene, tmp_path / "a.h5")
     err = capsys.readouterr().err
-    assert summary["status"] == "interrupted"
+    assert summary["status"] == "complete"
     line = [ln for ln in err.splitlines() if "wall time" in ln]
-    assert line and f"{int(round(5.0 / 1e-8)):.4g} steps" in line[0] and "on disk" in line[0]
+    steps = summary["steps"]
+    assert line and f"{steps:.4g} steps" in line[0] and "on disk" in line[0]
+    assert f"{steps * 60 / 1e3 / 60:.3g} min" in line[0]  # steps x 60 layers at 1e3 layer-steps/s
 
 
 def test_record_interval_below_the_step_is_said():

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.core import layout as L
+
 from sim.integrate import simulate
 from sim.model import build_chain
 from sim.model.damping import build_damping
@@ -36,28 +36,29 @@ def _wheat(overrides):
     return load_scene("wheat-model-bin", overrides)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("amp", [0.02e-3, 0.05e-3, 0.1e-3, 0.2e-3, 0.44e-3])
 @pytest.mark.parametrize("applied_at", ["floor", "top"])
 @pytest.mark.parametrize("freq", [23.0, 30.0, 48.0])
-def test_time_domain_steady_state_matches_banded(applied_at, freq):
-    """Settlement to 2 %, amplitudes of the layers above 10 % of the largest to 2 %, 5 amplitudes.
+def test_time_domain_steady_state_matches_banded(applied_at, freq, amp):
+    """Settlement to 2 %, amplitudes of the layers above 10 % of the largest to 2 %.
 
     Smaller layer amplitudes are not bounded here: with the top prescribed, the layers
     between 1 % and 10 % of the largest differ by up to 11 % (validation report).
     """
-    for amp in (0.02e-3, 0.05e-3, 0.1e-3, 0.2e-3, 0.44e-3):
-        sc = _wheat(['model.damping="friction"', 'model.contact="linear"', 'model.consolidation="wedge-in"',
-                     'model.theta_relation="fixed"', "model.relaxation_time=0.4", "material.max_bulk_density=1400",
-                     f"excitation.frequency={freq}",
-                     f"excitation.amplitude={amp}", f'excitation.applied_at="{applied_at}"', "run.duration=3"])
-        sim, out = simulate(sc)
-        chain, damping = build_chain(sc), build_damping(sc, build_chain(sc))
-        ref = solve(chain, damping, 2 * math.pi * freq, amp, applied_at)
-        s_ref = settlement(chain, ref.x, cap="layer").total
-        assert abs(out["settlement"][-1] - s_ref) <= 0.02 * s_ref, (amp, out["settlement"][-1], s_ref)
-        est = sim.state[L.S_AMP]
-        xa = np.abs(ref.x)
-        big = xa >= 0.1 * xa.max()
-        assert np.all(np.abs(est[big] - xa[big]) <= 0.02 * xa[big]), amp
+    sc = _wheat(['model.damping="friction"', 'model.contact="linear"', 'model.consolidation="wedge-in"',
+                 'model.theta_relation="fixed"', "model.relaxation_time=0.4", "material.max_bulk_density=1400",
+                 f"excitation.frequency={freq}",
+                 f"excitation.amplitude={amp}", f'excitation.applied_at="{applied_at}"', "run.duration=3"])
+    sim, out = simulate(sc)
+    chain, damping = build_chain(sc), build_damping(sc, build_chain(sc))
+    ref = solve(chain, damping, 2 * math.pi * freq, amp, applied_at)
+    s_ref = settlement(chain, ref.x, cap="layer").total
+    assert abs(out["settlement"][-1] - s_ref) <= 0.02 * s_ref, (out["settlement"][-1], s_ref)
+    est = sim.state.amp
+    xa = np.abs(ref.x)
+    big = xa >= 0.1 * xa.max()
+    assert np.all(np.abs(est[big] - xa[big]) <= 0.02 * xa[big])
 
 
 def _single_layer(damping, amp, freq):
@@ -113,7 +114,7 @@ def test_zero_amplitude_no_settlement_no_drift():
     sc = load_scene("wheat-protocol-30hz", ["excitation.amplitudes=[0.0]", "run.duration=400"])
     sim, out = simulate(sc, n_steps=1_000_000)
     assert np.all(out["settlement"] == 0.0)
-    assert np.all(sim.state[L.S_X] == 0.0) and np.all(sim.state[L.S_V] == 0.0)
+    assert np.all(sim.state.x == 0.0) and np.all(sim.state.v == 0.0)
 
 
 @pytest.mark.parametrize("form", ["eq-4-3", "coulomb"])

@@ -14,7 +14,6 @@ import time
 
 import numpy as np
 
-from sim.core import layout as L
 from sim.integrate import simulate
 from sim.model import build_chain
 from sim.model.damping import build_damping
@@ -67,7 +66,7 @@ def agreement():
                 chain = build_chain(sc)
                 ref = solve(chain, build_damping(sc, chain), 2 * math.pi * f, amp, at)
                 s_ref = settlement(chain, ref.x, cap="layer").total
-                est = sim.state[L.S_AMP]
+                est = sim.state.amp
                 xa = np.abs(ref.x)
                 rel = np.abs(est / xa - 1)
                 errs.append((rec["settlement"][-1] / s_ref - 1, np.max(rel[xa >= 0.1 * xa.max()]),

@@ -1,34 +1,23 @@
-"""Plain-numpy reference of :func:`sim.core.kernel.run_chunk` (the test oracle).
+"""Plain-numpy reference of the compiled kernel (the test oracle).
 
-Same method and same signature, written independently with whole-array
-operations: springs as vector differences, the relative damper as a dense linear
-solve instead of the Thomas sweep, the stiffness table through ``numpy.interp``.
-It is slow (one Python iteration per step) and exists to check the kernel and to
-give the benchmark its baseline.
+:func:`reference_for` returns, for a :class:`~sim.core.state.Variant`, a function
+with the compiled kernel's signature and effects, written independently with
+whole-array operations and the kernel's phases in the same order: springs as vector
+differences (the model's own vector form, :func:`sim.model.chain.spring_forces`), the velocity update per damper (the relative damper as a dense
+linear solve instead of the Thomas sweep), the damper-force bookkeeping and the
+floor's work, the record, the estimators and the friction update, the drift, the
+wedge-in closure with the stiffness table through index arithmetic. It is slow
+(one Python iteration per step) and exists to check the kernel and to give the
+benchmark its baseline. Production code never imports it.
 """
+
+import functools
 
 import numpy as np
 
-from sim.core.layout import (
-    A_CONS, A_DISS, A_FDFL, A_FFL, A_MAXE, A_STARTED, A_WORK, A_ZPREV, C_CAP, C_CLOSURE_MAX, C_MASS, C_PRELOAD, C_THICKNESS, C_VISC, C_WEIGHT,
-    DAMP_COULOMB, DAMP_FRICTION, DAMP_MODAL, DAMP_NONE, EST_ABS, EST_REL, F_COLUMN_CAP,
-    F_CONSOLIDATION, F_CONTACT, F_QUADRATURE,
-    F_DAMPING, F_ESTIMATE, F_FORM, F_REC_CONS, F_REC_F, F_REC_THETA, F_REC_V, F_REC_X, F_REFERENCE, F_THETA,
-    P_COLUMN_LIMIT, P_CONS_EVERY, P_DT, P_EST_EVERY, P_STEP0, P_RELAX, P_TABLE_STEP, P_WINDOW, R_DISSIPATED, R_ELASTIC, R_FLOOR, R_KINETIC, R_SETTLEMENT, R_TOP,
-    R_WORK, S_CLOSURE, S_COEF, S_MEAN1, S_AMP, S_FD, S_IM, S_RAMP, S_RE, S_RIM, S_RMEAN1, S_RRE, S_STIFF, S_THETA,
-    S_V, S_X,
-)
-
-
-def forces(x, z, preload, stiff, closure, unilateral):
-    """Compressive spring forces, shape (n,)."""
-    below = np.append(x[1:], z)
-    f = preload + stiff * (below - x - closure)
-    return np.maximum(f, 0.0) if unilateral else f
-
-
-def net(fs, weight):
-    return fs - np.concatenate(([0.0], fs[:-1])) - weight
+from sim.core.state import COULOMB, FRICTION, MODAL, NONE
+from sim.model.chain import net_forces as net
+from sim.model.chain import spring_forces as forces
 
 
 def energies(x, v_minus, v_plus, fs, mass, weight, preload, stiff, unilateral):
@@ -49,7 +38,7 @@ def friction_coefficient(form, capacity, mass, cap, amp, omega):
 
 
 def _relative_matrix(c, n):
-    """Damping matrix of dashpots c_i in parallel with springs (floor spring on the diagonal)."""
+    """Damping matrix of dashpots c_i in parallel with springs (floor dashpot on the diagonal)."""
     a = np.diag(c.copy())
     a[1:, 1:] += np.diag(c[:-1])
     idx = np.arange(n - 1)
@@ -83,128 +72,145 @@ def _coulomb_relative(vt, mass, lim, zd):
     return v, p
 
 
-def run_chunk_reference(n_steps, flags, params, const, state, acc, modal, table, qtable, z, zd, omega, phase,
-                        rec_every, rec_offset, rec_scalar, rec_layer, rec_count, fs, vnew, work):
-    """Numpy twin of the compiled kernel; same arguments, same effects."""
-    n = const.shape[1]
-    h = params[P_DT]
-    unilateral = flags[F_CONTACT] == 1
-    damping = flags[F_DAMPING]
-    relative = flags[F_REFERENCE] == 1
-    mass, weight, preload = const[C_MASS], const[C_WEIGHT], const[C_PRELOAD]
-    visc, cap, cmax, thick0 = const[C_VISC], const[C_CAP], const[C_CLOSURE_MAX], const[C_THICKNESS]
-    x, v, stiff, coef, closure, theta = (state[S_X], state[S_V], state[S_STIFF], state[S_COEF],
-                                         state[S_CLOSURE], state[S_THETA])
-    layer_kinds = [f for f in (F_REC_X, F_REC_V, F_REC_F, F_REC_CONS, F_REC_THETA) if flags[f]]
-    for k in range(n_steps):
-        recording = (k + rec_offset) % rec_every == 0
-        if recording and rec_count >= rec_scalar.shape[0]:
-            return k, rec_count
-        f = forces(x, z[k], preload, stiff, closure, unilateral)
-        w = omega[k]
-        quadrature = flags[F_QUADRATURE] == 1
-        force = net(f, weight)
-        fdfl = 0.0
-        invm = 1.0 / mass  # same operation order as the kernel: chaotic (impact) runs stay bit-close
-        if quadrature:
-            # Appendix A: force amplitude min(C_a, w^2 m Re X) in quadrature with the drive phase
-            jq = int(phase[2, k])
-            sph, cph = phase[0, k], phase[1, k]
-            dq, xr, xi_ = (qtable[r, jq] + phase[3, k] * (qtable[r, jq + 1] - qtable[r, jq]) for r in range(3))
-            fext = -dq * cph + coef * w * (xr * cph - xi_ * sph)
-            if np.any(coef != 0.0):
-                g = 0.5 * h * coef * invm
-                vn = v * ((1.0 - g) / (1.0 + g)) + (force + fext) * (h * invm / (1.0 + g))
-            else:
-                vn = v + h * (force + fext) * invm
-        elif damping == DAMP_NONE:
-            vn = v + h * force * invm
-        elif damping == DAMP_COULOMB and not relative:
-            vt = v + h * force / mass
-            lim = h * visc / mass
-            vn = np.sign(vt) * np.maximum(np.abs(vt) - lim, 0.0)
-        elif damping == DAMP_COULOMB:
-            vn, p = _coulomb_relative(v + h * force / mass, mass, h * visc, zd[k])
-            fdfl = p[-1] / h
-        elif damping == DAMP_MODAL:
-            # row sums left to right, in the kernel's order (the dense operator mixes all layers)
-            vn = np.array([sum((modal[0][i] * v + modal[1][i] * force).tolist()) for i in range(n)])
-        elif not relative:
+def _velocity(V, b, f, k, drive):
+    """New velocities v_{n+1/2} and the force of a relative floor element (phase 1)."""
+    c, s, h = b.const, b.state, b.params.dt
+    mass, invm, v, coef = c.mass, c.invm, s.v, s.coef
+    force = net(f, c.weight)
+    w = drive.omega[k]
+    if V.quadrature:
+        # Appendix A: force amplitude in quadrature with the drive phase, and the dashpot
+        t, jq, bq = b.tables, int(drive.qrow[k]), drive.qblend[k]
+        dq, xr, xq = (tab[jq] + bq * (tab[jq + 1] - tab[jq]) for tab in (t.quad_force, t.quad_re, t.quad_im))
+        fext = -dq * drive.cos[k] + coef * w * (xr * drive.cos[k] - xq * drive.sin[k])
+        if V.dashpot:
             g = 0.5 * h * coef * invm
-            vn = v * ((1.0 - g) / (1.0 + g)) + force * (h * invm / (1.0 + g))
-        else:
-            a = np.diag(2.0 * mass / h) + _relative_matrix(coef, n)
-            rhs = 2.0 * mass * v / h + force
-            rhs[-1] += coef[-1] * zd[k]
-            vb = np.linalg.solve(a, rhs)
-            fdfl = coef[-1] * (zd[k] - vb[-1])
-            vn = 2.0 * vb - v
-        # trapezoidal energy sums (see sim.core.kernel)
-        fd = np.zeros(n) if damping == DAMP_NONE else mass * (vn - v) / h - force
-        if acc[A_STARTED]:
-            dz = z[k] - acc[A_ZPREV]
-            acc[A_DISS] += -0.5 * h * np.sum(v * (state[S_FD] + fd)) + 0.5 * (acc[A_FDFL] + fdfl) * dz
-            acc[A_WORK] += 0.5 * (acc[A_FFL] + f[-1]) * dz + 0.5 * (acc[A_FDFL] + fdfl) * dz
-        state[S_FD] = fd
-        acc[A_FFL], acc[A_FDFL], acc[A_ZPREV], acc[A_STARTED] = f[-1], fdfl, z[k], 1.0
-        vbar = 0.5 * (v + vn)
+            return v * ((1.0 - g) / (1.0 + g)) + (force + fext) * (h * invm / (1.0 + g)), 0.0
+        return v + h * (force + fext) * invm, 0.0
+    if V.damping == NONE:
+        return v + h * force * invm, 0.0
+    if V.damping == COULOMB and not V.relative:
+        vt = v + h * force / mass
+        return np.sign(vt) * np.maximum(np.abs(vt) - h * c.capacity / mass, 0.0), 0.0
+    if V.damping == COULOMB:
+        vn, p = _coulomb_relative(v + h * force / mass, mass, h * c.capacity, drive.zd[k])
+        return vn, p[-1] / h
+    if V.damping == MODAL:
+        # row sums left to right, in the kernel's order (the dense operator mixes all layers)
+        a, bb = b.tables.modal_a, b.tables.modal_b
+        return np.array([sum((a[i] * v + bb[i] * force).tolist()) for i in range(v.size)]), 0.0
+    if not V.relative:
+        g = 0.5 * h * coef * invm
+        return v * ((1.0 - g) / (1.0 + g)) + force * (h * invm / (1.0 + g)), 0.0
+    n = v.size
+    lhs = np.diag(2.0 * mass / h) + _relative_matrix(coef, n)
+    rhs = 2.0 * mass * v / h + force
+    rhs[-1] += coef[-1] * drive.zd[k]
+    vb = np.linalg.solve(lhs, rhs)
+    return 2.0 * vb - v, coef[-1] * (drive.zd[k] - vb[-1])
+
+
+def _energy_sums(V, b, f, vn, fdfl, zk):
+    """Damper-force bookkeeping and the floor's work over the step (trapezoidal sums)."""
+    c, s, acc, h = b.const, b.state, b.acc, b.params.dt
+    fd = c.mass * (vn - s.v) / h - net(f, c.weight) if V.damping != NONE else np.zeros(s.v.size)
+    if acc.started[0]:
+        dz = zk - acc.zprev[0]
+        acc.diss[0] += -0.5 * h * np.sum(s.v * (s.fd + fd)) + 0.5 * (acc.fdfl[0] + fdfl) * dz
+        acc.work[0] += 0.5 * (acc.ffl[0] + f[-1]) * dz + 0.5 * (acc.fdfl[0] + fdfl) * dz
+    s.fd[:] = fd
+    acc.ffl[0], acc.fdfl[0], acc.zprev[0] = f[-1], fdfl, zk
+
+
+def _record(V, b, f, vn, zk, row):
+    c, s, acc = b.const, b.state, b.acc
+    ke, el = energies(s.x, s.v, vn, f, c.mass, c.weight, c.preload, s.stiff, V.unilateral) if V.energy else (0, 0)
+    r = b.records.scalar[row]
+    r[:] = (sum(s.closure.tolist()), zk, s.x[0], ke, el, acc.diss[0] + acc.cons[0], acc.work[0])  # left to right
+    acc.maxe[0] = max(acc.maxe[0], ke + el)
+    values = (s.x, 0.5 * (s.v + vn), f, s.closure, s.theta)
+    for j, value in enumerate(v for v, on in zip(values, b.params.record) if on):
+        b.records.layer[j, row, :] = value
+
+
+def _estimators(V, b, vn, k, drive):
+    """Lock-in amplitudes (absolute and relative) and the friction coefficients they set."""
+    s, p, h = b.state, b.params, b.params.dt
+    w, sph, cph = drive.omega[k], drive.sin[k], drive.cos[k]
+    alpha = min(p.est_every * h * w / (2.0 * np.pi * p.window), 1.0)
+    vbar = 0.5 * (s.v + vn)
+    pairs = []
+    if V.est_abs:
+        pairs.append(((s.mean, s.re, s.im, s.amp), s.x, vbar))
+    if V.est_rel:
+        pairs.append(((s.rmean, s.rre, s.rim, s.ramp), s.x - np.append(s.x[1:], drive.z[k]),
+                      vbar - np.append(vbar[1:], drive.zd[k])))
+    for (mean, re, im, amp), u, du in pairs:
+        mean += alpha * (u - re * sph - im * cph - mean)
+        d, q = u - mean, du / w
+        re += alpha * (d * sph + q * cph - re)
+        im += alpha * (d * cph - q * sph - im)
+        amp[:] = np.sqrt(re * re + im * im)
+    if V.damping == FRICTION and not V.quadrature:
+        amp = s.ramp if V.relative else s.amp
+        s.coef[:] = friction_coefficient(b.params.friction_form, b.const.capacity, b.const.mass, b.const.cap, amp, w)
+
+
+def _closure(V, b, z_next):
+    """Wedge-in closure toward the amplitude differences, the table's stiffness, the released energy."""
+    c, s, p, t = b.const, b.state, b.params, b.tables
+    target = np.abs(s.amp[:-1] - s.amp[1:])
+    if not p.column_cap:
+        target = np.minimum(target, c.closure_max[:-1])
+    idx = np.nonzero(target > s.closure[:-1])[0]
+    if not idx.size:
+        return
+    scale = p.relax
+    if p.column_cap:
+        room = p.column_limit - sum(s.closure.tolist())
+        total = sum((p.relax * (target[idx] - s.closure[idx])).tolist())
+        scale = 0.0 if room <= 0.0 else (p.relax * room / total if total > room else scale)
+    if scale <= 0.0:
+        return
+    vzero = np.zeros(s.x.size)
+    f0 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
+    e0 = energies(s.x, vzero, vzero, f0, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
+    s.closure[idx] += scale * (target[idx] - s.closure[idx])
+    pos = s.closure[idx] / c.thickness[idx] / p.table_step
+    j = np.minimum(pos.astype(np.int64), t.theta.size - 2)
+    frac = np.minimum(pos - j, 1.0)
+    if p.stiffening:
+        s.stiff[idx] = t.stiffness[j] + frac * (t.stiffness[j + 1] - t.stiffness[j])
+    s.theta[idx] = t.theta[j] + frac * (t.theta[j + 1] - t.theta[j])
+    f1 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
+    b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
+
+
+def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
+    """Numpy twin of the compiled kernel of variant ``V``; same arguments, same effects."""
+    s, p = b.state, b.params
+    for k in range(n_steps):
+        step = step0 + k
+        recording = step % p.rec_every == 0
+        if recording and rec_count >= b.records.scalar.shape[0]:
+            return k, rec_count
+        f = forces(s.x, drive.z[k], b.const.preload, s.stiff, s.closure, V.unilateral)
+        vn, fdfl = _velocity(V, b, f, k, drive)
+        if V.energy:
+            _energy_sums(V, b, f, vn, fdfl, drive.z[k])
+        b.acc.started[0] = 1.0
         if recording:
-            ke, el = energies(x, v, vn, f, mass, weight, preload, stiff, unilateral)
-            row = rec_scalar[rec_count]
-            row[R_SETTLEMENT], row[R_FLOOR], row[R_TOP] = sum(closure.tolist()), z[k], x[0]  # left to right
-            row[R_KINETIC], row[R_ELASTIC] = ke, el
-            row[R_DISSIPATED], row[R_WORK] = acc[A_DISS] + acc[A_CONS], acc[A_WORK]
-            acc[A_MAXE] = max(acc[A_MAXE], ke + el)
-            values = {F_REC_X: x, F_REC_V: vbar, F_REC_F: f, F_REC_CONS: closure, F_REC_THETA: theta}
-            for j, kind in enumerate(layer_kinds):
-                rec_layer[j, rec_count, :] = values[kind]
+            _record(V, b, f, vn, drive.z[k], rec_count)
             rec_count += 1
-        est = flags[F_ESTIMATE]
-        every = int(params[P_EST_EVERY])
-        if est and (int(params[P_STEP0]) + k) % every == 0:
-            alpha = min(every * h * w / (2.0 * np.pi * params[P_WINDOW]), 1.0)
-            sph, cph = phase[0, k], phase[1, k]
-            for bit, rows, u, du in (
-                (EST_ABS, (S_MEAN1, S_RE, S_IM, S_AMP), x, vbar),
-                (EST_REL, (S_RMEAN1, S_RRE, S_RIM, S_RAMP), x - np.append(x[1:], z[k]),
-                 vbar - np.append(vbar[1:], zd[k])),
-            ):
-                if est & bit:
-                    r1, rr, ri, ra = rows
-                    state[r1] += alpha * (u - state[rr] * sph - state[ri] * cph - state[r1])
-                    d, q = u - state[r1], du / w
-                    state[rr] += alpha * (d * sph + q * cph - state[rr])
-                    state[ri] += alpha * (d * cph - q * sph - state[ri])
-                    state[ra] = np.sqrt(state[rr] * state[rr] + state[ri] * state[ri])
-            if damping == DAMP_FRICTION and not quadrature:
-                amp = state[S_RAMP] if relative else state[S_AMP]
-                coef[:] = friction_coefficient(flags[F_FORM], visc, mass, cap, amp, w)
-        v[:] = vn
-        x += h * vn
-        if flags[F_CONSOLIDATION] and (int(params[P_STEP0]) + k + 1) % int(params[P_CONS_EVERY]) == 0:
-            amp = state[S_AMP]
-            target = np.abs(amp[:-1] - amp[1:])
-            if not flags[F_COLUMN_CAP]:
-                target = np.minimum(target, cmax[:-1])
-            grow = target > closure[:-1]
-            if grow.any():
-                idx = np.nonzero(grow)[0]
-                scale = params[P_RELAX]
-                if flags[F_COLUMN_CAP]:
-                    room = params[P_COLUMN_LIMIT] - sum(closure.tolist())
-                    total = sum((params[P_RELAX] * (target[idx] - closure[idx])).tolist())
-                    scale = 0.0 if room <= 0.0 else (params[P_RELAX] * room / total if total > room else scale)
-                if scale > 0.0:
-                    f0 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
-                    e0 = energies(x, vbar, vbar, f0, mass, weight, preload, stiff, unilateral)[1]
-                    closure[idx] += scale * (target[idx] - closure[idx])
-                    pos = closure[idx] / thick0[idx] / params[P_TABLE_STEP]
-                    j = np.minimum(pos.astype(np.int64), table.shape[1] - 2)
-                    t = np.minimum(pos - j, 1.0)
-                    if flags[F_THETA] == 0:
-                        stiff[idx] = table[0, j] + t * (table[0, j + 1] - table[0, j])
-                    theta[idx] = table[1, j] + t * (table[1, j + 1] - table[1, j])
-                    f1 = forces(x, z[k + 1], preload, stiff, closure, unilateral)
-                    e1 = energies(x, vbar, vbar, f1, mass, weight, preload, stiff, unilateral)[1]
-                    acc[A_CONS] += e0 - e1
+        if (V.est_abs or V.est_rel) and step % p.est_every == 0:
+            _estimators(V, b, vn, k, drive)
+        s.v[:] = vn
+        s.x[:] += p.dt * vn
+        if V.consolidation and (step + 1) % p.cons_every == 0:
+            _closure(V, b, drive.z[k + 1])
     return n_steps, rec_count
+
+
+def reference_for(variant):
+    """The reference kernel of one component set (the compiled kernel's signature)."""
+    return functools.partial(run_chunk_reference, variant)

@@ -110,7 +110,7 @@ def _available(histories):
 
 def _not_recorded(histories, name):
     """The one-line error for a name no history records."""
-    from sim.core.layout import LAYER_OBSERVABLES
+    from sim.core.state import LAYER_OBSERVABLES
 
     files = ", ".join(h.path for h in histories)
     if name in LAYER_OBSERVABLES:

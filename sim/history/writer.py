@@ -322,6 +322,11 @@ class HistoryWriter:
     def flush(self):
         self.f.flush()
 
+    def series(self, name):
+        """(time s, value) of an observable as written so far (flushed or not)."""
+        g = self.f["observables"][name]
+        return g["time"][: self.n_records], g["value"][: self.n_records]
+
     def write_group(self, name, columns, units, attrs=None):
         """A small table (e.g. /protocol): one dataset per column."""
         if name in self.f:

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.errors import SceneError
-from sim.model.packing import RATIO_DENSEST, THETA_DENSEST, density_ratio, structure_angle_from_ratio
+from sim.model.packing import (RATIO_DENSEST, THETA_DENSEST, density_ratio, spring_stiffness,
+                               structure_angle_from_ratio)
 
 
 @dataclass
@@ -105,6 +106,18 @@ def tridiagonal(s):
     return diag, -s[:-1]
 
 
+def spring_forces(x, z, preload, stiffness, closure, unilateral):
+    """Compressive force of each spring (Pa) at displacements ``x`` (top first) and floor ``z``."""
+    below = np.append(x[1:], z)
+    f = preload + stiffness * (below - x - closure)
+    return np.maximum(f, 0.0) if unilateral else f
+
+
+def net_forces(fs, weight):
+    """Net elastic and gravity force on each layer (Pa): the spring below minus the one above, minus weight."""
+    return fs - np.concatenate(([0.0], fs[:-1])) - weight
+
+
 def gershgorin_omega_max(mass, stiffness):
     """Upper bound (rad/s) of the chain's highest natural frequency.
 
@@ -117,7 +130,7 @@ def gershgorin_omega_max(mass, stiffness):
     return float(np.sqrt(np.max(2.0 * (above + stiffness) / mass)))
 
 
-def _theta_and_ratio(mat, source):
+def _structure_angle(mat, source):
     """Structure angle (deg) from the scene, or from Eq. (4-26)."""
     if "structure_angle" in mat:
         return mat["structure_angle"]
@@ -154,14 +167,14 @@ def build_chain(scene):
     n = lay["count"] if "count" in lay else max(1, round(height / lay["thickness"]))
     le = height / n
     rho = mat["bulk_density"]
-    theta = _theta_and_ratio(mat, scene.source)
+    theta = _structure_angle(mat, scene.source)
     k_a = mat["unit_area_rigidity"]
     mass = np.full(n, rho * le)
     thickness = np.full(n, le)
     centre = height - (np.arange(n) + 0.5) * le
-    stiff = np.full(n, 2.0 * k_a * math.sin(math.radians(theta)) ** 2)
+    stiff = np.full(n, spring_stiffness(k_a, theta))
     if model["consolidation"] != "none" and model["theta_relation"] == "density":
-        stiff_max = np.full(n, 2.0 * k_a * math.sin(math.radians(THETA_DENSEST)) ** 2)
+        stiff_max = np.full(n, spring_stiffness(k_a, THETA_DENSEST))
         stiff_max = np.maximum(stiff_max, stiff)
     else:
         stiff_max = stiff.copy()

@@ -143,3 +143,19 @@ def build_damping(scene, chain):
     form = m["friction_form"] if kind == "friction" else "eq-4-3"
     cap = chain.mass * gershgorin_omega_max(chain.mass, chain.stiffness_max)
     return Damping(kind, ref, capacity=friction_capacity(chain, form), cap=cap, form=form, mass=chain.mass)
+
+
+def modal_operators(chain, ratio, dt):
+    """Implicit update of modal damping: C = M Phi diag(2 zeta w_j) Phi^T M (Phi mass-normalised).
+
+    Every mode j gets the damping ratio ``ratio``. Returns A, B (n, n) with
+    v_{n+1/2} = A v_{n-1/2} + B F_n, from (M/h + C/2) v+ = (M/h - C/2) v- + F.
+    """
+    from sim.modes import natural_modes
+
+    modes = natural_modes(chain.mass, chain.stiffness)
+    mphi = chain.mass[:, None] * modes.shapes.T
+    c = mphi @ np.diag(2.0 * ratio * np.sqrt(np.maximum(modes.omega2, 0.0))) @ mphi.T
+    m = np.diag(chain.mass)
+    lhs = m / dt + 0.5 * c
+    return np.linalg.solve(lhs, m / dt - 0.5 * c), np.linalg.solve(lhs, np.eye(chain.n))

@@ -30,6 +30,16 @@ _TAN30_SQ_HALF = 0.5 * math.tan(math.radians(30.0)) ** 2
 THETA_DOMAIN_MIN = math.degrees(math.asin(math.sqrt(_TAN30_SQ_HALF)))  # 24.09 deg
 
 
+def spring_stiffness(k_a, theta_deg):
+    """Inter-layer spring of Eq. (4-5, 4-14): ``s = 2 k_A sin^2(theta)`` (N/m per m^2).
+
+    k_a : float  N/m per m^2, unit-area rigidity;  theta_deg : float or ndarray  deg
+    """
+    if np.ndim(theta_deg) == 0:  # libm's sin for one value, numpy's for arrays (each as before)
+        return 2.0 * k_a * math.sin(math.radians(theta_deg)) ** 2
+    return 2.0 * k_a * np.sin(np.radians(theta_deg)) ** 2
+
+
 def density_ratio(theta_deg):
     """Particle-to-bulk density ratio R of Eq. (4-25) at structure angle theta.
 

@@ -9,6 +9,8 @@ components the scene selects need it (``required`` is a predicate on the scene).
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from sim.core.state import LAYER_OBSERVABLES
+
 
 @dataclass(frozen=True)
 class Key:
@@ -67,7 +69,7 @@ _needs_friction = _all(_material_form, _is("model.damping", "friction", "coulomb
 _excited = lambda s: _get(s, "excitation.type") not in (None, "none")  # noqa: E731
 
 DAMPING = ("none", "viscous", "friction", "coulomb", "modal")
-RECORDABLE = ("displacement", "velocity", "contact_force", "consolidation", "structure_angle")
+RECORDABLE = tuple(LAYER_OBSERVABLES)  # the kernel's registry (sim.core.state)
 
 SCHEMA: dict[str, dict[str, Key] | Key] = {
     "name": Key("str", doc="scene name, stored in every history (default: the file name without .toml)"),
@@ -230,6 +232,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                        "floor and top motion)", choices=RECORDABLE, default=()),
         "flush_interval": Key("float", "s", "wall-clock time between writes to disk (a crash loses at most this much)",
                                lo=0.01, hi=5.0, default=2.0),
+        "energy": Key("bool", "", "energy bookkeeping: the kinetic, elastic and dissipated energy and the floor's "
+                      "work, recorded and used by the runaway check; false leaves it out of the kernel (faster) and "
+                      "the energy observables out of the history", default=True),
         "memory_limit": Key("float", "GB", "largest memory a run may need (estimated before it starts); "
                             "default: 80 % of the memory available when it starts", lo=0, lo_open=True),
         "disk_limit": Key("float", "GB", "largest history a run may write (estimated before it starts, "

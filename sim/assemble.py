@@ -1,0 +1,121 @@
+"""A scene's chain, dampers and drive packed into what the time-stepping kernel takes.
+
+:func:`assemble` turns the model (``sim.model``) into the kernel's
+:class:`~sim.core.state.Variant` (the components the scene uses, compile-time
+constants of its kernel) and the named bundles of :mod:`sim.core.state`. Only what
+the variant uses is filled: a scene without wedge-in has no stiffness table, one
+without modal damping no dense operators, and so on.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.core.friction import FORM_APPENDIX_A, FORM_EQ_4_3
+from sim.core.state import (DAMPERS, LAYER_OBSERVABLES, Acc, Const, Params, State, Tables, Variant, packed,
+                            scratch)
+from sim.errors import SceneError
+from sim.model.consolidation import stiffness_table
+from sim.model.damping import modal_operators
+from sim.model.drive import is_quadrature, quadrature_table
+
+
+@dataclass
+class Assembly:
+    """variant : Variant; const, state, acc : bundles with their packed blocks ``*_block``;
+    params : Params; tables : Tables; scratch : Scratch; settlement_limit : m or None."""
+
+    variant: Variant
+    const: Const
+    state: State
+    state_block: np.ndarray
+    acc: Acc
+    acc_block: np.ndarray
+    params: Params
+    tables: Tables
+    scratch: object
+    settlement_limit: float | None
+
+
+def _variant(scene, damping, quadrature):
+    m = scene.section("model")
+    friction_abs = damping.kind == "friction" and not damping.relative
+    consolidation = m["consolidation"] == "wedge-in"
+    transient = quadrature and scene.get("excitation.type") != "none" and m["transient_damping"] > 0.0
+    return Variant(
+        unilateral=m["contact"] == "unilateral",
+        damping=DAMPERS.index(damping.kind),
+        relative=damping.relative,
+        quadrature=quadrature,
+        dashpot=transient,
+        consolidation=consolidation,
+        est_abs=consolidation or friction_abs or quadrature,
+        est_rel=damping.kind == "friction" and damping.relative,
+        energy=scene.get("run.energy", True),
+    )
+
+
+def _every(f_drive, dt, per_period):
+    """Steps between updates made ``per_period`` times per drive period (1 without a drive)."""
+    return max(1, int(1.0 / (per_period * f_drive * dt))) if f_drive > 0 else 1
+
+
+def assemble(scene, chain, damping, excitation, dt, rec_every):
+    """The kernel's variant and bundles for a scene (see the module doc)."""
+    m = scene.section("model")
+    n = chain.n
+    quadrature = is_quadrature(damping)
+    variant = _variant(scene, damping, quadrature)
+    const_block, const = packed(Const, n)
+    const.mass[:] = chain.mass
+    const.invm[:] = 1.0 / chain.mass
+    const.weight[:] = chain.weight
+    const.preload[:] = chain.preload
+    if damping.kind in ("friction", "coulomb"):
+        const.capacity[:] = damping.capacity
+        const.cap[:] = damping.cap
+    state_block, state = packed(State, n)
+    state.stiff[:] = chain.stiffness
+    f_drive = excitation.max_frequency
+    if damping.kind == "friction" and not quadrature:
+        # at rest (zero amplitude) until the first estimate: the capped coefficient
+        state.coef[:] = damping.equivalent(np.zeros(n), 2.0 * math.pi * max(f_drive, 1e-9))
+    if damping.kind == "viscous":
+        state.coef[:] = damping.coefficient
+    if variant.dashpot:
+        # free-vibration dashpot of the quadrature model (sim.model.drive.quadrature_table)
+        state.coef[:] = 2.0 * m["transient_damping"] * 2.0 * math.pi * excitation.frequency * chain.mass
+    if chain.theta is not None:
+        state.theta[:] = chain.theta
+    empty = np.zeros(0)
+    none2 = np.zeros((0, 0))
+    stiff_t, theta_t, table_step, column_limit, limit = empty, empty, 1.0, 0.0, None
+    if variant.consolidation:
+        rho_max = chain.material.get("max_bulk_density")
+        if rho_max is None:
+            raise SceneError("consolidation needs `material.max_bulk_density` or `material.particle_density`",
+                             key="material.max_bulk_density", source=scene.source)
+        const.closure_max[:] = chain.thickness * (1.0 - chain.material["bulk_density"] / rho_max)
+        const.thickness[:] = chain.thickness
+        column_limit = float(np.sum(const.closure_max))
+        # closures are on the n-1 pairs of layers (Appendix A): the bottom one never closes
+        limit = column_limit if m["closure_cap"] == "column" else float(np.sum(const.closure_max[:-1]))
+        stiff_t, theta_t, table_step = stiffness_table(chain, m["theta_relation"])
+    modal_a = modal_b = none2
+    if damping.kind == "modal":
+        modal_a, modal_b = (np.ascontiguousarray(a) for a in modal_operators(chain, damping.ratio, dt))
+    quad = (none2, none2, none2)
+    if quadrature:
+        quad = quadrature_table(chain, damping, excitation, scene.source)
+    every = _every(f_drive, dt, 8.0)
+    tau = m["relaxation_time"]
+    params = Params(dt=float(dt), rec_every=int(rec_every), window=float(m["amplitude_window"]),
+                    relax=1.0 if tau <= 0 else min(1.0, every * dt / tau), table_step=float(table_step),
+                    column_limit=column_limit, cons_every=every, est_every=_every(f_drive, dt, 25.0),
+                    friction_form=FORM_APPENDIX_A if damping.form == "appendix-a" else FORM_EQ_4_3,
+                    column_cap=m["closure_cap"] == "column", stiffening=m["theta_relation"] != "fixed",
+                    record=tuple(name in scene.get("run.record", ()) for name in LAYER_OBSERVABLES))
+    tables = Tables(np.ascontiguousarray(stiff_t), np.ascontiguousarray(theta_t), modal_a, modal_b, *quad)
+    acc_block, acc = packed(Acc, 1)
+    return Assembly(variant, const, state, state_block, acc, acc_block, params, tables, scratch(n), limit)

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from sim.cli.main import main
+from conftest import cli_runner
 from sim.errors import InputError
 from sim.history.compare import INTERP_SAFETY, compare
 from test_history_reader import (BAD_FILES, N_LAYERS, cut_datasets, f_displacement, f_settlement, sim_time,
@@ -24,12 +24,7 @@ def f_sine(t, omega=OMEGA, phase=0.0):
     return AMPLITUDE * np.sin(omega * t + phase)
 
 
-def run_cli(capsys, *argv):
-    """Run ``sim compare`` in-process; return (exit code, stdout, stderr)."""
-    code = main(["compare", *map(str, argv)])
-    out, err = capsys.readouterr()
-    return code, out, err
-
+run_cli = cli_runner("compare")
 
 def run_json(capsys, *argv):
     code, out, err = run_cli(capsys, *argv, "--json")

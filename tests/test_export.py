@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from sim.cli.main import main
+from conftest import cli_runner
 from sim.errors import InputError
 from sim.history.export import CsvTable, column_label, layer_labels, tables, write_table
 from sim.history.reader import open_history
@@ -24,35 +24,7 @@ YADE = "validation/data/yade/r27_30hz_gamma1.5.h5"
 HEADER_CELL = re.compile(r"^(?P<name>.+?)(?: \[(?P<unit>[^\]]*)\])?$")
 
 
-def run_history(path, scene, *overrides):
-    """Write a history with ``sim run`` (in-process, quiet) and return its path."""
-    argv = ["run", scene, "-o", str(path), "--quiet"]
-    for override in overrides:
-        argv += ["--set", override]
-    assert main(argv) == 0
-    return path
-
-
-@pytest.fixture(scope="module")
-def layered(tmp_path_factory):
-    """0.2 s of the default scene recording displacement and consolidation per layer."""
-    return run_history(tmp_path_factory.mktemp("layered") / "r.h5", "wheat-model-bin", "run.duration=0.2",
-                       'run.record=["displacement", "consolidation"]')
-
-
-@pytest.fixture(scope="module")
-def protocol(tmp_path_factory):
-    """A two-step protocol (0.1 and 0.2 mm, 0.1 s ramp + 0.1 s hold each): /protocol has two rows."""
-    return run_history(tmp_path_factory.mktemp("protocol") / "p.h5", "wheat-protocol-30hz",
-                       "excitation.amplitudes=[1e-4, 2e-4]", "excitation.hold=0.1", "run.duration=0.4")
-
-
-def run_cli(capsys, *argv):
-    """Run ``sim export`` in-process; return (exit code, stdout, stderr)."""
-    code = main(["export", *map(str, argv)])
-    out, err = capsys.readouterr()
-    return code, out, err
-
+run_cli = cli_runner("export")
 
 def read_csv(path_or_text):
     """(header, columns as float64 arrays) of a CSV file or text."""

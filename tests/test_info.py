@@ -11,6 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
+from conftest import cli_runner
 from sim.cli.info import scene_name
 from sim.cli.main import main
 from sim.errors import HistoryError
@@ -21,11 +22,7 @@ from test_history_reader import (BAD_FILES, N_LAYERS, PROTOCOL_ATTRS, RUN_STATS,
 assert held_open  # a fixture, imported for the lock tests
 
 
-def run_cli(capsys, *argv):
-    code = main(["info", *map(str, argv)])
-    out, err = capsys.readouterr()
-    return code, out, err
-
+run_cli = cli_runner("info")
 
 @pytest.fixture
 def history_path(tmp_path):

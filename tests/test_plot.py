@@ -12,12 +12,13 @@ import matplotlib
 import numpy as np
 import pytest
 
+from conftest import cli_runner
 from sim.cli.main import main
 from sim.cli.plot import DEFAULT_OUTPUT, split_items
 from sim.errors import InputError
 from sim.history.plot import MAX_MAP_RECORDS, PROFILE_COUNT, panel_spec, plot, profile_indices
 from sim.history.reader import open_history
-from test_export import YADE, layered, protocol  # noqa: F401  (module fixtures)
+from test_export import YADE
 from test_history_reader import BAD_FILES, N_LAYERS, write_history
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -30,12 +31,7 @@ def no_display(monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
 
 
-def run_cli(capsys, *argv):
-    """Run ``sim plot`` in-process; return (exit code, stdout, stderr)."""
-    code = main(["plot", *map(str, argv)])
-    out, err = capsys.readouterr()
-    return code, out, err
-
+run_cli = cli_runner("plot")
 
 def assert_png(path):
     """A valid, non-trivial PNG: magic bytes, decodable, not one flat colour."""

@@ -54,13 +54,22 @@ def _wait_for_records(path, timeout=60):
     raise AssertionError("no records flushed")
 
 
+ARGS = ["wheat-model-bin", *LONG, "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    """The uninterrupted reference run of the kill/resume tests (started once, waited for on use)."""
+    full = tmp_path_factory.mktemp("full") / "full.h5"
+    return _run([*ARGS, "-o", str(full)]), full
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
-def test_kill_resume_bit_identical(tmp_path, sig):
+def test_kill_resume_bit_identical(tmp_path, sig, full_run):
     part = tmp_path / "part.h5"
-    full = tmp_path / "full.h5"
-    args = ["wheat-model-bin", *LONG, "--quiet"]
-    ref = _run([*args, "-o", str(full)])
-    p = _run([*args, "-o", str(part)])
+    ref, full = full_run
+    p = _run([*ARGS, "-o", str(part)])
     _wait_for_records(part)
     os.kill(p.pid, sig)
     p.wait(timeout=60)
@@ -73,7 +82,7 @@ def test_kill_resume_bit_identical(tmp_path, sig):
         assert not f.attrs["complete"]
     r = _run(["--resume", str(part), "--quiet"])
     assert r.wait(timeout=600) == 0, r.stderr.read()
-    assert ref.wait(timeout=600) == 0
+    assert ref.wait(timeout=600) == 0, ref.stderr.read()
     assert main(["compare", str(part), str(full), "--rtol", "0", "--atol", "0"]) == 0
     with h5py.File(part) as a, h5py.File(full) as b:
         assert a.attrs["status"] == "complete"

@@ -7,6 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
+from conftest import cli_runner
 from sim.cli.main import main
 from sim.errors import InputError, NumericalError
 from sim.model.chain import build_chain
@@ -208,11 +209,7 @@ def test_cli_errors(capsys, argv, match):
 THESIS_30 = "wheat-protocol-30hz-thesis"
 
 
-def _cli(capsys, *argv):
-    code = main(["steady", *argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
+_cli = cli_runner("steady")
 
 @pytest.mark.parametrize("freq, what", [("1e6", "overflows"), ("200", "exceeds 1 m")])
 @pytest.mark.parametrize("json_flag", [[], ["--json"]])

@@ -1,0 +1,61 @@
+"""Helpers and fixtures shared by the test modules.
+
+* :func:`cli_runner` runs one ``sim`` subcommand in-process: ``run_cli = cli_runner("info")``
+  then ``code, out, err = run_cli(capsys, path, "--json")``.
+* :func:`one_error_line` asserts that stderr holds exactly one line and no traceback.
+* :func:`make_history` writes a real history with ``sim run``; the session fixtures
+  ``short_history``, ``layered`` (per-layer records) and ``protocol`` (amplitude steps)
+  are made once per test session (treat them as read-only).
+"""
+
+import pytest
+
+from sim.cli.main import main
+
+
+def cli_runner(command):
+    """A function ``(capsys, *argv) -> (exit code, stdout, stderr)`` running ``sim <command>``."""
+
+    def run(capsys, *argv):
+        code = main([command, *map(str, argv)])
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    run.__doc__ = f"Run ``sim {command}`` in-process; return (exit code, stdout, stderr)."
+    return run
+
+
+def one_error_line(err):
+    """The only line of ``err``; fails if there are more, none, or a traceback."""
+    lines = [line for line in err.strip().splitlines() if line]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+def make_history(path, scene="wheat-model-bin", *sets):
+    """Run ``scene`` with ``--set`` values into ``path`` (quiet); return the path."""
+    argv = ["run", scene, "-o", str(path), "--quiet"]
+    for s in sets:
+        argv += ["--set", s]
+    assert main(argv) == 0
+    return path
+
+
+@pytest.fixture(scope="session")
+def short_history(tmp_path_factory):
+    """0.2 s of the default scene (complete, with a checkpoint, no per-layer records)."""
+    return make_history(tmp_path_factory.mktemp("short") / "s.h5", "wheat-model-bin", "run.duration=0.2")
+
+
+@pytest.fixture(scope="session")
+def layered(tmp_path_factory):
+    """0.2 s of the default scene recording displacement and consolidation per layer."""
+    return make_history(tmp_path_factory.mktemp("layered") / "r.h5", "wheat-model-bin", "run.duration=0.2",
+                        'run.record=["displacement", "consolidation"]')
+
+
+@pytest.fixture(scope="session")
+def protocol(tmp_path_factory):
+    """A two-step protocol (0.1 and 0.2 mm, 0.1 s ramp + 0.1 s hold each): /protocol has two rows."""
+    return make_history(tmp_path_factory.mktemp("protocol") / "p.h5", "wheat-protocol-30hz",
+                        "excitation.amplitudes=[1e-4, 2e-4]", "excitation.hold=0.1", "run.duration=0.4")

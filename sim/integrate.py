@@ -16,7 +16,8 @@ Time step (``run.dt = "auto"``)::
 with ``w_max`` the Gershgorin bound of the stiffest state the chain can reach
 (consolidation raises theta toward 60 deg) and ``T_min`` the shortest drive
 period; with unilateral contact also ``dt <= (pi / w_max) / contact_steps`` so that
-each impact (lasting at least pi / w_max) is resolved by ``contact_steps`` steps. Damping is integrated implicitly (time-centred), so it does not lower the
+each impact (lasting at least pi / w_max) is resolved by ``contact_steps`` steps.
+Damping is integrated implicitly (time-centred), so it does not lower the
 limit: no damping correction is needed (a test checks a heavily damped stiff
 chain at 0.99 of the limit). ``dt`` is then shortened so that ``record_interval``
 is a whole number of steps. A user ``dt`` above ``dt_limit`` is refused unless

@@ -234,17 +234,15 @@ def estimate_text(sim, est):
             f"layer-steps/s), {_gb(est['memory'])} of memory, up to {_gb(est['file'])} on disk")
 
 
-def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, backend="numba", force=False,
-                keep_open=False):
-    """Run a scene into an HDF5 history; return the summary dict (CLI JSON).
+def _say(quiet, text):
+    if not quiet:
+        print(f"sim run: {text}", file=sys.stderr)
 
-    path : str or None  the history; None keeps it in memory (``keep_open`` implied)
-    force : bool  replace an existing file (never the scene, a held or a resumable one)
-    keep_open : bool  return the open writer as ``summary["writer"]`` (its ``f`` is the file)
 
-    Before anything is built the output is checked (:func:`sim.history.writer.check_output`);
-    before stepping the run's cost is estimated and refused when it exceeds the memory
-    or disk limit (:func:`check_resources`), and printed when it is long.
+def _prepare(scene, path, quiet, allow_unstable, resume, backend, force):
+    """Checks, the Simulation and its history (created, or reopened at its checkpoint).
+
+    Returns (sim, writer, wall seconds of the run before a resume).
     """
     if path is not None and not resume:
         protect = [scene.source] if scene.source and os.path.exists(scene.source) else []
@@ -258,42 +256,38 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     writer = HistoryWriter(path, _scalar_units(sim), {k: LAYER_OBSERVABLES[k] for k in sim.layer_names},
                            sim.chain.n, force=force)
     for note in sim.warnings:
-        if not quiet:
-            print(f"sim run: warning: {note}", file=sys.stderr)
+        _say(quiet, f"warning: {note}")
+    attrs = {}
     if resume:
         _check_resume(path, scene_text)
         arrays, attrs = writer.reopen()
         sim.restore(arrays, attrs["step"], attrs)
     est = estimate(sim, writer.rows)
     check_resources(sim, est, path)
-    if not quiet and est["wall_time"] > LONG_RUN:
-        print(f"sim run: {estimate_text(sim, est)}", file=sys.stderr)
-    wall_before = 0.0
-    if resume:
-        wall_before = float(attrs.get("wall_time", 0.0))
-    else:
+    if est["wall_time"] > LONG_RUN:
+        _say(quiet, estimate_text(sim, est))
+    if not resume:
         sim.set_initial()
         model = sim.chain.model_arrays()
         if sim.damping.capacity is not None:
             model["friction_capacity"] = (sim.damping.capacity, sim.chain.force_unit)
         writer.create(scene_text, scene.source, model,
                       attrs={"scene_sha256": scene_digest(scene_text), "dt": sim.dt, "record_every": sim.rec_every})
-    compile_time = sim.warm_up()
-    if compile_time > 1.0 and not quiet:
-        print(f"sim run: compiled the time-stepping kernel in {compile_time:.1f} s (cached for later runs)",
-              file=sys.stderr)
-    flush_every = scene.get("run.flush_interval")
-    status, code, message = "complete", 0, ""
-    t_start = time.perf_counter()
-    steps_start = sim.step
+    return sim, writer, float(attrs.get("wall_time", 0.0))
+
+
+def _step_to_end(sim, writer, quiet, wall_before, t_start):
+    """Step in chunks, flushing records and a checkpoint every ``run.flush_interval`` s of wall time.
+
+    Returns (status, exit code, message). SIGINT/SIGTERM stop it (interrupted); a
+    blow-up is ``failed`` with what was recorded kept; a write error marks the file
+    failed if it can and raises HistoryError.
+    """
+    flush_every = sim.scene.get("run.flush_interval")
     progress = Progress(sim.n_steps, not quiet)
-
     columns = [list(SCALAR_OBSERVABLES).index(name) for name in sim.scalar_names]
-
-    def sink(steps, times, scal, lay):
-        writer.append(steps, times, scal[:, columns], lay)
-
-    rec = sim.make_recorder(capacity=record_capacity(sim), sink=sink)
+    rec = sim.make_recorder(capacity=record_capacity(sim),
+                            sink=lambda steps, times, scal, lay: writer.append(steps, times, scal[:, columns], lay))
 
     def flush():
         rec.drain()
@@ -303,23 +297,19 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
 
     chunk = max(1, int(2e6 // sim.chain.n))  # about 20 ms of kernel time per call
     last_flush = time.perf_counter()
+    status, code, message = "complete", 0, ""
     try:
         with _Signals() as sigs:
-            while sim.step < sim.n_steps:
-                n = min(chunk, sim.n_steps - sim.step)
-                sim.advance(n, rec)
-                now = time.perf_counter()
-                if now - last_flush >= flush_every:
+            while sim.step < sim.n_steps and sigs.received is None:
+                sim.advance(min(chunk, sim.n_steps - sim.step), rec)
+                if time.perf_counter() - last_flush >= flush_every:
                     flush()
-                    last_flush = now
+                    last_flush = time.perf_counter()
                 progress.update(sim.step)
-                if sigs.received is not None:
-                    signum = sigs.received or signal.SIGINT
-                    status = "interrupted"
-                    code = 130 if signum == signal.SIGINT else 143
-                    message = f"interrupted by {signal.Signals(signum).name} at t = {sim.step * sim.dt:.4g} s"
-                    break
-            if status == "complete":
+            if sigs.received is not None:
+                status, code = "interrupted", (130 if sigs.received == signal.SIGINT else 143)
+                message = f"interrupted by {signal.Signals(sigs.received).name} at t = {sim.step * sim.dt:.4g} s"
+            else:
                 sim.record_final(rec)
             flush()
     except NumericalError as exc:
@@ -335,10 +325,44 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
             writer.finalize("failed", {"error": f"write error: {exc}"})
         except Exception:  # the file may be unwritable now; what was flushed stays readable
             writer.close()
-        raise HistoryError(f"write error, run stopped at t = {sim.step * sim.dt:.4g} s: {exc}", path=path) from None
-    wall = wall_before + time.perf_counter() - t_start
-    layer_steps = (sim.step - steps_start) * sim.chain.n
-    rate = layer_steps / max(time.perf_counter() - t_start, 1e-9)
+        raise HistoryError(f"write error, run stopped at t = {sim.step * sim.dt:.4g} s: {exc}",
+                           path=writer.path) from None
+    progress.close()
+    return status, code, message
+
+
+def _statistics(summary, sim, message):
+    """The ``/run`` attributes: the summary's numbers and what else a reader wants to know."""
+    stats = {k: v for k, v in summary.items()
+             if k not in ("output", "protocol", "complete", "status", "warnings") and v is not None}
+    stats.update(record_interval=sim.rec_every * sim.dt, n_layers=sim.chain.n, integrator=sim.integrator.name)
+    if sim.warnings:
+        stats["warnings"] = "; ".join(sim.warnings)
+    if message:
+        stats["message"] = message
+    return stats
+
+
+def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, backend="numba", force=False,
+                keep_open=False):
+    """Run a scene into an HDF5 history; return the summary dict (CLI JSON).
+
+    path : str or None  the history; None keeps it in memory (``keep_open`` implied)
+    force : bool  replace an existing file (never the scene, a held or a resumable one)
+    keep_open : bool  return the open writer as ``summary["writer"]`` (its ``f`` is the file)
+
+    Before anything is built the output is checked (:func:`sim.history.writer.check_output`);
+    before stepping the run's cost is estimated and refused when it exceeds the memory
+    or disk limit (:func:`check_resources`), and printed when it is long.
+    """
+    sim, writer, wall_before = _prepare(scene, path, quiet, allow_unstable, resume, backend, force)
+    compile_time = sim.warm_up()
+    if compile_time > 1.0:
+        _say(quiet, f"compiled the time-stepping kernel in {compile_time:.1f} s (cached for later runs)")
+    t_start = time.perf_counter()
+    steps_start = sim.step
+    status, code, message = _step_to_end(sim, writer, quiet, wall_before, t_start)
+    elapsed = time.perf_counter() - t_start
     summary = {
         "output": None if path is None else str(path),
         "complete": status == "complete",
@@ -348,25 +372,15 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "steps": sim.step,
         "dt": sim.dt,
         "dt_limit": sim.dt_limit,
-        "wall_time": wall,
-        "layer_steps_per_s": rate,
+        "wall_time": wall_before + elapsed,
+        "layer_steps_per_s": (sim.step - steps_start) * sim.chain.n / max(elapsed, 1e-9),
         "compile_time": compile_time,
         "warnings": list(sim.warnings),
     }
     if status == "complete" and sim.excitation.kind == "steps":
         summary["protocol"], summary["max_settlement_amplitude"] = _write_protocol(writer, sim)
-    stats = {k: v for k, v in summary.items()
-             if k not in ("output", "protocol", "complete", "status", "warnings") and v is not None}
-    stats["record_interval"] = sim.rec_every * sim.dt
-    if sim.warnings:
-        stats["warnings"] = "; ".join(sim.warnings)
-    stats["n_layers"] = sim.chain.n
-    stats["integrator"] = sim.integrator.name
-    if message:
-        stats["message"] = message
-    progress.close()
     writer.keep_open = writer.keep_open or keep_open
-    writer.finalize(status, stats)
+    writer.finalize(status, _statistics(summary, sim, message))
     summary["message"] = message
     summary["exit_code"] = code
     if writer.keep_open:

@@ -3,7 +3,8 @@
 :func:`reference_for` returns, for a :class:`~sim.core.state.Variant`, a function
 with the compiled kernel's signature and effects, written independently with
 whole-array operations and the kernel's phases in the same order: springs as vector
-differences (the model's own vector form, :func:`sim.model.chain.spring_forces`), the velocity update per damper (the relative damper as a dense
+differences (the model's own vector form, :func:`sim.model.chain.spring_forces`), the
+velocity update per damper (the relative damper as a dense
 linear solve instead of the Thomas sweep), the damper-force bookkeeping and the
 floor's work, the record, the estimators and the friction update, the drift, the
 wedge-in closure with the stiffness table through index arithmetic. It is slow

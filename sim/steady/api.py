@@ -207,59 +207,71 @@ def steady(scene, frequency=None, amplitude=None, method=None, cap=None, tol=1e-
     damping = build_damping(scene, chain)
     banded.check_damping(damping)
     method = default_method(damping, applied_at) if method is None else method
-    warnings = []
-    if method == "thesis":
-        if applied_at != "top":
-            raise InputError('method `thesis` prescribes the top amplitude (Eq. 4-15): set '
-                             '`excitation.applied_at = "top"` or use --method banded')
-        check_damping(damping)
-    elif is_appendix_a(damping):
-        warnings.append('method banded linearises `model.friction_form = "appendix-a"` as a describing function '
-                        "in phase with each layer's velocity, c_i = min(C_i / (w |X_i|), w m_i), not the "
-                        "thesis' force in fixed quadrature with the top (Appendix A): a different model from "
-                        "the scene's; its own is --method thesis" + ("" if applied_at == "top" else
-                                                                      ', with excitation.applied_at = "top"'))
+    warnings = _method_warnings(damping, method, applied_at)
     tol, max_iter, relaxation = banded.check_options(tol, max_iter, relaxation)
-    options = {"tol": tol, "max_iter": max_iter, "relaxation": relaxation}
+    solver = _Solver(chain, damping, method, applied_at, {"tol": tol, "max_iter": max_iter, "relaxation": relaxation})
     freqs = _values(frequency, ex.get("frequency"), "frequency", SCHEMA["excitation"]["frequency"])
     # a steps scene contributes its amplitude steps (the protocol), a sine its amplitude
     amps = _values(amplitude, ex.get("amplitudes", ex.get("amplitude")), "amplitude",
                    SCHEMA["excitation"]["amplitude"])
-
-    ratios = {f: [] for f in freqs}
-    results = []
-    for f in freqs:
-        omega = 2.0 * math.pi * f
-        for a in amps:
-            x, z, its, ok = _respond(chain, damping, method, omega, a, applied_at, options)
-            ratios[f].append(_check_response(chain, method, f, a, applied_at, x, z))
-            st = settlement(chain, x, cap)
-            results.append({"frequency": f, "amplitude": a, "settlement": st.total,
-                            "settlement_uncapped": st.uncapped, "top_amplitude": float(abs(x[0])),
-                            "floor_amplitude": float(abs(z)),
-                            "floor_phase": float(np.angle(z / x[0])) if x[0] != 0 else 0.0,
-                            "iterations": int(its), "converged": bool(ok), "pairs": st.pairs})
+    results = [solver.result(f, a, cap) for f in freqs for a in amps]
     out = {"scene": scene.name, "method": method, "applied_at": applied_at, "cap": cap,
            "limit": column_limit(chain), "results": results, "warnings": warnings}
     if max_settlement_amplitude:
         if out["limit"] is None:
             raise InputError("--max-settlement-amplitude needs a densest packing: [material] with "
                              "`max_bulk_density` or `particle_density`")
-        out["max_settlement_amplitude"] = []
-        for f in freqs:
-            omega = 2.0 * math.pi * f
-
-            def total_of(a):
-                x, z, *_ = _respond(chain, damping, method, omega, a, applied_at, options)
-                # the bisection overshoots: only the answer's floor is held to the bounds
-                _check_response(chain, method, f, a, applied_at, x, z, bounds=False)
-                return settlement(chain, x, "none").uncapped
-
-            a = amplitude_of_max_settlement(total_of, out["limit"], upper=MAX_AMPLITUDE)
-            x, z, *_ = _respond(chain, damping, method, omega, a, applied_at, options)
-            ratios[f].append(_check_response(chain, method, f, a, applied_at, x, z))
-            out["max_settlement_amplitude"].append({"frequency": f, "amplitude": a,
-                                                    "floor_amplitude": float(abs(z))})
+        out["max_settlement_amplitude"] = [solver.max_settlement(f, out["limit"]) for f in freqs]
     if applied_at == "top":
-        warnings.extend(_ratio_warnings(ratios))
+        warnings.extend(_ratio_warnings(solver.ratios))
     return out
+
+
+def _method_warnings(damping, method, applied_at):
+    """Refuse the thesis method without a prescribed top; warn when banded is not the scene's own model."""
+    if method == "thesis":
+        if applied_at != "top":
+            raise InputError('method `thesis` prescribes the top amplitude (Eq. 4-15): set '
+                             '`excitation.applied_at = "top"` or use --method banded')
+        check_damping(damping)
+        return []
+    if is_appendix_a(damping):
+        return ['method banded linearises `model.friction_form = "appendix-a"` as a describing function '
+                "in phase with each layer's velocity, c_i = min(C_i / (w |X_i|), w m_i), not the "
+                "thesis' force in fixed quadrature with the top (Appendix A): a different model from "
+                "the scene's; its own is --method thesis" + ("" if applied_at == "top" else
+                                                              ', with excitation.applied_at = "top"')]
+    return []
+
+
+class _Solver:
+    """One scene's steady responses: each result checked, floor/top ratios kept for the warnings."""
+
+    def __init__(self, chain, damping, method, applied_at, options):
+        self.chain, self.damping, self.method = chain, damping, method
+        self.applied_at, self.options = applied_at, options
+        self.ratios = {}
+
+    def respond(self, f, a, bounds=True):
+        x, z, its, ok = _respond(self.chain, self.damping, self.method, 2.0 * math.pi * f, a, self.applied_at,
+                                 self.options)
+        ratio = _check_response(self.chain, self.method, f, a, self.applied_at, x, z, bounds=bounds)
+        if bounds:
+            self.ratios.setdefault(f, []).append(ratio)
+        return x, z, its, ok
+
+    def result(self, f, a, cap):
+        x, z, its, ok = self.respond(f, a)
+        st = settlement(self.chain, x, cap)
+        return {"frequency": f, "amplitude": a, "settlement": st.total, "settlement_uncapped": st.uncapped,
+                "top_amplitude": float(abs(x[0])), "floor_amplitude": float(abs(z)),
+                "floor_phase": float(np.angle(z / x[0])) if x[0] != 0 else 0.0,
+                "iterations": int(its), "converged": bool(ok), "pairs": st.pairs}
+
+    def max_settlement(self, f, limit):
+        """The smallest prescribed amplitude whose uncapped settlement reaches ``limit`` (Table 4-2)."""
+        # the bisection overshoots: only the answer's floor is held to the bounds
+        a = amplitude_of_max_settlement(
+            lambda amp: settlement(self.chain, self.respond(f, amp, bounds=False)[0], "none").uncapped,
+            limit, upper=MAX_AMPLITUDE)
+        return {"frequency": f, "amplitude": a, "floor_amplitude": float(abs(self.respond(f, a)[1]))}

@@ -16,7 +16,7 @@ import h5py
 import pytest
 
 from sim.cli.main import main
-from sim.cli.run import finite_json
+from sim.cli import finite_json
 from sim.integrate import GAMMA_WARN, Simulation
 from sim.runner import run_to_file
 from sim.scene import load_scene
@@ -202,3 +202,26 @@ def test_json_never_holds_nan():
     out = finite_json({"a": float("nan"), "b": [1.0, float("inf")], "c": {"d": -float("inf")}, "e": "x"})
     assert out == {"a": None, "b": [1.0, None], "c": {"d": None}, "e": "x"}
     json.dumps(out, allow_nan=False)
+
+
+def _strict(text):
+    def refuse(token):
+        raise AssertionError(f"non-JSON token {token} on stdout")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_a_blown_up_history_prints_strict_json(tmp_path, capsys):
+    """A failed run's last records may be non-finite; info and compare print null, never NaN."""
+    out = tmp_path / "b.h5"
+    code = main(["run", "three-dof", "-o", str(out), "--quiet", "--json", "--allow-unstable", "--set", "run.dt=0.05",
+                 "--set", 'excitation.type="sine"', "--set", "excitation.frequency=1.0",
+                 "--set", "excitation.amplitude=1e-3", "--set", "run.duration=200",
+                 "--set", "run.record_interval=0.05", "--set", 'run.record=["displacement"]'])
+    assert code == 3
+    _strict(capsys.readouterr().out)
+    with h5py.File(out, "r") as f:
+        f["observables/displacement/value"][:]  # readable
+    assert main(["info", str(out), "--json"]) == 0
+    _strict(capsys.readouterr().out)
+    assert main(["compare", str(out), str(out), "--json"]) in (0, 1)
+    _strict(capsys.readouterr().out)

@@ -16,6 +16,7 @@ the exit code.
 
 import json
 
+from sim.cli import json_text
 from sim.history.compare import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance, compare
 
 COLUMNS = ("dataset", "max_abs", "max_rel", "rms", "t_max", "ok")
@@ -102,5 +103,5 @@ def run(args):
     rtol = check_tolerance("--rtol", args.rtol)
     atol = check_tolerance("--atol", args.atol)
     result = compare(args.a, args.b, rtol=rtol, atol=atol, only=args.only)
-    print(json.dumps(result, indent=2) if args.json else format_table(result))
+    print(json_text(result, indent=2) if args.json else format_table(result))
     return 0 if result["match"] else 1

@@ -30,10 +30,10 @@ an error (``sim run --resume`` cuts the datasets back to the checkpoint). In a
 complete history they are damage: one line, exit 2.
 """
 
-import json
 import time
 import tomllib
 
+from sim.cli import json_text
 from sim.errors import HistoryError
 from sim.history.reader import file_locking_disabled, open_history, shape_text, writer_holds_lock
 
@@ -308,5 +308,5 @@ def format_report(info):
 
 def run(args):
     info = summary(args.history)
-    print(json.dumps(info, indent=2) if args.json else format_report(info))
+    print(json_text(info, indent=2) if args.json else format_report(info))
     return 0

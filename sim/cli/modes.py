@@ -14,7 +14,7 @@ module only formats them.
 
 import sys
 
-from sim.cli.steady import json_line
+from sim.cli import json_line
 from sim.modes.api import METHODS, modes
 from sim.modes.inverse import THESIS_MAX_ITER, THESIS_TOL
 from sim.scene import load_scene

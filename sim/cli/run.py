@@ -1,8 +1,8 @@
 """Run a time-domain shaker simulation of a scene and write its history (HDF5)."""
 
-import json
-import math
 import sys
+
+from sim.cli import json_text
 
 from sim.scene.load import load_scene, scene_from_text
 
@@ -52,23 +52,12 @@ def run(args):
     code = summary.pop("exit_code")
     message = summary.pop("message")
     if args.json:
-        print(json.dumps(finite_json(summary), allow_nan=False))
+        print(json_text(summary))
     if not args.quiet:
         _summary(scene, summary, message)
     if code == 3:
         print(f"sim run: error: {message} (history kept in {path}, status failed)", file=sys.stderr)
     return code
-
-
-def finite_json(value):
-    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: finite_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [finite_json(v) for v in value]
-    return value
 
 
 def _summary(scene, s, message):

@@ -15,12 +15,9 @@ scene's model (:mod:`sim.steady.api`, which computes and checks everything; this
 module only formats). The JSON never holds NaN or Infinity.
 """
 
-import json
 import sys
 
-import numpy as np
-
-from sim.errors import NumericalError
+from sim.cli import json_line
 from sim.scene import load_scene
 from sim.steady.api import METHODS, steady
 from sim.steady.settlement import CAPS
@@ -45,20 +42,6 @@ def add_args(parser):
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene key (TOML value)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-
-
-def _plain(value):
-    if isinstance(value, (np.ndarray, np.generic)):
-        return value.tolist()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
-
-
-def json_line(out):
-    """``out`` as one line of strict JSON (arrays as lists); a NaN or Infinity is a NumericalError."""
-    try:
-        return json.dumps(out, allow_nan=False, default=_plain)
-    except ValueError:
-        raise NumericalError("a result is not a finite number and cannot be written as JSON") from None
 
 
 def run(args):

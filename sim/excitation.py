@@ -64,13 +64,6 @@ class Excitation:
             return max(self.f_start, self.f_end)
         return self.frequency
 
-    @property
-    def end_time(self):
-        """s; end of the last step (steps), else 0."""
-        if self.kind == "steps":
-            return float(self.starts[-1] + self.ramp + self.holds[-1])
-        return 0.0
-
     def frequency_at(self, t):
         if self.kind != "sweep":
             return np.full_like(t, self.frequency)

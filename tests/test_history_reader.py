@@ -55,7 +55,7 @@ def sim_time(duration=1.0, dt=DT_RECORD):
 
 def write_history(path, time=None, observables=None, model="default", shared=True, root=None,
                   scene=SCENE_TOML, run=RUN_STATS, groups=("checkpoint", "protocol")):
-    """Write a history in the layout of DESIGN.md and return its path.
+    """Write a history in the documented layout (README, "History files") and return its path.
 
     Parameters
     ----------

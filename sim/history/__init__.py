@@ -1,4 +1,4 @@
-"""History IO: HDF5 files after H5MD (step/time/value triplets), see ``DESIGN.md``.
+"""History IO: HDF5 files after H5MD (step/time/value triplets), see the README, "History files".
 
 ``reader`` opens a history for reading; ``compare`` diffs two of them.
 """

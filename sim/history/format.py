@@ -1,6 +1,6 @@
 """Constants of the HDF5 history format, shared by sim's writer and reader and the YADE scripts.
 
-The layout follows H5MD (see ``DESIGN.md``): the root carries ``format`` and
+The layout follows H5MD (see the README, "History files"): the root carries ``format`` and
 ``format_version``; every observable is a ``step``/``time``/``value`` triplet under
 ``/observables/<name>``, all sharing one ``step``/``time`` pair (hard links to the
 datasets of one group); ``value`` carries a ``unit`` attribute.

@@ -2,7 +2,7 @@
 
 The layout follows H5MD: every observable is a ``step``/``time``/``value`` triplet
 under ``/observables/<name>``; per-layer constants live in ``/model``; the root
-carries ``format="sim-history"`` and ``format_version``. See ``DESIGN.md``.
+carries ``format="sim-history"`` and ``format_version``. See the README, "History files".
 
 Files are written without SWMR and flushed periodically, so the file of a killed
 run opens normally with ``status="running"`` and ``complete=False``. A kill between

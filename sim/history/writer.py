@@ -35,11 +35,9 @@ import numpy as np
 
 from sim import __version__
 from sim.errors import HistoryError
+from sim.history.format import FORMAT, FORMAT_VERSION
 from sim.history.reader import open_history, writer_holds_lock
 
-FORMAT = "sim-history"
-FORMAT_VERSION = 1
-_SHARED = "settlement"  # the group owning the shared step/time datasets
 
 
 def held_by_another(path):

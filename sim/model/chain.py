@@ -11,7 +11,7 @@ Conventions used everywhere in the package:
   spring ``i`` carries the weight of layers 0..i as a preload ``P_i``;
 * the material form is PER UNIT CROSS-SECTIONAL AREA (as Appendix A and D): mass
   in kg/m^2, stiffness in N/m per m^2, forces in N/m^2 (Pa). Multiply by
-  ``area`` for the whole bin. A raw ``[chain]`` is in kg and N/m.
+  the floor area (pi D^2 / 4) for the whole bin. A raw ``[chain]`` is in kg and N/m.
 
 Inter-layer stiffness (Eq. 4-5, 4-14): ``s = 2 k_A sin^2(theta)``, one value per
 contact between adjacent layers, independent of the layer thickness: the thesis'
@@ -19,7 +19,6 @@ layer is one kernel (Table 4-1: 5 mm, 60 layers in 292 mm), and so is ``k_A``,
 measured on a two-layer column (Sec. 4.5).
 """
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,9 +52,7 @@ class Chain:
     height: np.ndarray | None = None
     theta: np.ndarray | None = None
     overburden: np.ndarray | None = None
-    area: float = 1.0
     per_area: bool = True
-    g: float = 0.0
     material: dict = field(default_factory=dict)
 
     @property
@@ -160,7 +157,7 @@ def build_chain(scene):
         mass = np.broadcast_to(np.asarray(ch["mass"], float), (count,)).copy()
         stiff = np.broadcast_to(np.asarray(ch["stiffness"], float), (count,)).copy()
         preload = g * np.cumsum(mass)
-        return Chain(mass, stiff, stiff.copy(), preload, _weights(preload), area=1.0, per_area=False, g=g)
+        return Chain(mass, stiff, stiff.copy(), preload, _weights(preload), per_area=False)
 
     mat, lay, binsec = scene.section("material"), scene.section("layers"), scene.section("bin")
     height = binsec["height"]
@@ -189,10 +186,8 @@ def build_chain(scene):
         "theta0": theta,
         "density_ratio": density_ratio(theta),
     }
-    diameter = binsec.get("diameter")
-    area = math.pi * diameter**2 / 4.0 if diameter else 1.0
     return Chain(mass, stiff, stiff_max, preload, _weights(preload), thickness=thickness, height=centre,
-                 theta=np.full(n, theta), overburden=model["g"] * np.cumsum(mass), area=area, per_area=True, g=g,
+                 theta=np.full(n, theta), overburden=model["g"] * np.cumsum(mass), per_area=True,
                  material=material)
 
 

@@ -60,13 +60,11 @@ the floor area (Sec. 4.5: `k = k_A x pi (0.15 m / 2)^2 = 11716 N/m` for the mode
 
 ### `bin.diameter`: where it matters and where it does not
 
-- Read in one place in the package: `build_chain` (`sim/model/chain.py`) turns it into
-  `Chain.area = pi D^2 / 4` (1 m^2 when absent), a factor for whole-bin forces. No
-  solver reads `Chain.area`: `sim run`, `sim steady` and `sim modes` give the same
-  results for any diameter, and the chain's masses, springs and preloads do not change
-  with it (a test checks this).
+- The layered chain does not read it: `sim run`, `sim steady` and `sim modes` give the
+  same results for any diameter, and the chain's masses, springs and preloads do not
+  change with it (a test checks this).
 - It matters for the DEM cross-check: the YADE scripts read `bin.diameter` from their
-  own scenes (`yade_scripts/scenes/*.toml`, schema in `yade_scripts/demcommon.py`) as
+  own scenes (`yade_scripts/scenes/*.toml`, schema in `yade_scripts/dem_params.py`) as
   the cylinder the particles are poured into (wall radius `D / 2`), and
   `validation/yade_crosscheck.py` takes the DEM run's diameter for Janssen's wall
   pressure (hydraulic radius `R = D / 4`, Eq. 5-1).

@@ -36,14 +36,17 @@ import glob
 import math
 import os
 import re
-import string
 import sys
 import time
-from collections import ChainMap, namedtuple
 
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+
+from report_template import Named, Pick, Seq, Span, Templates, each, not_numbers, span  # noqa: E402
+
 DATA = os.path.join(HERE, "data", "yade")
 REPORT_DIR = os.path.join(HERE, "report")
 FIGURES = os.path.join(REPORT_DIR, "figures")
@@ -377,59 +380,6 @@ def _t_half(t, s, final):
     return float(t[idx[0]]) if len(idx) and final > 0 else float("nan")
 
 
-class Span(namedtuple("Span", "lo hi")):
-    """A range of values; formats as ``lo-hi``, ``lo to hi`` when signed, or one value
-    when both ends format alike."""
-
-    def __format__(self, spec):
-        lo, hi = format(self.lo, spec), format(self.hi, spec)
-        if lo == hi:
-            return lo
-        return f"{lo} to {hi}" if lo[0] in "+-" or hi[0] in "+-" else f"{lo}-{hi}"
-
-
-def span(values):
-    values = [float(v) for v in values]
-    return Span(min(values), max(values))
-
-
-class Seq(list):
-    """Values formatted alike and joined with ``sep`` (``empty`` when there are none)."""
-
-    def __init__(self, values, sep=", ", empty="none"):
-        super().__init__(values)
-        self.sep, self.empty = sep, empty
-
-    def __format__(self, spec):
-        return self.sep.join(format(v, spec) for v in self) if self else self.empty
-
-
-class Named(namedtuple("Named", "name value unit")):
-    """A value with a name before it and a unit after it: ``r20 893 kg/m^3``."""
-
-    def __format__(self, spec):
-        return f"{self.name} {format(self.value, spec)}{self.unit}"
-
-
-class Pick:
-    """A choice of words: ``{flag:words if true|words if false}``."""
-
-    def __init__(self, flag):
-        self.flag = bool(flag)
-
-    def __format__(self, spec):
-        yes, _, no = spec.partition("|")
-        return yes if self.flag else no
-
-
-class Each(namedtuple("Each", "rows item sep")):
-    """Rows (dicts) rendered with the item template ``ITEMS[item]``, joined with ``sep``."""
-
-
-def _each(rows, item, sep="\n"):
-    return Each(list(rows), item, sep)
-
-
 def numbers(res, elapsed):
     """Every number (and choice of words) the report states, in the report's units.
 
@@ -477,9 +427,9 @@ def numbers(res, elapsed):
     N["relaxation_time"] = RELAXATION_TIME
     N["viscous_ratio"] = VISCOUS_RATIO
     N["thesis_theta"] = THESIS_THETA
-    N["case_rows"] = _each(({"case": c, "label": CASES[c][0]} for c in cases), "case_row")
-    N["case_heads"] = _each(({"case": c} for c in cases), "case_head", " | ")
-    N["case_rules"] = _each(({} for _ in cases), "rule", "")
+    N["case_rows"] = each(({"case": c, "label": CASES[c][0]} for c in cases), "case_row")
+    N["case_heads"] = each(({"case": c} for c in cases), "case_head", " | ")
+    N["case_rules"] = each(({} for _ in cases), "rule", "")
     N["rho_max_bins"] = Seq(Named(n, b["rho_max"], " kg/m^3") for n, b in res["bins"].items())
     N["rho_eq426"] = densest_bulk_density(PARTICLE_DENSITY)
     N["theta_densest"] = THETA_DENSEST
@@ -494,7 +444,7 @@ def numbers(res, elapsed):
         run_rows.append({
             "bin": name, "gamma": r["gamma"], "amp_mm": 1e3 * r["amplitude"], "dem_mm": 1e3 * r["dem"],
             "dem_pct": r["dem_percent"],
-            "case_cells": _each(({"final_mm": 1e3 * L[c]["final"], "err_pct": 100 * L[c]["rel_error"]}
+            "case_cells": each(({"final_mm": 1e3 * L[c]["final"], "err_pct": 100 * L[c]["rel_error"]}
                                  for c in cases), "settlement_cell", " | "),
             "best": cb, "best_mm": 1e3 * L[cb]["final"], "best_err_pct": 100 * L[cb]["rel_error"],
             "base_mm": 1e3 * base["final"], "base_err_pct": 100 * base["rel_error"],
@@ -515,11 +465,11 @@ def numbers(res, elapsed):
             "ratio_whole": a["wall_per_simulated_second"] / whole,
             "ratio_stepping": a["wall_per_simulated_second"] / stepping,
         })
-    N["runs"] = _each(run_rows, "settlement_row")
-    N["best_runs"] = _each(run_rows, "best_row")
-    N["angle_runs"] = _each(run_rows, "angle_row")
-    N["cost_runs"] = _each(run_rows, "cost_row")
-    N["case_mean_errors"] = _each(({"err_pct": 100 * err[c]} for c in cases), "mean_error_cell", " | ")
+    N["runs"] = each(run_rows, "settlement_row")
+    N["best_runs"] = each(run_rows, "best_row")
+    N["angle_runs"] = each(run_rows, "angle_row")
+    N["cost_runs"] = each(run_rows, "cost_row")
+    N["case_mean_errors"] = each(({"err_pct": 100 * err[c]} for c in cases), "mean_error_cell", " | ")
     N["ranking"] = Seq(Named(f"`{c}`", 100 * err[c], " %") for c in res["ranking"])
 
     # --- settlement, the account
@@ -545,8 +495,8 @@ def numbers(res, elapsed):
     N["theta_fixed_abs_pct"] = span(abs(100 * (a / b - 1))
                                     for a, b in zip(layered("theta-fixed", "final"), base_final))
     rho_diff = max(abs(a / b - 1) for a, b in zip(layered("rho-eq426", "final"), base_final))
-    N["rho_effect"] = (_each([{}], "no_difference") if rho_diff < 1e-8
-                       else _each([{"pct": 100 * rho_diff}], "difference"))
+    N["rho_effect"] = (each([{}], "no_difference") if rho_diff < 1e-8
+                       else each([{"pct": 100 * rho_diff}], "difference"))
     N["cap_mm"] = span(1e3 * c for c in layered("base", "cap"))
     N["relative_over_base"] = span(a / b for a, b in zip(layered("relative", "final"), base_final))
     N["viscous_critical"] = VISCOUS_RATIO * float(np.mean(layered("base", "f1"))) / FREQUENCY
@@ -614,8 +564,8 @@ def numbers(res, elapsed):
     N["band_mm"] = span(1e3 * (s["band_top"][0] - s["band_bottom"][0]) for s in states)
     prows = []
     for name, b in res["bins"].items():
-        labelled = [(_each([{}], "state_rest"), b["entry"]["vib"][0], "before")] + [
-            (_each([{"gamma": r["gamma"]}], "state_after"), r["run"], "after") for r in b["rows"]]
+        labelled = [(each([{}], "state_rest"), b["entry"]["vib"][0], "before")] + [
+            (each([{"gamma": r["gamma"]}], "state_after"), r["run"], "after") for r in b["rows"]]
         for label, run, st in labelled:
             P = pressure_profiles(run, st)
             order = np.argsort(P["depth"])
@@ -626,8 +576,8 @@ def numbers(res, elapsed):
                              for key in ("dem", "janssen_rankine", "janssen_dem", "janssen_mob", "K_bands")},
                           "err_rankine": 100 * P["err_rankine"], "err_dem": 100 * P["err_dem"],
                           "err_mob": 100 * P["err_mob"]})
-    N["pressure_rows"] = _each(prows, "pressure_row")
-    N["pressure_fits"] = _each(({"bin": n, "err_rankine": 100 * P["err_rankine"], "err_dem": 100 * P["err_dem"],
+    N["pressure_rows"] = each(prows, "pressure_row")
+    N["pressure_fits"] = each(({"bin": n, "err_rankine": 100 * P["err_rankine"], "err_dem": 100 * P["err_dem"],
                                  "err_mob": 100 * P["err_mob"], "K_dem": P["K_dem"], "mu_mob": P["mu_mob"]}
                                 for n, P in rest.items()), "pressure_fit", "; ")
 
@@ -881,65 +831,16 @@ ITEMS = {
 
 #: digits in the templates' own text that are names, not numbers: citations of the
 #: thesis, exponents and constants of formulas, and program names
-NOT_NUMBERS = re.compile(
-    r"\b(?:Eq\.|Ch\.|Sec\.|Table|Fig\.) \d+(?:[-.]\d+)*"   # Eq. 4-26, Ch. 5, Table 4-1
-    r"|\^\d"                                              # w^2, kg/m^3
-    r"|\b1 ?- ?(?:sin|exp)\b"                             # 1 - sin phi, 1 - exp(...)
-    r"|D/4|zeta_1|python3"
+NOT_NUMBERS = not_numbers(
+    r"\b1 ?- ?(?:sin|exp)\b",                            # 1 - sin phi, 1 - exp(...)
+    r"D/4|zeta_1",
 )
 
-
-class _Renderer(string.Formatter):
-    """Fills templates from the numbers; ``mark(text)`` (optional) wraps every field's text."""
-
-    def __init__(self, numbers, mark=None):
-        super().__init__()
-        self.numbers, self.mark = numbers, mark
-
-    def fill(self, template, row=None):
-        return self.vformat(template, (), ChainMap(row or {}, self.numbers))
-
-    def format_field(self, value, spec):
-        if isinstance(value, Each):
-            return value.sep.join(self.fill(ITEMS[value.item], row) for row in value.rows)
-        if isinstance(value, Pick):  # words of the template, not a number
-            return format(value, spec)
-        text = format(value, spec)
-        return self.mark(text) if self.mark else text
-
-
-def render(numbers, mark=None):
-    """The report (Markdown) from :func:`numbers`; see :class:`_Renderer` for ``mark``."""
-    r = _Renderer(numbers, mark)
-    return "\n\n".join(r.fill(block) for block in REPORT) + "\n"
-
-
-def template_texts():
-    """(where, text) of every piece of the templates' own words: literal text and the
-    alternatives of the word choices (``{flag:yes|no}``)."""
-    out = []
-    for where, template in [(f"REPORT[{i}]", t) for i, t in enumerate(REPORT)] + [
-            (f"ITEMS[{k!r}]", t) for k, t in ITEMS.items()]:
-        for literal, field, spec, _conv in string.Formatter().parse(template):
-            out.append((where, literal))
-            if field is not None and spec and "|" in spec:
-                out.append((where, spec))
-    return out
-
-
-def template_fields():
-    """Names of the fields the templates use (first part of each field name)."""
-    names = set()
-    for template in REPORT + list(ITEMS.values()):
-        for _lit, field, _spec, _conv in string.Formatter().parse(template):
-            if field:
-                names.add(re.split(r"[.\[]", field)[0])
-    return names
-
-
-def typed_numbers(text):
-    """Digit sequences in ``text`` that are not names (:data:`NOT_NUMBERS`)."""
-    return re.findall(r"\d+(?:\.\d+)?", NOT_NUMBERS.sub("", text))
+TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
+render = TEMPLATES.render                  # render(numbers, mark=None) -> Markdown
+template_texts = TEMPLATES.texts           # the templates' own words
+template_fields = TEMPLATES.fields         # the names of the fields they use
+typed_numbers = TEMPLATES.typed_numbers    # digits of a text that are not names
 
 
 def write_report(numbers_, path):

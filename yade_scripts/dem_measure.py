@@ -124,21 +124,21 @@ def grid_axes(region, step):
     return xs, zs[zs < zhi]
 
 
-def solid_fraction(pos, radius, floor_z, region, step):
-    """Share of the grid points of the central region that lie inside a sphere (1).
+def _inside_grid(pos, radius, floor_z, region, step):
+    """The grid of :func:`grid_axes` and which of its points lie inside a sphere.
 
-    The grid is that of :func:`grid_axes` restricted to the disc r < r_max; a point is
-    inside when its distance to some sphere centre is below that sphere's radius.
-    NaN when the region holds no grid point (bed too shallow).
+    Returns (inside, disc, zs): ``inside`` bool (nx, nx, nz), ``disc`` bool (nx, nx) the
+    columns within r < r_max, ``zs`` the z centres above the floor (m); None when the
+    region holds no grid point (bed too shallow).
     """
     rmax, zlo, zhi = region
     if not (rmax > 0 and zhi > zlo):
-        return float("nan")
+        return None
     xs, zs = grid_axes(region, step)
     disc = xs[:, None] ** 2 + xs[None, :] ** 2 < rmax * rmax
     if not disc.any() or len(zs) == 0:
-        return float("nan")
-    zs = zs + floor_z
+        return None
+    za = zs + floor_z
     inside = np.zeros((len(xs), len(xs), len(zs)), dtype=bool)
 
     def span(axis, c, r):
@@ -150,13 +150,67 @@ def solid_fraction(pos, radius, floor_z, region, step):
     for (cx, cy, cz), r in zip(pos, radius):
         i0, i1 = span(xs, cx, r)
         j0, j1 = span(xs, cy, r)
-        k0, k1 = span(zs, cz, r)
+        k0, k1 = span(za, cz, r)
         if i0 >= i1 or j0 >= j1 or k0 >= k1:
             continue
         d2 = ((xs[i0:i1, None, None] - cx) ** 2 + (xs[None, j0:j1, None] - cy) ** 2
-              + (zs[None, None, k0:k1] - cz) ** 2)
+              + (za[None, None, k0:k1] - cz) ** 2)
         inside[i0:i1, j0:j1, k0:k1] |= d2 < r * r
+    return inside, disc, zs
+
+
+def solid_fraction(pos, radius, floor_z, region, step):
+    """Share of the grid points of the central region that lie inside a sphere (1).
+
+    The grid is that of :func:`grid_axes` restricted to the disc r < r_max; a point is
+    inside when its distance to some sphere centre is below that sphere's radius.
+    NaN when the region holds no grid point (bed too shallow).
+    """
+    grid = _inside_grid(pos, radius, floor_z, region, step)
+    if grid is None:
+        return float("nan")
+    inside, disc, _ = grid
     return float(inside[disc].mean())
+
+
+def band_edges(h0, band):
+    """Fixed height bands above the floor for the band solid fractions, m.
+
+    ``band`` wide from the floor up to one band above ``h0`` (the bed's height at the
+    start), so a bed in flight stays inside them; shape (n + 1,).
+    """
+    n = int(math.ceil(h0 / band)) + 1
+    return band * np.arange(n + 1)
+
+
+def solid_fraction_bands(pos, radius, floor_z, region, step, edges):
+    """The solid fraction of the central region in the height bands ``edges`` (1).
+
+    Same grid and points as :func:`solid_fraction`; band k holds the grid points with
+    edges[k] <= z < edges[k+1] (above the floor), so a band is cut by the region (z
+    between z_low and z_high = surface - margin). NaN for a band without grid points.
+    The point-weighted mean of the bands is :func:`solid_fraction` (when the bands
+    cover the region). Returns (fractions, grid points), shape (n,) each.
+    """
+    return _band_fractions(_inside_grid(pos, radius, floor_z, region, step), edges)
+
+
+def _band_fractions(grid, edges):
+    edges = np.asarray(edges, dtype=float)
+    nb = len(edges) - 1
+    frac = np.full(nb, np.nan)
+    points = np.zeros(nb, dtype=np.int64)
+    if grid is None:
+        return frac, points
+    inside, disc, zs = grid
+    col = inside[disc]                      # (columns, nz)
+    k = np.searchsorted(edges, zs, side="right") - 1
+    for b in range(nb):
+        sel = k == b
+        if sel.any():
+            points[b] = col.shape[0] * int(sel.sum())
+            frac[b] = float(col[:, sel].mean())
+    return frac, points
 
 
 # --------------------------------------------------------------------------
@@ -336,17 +390,24 @@ def full_measure(p, pk, weight):
     return sc, arrays
 
 
-def quick_measure(p, pk, h0):
+def quick_measure(p, pk, h0, edges=None):
     """The per-sample observables (cheap enough for every record interval).
 
     ``h0`` is the reference surface height of the settlement (None: settlement 0).
-    The solid fraction is sampled every d/5.
+    The solid fraction is sampled every d/5. With ``edges`` (m above the floor, see
+    :func:`band_edges`) the result also holds ``solid_fraction_bands`` (1, one per
+    band, from the same grid: :func:`solid_fraction_bands`).
     """
     h = surface_of(p, pk)
-    phi = solid_fraction(pk.pos, pk.radius, pk.floor_z, central_region(p, h),
-                         0.2 * p["dem.particle_diameter"])
+    region = central_region(p, h)
+    step = 0.2 * p["dem.particle_diameter"]
+    grid = _inside_grid(pk.pos, pk.radius, pk.floor_z, region, step)
+    phi = float("nan") if grid is None else float(grid[0][grid[1]].mean())
+    extra = {}
+    if edges is not None:
+        extra["solid_fraction_bands"] = _band_fractions(grid, edges)[0]
     st = angle_stats(pk.ss)
-    return {
+    return dict(extra, **{
         "settlement": (h0 - h) if h0 is not None else 0.0,
         "surface_height": h,
         "solid_fraction": phi,
@@ -354,4 +415,4 @@ def quick_measure(p, pk, h0):
         "structure_angle_median": st["median"],
         "structure_angle_load_weighted": st["load_weighted"],
         "coordination_number": coordination_number(st["count"], len(pk.ids)),
-    }
+    })

@@ -10,6 +10,13 @@ i.e. it first moves up.  Local damping is 0 while shaking.  The duration (and ea
 amplitude step) is rounded to whole cycles, so the container ends at rest where it
 started; then it rests for run.rest seconds with local damping dem.damping and the
 final state is measured.  Observables are recorded every run.record_interval.
+
+Besides the observables, every sample records the solid fraction of the central region
+in fixed height bands above the floor (measure.band_height wide, from the floor to one
+band above the height at rest before shaking), in ``/yade/solid_fraction_bands``:
+``value`` (T, bands), unit 1, with ``step``/``time`` hard links to the observables'
+shared pair, and ``band_bottom``/``band_top`` (m).  A band is cut by the central region
+(2 d above the floor, 2 d below the current surface); NaN where it holds no grid point.
 """
 
 import json
@@ -20,12 +27,46 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 import dem_bed as db  # noqa: E402
+import dem_measure as dm  # noqa: E402
 import dem_params as dp  # noqa: E402
 from dem_history import History, observable_names  # noqa: E402
-from dem_bed import O, HarmonicMotionEngine  # noqa: E402
+from dem_bed import O, HarmonicMotionEngine, utils  # noqa: E402
 
 FIXED_SECTIONS = ("bin.", "material.", "dem.")
 FREE_KEYS_PREFIX = ("excitation.", "run.", "measure.", "name")
+
+
+class BandRecord:
+    """``/yade/solid_fraction_bands``: the band solid fractions of every sample.
+
+    ``step`` and ``time`` are hard links to the history's shared pair (written in
+    batches by the history, so they may lag ``value`` until it is closed).
+    """
+
+    NAME = "solid_fraction_bands"
+
+    def __init__(self, hist, edges):
+        g = hist.yade.create_group(self.NAME)
+        g["step"] = hist.step_ds
+        g["time"] = hist.time_ds
+        nb = len(edges) - 1
+        self.value = g.create_dataset("value", shape=(0, nb), maxshape=(None, nb),
+                                      dtype="float64", chunks=(256, nb))
+        self.value.attrs["unit"] = "1"
+        for name, arr in (("band_bottom", edges[:-1]), ("band_top", edges[1:])):
+            ds = g.create_dataset(name, data=arr)
+            ds.attrs["unit"] = "m"
+        g.attrs["description"] = (
+            "solid fraction of the central region (r < R - wall_margin d) in fixed height "
+            "bands above the floor, grid of d/5 as the solid_fraction observable; a band is "
+            "cut at floor_margin d above the floor and surface_margin d below the current "
+            "surface; NaN: no grid point in the band")
+        self.n = 0
+
+    def append(self, row):
+        self.value.resize((self.n + 1, self.value.shape[1]))
+        self.value[self.n] = row
+        self.n += 1
 
 
 def main(argv):
@@ -86,6 +127,8 @@ def main(argv):
     hist.write_state("before", sc0, ar0)
     h0 = sc0["surface_height"]
     zf0 = bed.floor_z()
+    edges = dm.band_edges(h0, p["measure.band_height"])
+    bands = BandRecord(hist, edges)
     i0, t0 = O.iter, O.time
 
     # timeline (in steps from i0): amplitude steps on whole cycles, then the rest
@@ -117,9 +160,11 @@ def main(argv):
     clock = db.Clock()
 
     def sample():
-        q = db.quick_measure(p, bed, h0)
+        q = dm.quick_measure(p, bed.packing(), h0, edges)  # db.quick_measure with the bands
+        q["energy_kinetic"] = float(utils.kineticEnergy())
         q["floor_displacement"] = bed.floor_z() - zf0
         hist.append(O.iter - i0, O.time - t0, q)
+        bands.append(q["solid_fraction_bands"])
         return q
 
     try:

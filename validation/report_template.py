@@ -185,7 +185,7 @@ HEADER = ("Regenerate with `{command}`. This page: package `sim` {version}, comm
 #: row templates of :data:`HEADER` (merge them into a report's items)
 HEADER_ITEMS = {
     "tree_clean": "",
-    "tree_modified": " with {modified:d} uncommitted files in `sim/` and `validation/`",
+    "tree_modified": " with uncommitted changes to {files}",
 }
 
 
@@ -212,15 +212,15 @@ def cpu_model():
 
 def provenance(command):
     """The fields of :data:`HEADER`: ``command`` (what regenerates the page), the package
-    version, the git commit (and how many files of the package and the validation
-    scripts differ from it, pages aside), the CPU model and the number of cores."""
+    version, the git commit (and the files of the package and the validation scripts
+    that differ from it, pages aside), the CPU model and the number of cores."""
     import sim
 
     commit = (_git("rev-parse", "--short=12", "HEAD") or "unknown").strip()
-    status = _git("status", "--porcelain", "--", "sim", "validation", ":(exclude)validation/report")
-    modified = len(status.splitlines()) if status else 0
+    status = _git("status", "--porcelain", "--", "sim", "validation", ":(exclude)validation/report") or ""
+    files = Seq((f"`{line[3:]}`" for line in status.splitlines() if line.strip()), sep=", ")
     return {"command": command, "version": sim.__version__, "commit": commit,
-            "tree": each([{"modified": modified}], "tree_modified" if modified else "tree_clean"),
+            "tree": each([{"files": files}], "tree_modified" if files else "tree_clean"),
             "cpu": cpu_model(), "cores": os.cpu_count() or 1}
 
 

@@ -48,16 +48,33 @@ def test_system_python_sees_no_venv_site_packages():
 
 
 def test_make_yade_runs_hides_the_venv(tmp_path):
-    """validation/make_yade_runs.sh starts its runner without the venv's variables or PATH entry."""
+    """validation/make_yade_runs.sh starts its runner without the venv's variables or PATH entry.
+
+    The script runs from a copy of the tree in tmp_path (so nothing stored is touched),
+    with a fake runner that logs its environment and creates the files it is asked for.
+    """
+    import shutil
+
     venv = _fake_venv(tmp_path)
+    tree = tmp_path / "tree"
+    (tree / "validation").mkdir(parents=True)
+    shutil.copy(os.path.join(ROOT, "validation", "make_yade_runs.sh"), tree / "validation")
+    shutil.copytree(os.path.join(ROOT, "yade_scripts", "scenes"), tree / "yade_scripts" / "scenes")
     log = tmp_path / "env.log"
     runner = tmp_path / "runner.sh"
-    runner.write_text(f'#!/bin/sh\nenv >> "{log}"\necho ---- >> "{log}"\n')
+    runner.write_text(f"""#!/bin/sh
+env >> "{log}"
+echo ---- >> "{log}"
+while [ $# -gt 0 ]; do
+    case "$1" in --out|--history) touch "$2"; shift ;; esac
+    shift
+done
+""")
     runner.chmod(0o755)
     env = dict(os.environ, VIRTUAL_ENV=str(venv), PYTHONPATH="/somewhere", YADE_RUNNER=str(runner),
+               YADE_WORK=str(tmp_path / "work"),
                PATH=os.pathsep.join([str(venv / "bin"), os.environ.get("PATH", "/usr/bin")]))
-    # the fake runner writes no history, so the stored DEM runs stay untouched
-    r = subprocess.run(["sh", os.path.join(ROOT, "validation", "make_yade_runs.sh"), "r20"], env=env,
+    r = subprocess.run(["sh", str(tree / "validation" / "make_yade_runs.sh"), "r20"], env=env,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     blocks = [b for b in log.read_text().split("----\n") if b.strip()]

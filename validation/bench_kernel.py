@@ -10,6 +10,13 @@ rate (kernel plus drive sampling). With ``--before`` each case is also timed wit
 and keeping the best of ``--rounds`` each, and the speed-up after/before is printed.
 Goals: the default scene (friction + wedge-in) >= 1.5x the kernel before the redesign
 of the kernel state, the linear undamped chain >= 3e8 layer-steps/s.
+
+``--breakdown`` measures where the default scene's time goes: in one process, the
+default scene and the same scene with one piece of work left out are timed in turn
+(``--rounds`` x 4 alternations, best of each), and the share of the time that piece
+costs is printed (1 - t_without / t_with). These are the scene's own choices (energy
+bookkeeping, the record every 1 ms, wedge-in), which a scene leaves out when it does
+not need them.
 """
 
 import argparse
@@ -47,12 +54,59 @@ def _measure(tree, scene, sets, steps):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+#: pieces of the default scene's work, and the --set that leaves each out
+BREAKDOWN = [
+    ("energy bookkeeping (run.energy)", ["run.energy=false"]),
+    ("records every 1 ms (every 3rd step)", ["run.record_interval=0.5"]),
+    ("wedge-in closure (every 1/8 period)", ['model.consolidation="none"']),
+    ("friction update (viscous dampers instead)", ['model.damping="viscous"', "model.damping_ratio=0.05"]),
+]
+
+
+def _breakdown(rounds, steps):
+    import time
+
+    import numpy as np
+
+    from sim.core.state import Drive
+    from sim.integrate import Simulation
+    from sim.scene import load_scene
+
+    def prepared(sets):
+        sim = Simulation(load_scene("wheat-model-bin", sets))
+        sim.set_initial()
+        z, zd, om, ph = sim.excitation.sample(np.arange(steps + 1) * sim.dt)
+        rec = sim.make_recorder(capacity=steps // sim.rec_every + 2)
+        return sim, sim.bundles._replace(records=rec.records), Drive(z, zd, om, *ph), sim.state_block.copy()
+
+    def timed(run):
+        sim, bundles, drive, state0 = run
+        sim.state_block[...] = state0
+        sim.acc_block[...] = 0.0
+        t0 = time.perf_counter()
+        sim.kernel(steps, 0, 0, bundles, drive)
+        return time.perf_counter() - t0
+
+    print(f"{'left out of the default scene':40s} {'with':>10s} {'without':>10s} {'share':>6s}")
+    for label, sets in BREAKDOWN:
+        runs = (prepared([]), prepared(sets))
+        best = [min(timed(r) for _ in range(2)) for r in runs]  # compiles and warms both
+        for _ in range(4 * rounds):
+            best = [min(b, timed(r)) for b, r in zip(best, runs)]
+        n = runs[0][0].chain.n
+        print(f"{label:40s} {n * steps / best[0]:10.3e} {n * steps / best[1]:10.3e} {1 - best[1] / best[0]:6.0%}",
+              flush=True)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--before", help="git revision to time as well (same run, same machine)")
     p.add_argument("--rounds", type=int, default=2, help="alternating timings per side (default 2)")
     p.add_argument("--steps", type=int, default=200_000, help="kernel steps per timing (default 200000)")
+    p.add_argument("--breakdown", action="store_true", help="only the cost breakdown of the default scene")
     args = p.parse_args(argv)
+    if args.breakdown:
+        return _breakdown(args.rounds, args.steps // 2)
     tree = None
     if args.before:
         tree = os.path.join(tempfile.mkdtemp(prefix="bench-before-"), "tree")

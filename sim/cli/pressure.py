@@ -1,0 +1,45 @@
+"""Lateral wall pressure of a scene or a history: Janssen plus the vibration-induced parts (Ch. 5).
+
+``--json`` prints one object (:func:`sim.loads.api.pressure`): ``height`` (m above the
+floor, per layer, top first), ``depth``, ``consolidation`` (m), ``janssen``,
+``contact_change``, ``expansion``, ``total`` (Pa, per layer), ``windowed``
+{``height``, ``janssen``, ``total``} (means over ``loads.window`` layers), ``average``
+{``janssen``, ``total``} (Pa), ``k``, ``k_method``, ``wall_friction``, ``window``,
+``consolidation_total`` (m), ``consolidation_scale``, ``source`` ("steady" |
+"history"). Given a history (``.h5``), the profiles are also written to its
+``/pressure`` group (refused while a writer holds the file).
+"""
+
+import sys
+
+from sim.cli import json_line
+from sim.loads.api import is_history, pressure, write_pressure
+
+
+def add_args(parser):
+    parser.add_argument("source", metavar="SCENE|HISTORY.h5",
+                        help="named scene, .toml file (consolidation by the steady solver) or history (.h5: "
+                             "its last consolidation record)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scene key (TOML value), e.g. loads.k_method=\"en1991-4\"")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def run(args):
+    out = pressure(args.source, args.overrides)
+    text = json_line(out) if args.json else None
+    if is_history(args.source):
+        write_pressure(args.source, out)
+    if args.json:
+        print(text)
+        return 0
+    print(f"{out['scene']}: K {out['k']:.4f} ({out['k_method']}), wall friction {out['wall_friction']:.4f}, "
+          f"consolidation {out['consolidation_total'] * 1e3:.4g} mm ({out['source']}, "
+          f"scale {out['consolidation_scale']:.4g})", file=sys.stderr)
+    w = out["windowed"]
+    print(f"{'height (m)':>10} {'janssen (Pa)':>13} {'total (Pa)':>11}")
+    for y, p0, p in zip(w["height"], w["janssen"], w["total"]):
+        print(f"{y:10.4f} {p0:13.2f} {p:11.2f}")
+    a = out["average"]
+    print(f"average: janssen {a['janssen']:.2f} Pa, total {a['total']:.2f} Pa")
+    return 0

@@ -17,6 +17,7 @@ COMMANDS = {
     "run": ("sim.cli.run", "time-domain shaker simulation of a scene -> HDF5 history"),
     "steady": ("sim.cli.steady", "steady-state (frequency-domain) settlement"),
     "modes": ("sim.cli.modes", "natural frequencies and mode shapes"),
+    "arch": ("sim.cli.arch", "vibrator acceleration and thrust to break an arch, optimal frequencies"),
     "compare": ("sim.cli.compare", "compare two HDF5 histories"),
     "info": ("sim.cli.info", "summarise an HDF5 history"),
     "scenes": ("sim.cli.scenes", "list the named scenes shipped with the package"),

@@ -241,6 +241,47 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                           "uncompressed bound); default: the free space of the output's file system less 5 %",
                           lo=0, lo_open=True),
     },
+    "arch": {
+        "hopper_angle": Key("float", "deg", "hopper wall slope alpha from the vertical; Jenike's corrective factor "
+                            "H(alpha) of Eq. (7-23) takes it in degrees ((130 + alpha) / 65 circular, "
+                            "(200 + alpha) / 200 rectangular), which reproduces Table 7-2", lo=0, hi=90,
+                            lo_open=True, hi_open=True, required=lambda s: "arch" in s, needs="[arch] scenes"),
+        "outlet_shape": Key("str", "", "circular: outlet diameter D, Eq. (7-27); rectangular: outlet width B, "
+                            "Eq. (7-26)", choices=("circular", "rectangular"), default="circular"),
+        "outlet_size": Key("float", "m", "outlet diameter D (circular) or width B (rectangular); at most "
+                           "`bin.diameter`", lo=0, lo_open=True, required=lambda s: "arch" in s,
+                           needs="[arch] scenes"),
+        "height": Key("float", "m", "height of the arch above the outlet (the chain's floor); below `arch.fill_height`",
+                      lo=0, required=lambda s: "arch" in s, needs="[arch] scenes"),
+        "fill_height": Key("float", "m", "height of the material surface above the outlet; h of Eq. (7-25..7-28) "
+                           "is fill_height - height, the material above the arch (default `bin.height`)",
+                           lo=0, lo_open=True),
+        "unconfined_strength": Key("float", "Pa", "unconfined yield strength f_c of the consolidated material "
+                                   "(Eq. 7-4, 7-31: 958 Pa for the ground feed)", lo=0,
+                                   required=lambda s: "arch" in s, needs="[arch] scenes"),
+        "frequencies": Key("floats", "Hz", "candidate vibrator frequencies to assess", lo=0, lo_open=True,
+                           min_len=1, required=lambda s: "arch" in s, needs="[arch] scenes"),
+        "damping_ratios": Key("floats", "", "modal damping ratio xi at each candidate frequency (one value: all); "
+                              "the alternative to amplitude_ratios", lo=0, lo_open=True, hi=1,
+                              needs="[arch]: exactly one of `arch.damping_ratios` and `arch.amplitude_ratios`"),
+        "amplitude_ratios": Key("floats", "", "measured top/bottom displacement amplitude ratio A_T / A_B at each "
+                                "candidate frequency (one value: all); xi = 1 / (2 sqrt(ratio^2 - 1)) (Eq. 7-17; "
+                                "0.21 / 0.048 mm at 33 Hz gives 0.12)", lo=1, lo_open=True,
+                                needs="[arch]: exactly one of `arch.damping_ratios` and `arch.amplitude_ratios`"),
+        "mode_products": Key("floats", "", "U_ij x U_1j (arch layer x bottom layer component of the mass-normalised "
+                             "mode) at each candidate frequency, as Table 7-1 lists them; used unless "
+                             "use_modes", lo=0, lo_open=True,
+                             needs="[arch] without `arch.use_modes` = true"),
+        "use_modes": Key("bool", "", "take U_ij x U_1j from the scene's own mass-normalised modes (the mode nearest "
+                         "each candidate frequency) instead of `arch.mode_products`", default=False),
+        "peak_tolerance": Key("float", "m", "Ch. 8 selection: a natural frequency is optimal when its first or "
+                              "second mode-shape peak lies within this distance of the arch height "
+                              "(default one layer thickness)", lo=0, lo_open=True),
+        "mode_count": Key("int", "", "natural modes searched for optimal frequencies (default: all layers)",
+                          lo=1, hi=100000),
+        "max_frequency": Key("float", "Hz", "highest natural frequency the Ch. 8 selection considers (the vibrator's "
+                             "usable range: 10-200 Hz in Sec. 8.2; default: no limit)", lo=0, lo_open=True),
+    },
 }
 
 

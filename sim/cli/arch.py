@@ -1,0 +1,59 @@
+"""Arch-destruction vibrator criteria and optimal frequencies of a hopper bin (Ch. 7, 8).
+
+``--json`` prints one object: ``criteria``, a list of {``frequency`` (Hz),
+``damping_ratio``, ``mode_product`` (U_ij U_1j), ``mode_frequency`` (Hz, nearest
+natural frequency), ``required_acceleration`` (m/s^2, vibrator amplitude,
+Eq. 7-26 rectangular / 7-27 circular outlet, H(alpha) of Eq. 7-23 with alpha in
+degrees, h = material height above the arch), ``thrust`` (N, Eq. 7-28)}; the
+same lists from both sources, ``criteria_table`` (the scene's
+``arch.mode_products``, Table 7-1) and ``criteria_modes`` (the chain's own
+mass-normalised modes), ``products`` (which one ``criteria`` is: ``--modes``
+or ``arch.use_modes`` chooses ``modes``); ``corrective_factor``,
+``material_height`` (m), ``arch_layer_height`` (m); and the Ch. 8 selection,
+``natural_frequencies`` (Hz), ``peak_heights`` (m, first two peaks of each mode
+above the outlet), ``optimal_frequencies`` (Hz) and ``optimal_peaks``. The numbers
+come from :func:`sim.arch.api.arch`; this module only formats them.
+"""
+
+import sys
+
+from sim.arch.api import arch
+from sim.cli import json_line
+from sim.scene import load_scene
+
+
+def add_args(parser):
+    parser.add_argument("scene", metavar="SCENE", help="named scene or path to a .toml file with an [arch] table")
+    parser.add_argument("--modes", action="store_true",
+                        help="criteria from the chain's own modes instead of arch.mode_products (Table 7-1)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scene key (TOML value)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _table(title, rows):
+    print(title)
+    print("  f (Hz)    xi   U_ij U_1j  mode (Hz)   a_v (m/s^2)   thrust (N)")
+    for r in rows:
+        print(f"  {r['frequency']:6.1f} {r['damping_ratio']:5.3f} {r['mode_product']:10.4g} {r['mode_frequency']:10.2f} "
+              f"{r['required_acceleration']:12.4g} {r['thrust']:12.4g}")
+
+
+def run(args):
+    out = arch(load_scene(args.scene, args.overrides), use_modes=True if args.modes else None)
+    if args.json:
+        print(json_line(out))
+        return 0
+    print(f"{out['scene']}: H(alpha) = {out['corrective_factor']:.4g}, material above the arch "
+          f"h = {out['material_height']:.4g} m, arch layer at {out['arch_layer_height'] * 1e3:.4g} mm",
+          file=sys.stderr)
+    if "criteria_table" in out:
+        _table("U_ij U_1j from the scene (arch.mode_products):" + ("  <- criteria" * (out["products"] == "table")),
+               out["criteria_table"])
+    _table("U_ij U_1j from the chain's modes:" + ("  <- criteria" * (out["products"] == "modes")),
+           out["criteria_modes"])
+    peaks = ", ".join(f"{f:.4g} Hz ({' / '.join(f'{h * 1e3:.4g}' for h in p)} mm)"
+                      for f, p in zip(out["optimal_frequencies"], out["optimal_peaks"]))
+    print(f"optimal frequencies (a first or second peak within {out['peak_tolerance'] * 1e3:.3g} mm of the arch): "
+          f"{peaks or 'none'}")
+    return 0

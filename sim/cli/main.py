@@ -24,6 +24,7 @@ COMMANDS = {
     "bench": ("sim.cli.bench", "kernel throughput: compiled vs numpy reference"),
     "plot": ("sim.cli.plot", "draw histories: time series, depth-time maps, profiles, protocol"),
     "export": ("sim.cli.export", "write a history's observables as CSV files"),
+    "pressure": ("sim.cli.pressure", "lateral wall pressure: Janssen plus the vibration-induced parts (Ch. 5)"),
 }
 
 

@@ -107,6 +107,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "max_bulk_density": Key("float", "kg/m^3", "densest bulk density vibration can reach; it caps the wedge-in "
                                 "closure (default: Eq. 4-26 at theta = 60 deg; measured 890.6 for wheat, Sec. 4.5)",
                                 lo=0, lo_open=True),
+        "wall_friction": Key("float", "", "coefficient of friction mu of the bulk solid on the bin wall, for the "
+                             "lateral pressure (Eq. 5-1; Table 5-1: 0.43 for wheat); default tan(friction_angle)",
+                             lo=0),
     },
     "layers": {
         "count": Key("int", "", "number of layers in the fill depth; a physical choice, one kernel per layer "
@@ -213,6 +216,20 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                               "stiffer); contact (Ch. 5, Fig. 5-1: tan theta falls with the layer spacing, softer); "
                               "fixed (the thesis program)",
                               choices=("density", "contact", "fixed"), default="density"),
+    },
+    "loads": {
+        "k_method": Key("str", "", "lateral to vertical pressure ratio K of `sim pressure`: rankine, "
+                        "(1 - sin phi) / (1 + sin phi) as the thesis (Eq. 5-1); en1991-4, 1.1 (1 - sin phi) as "
+                        "Eurocode 1 part 4", choices=("rankine", "en1991-4"), default="rankine"),
+        "lateral_ratio": Key("float", "", "K given directly, in place of `loads.k_method` (Appendix B: 0.403, "
+                             "Rankine at 25.2 deg)", lo=0, lo_open=True),
+        "window": Key("int", "", "`sim pressure` averages the per-layer pressure over windows of this many "
+                      "adjacent layers (Sec. 5.3: 10)", lo=1, hi=10_000_000, default=10),
+        "heights": Key("floats", "m", "heights above the floor at which `sim pressure` samples the windowed "
+                       "profile for its average (measurement points); default: the mean over all layers", lo=0),
+        "consolidation_total": Key("float", "m", "scale the computed per-layer consolidation so that it sums to "
+                                   "this total (calibration to a measured settlement, e.g. Hao's 50 mm); "
+                                   "default: unscaled", lo=0, lo_open=True),
     },
     "run": {
         "duration": Key("float", "s", "simulated time of a run", lo=0, lo_open=True, hi=1e7, required=lambda s: True,

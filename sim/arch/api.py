@@ -22,6 +22,7 @@ import numpy as np
 
 from sim.arch.criterion import (corrective_factor, damping_from_amplitude_ratio, net_stress_term,
                                 required_acceleration, thrust)
+from sim.arch.timedomain import time_domain_check
 from sim.errors import SceneError
 from sim.model.chain import build_chain
 from sim.modes.api import modes
@@ -100,13 +101,15 @@ def _criteria(p, products, mode_freqs):
     return rows
 
 
-def arch(scene, use_modes=None):
+def arch(scene, use_modes=None, time_domain=False):
     """Arch-destruction criteria and optimal frequencies of a scene with an ``[arch]`` table.
 
     Parameters
     ----------
     scene : Scene, str or dict  a loaded scene, a named scene, a path or a scene dict
     use_modes : bool or None  take U_ij U_1j from the chain's modes (None: ``arch.use_modes``)
+    time_domain : bool  also run each candidate frequency in the time domain
+        (:mod:`sim.arch.timedomain`, a few seconds each)
 
     Returns
     -------
@@ -120,7 +123,11 @@ def arch(scene, use_modes=None):
         the arch layer above the outlet); ``natural_frequencies`` (Hz); ``peak_heights`` (m,
         first and second peak of each mode); ``peak_tolerance`` (m);
         ``optimal_frequencies`` (Hz, at most ``arch.max_frequency``) and ``optimal_peaks``
-        (m, their first two peaks).
+        (m, their first two peaks); with ``time_domain``, ``time_domain_check``: list of
+        {``frequency``, ``damping_ratio``, ``duration`` (s), ``peak_acceleration_ratio`` (arch
+        layer's steady acceleration amplitude per unit floor acceleration, modal damping),
+        ``frequency_domain`` (the same, exact steady state of those equations),
+        ``modal_prediction_table``, ``modal_prediction_modes`` (Eq. 7-25: |U_ij U_1j| rho h / 2 xi)}.
     """
     scene = as_scene(scene)
     p = parameters(scene, use_modes)
@@ -146,4 +153,6 @@ def arch(scene, use_modes=None):
            and any(abs(h - p["arch_height"]) <= tol * (1 + 1e-9) for h in peaks)]
     out.update({"natural_frequencies": fn, "peak_heights": first, "peak_tolerance": tol,
                 "optimal_frequencies": [float(fn[j]) for j in hit], "optimal_peaks": [first[j] for j in hit]})
+    if time_domain:
+        out["time_domain_check"] = time_domain_check(scene, out, p, i_arch)
     return out

@@ -12,7 +12,10 @@ or ``arch.use_modes`` chooses ``modes``); ``corrective_factor``,
 ``material_height`` (m), ``arch_layer_height`` (m); and the Ch. 8 selection,
 ``natural_frequencies`` (Hz), ``peak_heights`` (m, first two peaks of each mode
 above the outlet), ``optimal_frequencies`` (Hz) and ``optimal_peaks``. The numbers
-come from :func:`sim.arch.api.arch`; this module only formats them.
+come from :func:`sim.arch.api.arch`; this module only formats them. ``--time-domain``
+adds ``time_domain_check``: each candidate frequency run with modal damping, the arch
+layer's acceleration amplitude per unit floor acceleration beside the exact steady
+state and Eq. (7-25)'s resonant factor (:mod:`sim.arch.timedomain`).
 """
 
 import sys
@@ -26,6 +29,9 @@ def add_args(parser):
     parser.add_argument("scene", metavar="SCENE", help="named scene or path to a .toml file with an [arch] table")
     parser.add_argument("--modes", action="store_true",
                         help="criteria from the chain's own modes instead of arch.mode_products (Table 7-1)")
+    parser.add_argument("--time-domain", action="store_true",
+                        help="also run each candidate frequency in the time domain (modal damping) and report the "
+                        "arch layer's acceleration per unit floor acceleration")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene key (TOML value)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -40,7 +46,8 @@ def _table(title, rows):
 
 
 def run(args):
-    out = arch(load_scene(args.scene, args.overrides), use_modes=True if args.modes else None)
+    out = arch(load_scene(args.scene, args.overrides), use_modes=True if args.modes else None,
+               time_domain=args.time_domain)
     if args.json:
         print(json_line(out))
         return 0
@@ -56,4 +63,11 @@ def run(args):
                       for f, p in zip(out["optimal_frequencies"], out["optimal_peaks"]))
     print(f"optimal frequencies (a first or second peak within {out['peak_tolerance'] * 1e3:.3g} mm of the arch): "
           f"{peaks or 'none'}")
+    if "time_domain_check" in out:
+        print("time domain (modal damping): arch-layer acceleration per unit floor acceleration")
+        print("  f (Hz)    xi   run    exact   Eq. 7-25 table   Eq. 7-25 modes")
+        for r in out["time_domain_check"]:
+            print(f"  {r['frequency']:6.1f} {r['damping_ratio']:5.3f} {r['peak_acceleration_ratio']:7.4g} "
+                  f"{r['frequency_domain']:7.4g} {r.get('modal_prediction_table', float('nan')):12.4g} "
+                  f"{r['modal_prediction_modes']:14.4g}")
     return 0

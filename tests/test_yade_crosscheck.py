@@ -114,12 +114,12 @@ def test_numbers_are_what_the_report_uses(rendered):
 
 
 def test_report_tables_have_one_row_per_run(rendered, xc):
-    """Settlement, best case, structure angle and cost: one row per stored run in each."""
+    """Settlement, best case, structure angle, Ch. 5 wall pressure and cost: one row per stored run in each."""
     _mod, bins = xc
     plain = rendered[2]
     for name, entry in bins.items():
         rows = re.findall(rf"^\| {name} \| [\d.]+ \|", plain, re.M)
-        assert len(rows) == 4 * len(entry["vib"]), name
+        assert len(rows) == 5 * len(entry["vib"]), name
         pressure = re.findall(rf"^\| {name} \| (?:at rest|after Gamma [\d.]+) \|", plain, re.M)
         assert len(pressure) == 1 + len(entry["vib"]), name
 

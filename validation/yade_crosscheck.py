@@ -202,18 +202,39 @@ def eq426(rho):
 
 
 def janssen(depth, rho, diameter, K, mu=None):
-    """Janssen wall pressure p_h(y) = (rho g R_h / mu)(1 - exp(-mu K y / R_h)), R_h = D/4 (Pa).
+    """Janssen wall pressure (Eq. 5-1, :func:`sim.loads.pressure.janssen`), R_h = D/4 (Pa).
 
-    mu defaults to tan(FRICTION_ANGLE), the DEM's wall friction; mu -> 0 gives the
-    hydrostatic limit K rho g y.
+    mu defaults to tan(FRICTION_ANGLE), the DEM's wall friction.
     """
-    if mu is None:
-        mu = math.tan(math.radians(FRICTION_ANGLE))
-    rh = diameter / 4.0
-    y = np.asarray(depth, dtype=float)
-    if abs(mu) < 1e-12:
-        return K * rho * G * y
-    return rho * G * rh / mu * -np.expm1(-mu * K * y / rh)
+    from sim.loads.pressure import janssen as janssen_eq51
+
+    mu = math.tan(math.radians(FRICTION_ANGLE)) if mu is None else mu
+    return janssen_eq51(depth, rho, diameter, K, mu, g=G)
+
+
+def ch5_increase(run, k_a):
+    """Ch. 5's wall-pressure increase after vibration against the DEM's, in the bands below the surface.
+
+    Each layer (one particle diameter thick) takes the DEM's measured settlement spread
+    evenly, dh = settlement / layers; p_h0 is the DEM's own pressure before shaking and
+    theta its mean contact angle. Returns the band means (Pa) of the DEM's measured
+    change and of Eq. 5-6 (contact change) and Eq. 5-9 (lateral expansion, rigidity
+    ``k_a`` N/m per m^2), with the pressure before.
+    """
+    from sim.loads.pressure import contact_change, expansion
+
+    a, before, after = run["attrs"], run["states"]["before"], run["states"]["after"]
+    d = a["particle_diameter"]
+    layers = max(1, round(a["surface_height_before"] / d))
+    dh = a["settlement"] / layers
+    full = after["band_top"] <= after["surface_height"] + 1e-12
+    p0 = np.asarray(before["wall_pressure"])[full]
+    h = np.full(p0.size, d)
+    ph1 = contact_change(p0, h, np.full(p0.size, dh))
+    ph2 = expansion(np.full(p0.size, dh), h, a["bin_diameter"], k_a, before["structure_angle_mean"])
+    return {"dh": dh, "p0": float(np.mean(p0)),
+            "dem": float(np.mean(np.asarray(after["wall_pressure"])[full] - p0)),
+            "ph1": float(np.mean(ph1)), "ph2": float(np.mean(ph2))}
 
 
 def pressure_profiles(run, state):
@@ -595,6 +616,23 @@ def numbers(res, elapsed):
     N["full_weight"] = 1.0
     N["fill_diameters"] = span(r["fill"] / r["run"]["attrs"]["bin_diameter"] for _, r in rows)
     N["mob_err"] = span(100 * P["err_mob"] for P in list(rest.values()) + after)
+    # --- wall pressure after vibration: Ch. 5 (Eq. 5-6, 5-9) against the DEM's change
+    k_a_dem = [r["run"]["attrs"]["normal_stiffness_mean"] / r["run"]["attrs"]["particle_diameter"] ** 2
+               for _, r in rows]
+    c5 = [(r, ch5_increase(r["run"], UNIT_AREA_RIGIDITY), ch5_increase(r["run"], kd))
+          for (_, r), kd in zip(rows, k_a_dem)]
+    N["k_a_wheat"] = UNIT_AREA_RIGIDITY
+    N["k_a_dem"] = span(k_a_dem)
+    N["ch5_rows"] = each(({"bin": r["run"]["bin"], "gamma": r["gamma"], "settlement_mm": 1e3 * r["dem"],
+                           "dh_mm": 1e3 * w["dh"], "p0": w["p0"], "dem": w["dem"], "dem_pct": 100 * w["dem"] / w["p0"],
+                           "ph1": w["ph1"], "ph1_pct": 100 * w["ph1"] / w["p0"], "ph2_wheat": w["ph2"],
+                           "ph2_dem": dd["ph2"]} for r, w, dd in c5), "ch5_row")
+    N["ch5_dem_pct"] = span(100 * w["dem"] / w["p0"] for _, w, _ in c5)
+    N["ch5_ph1_pct"] = span(100 * w["ph1"] / w["p0"] for _, w, _ in c5)
+    N["ch5_ph1_ratio"] = span(w["ph1"] / w["dem"] for _, w, _ in c5 if w["dem"] > 0)
+    N["ch5_wheat_ratio"] = span((w["ph1"] + w["ph2"]) / w["dem"] for _, w, _ in c5 if w["dem"] > 0)
+    N["ch5_dem_ratio"] = span((dd["ph1"] + dd["ph2"]) / w["dem"] for _, w, dd in c5 if w["dem"] > 0)
+    N["ch5_all_rise"] = Pick(all(w["dem"] > 0 for _, w, _ in c5))
     N["K_dem_all"] = span(P["K_dem"] for P in list(rest.values()) + after)
 
     # --- cost
@@ -734,10 +772,9 @@ REPORT = [
     "the surface, rho = the DEM's overall bulk density (total mass / (pi R^2 h)), K = 1 - sin phi "
     "(Rankine/Jaky, {K_rankine:.3f}) and K = the DEM's apparent K of the lower bed; as a diagnostic "
     "also with the DEM's K and the wall friction the DEM actually mobilises, mu_mob = (vertical "
-    "wall force) / (horizontal wall force), summed over the bands. The thesis' Ch. 5 increase of "
-    "the wall pressure under vibration is left out (the DEM pressures are measured at rest, before "
-    "and after shaking). Bands are {band_mm:.0f} mm; the top band is cut at the surface and is left "
-    "out of the rms error.",
+    "wall force) / (horizontal wall force), summed over the bands. The thesis' Ch. 5 increase "
+    "after vibration is the next section. Bands are {band_mm:.0f} mm; the top band is cut at the "
+    "surface and is left out of the rms error.",
     "| bin | state | rho kg/m^3 | K DEM (lower bed) | mu_mob | floor force / weight | depth mm | "
     "DEM Pa | Janssen K=1-sin phi Pa | Janssen K DEM Pa | Janssen K DEM, mu_mob Pa | DEM K per band "
     "| rms rel. error (K=1-sin phi / K DEM / K DEM + mu_mob) |\n"
@@ -754,6 +791,31 @@ REPORT = [
     "formula follows the DEM within {mob_err:.0f} % rms (the top band, cut at the surface, is left "
     "out). Janssen's assumption of fully mobilised wall friction, not the K, is what fails here; "
     "the K = 1 - sin phi of the thesis is in addition below the DEM's {K_dem_all:.2f}.",
+    "## Wall pressure after vibration (Ch. 5)",
+    "The DEM measures the wall pressure at rest before and after shaking, in the same bands above "
+    "the floor. Ch. 5 predicts its rise from the consolidation (`sim.loads`): the contact change "
+    "p_h1 = dh p_h0 / (h - dh) (Eq. 5-6) and the resisted lateral expansion p_h2 = k_A S dh "
+    "sin theta cos theta / S_w (Eq. 5-9; S the floor area, S_w = pi D h the wall of a layer). To test the mechanism rather than the layered "
+    "model's (far too small) settlement, each layer, one particle diameter thick, is given the "
+    "DEM's own measured settlement spread evenly (dh = settlement / layers), p_h0 is the DEM's "
+    "pressure before shaking and theta its mean contact angle; k_A is either the wheat's "
+    "{k_a_wheat:.3g} N/m per m^2 that the thesis uses or the DEM bed's own contact stiffness "
+    "k_n / d^2 = {k_a_dem:.3g} N/m per m^2. Means over the bands below the surface:",
+    "| bin | Gamma | DEM settlement mm | dh per layer mm | p_h0 Pa | DEM change Pa | DEM change % | "
+    "p_h1 Pa | p_h1 % | p_h2, wheat k_A Pa | p_h2, DEM k_A Pa |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|\n{ch5_rows}",
+    "The DEM's wall pressure {ch5_all_rise:rises after every shaking|does not rise after every shaking}"
+    ": its changes, {ch5_dem_pct:+.0f} %, are of both signs and within the scatter of a band's "
+    "pressure (a few dozen wall contacts per band). The contact-change term alone predicts "
+    "{ch5_ph1_pct:.0f} % ({ch5_ph1_ratio:.2f} times the rise where there is one): the DEM neither "
+    "confirms nor refutes Eq. 5-6, whose effect is smaller than the DEM's resolution here. It does "
+    "refute Eq. 5-9 at face value: with the wheat's k_A the two terms give {ch5_wheat_ratio:.1f} "
+    "times the measured rise, and with the stiffness of the DEM's own contacts {ch5_dem_ratio:.3g} "
+    "times. The DEM's consolidation is rearrangement of particles, not an elastic compression "
+    "held against the wall, so Eq. 5-9 (which turns dh into a lateral strain at the bulk's "
+    "rigidity) does not describe it; only its calibration to a material's measured k_A keeps it "
+    "finite. What the DEM does support of Ch. 5 is the static part with the wall friction it "
+    "mobilises (previous section).",
     "## Cost",
     "DEM: stepping wall time (inside `O.run`, one thread, shared machine: the stored runs' cost per "
     "particle-step spans a factor {dem_cost_spread:.1f}) from the `/yade` attrs. Layered (`base` case, after a warm-up run of every case that "
@@ -824,6 +886,8 @@ ITEMS = {
                     "{depth_mm:.0f} | {dem:.0f} | {janssen_rankine:.0f} | {janssen_dem:.0f} | "
                     "{janssen_mob:.0f} | {K_bands:.2f} | {err_rankine:.0f} % / {err_dem:.0f} % / "
                     "{err_mob:.0f} % |",
+    "ch5_row": "| {bin} | {gamma:g} | {settlement_mm:.2f} | {dh_mm:.3f} | {p0:.0f} | {dem:+.0f} | {dem_pct:+.0f} | "
+               "{ph1:.0f} | {ph1_pct:.0f} | {ph2_wheat:.0f} | {ph2_dem:.3g} |",
     "pressure_fit": "{bin} at rest: rms error {err_rankine:.0f} % with K = 1 - sin phi, {err_dem:.0f} % "
                     "with the DEM's K = {K_dem:.2f}, {err_mob:.0f} % with the DEM's K and mobilised mu = "
                     "{mu_mob:.3f}",
@@ -836,7 +900,7 @@ ITEMS = {
 #: thesis, exponents and constants of formulas, and program names
 NOT_NUMBERS = not_numbers(
     r"\b1 ?- ?(?:sin|exp)\b",                            # 1 - sin phi, 1 - exp(...)
-    r"D/4|zeta_1",
+    r"D/4|zeta_1|p_h[012]",                             # Ch. 5's p_h0, p_h1, p_h2
 )
 
 TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)

@@ -3,11 +3,15 @@
 * :func:`cli_runner` runs one ``sim`` subcommand in-process: ``run_cli = cli_runner("info")``
   then ``code, out, err = run_cli(capsys, path, "--json")``.
 * :func:`one_error_line` asserts that stderr holds exactly one line and no traceback.
+* :func:`wait_for_records` waits for a running ``sim run`` to flush.
 * :func:`make_history` writes a real history with ``sim run``; the session fixtures
   ``short_history``, ``layered`` (per-layer records) and ``protocol`` (amplitude steps)
   are made once per test session (treat them as read-only).
 """
 
+import time
+
+import h5py
 import pytest
 
 from sim.cli.main import main
@@ -30,6 +34,21 @@ def one_error_line(err):
     lines = [line for line in err.strip().splitlines() if line]
     assert len(lines) == 1 and "Traceback" not in err, err
     return lines[0]
+
+
+def wait_for_records(path, timeout=60):
+    """Wait until a running ``sim run`` has flushed records and a checkpoint to ``path``."""
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        time.sleep(0.3)
+        try:
+            # the running writer holds the HDF5 file lock; read without taking it
+            with h5py.File(path, "r", locking=False) as f:
+                if "checkpoint" in f and f["observables/settlement/value"].shape[0] > 0:
+                    return
+        except OSError:
+            pass
+    raise AssertionError("no records flushed")
 
 
 def make_history(path, scene="wheat-model-bin", *sets):

@@ -5,12 +5,12 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
 import pytest
 
+from conftest import wait_for_records
 from sim.cli.main import main
 
 # about 3e8 layer-steps: several seconds, long enough to be killed mid-run
@@ -40,20 +40,6 @@ def test_run_json_and_layout(tmp_path, capsys):
         assert "displacement" not in f["observables"]  # not asked for: not written
 
 
-def _wait_for_records(path, timeout=60):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        time.sleep(0.5)
-        try:
-            # the running writer holds the HDF5 file lock; read without taking it
-            with h5py.File(path, "r", locking=False) as f:
-                if "checkpoint" in f and f["observables/settlement/value"].shape[0] > 0:
-                    return
-        except OSError:
-            pass
-    raise AssertionError("no records flushed")
-
-
 ARGS = ["wheat-model-bin", *LONG, "--quiet"]
 
 
@@ -70,7 +56,7 @@ def test_kill_resume_bit_identical(tmp_path, sig, full_run):
     part = tmp_path / "part.h5"
     ref, full = full_run
     p = _run([*ARGS, "-o", str(part)])
-    _wait_for_records(part)
+    wait_for_records(part)
     os.kill(p.pid, sig)
     p.wait(timeout=60)
     if sig == signal.SIGINT:

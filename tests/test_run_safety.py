@@ -10,11 +10,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import h5py
 import pytest
 
+from conftest import wait_for_records
 from sim.cli.main import main
 from sim.cli import finite_json
 from sim.integrate import GAMMA_WARN, Simulation
@@ -37,24 +37,11 @@ def _long_run(path):
                             stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for_records(path, timeout=60):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        time.sleep(0.3)
-        try:
-            with h5py.File(path, "r", locking=False) as f:
-                if "checkpoint" in f and f["observables/settlement/value"].shape[0] > 0:
-                    return
-        except OSError:
-            pass
-    raise AssertionError("no records flushed")
-
-
 def test_second_writer_leaves_a_running_history_alone(tmp_path, capsys):
     path = tmp_path / "s.h5"
     first = _long_run(path)
     try:
-        _wait_for_records(path)
+        wait_for_records(path)
         for extra in ([], ["--force"]):
             assert main(["run", "wheat-model-bin", "-o", str(path), *QUICK, *extra]) == 2
             assert "another run is writing" in _one_error_line(capsys.readouterr().err)

@@ -13,6 +13,13 @@ import numpy as np
 from sim.errors import NumericalError
 
 
+def add_set_option(parser, example=""):
+    """The ``--set KEY=VALUE`` option every subcommand taking a SCENE has (value in TOML syntax)."""
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scene key, value in TOML syntax (repeatable)" + (f", e.g. {example}"
+                                                                                          if example else ""))
+
+
 def _plain(value):
     if isinstance(value, (np.ndarray, np.generic)):
         return value.tolist()

@@ -21,7 +21,7 @@ state and Eq. (7-25)'s resonant factor (:mod:`sim.arch.timedomain`).
 import sys
 
 from sim.arch.api import arch
-from sim.cli import json_line
+from sim.cli import add_set_option, json_line
 from sim.scene import load_scene
 
 
@@ -32,8 +32,7 @@ def add_args(parser):
     parser.add_argument("--time-domain", action="store_true",
                         help="also run each candidate frequency in the time domain (modal damping) and report the "
                         "arch layer's acceleration per unit floor acceleration")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a scene key (TOML value)")
+    add_set_option(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 

@@ -3,12 +3,13 @@
 import json
 import sys
 
+from sim.cli import add_set_option
 from sim.scene.load import load_scene
 
 
 def add_args(p):
     p.add_argument("scene", nargs="?", default=None, help="scene to step (default: wheat-model-bin)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    add_set_option(p)
     p.add_argument("--steps", type=int, default=200_000, help="kernel steps per timing (default 200000)")
     p.add_argument("--json", action="store_true")
 

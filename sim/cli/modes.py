@@ -14,7 +14,7 @@ module only formats them.
 
 import sys
 
-from sim.cli import json_line
+from sim.cli import add_set_option, json_line
 from sim.modes.api import METHODS, modes
 from sim.modes.inverse import THESIS_MAX_ITER, THESIS_TOL
 from sim.scene import load_scene
@@ -29,8 +29,7 @@ def add_args(parser):
                         help=f"inverse-superposition: relative eigenvalue change (default {THESIS_TOL}, Appendix C)")
     parser.add_argument("--max-iter", type=int, default=THESIS_MAX_ITER,
                         help=f"inverse-superposition: solves per mode (default {THESIS_MAX_ITER}, Appendix C)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a scene key (TOML value)")
+    add_set_option(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 

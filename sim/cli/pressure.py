@@ -12,7 +12,7 @@ floor, per layer, top first), ``depth``, ``consolidation`` (m), ``janssen``,
 
 import sys
 
-from sim.cli import json_line
+from sim.cli import add_set_option, json_line
 from sim.loads.api import is_history, pressure, write_pressure
 
 
@@ -20,8 +20,7 @@ def add_args(parser):
     parser.add_argument("source", metavar="SCENE|HISTORY.h5",
                         help="named scene, .toml file (consolidation by the steady solver) or history (.h5: "
                              "its last consolidation record)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a scene key (TOML value), e.g. loads.k_method=\"en1991-4\"")
+    add_set_option(parser, "loads.k_method=\"en1991-4\"")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 

@@ -2,7 +2,7 @@
 
 import sys
 
-from sim.cli import json_text
+from sim.cli import add_set_option, json_text
 
 from sim.scene.load import load_scene, scene_from_text
 
@@ -16,8 +16,7 @@ def add_args(p):
     p.add_argument("--force", action="store_true",
                    help="replace an existing -o file (never the scene being read, a file another run is "
                         "writing, or an unfinished run that --resume can continue)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene key, value in TOML syntax (repeatable)")
+    add_set_option(p)
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary on stderr")
     p.add_argument("--resume", metavar="HISTORY", default=None,

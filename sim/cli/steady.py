@@ -17,7 +17,7 @@ module only formats). The JSON never holds NaN or Infinity.
 
 import sys
 
-from sim.cli import json_line
+from sim.cli import add_set_option, json_line
 from sim.scene import load_scene
 from sim.steady.api import METHODS, steady
 from sim.steady.settlement import CAPS
@@ -39,8 +39,7 @@ def add_args(parser):
     parser.add_argument("--max-iter", type=int, default=500, help="banded: solves allowed, >= 1 (default 500)")
     parser.add_argument("--relaxation", type=float, default=0.5,
                         help="banded: under-relaxation, in (0, 1] (default 0.5)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a scene key (TOML value)")
+    add_set_option(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 

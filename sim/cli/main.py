@@ -25,6 +25,7 @@ COMMANDS = {
     "plot": ("sim.cli.plot", "draw histories: time series, depth-time maps, profiles, protocol"),
     "export": ("sim.cli.export", "write a history's observables as CSV files"),
     "pressure": ("sim.cli.pressure", "lateral wall pressure: Janssen plus the vibration-induced parts (Ch. 5)"),
+    "fit": ("sim.cli.fit", "fit scene keys to measured settlement histories (least squares)"),
 }
 
 

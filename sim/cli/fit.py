@@ -198,7 +198,8 @@ def run(args):
             exc.result["output"] = None
             print(json_line(exc.result))
         raise
-    result["output"] = None
+    result["output"] = args.output
+    text = json_line(result)  # a result strict JSON refuses (not finite) is exit 3 before anything is written
     if args.output is not None:
         data = ", ".join(os.path.basename(p) for p in args.data)
         header = [f"sim fit: {scene.name} ({scene.source}) against {data}",
@@ -206,9 +207,8 @@ def run(args):
                   "(of each file's largest settlement); +- one standard error",
                   "merge these tables into a scene, or give each value as --set KEY=VALUE"]
         _write(args.output, fragment_toml(result, header))
-        result["output"] = args.output
     if args.json:
-        print(json_line(result))
+        print(text)
     elif not args.quiet:
         _summary(result, args)
     return 0

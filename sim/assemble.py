@@ -16,6 +16,7 @@ from sim.core.friction import FORM_APPENDIX_A, FORM_EQ_4_3
 from sim.core.state import (DAMPERS, LAYER_OBSERVABLES, Acc, Const, Params, State, Tables, Variant, packed,
                             scratch)
 from sim.errors import SceneError
+from sim.model.compaction import CALIBRATION, KINETICS, reference_stress
 from sim.model.consolidation import stiffness_table
 from sim.model.damping import modal_operators
 from sim.model.drive import is_quadrature, quadrature_table
@@ -53,7 +54,20 @@ def _variant(scene, damping, quadrature):
         est_abs=consolidation or friction_abs or quadrature,
         est_rel=damping.kind == "friction" and damping.relative,
         energy=scene.get("run.energy", True),
+        container=damping.container and damping.kind != "none",
+        compaction=m["consolidation"] == "compaction",
     )
+
+
+def compaction_strain(scene):
+    """Densest state of the compaction law as a layer strain q_max / h (see sim.model.compaction)."""
+    comp = scene.section("compaction")
+    if "max_strain" in comp:
+        return comp["max_strain"]
+    rho_max = scene.get("material.max_bulk_density")
+    if rho_max is not None:
+        return 1.0 - scene.get("material.bulk_density") / rho_max
+    return CALIBRATION["max_strain"]
 
 
 def _every(f_drive, dt, per_period):
@@ -102,6 +116,13 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
         # closures are on the n-1 pairs of layers (Appendix A): the bottom one never closes
         limit = column_limit if m["closure_cap"] == "column" else float(np.sum(const.closure_max[:-1]))
         stiff_t, theta_t, table_step = stiffness_table(chain, m["theta_relation"])
+    comp = scene.section("compaction") if variant.compaction else CALIBRATION
+    if variant.compaction:
+        const.thickness[:] = chain.thickness
+        const.closure_max[:] = chain.thickness * compaction_strain(scene)
+        const.sref[:] = reference_stress(scene, chain)
+        state.fmax[:] = -np.inf
+        state.fmin[:] = np.inf
     modal_a = modal_b = none2
     if damping.kind == "modal":
         modal_a, modal_b = (np.ascontiguousarray(a) for a in modal_operators(chain, damping.ratio, dt))
@@ -115,7 +136,9 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
                     column_limit=column_limit, cons_every=every, est_every=_every(f_drive, dt, 25.0),
                     friction_form=FORM_APPENDIX_A if damping.form == "appendix-a" else FORM_EQ_4_3,
                     column_cap=m["closure_cap"] == "column", stiffening=m["theta_relation"] != "fixed",
-                    record=tuple(name in scene.get("run.record", ()) for name in LAYER_OBSERVABLES))
+                    record=tuple(name in scene.get("run.record", ()) for name in LAYER_OBSERVABLES),
+                    comp_tau=float(comp["tau0"]), comp_x0=float(comp["x0"]), comp_shape=float(comp["shape"]),
+                    comp_kinetics=KINETICS[comp["kinetics"]])
     tables = Tables(np.ascontiguousarray(stiff_t), np.ascontiguousarray(theta_t), modal_a, modal_b, *quad)
     acc_block, acc = packed(Acc, 1)
     return Assembly(variant, const, state, state_block, acc, acc_block, params, tables, scratch(n), limit)

@@ -48,7 +48,8 @@ update (:func:`diagonal_pass` fuses the springs, the diagonal damper, the energy
 sums, the record, the estimators and the drift into one pass over the layers for
 the common absolute dampers; the relative, Coulomb and modal dampers go through
 :func:`general_velocity` and :func:`post_pass`), the floor's work, the scalar
-record, and the wedge-in closure (:func:`closure_phase`). ``sim.core.reference``
+record, the wedge-in closure (:func:`closure_phase`) and the compaction rate law
+(:func:`compaction_phase`, once per drive cycle). ``sim.core.reference``
 mirrors the phases in numpy.
 """
 
@@ -135,13 +136,21 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     the per-layer record, the absolute estimator and the friction update are all
     taken at layer i before its drift ``x_i += h v_{i+1/2}``: nothing later in the
     pass reads x_i (the spring above was done), so one sweep serves them all.
-    Returns (dissipation, kinetic, elastic, settlement) sums of the step.
+    With ``V.container`` the dampers and the amplitude estimate take each layer's
+    motion relative to the container (the floor, velocity ``drive.zd``): the damper
+    force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
+    dissipates -f (v - zd). Returns (dissipation, kinetic, elastic, settlement,
+    wall work) sums of the step.
     """
     c, s, sc = b.const, b.state, b.scratch
     x, v, fs = s.x, s.v, sc.fs
     n = x.size
     h = b.params.dt
     inv_h = 1.0 / h
+    closing = V.consolidation or V.compaction
+    zdk = drive.zd[k]
+    dz = zk - b.acc.zprev[0]
+    wall = 0.0
     damped = V.damping != NONE and (not V.quadrature or V.dashpot)
     tracked = V.energy and (damped or V.quadrature)
     friction = V.damping == FRICTION and not V.quadrature
@@ -157,9 +166,10 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     xi = x[0]
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
-        f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if V.consolidation else 0.0,
-                         V.unilateral)
+        f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
+        if V.compaction:
+            track_extremes(s, f, i)
         fnet = f - above - c.weight[i]
         vi = v[i]
         if V.quadrature:
@@ -173,24 +183,33 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
             fnet_t = fnet + (-dq * cph + s.coef[i] * w * (xr * cph - xq * sph))
         else:
             fnet_t = fnet
-        if damped:
+        if damped and V.container:
+            vn = vi * sc.fa[i] + (fnet_t + s.coef[i] * zdk) * sc.fb[i]
+        elif damped:
             vn = vi * sc.fa[i] + fnet_t * sc.fb[i]
         else:
             vn = vi + h * fnet_t * c.invm[i]
         if tracked:
             fdi = c.mass[i] * (vn - vi) * inv_h - fnet
             if started:
-                diss -= 0.5 * h * vi * (s.fd[i] + fdi)
+                if V.container:
+                    diss -= 0.5 * (h * vi - dz) * (s.fd[i] + fdi)
+                    wall += 0.5 * dz * (s.fd[i] + fdi)
+                else:
+                    diss -= 0.5 * h * vi * (s.fd[i] + fdi)
             s.fd[i] = fdi
         if recording:
             if V.energy:
                 ke += 0.5 * c.mass[i] * vi * vn
                 el += spring_energy(f, c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * xi
-            if V.consolidation:
+            if closing:
                 settle += s.closure[i]
             record_layers(b.params.record, b.records.layer, row, i, xi, 0.5 * (vi + vn), f, s.closure[i], s.theta[i])
         if V.est_abs and estimating:
-            estimate(xi, 0.5 * (vi + vn), w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+            if V.container:
+                estimate(xi - zk, 0.5 * (vi + vn) - zdk, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+            else:
+                estimate(xi, 0.5 * (vi + vn), w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
             if friction:
                 s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], s.amp[i], w)
                 damper_factor(h, s.coef, c.invm, sc.fa, sc.fb, i)
@@ -198,7 +217,16 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
         x[i] = xi + h * vn
         above = f
         xi = xb
-    return diss, ke, el, settle
+    return diss, ke, el, settle, wall
+
+
+@jit(inline="always")
+def track_extremes(s, f, i):
+    """Largest and smallest force of spring i since the last compaction update."""
+    if f > s.fmax[i]:
+        s.fmax[i] = f
+    if f < s.fmin[i]:
+        s.fmin[i] = f
 
 
 @jit(inline="always")
@@ -206,10 +234,12 @@ def spring_pass(b, zk, V):
     """Spring forces at step n into ``scratch.fs``."""
     x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
     n = x.size
+    closing = V.consolidation or V.compaction
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
-        fs[i] = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if V.consolidation else 0.0,
-                             V.unilateral)
+        fs[i] = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
+        if V.compaction:
+            track_extremes(s, fs[i], i)
 
 
 @jit(inline="always")
@@ -347,7 +377,7 @@ def general_velocity(b, h, zdk, V):
 def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V):
     """Damper-force bookkeeping, record, estimators, friction update and drift after a general update.
 
-    Returns (dissipation, kinetic, elastic, settlement) sums of the step.
+    Returns (dissipation, kinetic, elastic, settlement, wall work = 0) sums of the step.
     """
     c, s, sc = b.const, b.state, b.scratch
     x, v, vnew, fs = s.x, s.v, sc.vnew, sc.fs
@@ -367,7 +397,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
             if V.energy:
                 ke += 0.5 * c.mass[i] * v[i] * vnew[i]
                 el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
-            if V.consolidation:
+            if V.consolidation or V.compaction:
                 settle += s.closure[i]
             record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
                           s.theta[i])
@@ -388,7 +418,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
     for i in range(n):
         v[i] = vnew[i]
         x[i] += h * vnew[i]
-    return diss, ke, el, settle
+    return diss, ke, el, settle, 0.0
 
 
 @jit(inline="always")
@@ -480,6 +510,57 @@ def closure_phase(b, V):
 
 
 @jit(inline="always")
+def compacted(kinetics, shape, q, qmax, da):
+    """Closure after ``da`` more units of reduced age, from closure q (m) below qmax (m).
+
+    The closed form of the kinetics at constant drive is advanced exactly: knight
+    (0), q = qmax (1 - 1 / (1 + B ln(1 + a))), whose reduced age a is recovered from q
+    as L = ln(1 + a) = q / (B (qmax - q)) and advanced as L + ln(1 + da e^-L) (no
+    overflow near qmax); stretched (1), q = qmax (1 - exp(-a^beta)). Never above qmax.
+    """
+    if kinetics == 0:
+        el = q / (shape * (qmax - q))
+        el += math.log1p(da * math.exp(-el))
+        return qmax * (1.0 - 1.0 / (1.0 + shape * el))
+    a = (-math.log1p(-q / qmax)) ** (1.0 / shape) + da
+    return -qmax * math.expm1(-(a ** shape))
+
+
+@jit(inline="always")
+def compaction_phase(b, V, z_next, cycles):
+    """The compaction rate law over the last ``cycles`` drive cycles (sim.model.compaction).
+
+    Each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref) over the
+    interval sets the time scale tau = tau0 exp(X0 / X) (cycles); the closure moves
+    along the kinetics by cycles / tau (:func:`compacted`). The extremes restart; the
+    energy the closure releases at fixed positions is added to ``acc.cons``.
+    """
+    s, c, p = b.state, b.const, b.params
+    n = s.x.size
+    de = 0.0
+    for i in range(n):
+        span = s.fmax[i] - s.fmin[i]
+        s.fmax[i] = -math.inf
+        s.fmin[i] = math.inf
+        if not span > 0.0:
+            continue
+        expo = p.comp_x0 * 2.0 * c.sref[i] / span
+        q = s.closure[i]
+        qmax = c.closure_max[i]
+        if expo > 700.0 or q >= qmax:
+            continue
+        new = compacted(p.comp_kinetics, p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
+        if new > q:
+            gap = (s.x[i + 1] if i + 1 < n else z_next) - s.x[i]
+            de += spring_energy(spring_force(c.preload[i], s.stiff[i], gap, q, V.unilateral), c.preload[i],
+                                s.stiff[i], V.unilateral)
+            s.closure[i] = new
+            de -= spring_energy(spring_force(c.preload[i], s.stiff[i], gap, new, V.unilateral), c.preload[i],
+                                s.stiff[i], V.unilateral)
+    b.acc.cons[0] += de
+
+
+@jit(inline="always")
 def _first(offset, every):
     """Local index of the first step k >= 0 with (offset + k) % every == 0."""
     return (-offset) % every
@@ -541,15 +622,17 @@ def _build(V):
             started = acc.started[0] > 0.0
             top = s.x[0]
             if diagonal:
-                diss, ke, el, settle = diagonal_pass(b, k, zk, w, sph, cph, drive, recording, rec_count,
-                                                     estimating, started, V)
+                diss, ke, el, settle, wall = diagonal_pass(b, k, zk, w, sph, cph, drive, recording, rec_count,
+                                                           estimating, started, V)
                 fdfl = 0.0
             else:
                 spring_pass(b, zk, V)
                 fdfl = general_velocity(b, h, drive.zd[k], V)
-                diss, ke, el, settle = post_pass(b, k, zk, drive.zd[k], w, sph, cph, recording, rec_count,
-                                                 estimating, started, V)
+                diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, sph, cph, recording, rec_count,
+                                                       estimating, started, V)
             if V.energy:
+                if V.container:
+                    acc.work[0] += wall
                 floor_work(acc, zk, b.scratch.fs[n - 1], fdfl, diss, started)
             else:
                 acc.started[0] = 1.0
@@ -559,6 +642,11 @@ def _build(V):
             if V.consolidation and k == next_cons:
                 next_cons += p.cons_every
                 closure_phase(b, V)
+            if V.compaction:
+                acc.ncyc[0] += w * h / (2.0 * math.pi)
+                if acc.ncyc[0] >= 1.0:
+                    compaction_phase(b, V, drive.z[k + 1], acc.ncyc[0])
+                    acc.ncyc[0] = 0.0
             k += 1
         return k, rec_count
 

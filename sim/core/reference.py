@@ -102,6 +102,8 @@ def _velocity(V, b, f, k, drive):
         return np.array([sum((a[i] * v + bb[i] * force).tolist()) for i in range(v.size)]), 0.0
     if not V.relative:
         g = 0.5 * h * coef * invm
+        if V.container:  # the dashpot resists the velocity relative to the floor
+            return v * ((1.0 - g) / (1.0 + g)) + (force + coef * drive.zd[k]) * (h * invm / (1.0 + g)), 0.0
         return v * ((1.0 - g) / (1.0 + g)) + force * (h * invm / (1.0 + g)), 0.0
     n = v.size
     lhs = np.diag(2.0 * mass / h) + _relative_matrix(coef, n)
@@ -117,8 +119,10 @@ def _energy_sums(V, b, f, vn, fdfl, zk):
     fd = c.mass * (vn - s.v) / h - net(f, c.weight) if V.damping != NONE else np.zeros(s.v.size)
     if acc.started[0]:
         dz = zk - acc.zprev[0]
-        acc.diss[0] += -0.5 * h * np.sum(s.v * (s.fd + fd)) + 0.5 * (acc.fdfl[0] + fdfl) * dz
-        acc.work[0] += 0.5 * (acc.ffl[0] + f[-1]) * dz + 0.5 * (acc.fdfl[0] + fdfl) * dz
+        moved = h * s.v - dz if V.container else h * s.v
+        acc.diss[0] += -0.5 * np.sum(moved * (s.fd + fd)) + 0.5 * (acc.fdfl[0] + fdfl) * dz
+        wall = 0.5 * dz * np.sum(s.fd + fd) if V.container else 0.0
+        acc.work[0] += wall + 0.5 * (acc.ffl[0] + f[-1]) * dz + 0.5 * (acc.fdfl[0] + fdfl) * dz
     s.fd[:] = fd
     acc.ffl[0], acc.fdfl[0], acc.zprev[0] = f[-1], fdfl, zk
 
@@ -142,7 +146,8 @@ def _estimators(V, b, vn, k, drive):
     vbar = 0.5 * (s.v + vn)
     pairs = []
     if V.est_abs:
-        pairs.append(((s.mean, s.re, s.im, s.amp), s.x, vbar))
+        ref, dref = (drive.z[k], drive.zd[k]) if V.container else (0.0, 0.0)
+        pairs.append(((s.mean, s.re, s.im, s.amp), s.x - ref, vbar - dref))
     if V.est_rel:
         pairs.append(((s.rmean, s.rre, s.rim, s.ramp), s.x - np.append(s.x[1:], drive.z[k]),
                       vbar - np.append(vbar[1:], drive.zd[k])))
@@ -187,6 +192,32 @@ def _closure(V, b, z_next):
     b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
 
 
+def _compaction(V, b, z_next, cycles):
+    """The rate law over the last ``cycles`` cycles, every spring at once (kernel: compaction_phase)."""
+    c, s, p = b.const, b.state, b.params
+    span = s.fmax - s.fmin
+    s.fmax[:], s.fmin[:] = -np.inf, np.inf
+    with np.errstate(divide="ignore", invalid="ignore"):
+        expo = p.comp_x0 * 2.0 * c.sref / span
+    live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < c.closure_max))[0]
+    q, qmax = s.closure[live], c.closure_max[live]
+    da = cycles / (p.comp_tau * np.exp(expo[live]))
+    if p.comp_kinetics == 0:
+        el = q / (p.comp_shape * (qmax - q))
+        el = el + np.log1p(da * np.exp(-el))
+        new = qmax * (1.0 - 1.0 / (1.0 + p.comp_shape * el))
+    else:
+        a = (-np.log1p(-q / qmax)) ** (1.0 / p.comp_shape) + da
+        new = -qmax * np.expm1(-(a ** p.comp_shape))
+    grow = live[new > q]
+    vzero = np.zeros(s.x.size)
+    f0 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
+    e0 = energies(s.x, vzero, vzero, f0, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
+    s.closure[grow] = new[new > q]
+    f1 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
+    b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
+
+
 def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
     """Numpy twin of the compiled kernel of variant ``V``; same arguments, same effects."""
     s, p = b.state, b.params
@@ -196,6 +227,9 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
         if recording and rec_count >= b.records.scalar.shape[0]:
             return k, rec_count
         f = forces(s.x, drive.z[k], b.const.preload, s.stiff, s.closure, V.unilateral)
+        if V.compaction:
+            np.maximum(s.fmax, f, out=s.fmax)
+            np.minimum(s.fmin, f, out=s.fmin)
         vn, fdfl = _velocity(V, b, f, k, drive)
         if V.energy:
             _energy_sums(V, b, f, vn, fdfl, drive.z[k])
@@ -209,6 +243,11 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
         s.x[:] += p.dt * vn
         if V.consolidation and (step + 1) % p.cons_every == 0:
             _closure(V, b, drive.z[k + 1])
+        if V.compaction:
+            b.acc.ncyc[0] += drive.omega[k] * p.dt / (2.0 * np.pi)
+            if b.acc.ncyc[0] >= 1.0:
+                _compaction(V, b, drive.z[k + 1], b.acc.ncyc[0])
+                b.acc.ncyc[0] = 0.0
     return n_steps, rec_count
 
 

@@ -38,7 +38,8 @@ Const = namedtuple("Const", [
     "capacity",     # Pa, friction capacity (friction/coulomb dampers), else 0
     "cap",          # N s/m per m^2, upper bound of the equivalent friction coefficient
     "closure_max",  # m, densest-packing closure of each spring (wedge-in)
-    "thickness",    # m, initial layer thickness (wedge-in)
+    "thickness",    # m, initial layer thickness (wedge-in, compaction)
+    "sref",         # Pa, static stress the compaction's stress ratio is taken against (compaction)
 ])
 
 State = namedtuple("State", [
@@ -57,6 +58,8 @@ State = namedtuple("State", [
     "rre",
     "rim",
     "ramp",
+    "fmax",     # Pa, largest and smallest force of each spring since the last compaction update
+    "fmin",
 ])
 
 Acc = namedtuple("Acc", [
@@ -68,6 +71,7 @@ Acc = namedtuple("Acc", [
     "fdfl",     # Pa, force of a relative floor damper on the bottom layer at the previous step
     "zprev",    # m, floor displacement at the previous step
     "started",  # 1 once a step has been taken
+    "ncyc",     # drive cycles since the last compaction update
 ])
 
 Params = namedtuple("Params", [
@@ -83,6 +87,10 @@ Params = namedtuple("Params", [
     "column_cap",     # bool, closure capped on the column total (else per layer)
     "stiffening",     # bool, stiffness follows the closure through the table (theta_relation != fixed)
     "record",         # tuple of bools: which LAYER_OBSERVABLES are recorded, in its order
+    "comp_tau",       # compaction: cycles of the time scale tau0 at infinite stress ratio
+    "comp_x0",        # compaction: activation stress ratio X0 (tau = tau0 exp(X0 / X))
+    "comp_shape",     # compaction: B (knight) or beta (stretched)
+    "comp_kinetics",  # int, compaction kinetics: 0 knight (inverse logarithmic), 1 stretched exponential
 ])
 
 Tables = namedtuple("Tables", [
@@ -134,6 +142,8 @@ Variant = namedtuple("Variant", [
     "est_abs",        # lock-in estimator of each layer's amplitude
     "est_rel",        # lock-in estimator of each spring's relative amplitude
     "energy",         # energy bookkeeping (work, dissipation, kinetic and elastic energy)
+    "container",      # absolute dampers act on the velocity relative to the container (floor and walls)
+    "compaction",     # compaction rate law driven by each spring's cyclic stress ratio
 ])
 
 #: damper kinds; the kernel compares ``variant.damping`` with these indices

@@ -165,12 +165,17 @@ def build_chain(scene):
     le = height / n
     rho = mat["bulk_density"]
     theta = _structure_angle(mat, scene.source)
-    k_a = mat["unit_area_rigidity"]
+    k_a = mat.get("unit_area_rigidity")
+    if k_a is None:  # a DEM twin: the layer spring from the contact law (sim.model.compaction)
+        from sim.model.compaction import TWIN_COORDINATION, twin_rigidity
+
+        k_a = twin_rigidity(scene.section("dem"), rho / mat["particle_density"],
+                            mat.get("coordination_number", TWIN_COORDINATION), le, theta)
     mass = np.full(n, rho * le)
     thickness = np.full(n, le)
     centre = height - (np.arange(n) + 0.5) * le
     stiff = np.full(n, spring_stiffness(k_a, theta))
-    if model["consolidation"] != "none" and model["theta_relation"] == "density":
+    if model["consolidation"] == "wedge-in" and model["theta_relation"] == "density":
         stiff_max = np.full(n, spring_stiffness(k_a, THETA_DENSEST))
         stiff_max = np.maximum(stiff_max, stiff)
     else:

@@ -68,6 +68,11 @@ class Damping:
         return self.reference == "relative"
 
     @property
+    def container(self):
+        """Absolute dampers referenced to the container (its floor velocity), not to the ground."""
+        return self.reference == "container"
+
+    @property
     def amplitude_dependent(self):
         return self.kind in ("friction", "coulomb")
 
@@ -80,6 +85,8 @@ class Damping:
         if self.relative:
             below = np.concatenate((x[1:], [z]))
             return np.abs(x - below)
+        if self.container:
+            return np.abs(x - z)
         return np.abs(x)
 
     def equivalent(self, amplitude, omega):
@@ -134,7 +141,12 @@ def build_damping(scene, chain):
         ratio = m.get("damping_ratio")
         if kind == "modal":
             return Damping("modal", ref, ratio=ratio, mass=chain.mass)
-        if ratio is None:
+        if "restitution" in m:
+            # contact dashpots: a two-layer contact of reduced mass m/2 and spring s with restitution e
+            from sim.model.compaction import restitution_damping_ratio
+
+            coef = 2.0 * restitution_damping_ratio(m["restitution"]) * np.sqrt(chain.stiffness * chain.mass / 2.0)
+        elif ratio is None:
             coef = np.full(chain.n, float(m["damping_coefficient"]))
         else:
             w1 = omega_first(chain)

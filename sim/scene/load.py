@@ -201,6 +201,7 @@ def validate(raw, source):
     # defaults, only for sections in use (plus the always-present model/run/excitation)
     for sect in ("excitation", "model", "run"):
         out.setdefault(sect, {})
+    _implied(out, source)
     for dotted, spec in ALL_KEYS.items():
         sect, _, key = dotted.partition(".")
         if key and sect in out and key not in out[sect] and spec.default is not None:
@@ -214,6 +215,57 @@ def validate(raw, source):
                 raise SceneError(f"missing required key `{dotted}` ({spec.doc})", key=dotted, source=source)
     _cross_checks(out, source)
     return out
+
+
+def _implied(s, source):
+    """Values that other keys imply, filled before the schema's defaults.
+
+    * a YADE scene's sine: ``excitation.type`` defaults to "sine" when a frequency
+      and an amplitude or gamma are given; gamma gives amplitude = gamma g / w^2;
+    * ``model.consolidation = "compaction"``: the model options the calibration used
+      (:data:`sim.model.compaction.IMPLIED_MODEL`, contact dashpots of restitution
+      ``dem.en``) and the ``[compaction]`` table with its calibrated defaults;
+    * a DEM twin (``[dem]``): YADE's defaults of the [dem] keys the chain uses, the
+      bulk density from the poured solid fraction, one layer per particle diameter.
+    """
+    from sim.model import compaction as cp
+
+    ex, m = s["excitation"], s["model"]
+    if "gamma" in ex:
+        if not isinstance(ex["gamma"], list):
+            ex["gamma"] = [ex["gamma"]]
+        if "amplitude" in ex:
+            raise SceneError("give one of `excitation.amplitude` and `excitation.gamma`, not both",
+                             key="excitation.gamma", source=source)
+        if len(ex["gamma"]) != 1:
+            raise SceneError(f"`excitation.gamma`: the layered model takes one value (a staircase is "
+                             f'excitation.type = "steps" with amplitudes), got {len(ex["gamma"])}',
+                             key="excitation.gamma", source=source)
+        if "frequency" not in ex:
+            raise SceneError("`excitation.gamma` needs `excitation.frequency`", key="excitation.frequency",
+                             source=source)
+        ex["amplitude"] = ex.pop("gamma")[0] * m.get("g", 9.81) / (2.0 * math.pi * ex["frequency"]) ** 2
+    if "type" not in ex and "frequency" in ex and "amplitude" in ex:
+        ex["type"] = "sine"
+    if m.get("consolidation") == "compaction":
+        for key, value in cp.IMPLIED_MODEL.items():
+            m.setdefault(key, value)
+        if (m["damping"] == "viscous" and m["damping_reference"] == "relative"
+                and not {"damping_ratio", "damping_coefficient", "restitution"} & set(m)):
+            m["restitution"] = s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION)
+        comp = s.setdefault("compaction", {})
+        for key, value in cp.CALIBRATION.items():
+            if key != "max_strain":
+                comp.setdefault(key, value)
+    if "dem" in s and "chain" not in s:
+        dem = s["dem"]
+        for key, value in cp.DEM_DEFAULTS.items():
+            dem.setdefault(key, value)
+        mat = s.setdefault("material", {})
+        if "bulk_density" not in mat and "particle_density" in mat:
+            mat["bulk_density"] = mat["particle_density"] * mat.get("solid_fraction", cp.TWIN_SOLID_FRACTION)
+        if "layers" not in s:
+            s["layers"] = {"thickness": dem["particle_diameter"]}
 
 
 def _cross_checks(s, source):
@@ -252,9 +304,20 @@ def _cross_checks(s, source):
             raise SceneError("`chain.count` is required when mass and stiffness are single values",
                              key="chain.count", source=source)
     m = s["model"]
-    if m["damping"] == "viscous" and ("damping_ratio" in m) == ("damping_coefficient" in m):
-        raise SceneError("damping = \"viscous\" needs exactly one of `model.damping_ratio` and "
-                         "`model.damping_coefficient`", key="model.damping_ratio", source=source)
+    if m["damping"] == "viscous" and sum(k in m for k in ("damping_ratio", "damping_coefficient",
+                                                           "restitution")) != 1:
+        raise SceneError("damping = \"viscous\" needs exactly one of `model.damping_ratio`, "
+                         "`model.damping_coefficient` and `model.restitution`", key="model.damping_ratio",
+                         source=source)
+    if "restitution" in m and m["damping_reference"] != "relative":
+        raise SceneError('`model.restitution` sets contact dashpots between layers: it needs damping_reference = '
+                         f'"relative", got "{m["damping_reference"]}"', key="model.restitution", source=source)
+    if m["damping_reference"] == "container" and m["damping"] not in ("none", "viscous", "friction"):
+        raise SceneError(f'damping_reference = "container" applies to viscous and friction dampers, got damping = '
+                         f'"{m["damping"]}"', key="model.damping_reference", source=source)
+    if m["consolidation"] == "compaction" and not m["gravity"]:
+        raise SceneError("compaction needs gravity (its stress ratio is taken against the static stress)",
+                         key="model.gravity", source=source)
     if m["damping"] == "modal" and "damping_ratio" not in m:
         raise SceneError('damping = "modal" needs `model.damping_ratio`', key="model.damping_ratio", source=source)
     if m["damping"] in ("friction", "coulomb") and "chain" in s:

@@ -65,6 +65,11 @@ def _none_of(*dotted):
     return lambda s: all(_get(s, d) is None for d in dotted)
 
 
+def _not_twin(s):
+    """Not a DEM twin: the scene carries no [dem] table of the YADE scripts."""
+    return "dem" not in s
+
+
 _needs_friction = _all(_material_form, _is("model.damping", "friction", "coulomb"))
 _excited = lambda s: _get(s, "excitation.type") not in (None, "none")  # noqa: E731
 
@@ -89,8 +94,15 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                                 needs="material form without `material.structure_angle`; also "
                                 "consolidation without `material.max_bulk_density`"),
         "bulk_density": Key("float", "kg/m^3", "bulk density as filled, before vibration; each layer's mass per m^2 is "
-                            "bulk_density x layer thickness", lo=0, lo_open=True, required=_material_form,
-                            needs="material form (no [chain])"),
+                            "bulk_density x layer thickness (DEM twin: default particle_density x "
+                            "solid_fraction)", lo=0, lo_open=True, required=_all(_material_form, _not_twin),
+                            needs="material form (no [chain]) without [dem]"),
+        "solid_fraction": Key("float", "", "DEM twin: solid fraction of the poured packing, when bulk_density is "
+                              "absent (default 0.58: the central solid fraction of the project's stored YADE "
+                              "deposits, 0.580 and 0.570)", lo=0.2, hi=0.74),
+        "coordination_number": Key("float", "", "DEM twin: contacts per sphere of the poured packing, for the "
+                                   "layer stiffness from the contact law (default 4.1: the stored r27 deposit, "
+                                   "4.08)", lo=1, hi=12),
         "friction_angle": Key("float", "deg", "internal friction angle phi; sets each layer's friction capacity, "
                               "overburden x tan(phi) x sin(theta) per contact (Eq. 4-1, 4-2)", lo=0, hi=90,
                               hi_open=True, required=_needs_friction,
@@ -99,7 +111,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                                   "between two adjacent kernel layers per m^2 of cross-section (Sec. 4.5, "
                                   "wheat 6.63e5); each spring is 2 k_A sin^2(theta) (Eq. 4-5, 4-14)",
                                   lo=0, lo_open=True,
-                                  required=_material_form, needs="material form (no [chain])"),
+                                  required=_all(_material_form, _not_twin),
+                                  needs="material form (no [chain]) without [dem] (a DEM twin derives it from "
+                                  "the contact law, sim.model.compaction.twin_rigidity)"),
         "structure_angle": Key("float", "deg", "structure angle theta between the line joining a kernel to one it "
                                "rests on and the horizontal (Fig. 4-1b); omit to derive it from particle_density / "
                                "bulk_density (Eq. 4-26: 56.1 deg for 1439/798)",
@@ -160,6 +174,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                       choices=("linear", "log"), default="linear"),
         "sweep_time": Key("float", "s", "time a sweep takes from f_start to f_end (default: run.duration)", lo=0,
                             lo_open=True),
+        "gamma": Key("floats", "", "peak floor acceleration A w^2 / g, the alternative to amplitude for a sine "
+                     "(as in the YADE scenes; one value)", lo=0, hi=100, min_len=1),
+        "step_duration": Key("float", "s", "YADE scripts only: duration of each amplitude step", lo=0, lo_open=True),
         "applied_at": Key("str", "", "floor: the shaker moves the floor by the amplitude (base excitation, as in "
                           "the Sec. 4.4 tests); top: the amplitude is that of the grain surface (thesis "
                           "Eq. 4-15) and the floor gets the motion that produces it in steady state",
@@ -180,8 +197,12 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                        default="none"),
         "damping_reference": Key("str", "", "what a damper resists: absolute, each layer's own velocity (the thesis' "
                                  "diagonal damping matrix, Eq. 4-13); relative, the velocity of a layer against "
-                                 "the one below (a dashpot beside each spring)",
-                                 choices=("absolute", "relative"), default="absolute"),
+                                 "the one below (a dashpot beside each spring); container, each layer's velocity relative to "
+                                 "the bin (floor and walls move together: wall friction)",
+                                 choices=("absolute", "relative", "container"), default="absolute"),
+        "restitution": Key("float", "", "viscous damping of the contacts between layers set by a coefficient of "
+                           "restitution e (a DEM contact's en): c = 2 zeta(e) sqrt(s m / 2), zeta(e) = "
+                           "-ln e / sqrt(pi^2 + ln^2 e) (relative dashpots)", lo=0, hi=1, lo_open=True),
         "damping_ratio": Key("float", "", "damping as a fraction of critical (0.05 = 5 %): for viscous, that of the "
                                "lowest mode (c = 2 zeta w1 m absolute, 2 zeta s / w1 relative); for modal, that "
                                "of every mode", lo=0, hi=10,
@@ -196,8 +217,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                              choices=("eq-4-3", "appendix-a"), default="eq-4-3"),
         "consolidation": Key("str", "", "settlement: wedge-in, each pair of adjacent layers closes irreversibly by "
                              "their relative vibration amplitude, up to the densest packing (Sec. 4.2, 4.3); "
-                             "none, the layers never settle", choices=("none", "wedge-in"),
-                             default="none"),
+                             "none, the layers never settle; compaction, the DEM-calibrated rate law of "
+                             "[compaction] driven by each layer's cyclic stress ratio (sim.model.compaction)",
+                             choices=("none", "wedge-in", "compaction"), default="none"),
         "transient_damping": Key("float", "", "appendix-a friction only: a damping ratio (at the drive frequency) that "
                                  "lets the start-up and step transients die out; it resists only the departure from "
                                  "the thesis' steady motion, so the steady state is unchanged (0: they never decay)",
@@ -216,6 +238,43 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                               "stiffer); contact (Ch. 5, Fig. 5-1: tan theta falls with the layer spacing, softer); "
                               "fixed (the thesis program)",
                               choices=("density", "contact", "fixed"), default="density"),
+    },
+    "compaction": {
+        "kinetics": Key("str", "", "knight: q = q_max (1 - 1 / (1 + B ln(1 + a))), inverse logarithmic (Knight et al. "
+                        "1995); stretched: q = q_max (1 - exp(-a^beta)) (Philippe & Bideau 2002); a = cycles / tau",
+                        choices=("knight", "stretched")),
+        "tau0": Key("float", "cycles", "time scale tau0 of tau = tau0 exp(X0 / X) at a large stress ratio X",
+                    lo=0, lo_open=True, hi=1e12),
+        "x0": Key("float", "", "activation stress ratio X0 of tau = tau0 exp(X0 / X)", lo=0, hi=1e3),
+        "shape": Key("float", "", "B (knight) or beta (stretched) of the kinetics", lo=0, lo_open=True, hi=100),
+        "max_strain": Key("float", "", "densest state as the largest volumetric strain of a layer, q_max / h (default: "
+                          "1 - bulk_density / max_bulk_density when max_bulk_density is given, else the DEM "
+                          "calibration's value)", lo=0, lo_open=True, hi=0.5),
+        "janssen": Key("bool", "", "take the stress ratio against Janssen's static vertical stress (bin diameter, "
+                       "wall friction) instead of the overburden"),
+    },
+    "dem": {
+        "particle_diameter": Key("float", "m", "mean sphere diameter; the twin's layer thickness", lo=2e-4, hi=0.2),
+        "size_spread": Key("float", "", "relative radius spread (uniform, +-)", lo=0, hi=0.5),
+        "count": Key("int", "", "YADE: number of spheres", lo=10, hi=500000),
+        "fill_height": Key("float", "m", "YADE: target fill height (sets the count)", lo=0.002, hi=5.0),
+        "young": Key("float", "Pa", "Young's modulus of the spheres (contact k_n = E r)", lo=1e4, hi=1e12),
+        "poisson": Key("float", "", "tangential to normal contact stiffness ratio (YADE ViscElMat)", lo=0, hi=0.5,
+                       lo_open=True),
+        "en": Key("float", "", "normal restitution coefficient of the contacts", lo=0, hi=1, lo_open=True),
+        "et": Key("float", "", "YADE: tangential restitution coefficient", lo=0, hi=1, lo_open=True),
+        "damping": Key("float", "", "YADE: local damping while filling and resting", lo=0, hi=0.95),
+        "seed": Key("int", "", "YADE: random seed of the cloud", lo=0, hi=2**31 - 1),
+        "wall_friction_angle": Key("float", "deg", "wall friction angle (default: material.friction_angle)", lo=0,
+                                   hi=70),
+        "segments": Key("int", "", "YADE: facets around the cylinder", lo=8, hi=512),
+        "timestep_factor": Key("float", "", "YADE: dt = factor x PWaveTimeStep()", lo=0, hi=1, lo_open=True),
+        "cloud_fraction": Key("float", "", "YADE: solid fraction of the initial random cloud", lo=0.01, hi=0.5),
+    },
+    "measure": {
+        name: Key("float", unit, "YADE measurements only", lo=0)
+        for name, unit in (("band_height", "m"), ("wall_margin", "d"), ("floor_margin", "d"),
+                           ("surface_margin", "d"), ("surface_radius_fraction", ""))
     },
     "loads": {
         "k_method": Key("str", "", "lateral to vertical pressure ratio K of `sim pressure`: rankine, "
@@ -243,6 +302,11 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "contact_steps": Key("int", "", "with unilateral contact, dt = auto resolves each landing of a layer with at "
                               "least this many steps",
                              lo=2, hi=1000, default=8),
+        "rest": Key("float", "s", "YADE scripts only: rest after the vibration", lo=0),
+        "settle_max": Key("float", "s", "YADE scripts only: longest settling of the deposit", lo=0, lo_open=True),
+        "unbalanced_max": Key("float", "", "YADE scripts only: settled below this unbalanced force", lo=0,
+                              lo_open=True),
+        "kinetic_max": Key("float", "", "YADE scripts only: settled below this kinetic energy", lo=0, lo_open=True),
         "record_interval": Key("float", "s", "simulated time between rows written to the history", lo=0, lo_open=True,
                                 default=1e-3),
         "record": Key("strs", "", "per-layer observables to write besides the scalar ones (settlement, energies, "

@@ -68,11 +68,12 @@ def check_options(tol, max_iter, relaxation):
             check_number("--relaxation", relaxation, lo=0.0, hi=1.0, lo_open=True))
 
 
-def floor_driven(mass, stiffness, omega, c_abs, z=1.0):
+def floor_driven(mass, stiffness, omega, c_abs, z=1.0, container=False):
     """Layer amplitudes (complex (n,)) for floor amplitude ``z`` (the tridiagonal solve).
 
     stiffness : ndarray, shape (n,)  complex springs ``k_i`` (relative dampers included)
-    c_abs : ndarray, shape (n,)  absolute dampers
+    c_abs : ndarray, shape (n,)  absolute dampers; with ``container`` they resist the
+        velocity relative to the floor, i w c (X_i - Z), so each also loads its layer by i w c Z
     """
     n = mass.size
     k = np.asarray(stiffness, complex)
@@ -82,7 +83,9 @@ def floor_driven(mass, stiffness, omega, c_abs, z=1.0):
     ab[0, 1:] = -k[:-1]
     ab[2, :-1] = -k[:-1]
     rhs = np.zeros(n, complex)
-    rhs[-1] = k[-1] * z
+    if container:
+        rhs += 1j * omega * np.asarray(c_abs) * z
+    rhs[-1] += k[-1] * z
     return solve_banded((1, 1), ab, rhs, check_finite=False)
 
 
@@ -127,7 +130,7 @@ def solve(chain, damping, omega, amplitude, applied_at="floor", tol=1e-9, max_it
 
     def respond(c):
         c_abs, k = (np.zeros(chain.n), s + 1j * omega * c) if damping.relative else (c, s.astype(complex))
-        x1 = floor_driven(chain.mass, k, omega, c_abs)
+        x1 = floor_driven(chain.mass, k, omega, c_abs, container=damping.container)
         if applied_at == "floor":
             return amplitude * x1, complex(amplitude)
         if x1[0] == 0 or not np.isfinite(x1[0]):

@@ -67,6 +67,9 @@ def is_appendix_a(damping):
 
 def check_damping(damping):
     """InputError for a damper the recurrence does not model (it takes none, viscous, Appendix A friction)."""
+    if damping.container and damping.kind != "none":
+        raise InputError('method `thesis` models dampers referenced to the ground (Eq. 4-13); '
+                         'damping_reference = "container" needs --method banded')
     if damping.kind not in ("none", "viscous") and not is_appendix_a(damping):
         raise InputError(f"method `thesis` models `model.damping` = none, viscous or friction with "
                          f"`model.friction_form` = appendix-a and absolute reference (Appendix A); got "

@@ -67,15 +67,14 @@ def contacts(rows):
 # --------------------------------------------------------------------------
 # free surface and central region
 # --------------------------------------------------------------------------
-def surface_height(pos, radius, floor_z, disc_radius, cell):
-    """Free-surface height above the floor (m); NaN when no sphere is in the disc.
+def surface_columns(pos, disc_radius, cell):
+    """The columns of :func:`surface_height`: (column of each sphere, number of columns).
 
-    The disc r < ``disc_radius`` is cut into square columns ``cell`` wide (those whose
-    centre lies in the disc); per column the highest sphere top z + radius is taken;
-    the surface height is the median of these column maxima, minus ``floor_z``.
+    The disc r < ``disc_radius`` is cut into square columns ``cell`` wide; a sphere counts
+    when its centre and its column's centre lie in the disc. ``column`` : ndarray of int,
+    shape (n,), the column's index in [0, number of columns), -1 for a sphere not counted.
     """
     x, y = pos[:, 0], pos[:, 1]
-    top = pos[:, 2] + radius
     ix = np.floor(x / cell).astype(np.int64)
     iy = np.floor(y / cell).astype(np.int64)
     cx, cy = (ix + 0.5) * cell, (iy + 0.5) * cell
@@ -83,12 +82,36 @@ def surface_height(pos, radius, floor_z, disc_radius, cell):
     rc2 = disc_radius * disc_radius
     keep = ((x * x + y * y < rc2) & (cx * cx + cy * cy < rc2)
             & (np.abs(ix) <= n) & (np.abs(iy) <= n))
+    column = np.full(len(pos), -1, dtype=np.int64)
     if not keep.any():
+        return column, 0
+    _, inverse = np.unique(np.stack([ix[keep], iy[keep]], axis=1), axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    column[keep] = inverse
+    return column, int(inverse.max() + 1)
+
+
+def column_maxima(top, column, n_columns):
+    """Per column the highest of ``top`` among its spheres (``column`` as from
+    :func:`surface_columns`; -inf for a column without spheres), shape (n_columns,)."""
+    best = np.full(n_columns, -np.inf)
+    sel = column >= 0
+    np.maximum.at(best, column[sel], top[sel])
+    return best
+
+
+def surface_height(pos, radius, floor_z, disc_radius, cell):
+    """Free-surface height above the floor (m); NaN when no sphere is in the disc.
+
+    The disc r < ``disc_radius`` is cut into square columns ``cell`` wide (those whose
+    centre lies in the disc); per column the highest sphere top z + radius is taken;
+    the surface height is the median of these column maxima, minus ``floor_z``
+    (:func:`surface_columns`, :func:`column_maxima`).
+    """
+    column, n_columns = surface_columns(pos, disc_radius, cell)
+    if n_columns == 0:
         return float("nan")
-    _, column = np.unique(np.stack([ix[keep], iy[keep]], axis=1), axis=0, return_inverse=True)
-    column = column.reshape(-1)
-    best = np.full(column.max() + 1, -np.inf)
-    np.maximum.at(best, column, top[keep])
+    best = column_maxima(pos[:, 2] + radius, column, n_columns)
     return float(np.median(best) - floor_z)
 
 

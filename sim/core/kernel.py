@@ -129,7 +129,38 @@ def record_layers(kinds, layer, row, i, x, vbar, f, closure, theta):
 
 
 @jit(inline="always")
-def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V):
+def compact_step(s, c, i, dn):
+    """Advance spring i's closure over dn cycles of its compaction rate; returns the increment.
+
+    The applied rate ``cvel`` follows the rate law's ``crate`` through a first-order
+    filter of one cycle's time constant, so that the closure's velocity never jumps:
+    a jump would load a stiff spring by a force of order jump x sqrt(s m) (a spurious
+    shock that lifts the top layers). The closure stops at the densest state.
+    """
+    s.cvel[i] += (s.crate[i] - s.cvel[i]) * dn
+    dq = s.cvel[i] * dn
+    room = c.closure_max[i] - s.closure[i]
+    if dq > room:
+        dq = room
+    if dq > 0.0:
+        s.closure[i] += dq
+    return dq
+
+
+@jit(inline="always")
+def released(dq, f, stiff):
+    """Elastic energy a closure increment dq releases at fixed positions: dq (f_before + f_after) / 2.
+
+    Exact for a spring compressed before and after; one open after it releases nothing
+    (the neglected part, at most f_before^2 / 2s, is second order in dq).
+    """
+    if dq > 0.0 and f > 0.0:
+        return dq * (f + 0.5 * stiff * dq)
+    return 0.0
+
+
+@jit(inline="always")
+def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, dn):
     """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
 
     Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
@@ -140,7 +171,7 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     motion relative to the container (the floor, velocity ``drive.zd``): the damper
     force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
     dissipates -f (v - zd). Returns (dissipation, kinetic, elastic, settlement,
-    wall work) sums of the step.
+    wall work, energy released by compaction) sums of the step.
     """
     c, s, sc = b.const, b.state, b.scratch
     x, v, fs = s.x, s.v, sc.fs
@@ -151,6 +182,7 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     zdk = drive.zd[k]
     dz = zk - b.acc.zprev[0]
     wall = 0.0
+    freed = 0.0
     damped = V.damping != NONE and (not V.quadrature or V.dashpot)
     tracked = V.energy and (damped or V.quadrature)
     friction = V.damping == FRICTION and not V.quadrature
@@ -166,9 +198,12 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     xi = x[0]
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
+        if V.compaction:
+            dq = compact_step(s, c, i, dn)
         f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
         if V.compaction:
+            freed += released(dq, f, s.stiff[i])
             track_extremes(s, f, i)
         fnet = f - above - c.weight[i]
         vi = v[i]
@@ -217,7 +252,7 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
         x[i] = xi + h * vn
         above = f
         xi = xb
-    return diss, ke, el, settle, wall
+    return diss, ke, el, settle, wall, freed
 
 
 @jit(inline="always")
@@ -230,16 +265,24 @@ def track_extremes(s, f, i):
 
 
 @jit(inline="always")
-def spring_pass(b, zk, V):
-    """Spring forces at step n into ``scratch.fs``."""
+def spring_pass(b, zk, V, dn):
+    """Spring forces at step n into ``scratch.fs`` (after the compaction increments of the step).
+
+    Returns the energy the compaction increments release.
+    """
     x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
     n = x.size
     closing = V.consolidation or V.compaction
+    freed = 0.0
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
+        if V.compaction:
+            dq = compact_step(s, c, i, dn)
         fs[i] = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
         if V.compaction:
+            freed += released(dq, fs[i], s.stiff[i])
             track_extremes(s, fs[i], i)
+    return freed
 
 
 @jit(inline="always")
@@ -324,8 +367,20 @@ def modal_update(b):
 
 
 @jit(inline="always")
-def relative_viscous(b, h, zdk):
+def _acting(coef, fs, i, unilateral):
+    """Coefficient of relative dashpot i at this step: 0 while its unilateral spring is open."""
+    if unilateral and fs[i] <= 0.0:
+        return 0.0
+    return coef[i]
+
+
+@jit(inline="always")
+def relative_viscous(b, h, zdk, V):
     """Relative dashpots: the tridiagonal time-centred system, by a Thomas sweep.
+
+    With unilateral contact a dashpot acts only while its spring is closed (force > 0
+    at step n): two layers that have come apart, or a bed in flight above the floor,
+    are not held by it (the contact dashpot of DEM).
 
     m_i dv + h/2 [c_{i-1}(vb_i - vb_{i-1}) + c_i (vb_i - vb_{i+1})] = h F_i with vb the
     time-centred velocity; solved for vb, then v+ = 2 vb - v-. Returns the force of
@@ -336,8 +391,8 @@ def relative_viscous(b, h, zdk):
     n = v.size
     cprev = 0.0
     for i in range(n):
-        ci = coef[i]
-        ca = coef[i - 1] if i > 0 else 0.0
+        ci = _acting(coef, fs, i, V.unilateral)
+        ca = _acting(coef, fs, i - 1, V.unilateral) if i > 0 else 0.0
         diag = 2.0 * c.mass[i] / h + ca + ci
         r = 2.0 * c.mass[i] * v[i] / h + _net(fs, c.weight, i)
         if i + 1 == n:
@@ -353,7 +408,7 @@ def relative_viscous(b, h, zdk):
         upper[i] = cprev
     for i in range(n - 2, -1, -1):
         rhs[i] = rhs[i] + upper[i] * rhs[i + 1]
-    fdfl = coef[n - 1] * (zdk - rhs[n - 1])
+    fdfl = _acting(coef, fs, n - 1, V.unilateral) * (zdk - rhs[n - 1])
     for i in range(n):
         vnew[i] = 2.0 * rhs[i] - v[i]
     return fdfl
@@ -370,7 +425,7 @@ def general_velocity(b, h, zdk, V):
     if V.damping == MODAL:
         modal_update(b)
         return 0.0
-    return relative_viscous(b, h, zdk)
+    return relative_viscous(b, h, zdk, V)
 
 
 @jit(inline="always")
@@ -527,21 +582,22 @@ def compacted(kinetics, shape, q, qmax, da):
 
 
 @jit(inline="always")
-def compaction_phase(b, V, z_next, cycles):
+def compaction_phase(b, cycles):
     """The compaction rate law over the last ``cycles`` drive cycles (sim.model.compaction).
 
     Each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref) over the
-    interval sets the time scale tau = tau0 exp(X0 / X) (cycles); the closure moves
-    along the kinetics by cycles / tau (:func:`compacted`). The extremes restart; the
-    energy the closure releases at fixed positions is added to ``acc.cons``.
+    interval sets the time scale tau = tau0 exp(X0 / X) (cycles); the kinetics moves
+    the closure by cycles / tau of reduced age (:func:`compacted`). That increment is
+    not applied at once (a step of closure would shock a stiff bed into ringing) but
+    becomes the rate ``crate`` (m per cycle) that the springs apply, smoothed, step
+    by step (:func:`compact_step`). The extremes restart.
     """
     s, c, p = b.state, b.const, b.params
-    n = s.x.size
-    de = 0.0
-    for i in range(n):
+    for i in range(s.x.size):
         span = s.fmax[i] - s.fmin[i]
         s.fmax[i] = -math.inf
         s.fmin[i] = math.inf
+        s.crate[i] = 0.0
         if not span > 0.0:
             continue
         expo = p.comp_x0 * 2.0 * c.sref[i] / span
@@ -551,13 +607,7 @@ def compaction_phase(b, V, z_next, cycles):
             continue
         new = compacted(p.comp_kinetics, p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
         if new > q:
-            gap = (s.x[i + 1] if i + 1 < n else z_next) - s.x[i]
-            de += spring_energy(spring_force(c.preload[i], s.stiff[i], gap, q, V.unilateral), c.preload[i],
-                                s.stiff[i], V.unilateral)
-            s.closure[i] = new
-            de -= spring_energy(spring_force(c.preload[i], s.stiff[i], gap, new, V.unilateral), c.preload[i],
-                                s.stiff[i], V.unilateral)
-    b.acc.cons[0] += de
+            s.crate[i] = new - q
 
 
 @jit(inline="always")
@@ -621,15 +671,18 @@ def _build(V):
             sph, cph = drive.sin[k], drive.cos[k]
             started = acc.started[0] > 0.0
             top = s.x[0]
+            dn = w * h / (2.0 * math.pi)  # drive cycles in this step
             if diagonal:
-                diss, ke, el, settle, wall = diagonal_pass(b, k, zk, w, sph, cph, drive, recording, rec_count,
-                                                           estimating, started, V)
+                diss, ke, el, settle, wall, freed = diagonal_pass(b, k, zk, w, sph, cph, drive, recording,
+                                                                  rec_count, estimating, started, V, dn)
                 fdfl = 0.0
             else:
-                spring_pass(b, zk, V)
+                freed = spring_pass(b, zk, V, dn)
                 fdfl = general_velocity(b, h, drive.zd[k], V)
                 diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, sph, cph, recording, rec_count,
                                                        estimating, started, V)
+            if V.compaction:
+                acc.cons[0] += freed
             if V.energy:
                 if V.container:
                     acc.work[0] += wall
@@ -643,9 +696,9 @@ def _build(V):
                 next_cons += p.cons_every
                 closure_phase(b, V)
             if V.compaction:
-                acc.ncyc[0] += w * h / (2.0 * math.pi)
+                acc.ncyc[0] += dn
                 if acc.ncyc[0] >= 1.0:
-                    compaction_phase(b, V, drive.z[k + 1], acc.ncyc[0])
+                    compaction_phase(b, acc.ncyc[0])
                     acc.ncyc[0] = 0.0
             k += 1
         return k, rec_count

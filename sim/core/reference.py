@@ -106,6 +106,8 @@ def _velocity(V, b, f, k, drive):
             return v * ((1.0 - g) / (1.0 + g)) + (force + coef * drive.zd[k]) * (h * invm / (1.0 + g)), 0.0
         return v * ((1.0 - g) / (1.0 + g)) + force * (h * invm / (1.0 + g)), 0.0
     n = v.size
+    if V.unilateral:  # a dashpot beside an open spring does not act
+        coef = np.where(f > 0.0, coef, 0.0)
     lhs = np.diag(2.0 * mass / h) + _relative_matrix(coef, n)
     rhs = 2.0 * mass * v / h + force
     rhs[-1] += coef[-1] * drive.zd[k]
@@ -192,11 +194,11 @@ def _closure(V, b, z_next):
     b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
 
 
-def _compaction(V, b, z_next, cycles):
-    """The rate law over the last ``cycles`` cycles, every spring at once (kernel: compaction_phase)."""
+def _compaction(b, cycles):
+    """The rate law over the last ``cycles`` cycles: each spring's closure rate for the next cycle."""
     c, s, p = b.const, b.state, b.params
     span = s.fmax - s.fmin
-    s.fmax[:], s.fmin[:] = -np.inf, np.inf
+    s.fmax[:], s.fmin[:], s.crate[:] = -np.inf, np.inf, 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         expo = p.comp_x0 * 2.0 * c.sref / span
     live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < c.closure_max))[0]
@@ -209,13 +211,21 @@ def _compaction(V, b, z_next, cycles):
     else:
         a = (-np.log1p(-q / qmax)) ** (1.0 / p.comp_shape) + da
         new = -qmax * np.expm1(-(a ** p.comp_shape))
-    grow = live[new > q]
-    vzero = np.zeros(s.x.size)
-    f0 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
-    e0 = energies(s.x, vzero, vzero, f0, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
-    s.closure[grow] = new[new > q]
-    f1 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
-    b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
+    s.crate[live] = np.where(new > q, new - q, 0.0)
+
+
+def _compact_step(b, dn):
+    """Closure increments of the step (before the springs); returns them."""
+    s = b.state
+    s.cvel[:] += (s.crate - s.cvel) * dn
+    dq = np.minimum(s.cvel * dn, b.const.closure_max - s.closure)
+    s.closure[:] += np.where(dq > 0.0, dq, 0.0)
+    return dq
+
+
+def _released(dq, f, stiff):
+    """Energy the increments release at fixed positions, summed in layer order as the kernel."""
+    return sum(np.where((dq > 0.0) & (f > 0.0), dq * (f + 0.5 * stiff * dq), 0.0).tolist())
 
 
 def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
@@ -226,8 +236,12 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
         recording = step % p.rec_every == 0
         if recording and rec_count >= b.records.scalar.shape[0]:
             return k, rec_count
+        dn = drive.omega[k] * p.dt / (2.0 * np.pi)
+        if V.compaction:
+            dq = _compact_step(b, dn)
         f = forces(s.x, drive.z[k], b.const.preload, s.stiff, s.closure, V.unilateral)
         if V.compaction:
+            b.acc.cons[0] += _released(dq, f, s.stiff)
             np.maximum(s.fmax, f, out=s.fmax)
             np.minimum(s.fmin, f, out=s.fmin)
         vn, fdfl = _velocity(V, b, f, k, drive)
@@ -244,9 +258,9 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
         if V.consolidation and (step + 1) % p.cons_every == 0:
             _closure(V, b, drive.z[k + 1])
         if V.compaction:
-            b.acc.ncyc[0] += drive.omega[k] * p.dt / (2.0 * np.pi)
+            b.acc.ncyc[0] += dn
             if b.acc.ncyc[0] >= 1.0:
-                _compaction(V, b, drive.z[k + 1], b.acc.ncyc[0])
+                _compaction(b, b.acc.ncyc[0])
                 b.acc.ncyc[0] = 0.0
     return n_steps, rec_count
 

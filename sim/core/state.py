@@ -60,6 +60,8 @@ State = namedtuple("State", [
     "ramp",
     "fmax",     # Pa, largest and smallest force of each spring since the last compaction update
     "fmin",
+    "crate",    # m per drive cycle, closure rate of each spring set by the last compaction update
+    "cvel",     # m per drive cycle, the applied closure rate: crate low-pass filtered over one cycle
 ])
 
 Acc = namedtuple("Acc", [

@@ -1,0 +1,242 @@
+"""Compaction law, container-referenced dampers and DEM twins against independent references.
+
+References: the kinetics' closed form at constant drive, a hand calculation of the
+twin stiffness, the rigid-body ballistic flight of a bed on a shaken floor, the
+closed-form response of a one-layer base-excited oscillator, the numpy oracle of
+the kernel, and the energy balance.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from sim.core.kernel import compacted
+from sim.integrate import simulate
+from sim.model.compaction import closed_form, restitution_damping_ratio, time_scale, twin_modulus
+from sim.scene.load import load_scene, scene_from_dict
+
+G = 9.81
+
+
+def twin(**over):
+    """A DEM twin of the r27 bin (the [dem] table of yade_scripts/scenes), compaction only."""
+    d = {"bin": {"diameter": 0.055, "height": 0.0967},
+         "material": {"particle_density": 1439.0, "friction_angle": 25.0},
+         "excitation": {"frequency": 30.0, "gamma": 1.0},
+         "model": {"consolidation": "compaction"},
+         "run": {"duration": 1.0, "record_interval": 0.005},
+         "dem": {"particle_diameter": 0.005, "young": 1.0e7, "poisson": 0.25, "en": 0.5}}
+    for key, value in over.items():
+        sect, _, name = key.partition("__")
+        d.setdefault(sect, {})[name] = value
+    return scene_from_dict(d)
+
+
+@pytest.mark.parametrize("kinetics,shape", [("knight", 0.3), ("stretched", 0.45)])
+def test_rate_law_steps_follow_the_closed_form(kinetics, shape):
+    qmax, da = 1e-3, 0.37
+    code = 0 if kinetics == "knight" else 1
+    q = 0.0
+    for _ in range(200):
+        q = compacted(code, shape, q, qmax, da)
+    assert q == pytest.approx(float(closed_form(kinetics, shape, qmax, 200 * da)), rel=1e-9)
+    assert q < qmax
+
+
+def test_rate_law_at_constant_drive_in_the_kernel_matches_its_closed_form():
+    # a very stiff twin (f1 about 1.4 kHz) on a floor at Gamma 0.5: after the ramp every
+    # spring cycles with X = Gamma (rigid bed; overburden reference, so X is exactly the
+    # acceleration ratio); from the closures at t1 the closed form predicts those at t2
+    sc = twin(excitation__gamma=0.5, run__duration=2.0, dem__young=1e9, compaction__janssen=False,
+              compaction__tau0=2.0, compaction__x0=1.5, compaction__shape=0.3, compaction__max_strain=0.1,
+              run__record=["consolidation"])
+    sim, out = simulate(sc)
+    t, q = out["time"], out["consolidation"]
+    i1, i2 = np.searchsorted(t, [0.5 - 1e-9, 1.9 - 1e-9])
+    qmax = 0.1 * sim.chain.thickness
+    age1 = np.expm1(q[i1] / (0.3 * (qmax - q[i1])))  # invert q = qmax (1 - 1 / (1 + B ln(1 + a)))
+    cycles = (t[i2] - t[i1]) * 30.0
+    expected = closed_form("knight", 0.3, qmax, age1 + cycles / time_scale(2.0, 1.5, 0.5))
+    assert np.all(q[i2] > q[i1])
+    # 3 %: the closure follows the rate law through a one-cycle filter, so the law is
+    # evaluated about a cycle behind (a lag of order 1 / cycles, here about 2 %)
+    assert np.allclose(q[i2] - q[i1], expected - q[i1], rtol=0.03)
+
+
+def test_twin_stiffness_against_a_hand_calculation():
+    # kn = E r = 1e7 x 0.0025 = 25,000 N/m; kt = 0.25 kn = 6,250 N/m;
+    # M = 3 Z phi / (pi d) (kn / 5 + 2 kt / 15) = 3 x 4.1 x 0.58 / (pi x 0.005) x (5,000 + 833.33)
+    hand = 3 * 4.1 * 0.58 / (math.pi * 0.005) * (5000.0 + 833.333333)
+    dem = {"particle_diameter": 0.005, "young": 1e7, "poisson": 0.25}
+    assert twin_modulus(dem, 0.58, 4.1) == pytest.approx(hand, rel=1e-6)
+    assert hand == pytest.approx(2.6493e6, rel=1e-4)
+    sim, _ = simulate(twin(), n_steps=1)
+    ch = sim.chain
+    assert ch.n == round(0.0967 / 0.005)  # one layer per particle diameter
+    assert np.allclose(ch.stiffness, hand / ch.thickness, rtol=1e-9)  # s = M / h
+    assert np.allclose(ch.mass, 1439.0 * 0.58 * ch.thickness)
+
+
+def test_restitution_damping_ratio():
+    assert restitution_damping_ratio(0.5) == pytest.approx(0.2155, abs=1e-4)
+    # a two-mass contact of restitution e: the half-cycle decay exp(-zeta pi / sqrt(1 - zeta^2)) = e
+    z = restitution_damping_ratio(0.3)
+    assert math.exp(-z * math.pi / math.sqrt(1 - z * z)) == pytest.approx(0.3, rel=1e-12)
+
+
+def ballistic_flight(gamma):
+    """Flight time per cycle (in periods) of a completely inelastic rigid body on z = A sin(phase).
+
+    It leaves the floor where the floor decelerates at g, sin(phase) = 1 / Gamma, and
+    lands where its parabola meets the floor again.
+    """
+    p0 = math.asin(1.0 / gamma)
+
+    def gap(p):  # body minus floor, in units of A, phase measured in rad
+        t = p - p0
+        body = math.sin(p0) + math.cos(p0) * t - 0.5 * t * t / gamma
+        return body - math.sin(p)
+
+    grid = p0 + np.linspace(0.05, 2 * math.pi, 2000)
+    first = next(p for p in grid if gap(p) < 0.0)  # the body is above the floor until it lands
+    land = brentq(gap, first - (grid[1] - grid[0]), first)
+    return (land - p0) / (2 * math.pi)
+
+
+def main_flights(force, t, period, after):
+    """Longest run of zero floor force in each drive period after ``after`` s, in periods."""
+    out = []
+    c0 = int(after / period) + 1
+    while (c0 + 1) * period < t[-1]:
+        open_ = force[(t >= c0 * period) & (t < (c0 + 1) * period)] <= 0.0
+        best = run = 0
+        for flying in open_:
+            run = run + 1 if flying else 0
+            best = max(best, run)
+        out.append(best / open_.size)
+        c0 += 1
+    return np.array(out)
+
+
+def test_flight_time_of_a_stiff_chain_matches_the_rigid_body_at_gamma_2():
+    # a stiff bed (E 1e9) with nearly plastic contacts (e 0.02): its flight from take-off
+    # (floor deceleration g) to landing is the rigid body's parabola; later micro-bounces
+    # are not the flight, so the longest run of zero floor force per period is compared
+    sc = twin(excitation__gamma=2.0, run__duration=1.0, model__restitution=0.02, model__consolidation="none",
+              model__contact="unilateral", model__damping="viscous", model__damping_reference="relative",
+              dem__young=1e9, layers__count=1, run__record_interval=2e-5, run__record=["contact_force"])
+    sim, out = simulate(sc)
+    flights = main_flights(out["contact_force"][:, -1], out["time"], 1.0 / 30.0, after=0.5)
+    assert flights.size >= 10
+    assert np.mean(flights) == pytest.approx(ballistic_flight(2.0), rel=0.02)
+    assert np.std(flights) < 0.01
+    # with the dashpot holding an open contact (the old behaviour) the bed would barely fly
+    assert ballistic_flight(2.0) == pytest.approx(0.7415, abs=1e-3)
+
+
+def test_container_damper_matches_the_base_excited_oscillator():
+    m, k, c, f = 2.0, 8e4, 400.0, 50.0
+    w = 2 * math.pi * f
+    exact = abs((k + 1j * w * c) / (k - m * w * w + 1j * w * c))  # |X / Z|, dashpot to the moving base
+    ground = abs(k / (k - m * w * w + 1j * w * c))  # the same dashpot to the fixed ground
+    sc = scene_from_dict({"chain": {"mass": m, "stiffness": k, "count": 1},
+                          "model": {"gravity": False, "damping": "viscous", "damping_coefficient": c,
+                                    "damping_reference": "container"},
+                          "excitation": {"type": "sine", "frequency": f, "amplitude": 1e-3},
+                          "run": {"duration": 4.0, "record_interval": 1e-4}})
+    sim, out = simulate(sc)
+    top = out["top_displacement"][out["time"] > 3.0]
+    amp = 0.5 * (top.max() - top.min()) / 1e-3
+    assert amp == pytest.approx(exact, rel=2e-3)
+    assert abs(exact - ground) > 0.2 * exact  # the two references differ clearly here
+    from sim.steady import solve
+
+    res = solve(sim.chain, sim.damping, w, 1e-3)
+    assert abs(res.x[0]) / 1e-3 == pytest.approx(exact, rel=1e-12)
+    # energy: the container's work through the dashpot closes the balance
+    bal = out["work_input"] - out["energy_kinetic"] - out["energy_elastic"] - out["energy_dissipated"]
+    assert np.max(np.abs(bal)) < 1e-6 * np.max(np.abs(out["work_input"]))
+    assert np.all(np.diff(out["energy_dissipated"]) >= -1e-15)
+
+
+@pytest.mark.parametrize("model", [
+    {"consolidation": "compaction"},
+    {"consolidation": "compaction", "damping": "friction", "damping_reference": "container"},
+    {"consolidation": "compaction", "contact": "linear", "damping": "none"},
+    {"consolidation": "none", "damping": "viscous", "damping_ratio": 0.1, "damping_reference": "container"},
+])
+def test_kernel_matches_numpy_reference(model):
+    sc = twin(excitation__gamma=1.5, run__duration=0.3, run__record_interval=1e-3,
+              run__record=["displacement", "contact_force"] + (["consolidation"] if model["consolidation"] !=
+                                                               "none" else []),
+              **{f"model__{k}": v for k, v in model.items()})
+    a_sim, a = simulate(sc, n_steps=6000, backend="numba")
+    b_sim, b = simulate(sc, n_steps=6000, backend="numpy")
+    names = ["displacement", "work_input", "energy_dissipated", "settlement"]
+    assert a["settlement"][-1] > 0 or model["consolidation"] == "none"
+    for name in names:
+        scale = np.max(np.abs(b[name])) + 1e-300
+        assert np.max(np.abs(a[name] - b[name])) <= 1e-10 * scale, name
+
+
+def test_energy_balance_with_compaction_and_flight_closes_at_second_order():
+    # unilateral contact closes the balance to O(h^2) at the steps where a contact opens
+    # or closes (the bed flies and lands every cycle at Gamma 2); compaction adds nothing
+    residual = []
+    for dt in (8e-6, 4e-6):
+        sim, out = simulate(twin(excitation__gamma=2.0, run__duration=0.5, run__dt=dt))
+        w = out["work_input"]
+        e = out["energy_kinetic"] + out["energy_elastic"] + out["energy_dissipated"]
+        assert out["settlement"][-1] > 0
+        residual.append(np.max(np.abs(w - e)) / np.max(np.abs(w)))
+    assert residual[0] < 5e-3
+    assert residual[0] / residual[1] > 3.0
+
+
+def test_zero_amplitude_settles_exactly_nothing():
+    sim, out = simulate(twin(excitation__gamma=0.0, run__duration=0.5))
+    assert np.all(out["settlement"] == 0.0)
+
+
+def test_settlement_converges_as_layers_are_refined():
+    # the twin's spring is M / h: thinner layers describe the same bed, and the stress
+    # ratio that drives compaction is intensive, so the settlement converges
+    values = []
+    for count in (10, 20, 40):
+        values.append(simulate(twin(layers__count=count, run__duration=1.0))[1]["settlement"][-1])
+    assert values[0] > 0
+    assert abs(values[2] - values[1]) < abs(values[1] - values[0]) + 0.005 * values[2]
+    assert abs(values[2] - values[1]) < 0.05 * values[2]
+
+
+def test_compaction_alone_implies_the_calibrated_model_options():
+    sc = twin()
+    m = sc.section("model")
+    assert (m["contact"], m["damping"], m["damping_reference"], m["restitution"]) == (
+        "unilateral", "viscous", "relative", 0.5)
+    from sim.model.compaction import CALIBRATION
+
+    comp = sc.section("compaction")
+    assert all(comp[k] == v for k, v in CALIBRATION.items() if k != "max_strain")
+    assert sc.get("excitation.type") == "sine"
+    assert sc.get("excitation.amplitude") == pytest.approx(G / (2 * math.pi * 30.0) ** 2)
+    # the user's own choices win
+    own = twin(model__damping="friction", model__damping_reference="container")
+    assert own.section("model")["damping"] == "friction" and "restitution" not in own.section("model")
+
+
+def test_bad_twin_and_compaction_input_is_refused():
+    from sim.errors import SceneError
+
+    with pytest.raises(SceneError, match="excitation.gamma"):
+        twin(excitation__amplitude=1e-4)
+    with pytest.raises(SceneError, match="one value"):
+        twin(excitation__gamma=[1.0, 2.0])
+    with pytest.raises(SceneError, match="container"):
+        twin(model__damping="coulomb", model__damping_reference="container")
+    with pytest.raises(SceneError, match="gravity"):
+        twin(model__gravity=False)
+    with pytest.raises(SceneError, match="compaction.kinetics"):
+        twin(compaction__kinetics="linear")

@@ -129,22 +129,23 @@ def record_layers(kinds, layer, row, i, x, vbar, f, closure, theta):
 
 
 @jit(inline="always")
-def compact_step(s, c, i, dn):
-    """Advance spring i's closure over dn cycles of its compaction rate; returns the increment.
+def compact_rate(cvel, crate, room, dn):
+    """(new applied rate, closure increment) of one spring over dn cycles of its compaction rate.
 
     The applied rate ``cvel`` follows the rate law's ``crate`` through a first-order
     filter of one cycle's time constant, so that the closure's velocity never jumps:
     a jump would load a stiff spring by a force of order jump x sqrt(s m) (a spurious
-    shock that lifts the top layers). The closure stops at the densest state.
+    shock that lifts the top layers). The increment stops at the densest state
+    (``room``: closure left). Scalars in and out: numba's inlining of helpers that
+    take arrays costs reference counting at every call, far more than the arithmetic.
     """
-    s.cvel[i] += (s.crate[i] - s.cvel[i]) * dn
-    dq = s.cvel[i] * dn
-    room = c.closure_max[i] - s.closure[i]
+    cvel += (crate - cvel) * dn
+    dq = cvel * dn
     if dq > room:
         dq = room
-    if dq > 0.0:
-        s.closure[i] += dq
-    return dq
+    if dq < 0.0:
+        dq = 0.0
+    return cvel, dq
 
 
 @jit(inline="always")
@@ -199,12 +200,16 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
         if V.compaction:
-            dq = compact_step(s, c, i, dn)
+            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], c.closure_max[i] - s.closure[i], dn)
+            s.closure[i] += dq
         f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
         if V.compaction:
             freed += released(dq, f, s.stiff[i])
-            track_extremes(s, f, i)
+            if f > s.fmax[i]:  # the spring's extremes since the last compaction update
+                s.fmax[i] = f
+            if f < s.fmin[i]:
+                s.fmin[i] = f
         fnet = f - above - c.weight[i]
         vi = v[i]
         if V.quadrature:
@@ -256,15 +261,6 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
 
 
 @jit(inline="always")
-def track_extremes(s, f, i):
-    """Largest and smallest force of spring i since the last compaction update."""
-    if f > s.fmax[i]:
-        s.fmax[i] = f
-    if f < s.fmin[i]:
-        s.fmin[i] = f
-
-
-@jit(inline="always")
 def spring_pass(b, zk, V, dn):
     """Spring forces at step n into ``scratch.fs`` (after the compaction increments of the step).
 
@@ -277,11 +273,16 @@ def spring_pass(b, zk, V, dn):
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
         if V.compaction:
-            dq = compact_step(s, c, i, dn)
-        fs[i] = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
+            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], c.closure_max[i] - s.closure[i], dn)
+            s.closure[i] += dq
+        f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
+        fs[i] = f
         if V.compaction:
-            freed += released(dq, fs[i], s.stiff[i])
-            track_extremes(s, fs[i], i)
+            freed += released(dq, f, s.stiff[i])
+            if f > s.fmax[i]:  # the spring's extremes since the last compaction update
+                s.fmax[i] = f
+            if f < s.fmin[i]:
+                s.fmin[i] = f
     return freed
 
 
@@ -367,11 +368,11 @@ def modal_update(b):
 
 
 @jit(inline="always")
-def _acting(coef, fs, i, unilateral):
-    """Coefficient of relative dashpot i at this step: 0 while its unilateral spring is open."""
-    if unilateral and fs[i] <= 0.0:
+def _acting(coef, force, unilateral):
+    """Coefficient of a relative dashpot at this step: 0 while its unilateral spring (force) is open."""
+    if unilateral and force <= 0.0:
         return 0.0
-    return coef[i]
+    return coef
 
 
 @jit(inline="always")
@@ -391,8 +392,8 @@ def relative_viscous(b, h, zdk, V):
     n = v.size
     cprev = 0.0
     for i in range(n):
-        ci = _acting(coef, fs, i, V.unilateral)
-        ca = _acting(coef, fs, i - 1, V.unilateral) if i > 0 else 0.0
+        ci = _acting(coef[i], fs[i], V.unilateral)
+        ca = _acting(coef[i - 1], fs[i - 1], V.unilateral) if i > 0 else 0.0
         diag = 2.0 * c.mass[i] / h + ca + ci
         r = 2.0 * c.mass[i] * v[i] / h + _net(fs, c.weight, i)
         if i + 1 == n:
@@ -408,7 +409,7 @@ def relative_viscous(b, h, zdk, V):
         upper[i] = cprev
     for i in range(n - 2, -1, -1):
         rhs[i] = rhs[i] + upper[i] * rhs[i + 1]
-    fdfl = _acting(coef, fs, n - 1, V.unilateral) * (zdk - rhs[n - 1])
+    fdfl = _acting(coef[n - 1], fs[n - 1], V.unilateral) * (zdk - rhs[n - 1])
     for i in range(n):
         vnew[i] = 2.0 * rhs[i] - v[i]
     return fdfl
@@ -590,7 +591,7 @@ def compaction_phase(b, cycles):
     the closure by cycles / tau of reduced age (:func:`compacted`). That increment is
     not applied at once (a step of closure would shock a stiff bed into ringing) but
     becomes the rate ``crate`` (m per cycle) that the springs apply, smoothed, step
-    by step (:func:`compact_step`). The extremes restart.
+    by step (:func:`compact_rate`). The extremes restart.
     """
     s, c, p = b.state, b.const, b.params
     for i in range(s.x.size):

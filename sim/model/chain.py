@@ -161,15 +161,20 @@ def build_chain(scene):
 
     mat, lay, binsec = scene.section("material"), scene.section("layers"), scene.section("bin")
     height = binsec["height"]
+    twin = "dem" in scene.data and "unit_area_rigidity" not in mat and "diameter" in binsec
+    if twin:  # a DEM twin: the fill its deposit reaches (sim.model.compaction.twin_fill)
+        from sim.model.compaction import twin_fill
+
+        height = twin_fill(scene.data)[0]
     n = lay["count"] if "count" in lay else max(1, round(height / lay["thickness"]))
     le = height / n
     rho = mat["bulk_density"]
     theta = _structure_angle(mat, scene.source)
     k_a = mat.get("unit_area_rigidity")
     if k_a is None:  # a DEM twin: the layer spring from the contact law (sim.model.compaction)
-        from sim.model.compaction import TWIN_COORDINATION, twin_rigidity
+        from sim.model.compaction import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_rigidity
 
-        k_a = twin_rigidity(scene.section("dem"), rho / mat["particle_density"],
+        k_a = twin_rigidity(scene.section("dem"), mat.get("solid_fraction", TWIN_SOLID_FRACTION),
                             mat.get("coordination_number", TWIN_COORDINATION), le, theta)
     mass = np.full(n, rho * le)
     thickness = np.full(n, le)

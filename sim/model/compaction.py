@@ -90,6 +90,42 @@ def twin_rigidity(dem, solid_fraction, coordination, thickness, theta_deg):
     return s / (2.0 * math.sin(math.radians(theta_deg)) ** 2)
 
 
+#: overall solid fraction of a poured DEM bed up to its measured surface (mean top of the central
+#: spheres, as the YADE scripts measure settlement), relative to its bulk fraction phi:
+#: phi_o = phi (1 - A d/D)(1 - B d/H), the looser layers at the wall and under the surface.
+#: A, B from the project's three stored deposits (r27, r20, tall: phi_o / 0.58 = 0.8747, 0.8310,
+#: 0.8864 measured; this form gives 0.8747, 0.8301, 0.8864)
+WALL_LOSS, SURFACE_LOSS = 1.145, 0.458
+#: yade_scripts' sphere count for a target fill h: 0.57 pi R^2 h / <V> (dem_params.particle_count)
+DEPOSIT_FRACTION = 0.57
+
+
+def twin_fill(data):
+    """(fill height H in m, overall solid fraction phi_o) that the DEM deposit of a twin reaches.
+
+    ``data``: the scene as nested dicts (``scene.data``), with [dem] and [bin].
+    The YADE scripts pour ``dem.count`` spheres, or as many as fill ``dem.fill_height``
+    (else ``bin.height``) at a solid fraction of 0.57; the poured bed is looser at the
+    wall and under the surface, so it stands higher: H = N <V> / (phi_o pi R^2) with
+    phi_o = phi (1 - A d / D)(1 - B d / H), solved for H by fixed point.
+    """
+    dem, mat = data["dem"], data.get("material", {})
+    d, spread = dem.get("particle_diameter", DEM_DEFAULTS["particle_diameter"]), dem.get("size_spread", 0.07)
+    radius = 0.5 * data["bin"]["diameter"]
+    mean_vol = math.pi / 6.0 * d**3 * (1.0 + spread * spread)
+    count = dem.get("count")
+    if count is None:
+        target = dem.get("fill_height") or data["bin"]["height"]
+        count = max(10, round(DEPOSIT_FRACTION * math.pi * radius**2 * target / mean_vol))
+    phi = mat.get("solid_fraction", TWIN_SOLID_FRACTION)
+    solid_height = count * mean_vol / (math.pi * radius**2)
+    fill = solid_height / phi
+    for _ in range(50):
+        phi_o = phi * (1.0 - WALL_LOSS * d / (2.0 * radius)) * (1.0 - SURFACE_LOSS * d / fill)
+        fill = solid_height / phi_o
+    return fill, phi_o
+
+
 def reference_stress(scene, chain):
     """sigma_ref (Pa) of each spring: Janssen's vertical stress at its depth, or the overburden.
 

@@ -263,7 +263,10 @@ def _implied(s, source):
             dem.setdefault(key, value)
         mat = s.setdefault("material", {})
         if "bulk_density" not in mat and "particle_density" in mat:
-            mat["bulk_density"] = mat["particle_density"] * mat.get("solid_fraction", cp.TWIN_SOLID_FRACTION)
+            phi = mat.get("solid_fraction", cp.TWIN_SOLID_FRACTION)
+            if "diameter" in s.get("bin", {}) and "height" in s.get("bin", {}):
+                phi = cp.twin_fill(s)[1]  # the poured bed's overall fraction: it carries the true weight
+            mat["bulk_density"] = mat["particle_density"] * phi
         if "layers" not in s:
             s["layers"] = {"thickness": dem["particle_diameter"]}
 

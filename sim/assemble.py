@@ -137,7 +137,7 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
                     friction_form=FORM_APPENDIX_A if damping.form == "appendix-a" else FORM_EQ_4_3,
                     column_cap=m["closure_cap"] == "column", stiffening=m["theta_relation"] != "fixed",
                     record=tuple(name in scene.get("run.record", ()) for name in LAYER_OBSERVABLES),
-                    comp_tau=float(comp["tau0"]), comp_x0=float(comp["x0"]), comp_shape=float(comp["shape"]),
+                    comp_tau=float(comp["tau0"]), comp_x0=float(comp["x0"]), comp_x1=float(comp["x1"]), comp_shape=float(comp["shape"]),
                     comp_kinetics=KINETICS[comp["kinetics"]])
     tables = Tables(np.ascontiguousarray(stiff_t), np.ascontiguousarray(theta_t), modal_a, modal_b, *quad)
     acc_block, acc = packed(Acc, 1)

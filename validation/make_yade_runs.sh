@@ -6,6 +6,8 @@
 #   validation/make_yade_runs.sh campaign         # the whole campaign, in order of value
 #   validation/make_yade_runs.sh campaign-r27-15hz    # one subset of it (see SUBSETS)
 #   validation/make_yade_runs.sh r27_15hz_gamma1.5    # one campaign run, by name
+#   validation/make_yade_runs.sh stiffness        # the gravity-step stiffness runs (below)
+#   validation/make_yade_runs.sh stiffness-r27    # one bin of them
 #   validation/make_yade_runs.sh --list [SUBSET...]   # print the runs and their state
 #
 # First stored runs: two bins (R 27.5 mm, 1771 spheres, and R 20 mm, 675 spheres) of
@@ -23,7 +25,14 @@
 #   campaign-seeds: r27, 30 Hz, Gamma 1.5 from packings of seeds 2 and 3 (seed 1 is in
 #       campaign-r27-30hz)                   -> r27_30hz_gamma1.5_seed{S}.h5,
 #       their deposits r27_seed{S}_rest.h5
+#   campaign-check: a bin outside the calibration (scene wheat-bin-r22-d4.toml: R 22.5 mm,
+#       4 mm spheres) at 40 Hz, Gamma 1.2 and 2.5 -> r22d4_40hz_gamma{G}.h5, its deposit
+#       r22d4_rest.h5 (predicted by the layered twin, validation/compaction_report.py)
 # `campaign` runs them all in order of value (see CAMPAIGN below).
+#
+# Stiffness (validation/data/yade/stiffness/, `stiffness`): the r27 and r20 seed-1
+# packings, gravity stepped up by 5 % for 0.15 s and back for 0.15 s after a 0.25 s
+# settle (yade_scripts/stiffness.py)     -> {r27,r20}_stiffness.h5, a few minutes each
 #
 # Every run is skipped when its output exists (FORCE=1 redoes it), writes to a temporary
 # file moved into place only when it ends well (a stopped run leaves no partial .h5),
@@ -50,7 +59,7 @@ WORK=${YADE_WORK:-${TMPDIR:-/tmp}/yade-campaign}
 FORCE=${FORCE:-}
 SCENES=yade_scripts/scenes
 GAMMAS="0.5 1 1.5 2 3"
-SUBSETS="campaign-r27-15hz campaign-r27-30hz campaign-r27-60hz campaign-r20-30hz campaign-tall-30hz campaign-seeds"
+SUBSETS="campaign-r27-15hz campaign-r27-30hz campaign-r27-60hz campaign-r20-30hz campaign-tall-30hz campaign-seeds campaign-check"
 # the campaign in order of value: the frequency pair at Gamma 1.5 (with 30 Hz from the
 # first subset), 30 Hz Gamma 1 and 2, the other Gammas at 15 and 60 Hz, then the rest
 CAMPAIGN="r27_15hz_gamma1.5 r27_60hz_gamma1.5 r27_30hz_gamma1 r27_30hz_gamma2
@@ -59,7 +68,8 @@ r27_15hz_gamma2 r27_60hz_gamma2 r27_15hz_gamma3 r27_60hz_gamma3
 r27_30hz_gamma1.5 r27_30hz_gamma0.5 r27_30hz_gamma3
 r27_30hz_gamma1.5_seed2 r27_30hz_gamma1.5_seed3
 r20_30hz_gamma0.5 r20_30hz_gamma1 r20_30hz_gamma1.5 r20_30hz_gamma2 r20_30hz_gamma3
-tall_30hz_gamma1 tall_30hz_gamma2"
+tall_30hz_gamma1 tall_30hz_gamma2
+r22d4_40hz_gamma1.2 r22d4_40hz_gamma2.5"
 CAMPAIGN_DURATION=3
 
 mkdir -p "$OUT" "$CAMP" "$WORK"
@@ -152,6 +162,21 @@ stored() {
     done
 }
 
+# the stiffness runs (a gravity step) of the bins whose name starts with $1
+STIFF=$OUT/stiffness
+stiffness() {
+    prefix=$1
+    mkdir -p "$STIFF"
+    for BIN in r27 r20; do
+        case "$BIN" in "$prefix"*) ;; *) continue ;; esac
+        packing "$BIN" 1 "$OUT/${BIN}_rest.h5"
+        TMPOUT=$WORK/part.h5
+        timed "$BIN: stiffness, gravity step 5 %" "$STIFF/${BIN}_stiffness.h5" \
+            run yade_scripts/stiffness.py "$PACK" --scene "$SCENES/wheat-bin-$BIN.toml" \
+            --history "$TMPOUT"
+    done
+}
+
 # parse a campaign run name: BIN_{F}hz_gamma{G}[_seed{S}]
 parse() {
     BIN=${1%%_*}
@@ -161,17 +186,17 @@ parse() {
     G=${G%%_*}
     SEED=1
     case "$1" in *_seed*) SEED=${1##*_seed} ;; esac
-    case "$BIN" in r27|r20|tall) ;; *) echo "unknown campaign run $1" >&2; exit 2 ;; esac
+    case "$BIN" in r27|r20|tall|r22d4) ;; *) echo "unknown campaign run $1" >&2; exit 2 ;; esac
 }
 
 campaign_run() {
     parse "$1"
-    if [ "$BIN" = tall ]; then scene_bin=r27-tall; else scene_bin=$BIN; fi
+    case "$BIN" in tall) scene_bin=r27-tall ;; r22d4) scene_bin=r22-d4 ;; *) scene_bin=$BIN ;; esac
     # rest histories of new bins/seeds are stored; r27/r20 seed 1 is the stored *_rest.h5
-    if [ "$SEED" = 1 ] && [ "$BIN" != tall ]; then
+    if [ "$SEED" = 1 ] && [ "$BIN" != tall ] && [ "$BIN" != r22d4 ]; then
         rest=$WORK/${scene_bin}_seed1_rest.h5
-    elif [ "$BIN" = tall ]; then
-        rest=$CAMP/tall_rest.h5
+    elif [ "$BIN" = tall ] || [ "$BIN" = r22d4 ]; then
+        rest=$CAMP/${BIN}_rest.h5
     else
         rest=$CAMP/${BIN}_seed${SEED}_rest.h5
     fi
@@ -201,6 +226,7 @@ select_runs() {
             for g in $GAMMAS; do echo "${b}_${f}_gamma$g"; done ;;
         campaign-tall-30hz) echo "tall_30hz_gamma1 tall_30hz_gamma2" ;;
         campaign-seeds) echo "r27_30hz_gamma1.5_seed2 r27_30hz_gamma1.5_seed3" ;;
+        campaign-check) echo "r22d4_40hz_gamma1.2 r22d4_40hz_gamma2.5" ;;
         *hz_gamma*) echo "$1" ;;
         *) echo "unknown selector $1 (a bin prefix, campaign, $SUBSETS, or a run name)" >&2
            exit 2 ;;
@@ -211,6 +237,16 @@ if [ "${1:-}" = --list ]; then
     shift
     [ $# -gt 0 ] || set -- campaign
     for sel in "$@"; do
+        case "$sel" in
+            stiffness | stiffness-*)
+                pre=${sel#stiffness}; pre=${pre#-}
+                for b in r27 r20; do
+                    case "$b" in "$pre"*) ;; *) continue ;; esac
+                    f=$OUT/stiffness/${b}_stiffness.h5
+                    if [ -e "$f" ]; then echo "done  ${b}_stiffness"; else echo "to do ${b}_stiffness"; fi
+                done
+                continue ;;
+        esac
         for r in $(select_runs "$sel"); do
             if [ -e "$CAMP/$r.h5" ]; then echo "done  $r"; else echo "to do $r"; fi
         done
@@ -232,6 +268,8 @@ for sel in "$@"; do
     case "$sel" in
         campaign*|*hz_gamma*)
             for r in $(select_runs "$sel"); do campaign_run "$r"; done ;;
+        stiffness) stiffness "" ;;
+        stiffness-*) stiffness "${sel#stiffness-}" ;;
         *) stored "$sel" ;;
     esac
 done

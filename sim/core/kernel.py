@@ -587,7 +587,8 @@ def compaction_phase(b, cycles):
     """The compaction rate law over the last ``cycles`` drive cycles (sim.model.compaction).
 
     Each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref) over the
-    interval sets the time scale tau = tau0 exp(X0 / X) (cycles); the kinetics moves
+    interval sets the time scale tau = tau0 exp(X0 / X) (cycles) and the densest state
+    it can reach, q_inf = q_max (1 - exp(-X / X1)) (X1 = 0: q_max); the kinetics moves
     the closure by cycles / tau of reduced age (:func:`compacted`). That increment is
     not applied at once (a step of closure would shock a stiff bed into ringing) but
     becomes the rate ``crate`` (m per cycle) that the springs apply, smoothed, step
@@ -601,9 +602,12 @@ def compaction_phase(b, cycles):
         s.crate[i] = 0.0
         if not span > 0.0:
             continue
-        expo = p.comp_x0 * 2.0 * c.sref[i] / span
+        ratio = 0.5 * span / c.sref[i]
+        expo = p.comp_x0 / ratio
         q = s.closure[i]
         qmax = c.closure_max[i]
+        if p.comp_x1 > 0.0:  # the densest state this drive can reach
+            qmax *= -math.expm1(-ratio / p.comp_x1)
         if expo > 700.0 or q >= qmax:
             continue
         new = compacted(p.comp_kinetics, p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))

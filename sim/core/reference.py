@@ -200,9 +200,13 @@ def _compaction(b, cycles):
     span = s.fmax - s.fmin
     s.fmax[:], s.fmin[:], s.crate[:] = -np.inf, np.inf, 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        expo = p.comp_x0 * 2.0 * c.sref / span
-    live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < c.closure_max))[0]
-    q, qmax = s.closure[live], c.closure_max[live]
+        expo = p.comp_x0 / (0.5 * span / c.sref)
+    qlim = c.closure_max.copy()
+    if p.comp_x1 > 0.0:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            qlim = qlim * -np.expm1(-(0.5 * span / c.sref) / p.comp_x1)
+    live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < qlim))[0]
+    q, qmax = s.closure[live], qlim[live]
     da = cycles / (p.comp_tau * np.exp(expo[live]))
     if p.comp_kinetics == 0:
         el = q / (p.comp_shape * (qmax - q))

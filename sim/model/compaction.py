@@ -153,11 +153,12 @@ def reference_stress(scene, chain):
 #: the shipped calibration (``[compaction]`` defaults): fitted to the stated subset of the
 #: stored YADE runs by validation/compaction_report.py (see its page for the fit)
 CALIBRATION = {
-    "kinetics": "knight",
+    "kinetics": "stretched",
     "tau0": 1.0,
-    "x0": 2.0,
-    "shape": 0.3,
-    "max_strain": 0.12,
+    "x0": 2.832,
+    "shape": 0.3090,
+    "x1": 1.343,
+    "max_strain": 0.0906,
     "janssen": True,
 }
 

@@ -247,6 +247,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                     lo=0, lo_open=True, hi=1e12),
         "x0": Key("float", "", "activation stress ratio X0 of tau = tau0 exp(X0 / X)", lo=0, hi=1e3),
         "shape": Key("float", "", "B (knight) or beta (stretched) of the kinetics", lo=0, lo_open=True, hi=100),
+        "x1": Key("float", "", "saturation stress ratio X1: a drive X compacts at most to q_max (1 - exp(-X / X1)) "
+                  "(0: to q_max at any drive)", lo=0, hi=1e3),
         "max_strain": Key("float", "", "densest state as the largest volumetric strain of a layer, q_max / h (default: "
                           "1 - bulk_density / max_bulk_density when max_bulk_density is given, else the DEM "
                           "calibration's value)", lo=0, lo_open=True, hi=0.5),

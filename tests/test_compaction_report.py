@@ -1,0 +1,62 @@
+"""The compaction report: the law against the stored DEM runs (held out from its fit), and a
+page whose every number is computed (validation/compaction_report.py)."""
+
+import importlib.util
+import json
+import os
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="module")
+def report():
+    spec = importlib.util.spec_from_file_location("compaction_report",
+                                                  os.path.join(ROOT, "validation", "compaction_report.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def rows(report):
+    return report.case_rows(report.dem_runs())
+
+
+def test_held_out_dem_runs_within_the_acceptance(rows):
+    held = [abs(r["rel_error"]) for r in rows if r["held_out"]]
+    fitted = [r for r in rows if not r["held_out"]]
+    assert len(held) >= 8 and len(fitted) == 10
+    assert np.mean(held) <= 0.20
+    assert np.max(held) <= 0.35
+    # the fitted subset is the r27 bin at 15 and 60 Hz only: 30 Hz and the other bins are predictions
+    assert all(r["frequency"] in (15.0, 60.0) and r["name"].startswith("r27_") for r in fitted)
+
+
+def test_the_law_beats_the_wedge_in_rule_on_the_same_twins(rows):
+    comp = np.mean([abs(r["rel_error"]) for r in rows])
+    wedge = np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1) for r in rows])
+    assert comp < 0.5 * wedge
+
+
+def test_templates_type_no_number(report):
+    assert report.TEMPLATES.typed() == []
+
+
+def test_page_numbers_all_come_from_the_analysis(report, rows):
+    proto = report.protocol(quick=True, hold=2.0)
+    numbers = report.numbers(rows, None, [], proto, quick=True)
+    assert report.TEMPLATES.unused(numbers) == set()
+    assert report.TEMPLATES.untyped_digits(numbers) == []
+    text = report.TEMPLATES.render(numbers)
+    assert "Regenerate with `python3 validation/compaction_report.py --quick`" in text
+    assert all(np.isfinite(p["max_settlement"]) for p in proto)
+
+
+def test_json_summary_keys(report, rows):
+    s = json.loads(json.dumps(report.summary_json(rows)))
+    assert set(s) == {"cases", "mean_abs_rel_error_held_out", "worst_abs_rel_error_held_out"}
+    assert set(s["cases"][0]) == {"name", "held_out", "dem_settlement", "layered_settlement", "rel_error",
+                                  "dem_t_half", "layered_t_half"}

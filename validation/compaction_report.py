@@ -1,0 +1,551 @@
+"""The compaction law against the stored DEM runs and against the thesis' measurements.
+
+    python3 validation/compaction_report.py            # refits, all cases, full 15-minute protocol
+    python3 validation/compaction_report.py --quick    # shipped calibration only, 30 s protocol holds
+    python3 validation/compaction_report.py --json     # also print the cases as one JSON object
+
+Writes validation/report/compaction.md and its figures validation/report/figures/compaction_*.png.
+
+What is compared:
+
+* every stored YADE run (validation/data/yade/*.h5 and campaign/*.h5; a 3 s campaign
+  run supersedes the 1.5 s run of the same bin, frequency and Gamma, whose first 1.5 s
+  it repeats exactly) against the layered model's DEM twin: the run's own scene (the
+  YADE scene file it was made from, stored in the history) with ``[model]
+  consolidation = "compaction"`` only, i.e. the shipped calibration
+  (``sim.model.compaction.CALIBRATION``) and the model options it implies;
+* the calibration: the cases it was fitted on (the r27 bin at 15 and 60 Hz, seed 1)
+  are marked; every other case (30 Hz, the r20 bin, the tall bed, other seeds, the
+  check bin outside the campaign) is held out. The full run refits the law on the
+  fitted subset from a neutral start and states the result beside the shipped values;
+* the DEM's own scatter (three packings of one case) beside the errors;
+* the time to half the final settlement (DEM: from the per-cycle maximum of its
+  settlement, the bed resting on the floor; the surface rises while the bed flies);
+* the depth profile: the DEM's solid fraction in height bands before and after,
+  as a volumetric strain, against the chain's per-layer compaction strain;
+* the stiffness of the twin (the affine contact-law estimate) against the DEM's own
+  measurement where one is stored (``validation/data/yade/*_stiffness.h5``);
+* the Sec. 4.4 protocol at 23 / 30 / 48 Hz with the calibrated law (scenes
+  ``wheat-protocol-*hz-compaction``: 15 steps held 15 minutes, wheat's k_A and measured
+  densest state from the thesis, the rate parameters from the DEM fit) against the
+  measured amplitudes of maximum settlement and the 30 mm maximum; the wedge-in rule
+  beside it.
+
+Every number in the page's prose is computed here (:func:`analyse`) and filled into
+the templates (:data:`REPORT`, :data:`ITEMS`); tests/test_reports.py checks that no
+number is typed into the templates.
+"""
+
+import argparse
+import glob
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+
+from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each,  # noqa: E402
+                             not_numbers, provenance, span, write_page)
+
+ROOT = os.path.dirname(HERE)
+DATA = os.path.join(HERE, "data", "yade")
+PAGE = os.path.join(HERE, "report", "compaction.md")
+FIGURES = os.path.join(HERE, "report", "figures")
+FIT_NOTE = "r27 bin at 15 and 60 Hz, seed 1"
+#: measured (Table 4-2; floor amplitudes, Sec. 4.4) and the thesis' maximum settlement (Sec. 4.5)
+MEASURED_AMPLITUDE = {23: 0.78e-3, 30: 0.44e-3, 48: 0.39e-3}
+MEASURED_MAX = 30e-3
+#: the fraction of its final value at which a protocol's settlement counts as "at its maximum"
+AT_MAXIMUM = 0.95
+FIT_KEYS = ("tau0", "x0", "shape", "max_strain", "x1")
+
+
+# ----------------------------------------------------------------------------- DEM runs
+def is_fitted(name):
+    return name.startswith("r27_") and ("_15hz_" in name or "_60hz_" in name) and "seed" not in name
+
+
+def dem_runs():
+    """name -> run dict of every stored shaken DEM run (see the module doc for duplicates)."""
+    import h5py
+
+    found = {}
+    for path in sorted(glob.glob(os.path.join(DATA, "*.h5")) + glob.glob(os.path.join(DATA, "campaign", "*.h5"))):
+        with h5py.File(path, "r") as f:
+            y = f["yade"].attrs
+            if "frequency" not in y or "settlement" not in f["observables"]:
+                continue
+            obs = f["observables/settlement"]
+            run = {"name": os.path.basename(path)[:-3], "path": os.path.relpath(path, ROOT),
+                   "toml": f["scene"].attrs["toml"], "frequency": float(y["frequency"]),
+                   "gamma": float(y["gammas"][0]), "duration": float(y["vibration_duration"]),
+                   "seed": int(y["seed"]), "time": obs["time"][:], "settlement": obs["value"][:],
+                   "final": float(y["settlement"]), "fill": float(y["surface_height_before"]),
+                   "bin_diameter": float(y["bin_diameter"]), "particle_diameter": float(y["particle_diameter"]),
+                   "campaign": "campaign" in path}
+            if "solid_fraction_bands" in f["yade"]:
+                b = f["yade/solid_fraction_bands"]
+                run["bands"] = (b["band_bottom"][:], b["band_top"][:], b["value"][:])
+        key = run["name"]
+        if key in found and found[key]["campaign"] and not run["campaign"]:
+            continue
+        found[key] = run
+    return found
+
+
+def per_cycle_max(run):
+    """(cycles, settlement) at the end of each drive cycle: the largest value in the cycle."""
+    t, s, f = run["time"], run["settlement"], run["frequency"]
+    n = int(math.floor(run["duration"] * f + 1e-9))
+    cyc = np.arange(1, n + 1)
+    out = np.array([np.max(s[(t > (k - 1) / f) & (t <= k / f)], initial=-np.inf) for k in cyc])
+    return cyc, out
+
+
+def t_half(times, values, final):
+    """First time the series reaches half of ``final`` (s), or None."""
+    hit = np.nonzero(np.asarray(values) >= 0.5 * final)[0]
+    return float(times[hit[0]]) if hit.size and final > 0 else None
+
+
+# ----------------------------------------------------------------------------- twins
+def twin_scene(run, sets=()):
+    """The DEM run's own scene with consolidation = "compaction" (and ``sets``)."""
+    from sim.scene.load import dump_toml, scene_from_text
+
+    data = tomllib.loads(run["toml"])
+    data.setdefault("model", {})["consolidation"] = "compaction"
+    data["run"]["duration"] = run["duration"]
+    data["run"]["record_interval"] = min(0.25 / run["frequency"], data["run"].get("record_interval", 1.0))
+    return scene_from_text(dump_toml(data), run["name"], list(sets))
+
+
+def model_run(run, sets=(), record=()):
+    from sim.integrate import simulate
+
+    extra = [f"run.record={json.dumps(list(record))}"] if record else []
+    sim, out = simulate(twin_scene(run, list(sets) + extra))
+    return sim, out
+
+
+def param_sets(values):
+    return [f"compaction.{k}={float(v)!r}" for k, v in values.items()]
+
+
+def refit(runs):
+    """Least squares of the rate parameters on the fitted subset, from a neutral start."""
+    from scipy.optimize import least_squares
+
+    fitset = [r for r in runs.values() if is_fitted(r["name"])]
+    start = {"tau0": 1.0, "x0": 1.5, "shape": 0.5, "max_strain": 0.13, "x1": 0.5}
+
+    def residuals(logp):
+        values = dict(zip(FIT_KEYS, np.exp(logp)))
+        res = []
+        for r in fitset:
+            _, out = model_run(r, param_sets(values))
+            res.append((out["settlement"][-1] - r["final"]) / r["final"])
+            cyc, dem = per_cycle_max(r)
+            for n in (3, 10, 30):
+                if n <= cyc[-1] and dem[n - 1] > 0:
+                    m = np.interp(n / r["frequency"], out["time"], out["settlement"])
+                    res.append(0.3 * (m - dem[n - 1]) / r["final"])
+        return np.array(res)
+
+    lo = np.log([1e-3, 1e-3, 0.01, 0.03, 0.01])
+    hi = np.log([1e4, 20.0, 20.0, 0.3, 20.0])
+    t0 = time.perf_counter()
+    sol = least_squares(residuals, np.log([start[k] for k in FIT_KEYS]), bounds=(lo, hi), diff_step=0.05,
+                        max_nfev=40)
+    return {"values": dict(zip(FIT_KEYS, np.exp(sol.x).tolist())), "start": start, "cost": float(sol.cost),
+            "nfev": int(sol.nfev), "wall": time.perf_counter() - t0, "cases": len(fitset)}
+
+
+def depth_profile(run, sim, out):
+    """(band centres m, DEM strain, model strain) of the run's height bands, or None."""
+    if "bands" not in run or "consolidation" not in out:
+        return None
+    bottom, top, sf = run["bands"]
+    first = sf[0]
+    last = sf[-1]
+    heights = sim.chain.height
+    strain = out["consolidation"][-1] / sim.chain.thickness
+    rows = []
+    for lo, hi, a, b in zip(bottom, top, first, last):
+        sel = (heights >= lo) & (heights < hi)
+        if not (np.isfinite(a) and np.isfinite(b)) or not sel.any():
+            continue
+        rows.append((0.5 * (lo + hi), 1.0 - a / b, float(np.mean(strain[sel]))))
+    return rows or None
+
+
+def case_rows(runs, sets=()):
+    rows = []
+    for name, r in sorted(runs.items(), key=lambda kv: (not is_fitted(kv[0]), kv[0])):
+        t0 = time.perf_counter()
+        sim, out = model_run(r, sets, record=("consolidation",))
+        wall = time.perf_counter() - t0
+        cyc, dem_curve = per_cycle_max(r)
+        model_final = float(out["settlement"][-1])
+        _, wedge = model_run(r, list(sets) + ['model.consolidation="wedge-in"', 'model.contact="unilateral"',
+                                              'model.damping="viscous"', 'model.damping_reference="relative"',
+                                              f"model.restitution={tomllib.loads(r['toml']).get('dem', {}).get('en', 0.5)!r}"])
+        rows.append({
+            "name": name, "held_out": not is_fitted(name), "frequency": r["frequency"], "gamma": r["gamma"],
+            "duration": r["duration"], "seed": r["seed"], "dem_settlement": r["final"],
+            "layered_settlement": model_final, "rel_error": (model_final - r["final"]) / r["final"],
+            "wedge_settlement": float(wedge["settlement"][-1]),
+            "dem_t_half": t_half(cyc / r["frequency"], dem_curve, r["final"]),
+            "layered_t_half": t_half(out["time"], out["settlement"], model_final),
+            "fill": r["fill"], "bin_diameter": r["bin_diameter"], "particle_diameter": r["particle_diameter"],
+            "layers": sim.chain.n, "wall": wall, "profile": depth_profile(r, sim, out),
+            "dem_curve": (cyc / r["frequency"], dem_curve), "model_curve": (out["time"], out["settlement"])})
+    return rows
+
+
+def twin_moduli():
+    """(scene name, affine modulus M in Pa) of the YADE scenes' twins."""
+    from sim.model.compaction import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_modulus
+    from sim.scene.load import load_scene
+
+    out = []
+    for path in sorted(glob.glob(os.path.join(ROOT, "yade_scripts", "scenes", "*.toml"))):
+        sc = load_scene(path, ["run.duration=1.0"])
+        out.append((os.path.basename(path)[:-5], twin_modulus(sc.section("dem"), sc.get(
+            "material.solid_fraction", TWIN_SOLID_FRACTION), sc.get("material.coordination_number",
+                                                                    TWIN_COORDINATION))))
+    return out
+
+
+def stiffness_checks(runs):
+    """Twin stiffness (affine) against the DEM's own measurement, per stored stiffness file."""
+    import h5py
+
+    from sim.model.compaction import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_modulus
+    from sim.modes import natural_modes
+    from sim.scene.load import load_scene
+    from sim.model.chain import build_chain
+
+    out = []
+    for path in sorted(glob.glob(os.path.join(DATA, "*_stiffness.h5")) + glob.glob(os.path.join(DATA, "stiffness",
+                                                                                                "*.h5"))):
+        with h5py.File(path, "r") as f:
+            y = dict(f["yade"].attrs)
+            scene_toml = f["scene"].attrs["toml"] if "scene" in f else None
+        if scene_toml is None:
+            continue
+        from sim.scene.load import scene_from_text
+
+        sc = scene_from_text(scene_toml, os.path.basename(path), ["run.duration=1.0", "excitation.gamma=[0.5]"]
+                             if "frequency" not in tomllib.loads(scene_toml).get("excitation", {}) else
+                             ["run.duration=1.0"])
+        chain = build_chain(sc)
+        f1 = math.sqrt(max(natural_modes(chain.mass, chain.stiffness, count=1, vectors=False).omega2[0], 0)) / (
+            2 * math.pi)
+        m_twin = twin_modulus(sc.section("dem"), sc.get("material.solid_fraction", TWIN_SOLID_FRACTION),
+                              sc.get("material.coordination_number", TWIN_COORDINATION))
+        out.append({"name": os.path.basename(path)[:-3], "m_twin": m_twin, "f1_twin": f1,
+                    "m_dem": float(y.get("modulus", float("nan"))),
+                    "f1_dem": float(y.get("fundamental_frequency", float("nan")))})
+        del load_scene
+    return out
+
+
+def protocol(quick, hold=None):
+    """The three compaction protocol scenes (and the wedge-in ones) -> per-frequency summary."""
+    from sim.excitation import build_excitation  # noqa: F401  (the scene's own schedule)
+    from sim.integrate import simulate
+    from sim.scene.load import load_scene
+
+    rows = []
+    for f in (23, 30, 48):
+        sets = []
+        if quick or hold:
+            hold = hold or 30.0
+            sets = [f"excitation.hold={hold!r}", f"run.duration={15 * hold + 15 * 3.0 / f + 1.0!r}"]
+        sc = load_scene(f"wheat-protocol-{f}hz-compaction", sets)
+        t0 = time.perf_counter()
+        sim, out = simulate(sc)
+        wall = time.perf_counter() - t0
+        ex = sc.section("excitation")
+        amps = ex["amplitudes"]
+        hold = ex["hold"][0] if isinstance(ex["hold"], list) else ex["hold"]
+        ramp = ex.get("ramp_time") or 3.0 / f
+        ends = np.cumsum(np.full(len(amps), hold + ramp))
+        s = out["settlement"]
+        at_end = np.interp(np.minimum(ends, out["time"][-1]), out["time"], s)
+        top = float(at_end.max())
+        k = int(np.argmax(at_end >= AT_MAXIMUM * top)) if top > 0 else None
+        rows.append({"frequency": f, "hold": hold, "steps_run": sim.step, "wall": wall,
+                     "max_settlement": top, "amplitude_at_max": amps[k] if k is not None else float("nan"),
+                     "measured_amplitude": MEASURED_AMPLITUDE[f], "at_end": at_end, "amps": np.array(amps),
+                     "gamma_at_max": (amps[k] if k is not None else float("nan")) * (2 * math.pi * f) ** 2 / 9.81})
+    return rows
+
+
+# ----------------------------------------------------------------------------- report
+REPORT = [
+    "# The compaction law against DEM and against the measured wheat",
+    "{header}",
+    "The thesis' wedge-in rule, run on the same twins (contact dashpots, unilateral contact, its densest state "
+    "from Eq. 4-26), misses the DEM's final settlement by {wedge_err:.0%} on average: its settlement is "
+    "{wedge_span:.2f} times the DEM's "
+    "(validation/report/yade.md: with the thesis' own options it settles far less than YADE in every run). "
+    "`model.consolidation = \"compaction\"` (sim.model.compaction) replaces it by a rate law driven by each "
+    "layer's cyclic stress ratio, computed by the chain itself. One parameter set is shipped "
+    "(`sim.model.compaction.CALIBRATION`); it was fitted on the {fit_note} and is judged here on every other "
+    "stored run. Each DEM run is predicted by its twin: the run's own scene file with `consolidation = "
+    "\"compaction\"` and nothing else in `[model]`.",
+    "## Held-out DEM runs",
+    "Held-out cases: {n_held}; mean |relative error| of the final settlement {mean_held:.1%}, worst "
+    "{worst_held:.1%} ({worst_name}); on the fitted cases mean {mean_fit:.1%}, worst {worst_fit:.1%}. "
+    "The acceptance asks at most {accept_mean:.0%} and {accept_worst:.0%}: {accepted:met|not met}. "
+    "{seed_text}",
+    "| case | fit/held | f (Hz) | Gamma | shaken (s) | bin D (mm) | d (mm) | fill (mm) | layers | DEM (mm) | "
+    "layered (mm) | error | DEM t1/2 (s) | layered t1/2 (s) |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{case_table}",
+    "![settlement against time](figures/compaction_time.png)\n\n"
+    "![final settlement, layered against DEM](figures/compaction_parity.png)",
+    "## Calibration",
+    "{refit_text}",
+    "The shipped values: {shipped}. Kinetics {kinetics}, stress ratio against {reference}.",
+    "## Depth profile",
+    "The DEM's solid fraction in fixed height bands (central region) before and after shaking, as a "
+    "volumetric strain, against the chain's per-layer compaction strain in the same bands: "
+    "{profile_text}",
+    "![depth profile](figures/compaction_depth.png)",
+    "## Stiffness of the twin",
+    "{stiffness_text}",
+    "## The Sec. 4.4 protocol with the calibrated law",
+    "The scenes `wheat-protocol-{{23,30,48}}hz-compaction` take from the thesis the wheat (bulk and particle "
+    "density, the static k_A, {wheat_layers:d} layers in the fill) and the measured densest state (max bulk density, a "
+    "largest layer strain of {wheat_strain:.1%}); from the DEM fit they take the rate parameters "
+    "(tau0, X0, beta, X1). Holds of {hold:g} s per step{quick:| (quick run; the full page holds as the experiment)}.",
+    "| f (Hz) | amplitude at maximum, ours (mm) | measured (mm) | difference | floor Gamma there | "
+    "maximum settlement (mm) | thesis (mm) | wall time (s) |\n|---|---|---|---|---|---|---|---|\n{protocol_table}",
+    "{protocol_text}",
+    "![protocol](figures/compaction_protocol.png)",
+    "## Cost",
+    "The twin runs took {twin_wall:.2f} s in all ({n_cases} runs); the DEM runs they reproduce took "
+    "{dem_hours:.2f} CPU hours.",
+]
+
+ITEMS = dict(HEADER_ITEMS)
+ITEMS.update({
+    "case": "| {name} | {role} | {frequency:g} | {gamma:g} | {duration:.1f} | {bin_mm:.0f} | {d_mm:g} | "
+            "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {dem_th} | {lay_th} |",
+    "proto": "| {frequency:d} | {amp_mm:.3f} | {meas_mm:.2f} | {amp_diff:+.0%} | {gamma_at_max:.2f} | "
+             "{max_mm:.1f} | {thesis_mm:.0f} | {wall:.1f} |",
+    "stiff": "{name}: affine M = {m_twin:.3g} Pa, f1 = {f1_twin:.0f} Hz; DEM M = {m_dem:.3g} Pa, "
+             "f1 = {f1_dem:.0f} Hz (ratio of moduli {ratio:.2f}).",
+    "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
+                "the twin's affine moduli: {moduli}.",
+    "refit": "Refit from the neutral start {start} on {cases:d} cases: {values}; cost {cost:.3g} after "
+             "{nfev:d} evaluations ({wall:.0f} s).",
+    "no_refit": "Quick run: no refit (the full run refits from a neutral start).",
+    "seeds": "The DEM's own scatter over {n:d} packings of one case ({case}: {names}): {spread:.1%} (standard "
+             "deviation over mean of the final settlement), beside the errors above.",
+    "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
+    "profile": "{name}: bands at {heights} mm, DEM strain {dem}, layered {lay}.",
+    "proto_text": "The amplitude at maximum is the first step at whose end the settlement reaches {at_max:.0%} "
+                  "of the protocol's largest. Amplitudes within {amp_tol:.0%} of the measured ones: {amp_ok:d} "
+                  "of {n:d}; maximum settlement within {max_tol:.0%} of the thesis' value: {max_ok:d} of {n:d}.",
+})
+
+NOT_NUMBERS = not_numbers(r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
+                          r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+")
+TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
+
+
+def _fmt_th(v):
+    return "-" if v is None else f"{v:.2f}"
+
+
+def numbers(rows, fit, stiff, proto, quick):
+    from sim.model.compaction import CALIBRATION
+
+    held = [r for r in rows if r["held_out"]]
+    fitted = [r for r in rows if not r["held_out"]]
+    err_h = [abs(r["rel_error"]) for r in held]
+    err_f = [abs(r["rel_error"]) for r in fitted]
+    worst = max(held, key=lambda r: abs(r["rel_error"]))
+    seeds = [r for r in rows if r["name"].startswith("r27_30hz_gamma1.5")]
+    vals = [r["dem_settlement"] for r in seeds]
+    case_table = each([dict(r, role="held" if r["held_out"] else "fit", bin_mm=1e3 * r["bin_diameter"],
+                            d_mm=1e3 * r["particle_diameter"], fill_mm=1e3 * r["fill"],
+                            dem_mm=1e3 * r["dem_settlement"], lay_mm=1e3 * r["layered_settlement"],
+                            dem_th=_fmt_th(r["dem_t_half"]), lay_th=_fmt_th(r["layered_t_half"])) for r in rows],
+                      "case")
+    if fit:
+        refit_text = each([dict(fit, start=Seq(f"{k} {v:g}" for k, v in fit["start"].items()),
+                                values=Seq(f"{k} {v:.4g}" for k, v in fit["values"].items()))], "refit")
+    else:
+        refit_text = each([{}], "no_refit")
+    if stiff:
+        stiffness_text = each([dict(s, ratio=s["m_twin"] / s["m_dem"]) for s in stiff], "stiff")
+    else:
+        stiffness_text = each([{"moduli": Seq(f"{name} {m:.3g} Pa" for name, m in twin_moduli())}], "no_stiff")
+    profiles = [r for r in rows if r["profile"] and r["name"] in ("r27_30hz_gamma1", "r27_30hz_gamma2",
+                                                                  "tall_30hz_gamma1", "tall_30hz_gamma2")]
+    profile_text = each([{"name": r["name"], "heights": Seq(f"{1e3 * p[0]:.0f}" for p in r["profile"]),
+                          "dem": Seq(f"{p[1]:.3f}" for p in r["profile"]),
+                          "lay": Seq(f"{p[2]:.3f}" for p in r["profile"])} for r in profiles], "profile")
+    prot_rows = [dict(p, amp_mm=1e3 * p["amplitude_at_max"], meas_mm=1e3 * p["measured_amplitude"],
+                      amp_diff=p["amplitude_at_max"] / p["measured_amplitude"] - 1.0,
+                      max_mm=1e3 * p["max_settlement"], thesis_mm=1e3 * MEASURED_MAX) for p in proto]
+    max_err = [abs(p["max_settlement"] / MEASURED_MAX - 1.0) for p in proto]
+    amp_err = [abs(p["amplitude_at_max"] / p["measured_amplitude"] - 1.0) for p in proto]
+    from sim.scene.load import load_scene
+
+    wsc = load_scene("wheat-protocol-30hz-compaction")
+    wheat_strain = 1.0 - wsc.get("material.bulk_density") / wsc.get("material.max_bulk_density")
+    wheat_layers = wsc.get("layers.count")
+    protocol_text = each([{"amp_ok": sum(e <= 0.25 for e in amp_err), "max_ok": sum(e <= 0.10 for e in max_err),
+                           "n": len(amp_err), "at_max": AT_MAXIMUM, "amp_tol": 0.25, "max_tol": 0.10}], "proto_text")
+    dem_hours = sum(_dem_wall(r) for r in rows) / 3600.0
+    return {
+        "header": TEMPLATES_HEADER.render(provenance("python3 validation/compaction_report.py"
+                                                     + (" --quick" if quick else ""))).strip(),
+        "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
+        "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
+        "fit_note": FIT_NOTE, "n_held": len(held),
+        "mean_held": float(np.mean(err_h)), "worst_held": float(np.max(err_h)), "worst_name": worst["name"],
+        "mean_fit": float(np.mean(err_f)), "worst_fit": float(np.max(err_f)), "accept_mean": 0.20,
+        "accept_worst": 0.35, "accepted": Pick(np.mean(err_h) <= 0.20 and np.max(err_h) <= 0.35),
+        "seed_text": each([{"n": len(seeds), "case": "r27, 30 Hz, Gamma 1.5", "names": Seq(r["name"] for r in seeds),
+                            "spread": float(np.std(vals) / np.mean(vals)) if len(vals) > 1 else 0.0}],
+                          "seeds" if len(seeds) > 1 else "no_seeds"),
+        "case_table": case_table, "refit_text": refit_text,
+        "shipped": Seq(f"{k} {v:g}" for k, v in CALIBRATION.items() if k in FIT_KEYS),
+        "kinetics": CALIBRATION["kinetics"], "reference": "Janssen's static stress" if CALIBRATION["janssen"]
+        else "the overburden", "profile_text": profile_text, "stiffness_text": stiffness_text,
+        "wheat_strain": wheat_strain, "wheat_layers": wheat_layers, "hold": proto[0]["hold"] if proto else float("nan"), "quick": Pick(quick),
+        "protocol_table": each(prot_rows, "proto"), "protocol_text": protocol_text,
+        "twin_wall": sum(r["wall"] for r in rows), "n_cases": len(rows), "dem_hours": dem_hours,
+    }
+
+
+TEMPLATES_HEADER = Templates([HEADER], HEADER_ITEMS)
+
+
+def _dem_wall(row):
+    import h5py
+
+    path = os.path.join(DATA, "campaign", row["name"] + ".h5")
+    if not os.path.exists(path):
+        path = os.path.join(DATA, row["name"] + ".h5")
+    with h5py.File(path, "r") as f:
+        return float(f["yade"].attrs.get("wall_time", 0.0))
+
+
+def figures(rows, proto):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(FIGURES, exist_ok=True)
+    n = len(rows)
+    cols = 5
+    fig, axes = plt.subplots((n + cols - 1) // cols, cols, figsize=(3.2 * cols, 2.4 * ((n + cols - 1) // cols)),
+                             squeeze=False)
+    for ax, r in zip(axes.flat, rows):
+        ax.plot(r["dem_curve"][0], 1e3 * r["dem_curve"][1], "k-", lw=1, label="DEM (per-cycle max)")
+        ax.plot(r["model_curve"][0], 1e3 * r["model_curve"][1], "C0-", lw=1.2, label="layered")
+        ax.set_title(f"{r['name']} ({'held' if r['held_out'] else 'fit'})", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    axes[0, 0].legend(fontsize=6)
+    fig.supxlabel("time (s)")
+    fig.supylabel("settlement (mm)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(FIGURES, "compaction_time.png"), dpi=90)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    for held, mk in ((False, "o"), (True, "s")):
+        sel = [r for r in rows if r["held_out"] == held]
+        ax.plot([1e3 * r["dem_settlement"] for r in sel], [1e3 * r["layered_settlement"] for r in sel], mk,
+                mfc="none", label="held out" if held else "fitted")
+    top = 1.1e3 * max(max(r["dem_settlement"], r["layered_settlement"]) for r in rows)
+    ax.plot([0, top], [0, top], "k-", lw=0.8)
+    ax.fill_between([0, top], [0, 0.8 * top], [0, 1.2 * top], color="0.9")
+    ax.set_xlabel("DEM settlement (mm)")
+    ax.set_ylabel("layered twin (mm)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(FIGURES, "compaction_parity.png"), dpi=90)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for i, r in enumerate(r for r in rows if r["profile"]):
+        h = [1e3 * p[0] for p in r["profile"]]
+        ax.plot([p[1] for p in r["profile"]], h, "o-", color=f"C{i % 10}", lw=0.8, label=f"{r['name']} DEM")
+        ax.plot([p[2] for p in r["profile"]], h, "x--", color=f"C{i % 10}", lw=0.8)
+        if i >= 5:
+            break
+    ax.set_xlabel("volumetric strain (o DEM bands, x layered)")
+    ax.set_ylabel("height above floor (mm)")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(os.path.join(FIGURES, "compaction_depth.png"), dpi=90)
+    plt.close(fig)
+
+    if proto:
+        fig, ax = plt.subplots(figsize=(5, 4))
+        for p in proto:
+            ax.semilogx(1e3 * p["amps"], 1e3 * p["at_end"], "o-", label=f"{p['frequency']} Hz")
+            ax.axvline(1e3 * p["measured_amplitude"], ls=":", color=ax.lines[-1].get_color())
+        ax.axhline(1e3 * MEASURED_MAX, color="k", lw=0.8)
+        ax.set_xlabel("floor amplitude of the step (mm); dotted: measured amplitude of maximum settlement")
+        ax.set_ylabel("settlement at the end of the step (mm)")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(os.path.join(FIGURES, "compaction_protocol.png"), dpi=90)
+        plt.close(fig)
+
+
+def analyse(quick=False, with_protocol=True):
+    runs = dem_runs()
+    fit = None if quick else refit(runs)
+    rows = case_rows(runs)
+    stiff = stiffness_checks(runs)
+    proto = protocol(quick) if with_protocol else []
+    return rows, fit, stiff, proto
+
+
+def summary_json(rows):
+    held = [abs(r["rel_error"]) for r in rows if r["held_out"]]
+    keys = ("name", "held_out", "dem_settlement", "layered_settlement", "rel_error", "dem_t_half", "layered_t_half")
+    return {"cases": [{k: r[k] for k in keys} for r in rows],
+            "mean_abs_rel_error_held_out": float(np.mean(held)), "worst_abs_rel_error_held_out": float(np.max(held))}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="no refit, 30 s protocol holds")
+    ap.add_argument("--json", action="store_true", help="print the cases as one JSON object")
+    ap.add_argument("--no-protocol", action="store_true", help="leave out the Sec. 4.4 protocol runs")
+    args = ap.parse_args(argv)
+    rows, fit, stiff, proto = analyse(args.quick, not args.no_protocol)
+    text = TEMPLATES.render(numbers(rows, fit, stiff, proto, args.quick))
+    write_page(PAGE, text)
+    figures(rows, proto)
+    s = summary_json(rows)
+    print(f"compaction.md: held-out mean |error| {s['mean_abs_rel_error_held_out']:.1%}, worst "
+          f"{s['worst_abs_rel_error_held_out']:.1%} over {sum(r['held_out'] for r in rows)} cases", file=sys.stderr)
+    if args.json:
+        print(json.dumps(s))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

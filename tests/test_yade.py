@@ -4,12 +4,14 @@ The scripts run in Debian's YADE as subprocesses (`yade -n -x yade_scripts/X.py 
 this module only reads the HDF5 histories they write.
 """
 
+import json
 import math
 import os
 import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from sim.system_python import system_python_env
@@ -126,10 +128,65 @@ def test_vibration_history(tiny):
         assert f["yade"].attrs["settlement"] == pytest.approx(s[-1], abs=1e-9)
 
 
+def test_stiffness_of_the_tiny_packing(tiny, tmp_path):
+    """A gravity step of 20 % on the tiny packing (0.05-0.1 s settle, 0.03 s up, 0.03 s back):
+    the history's layout and record, the JSON line = the /yade attrs, and the container
+    carrying the raised weight while loaded."""
+    rest, _ = tiny
+    out = tmp_path / "stiff.h5"
+    step = 0.2
+    r = yade("stiffness.py", rest.parent / "tiny.yade.gz", "--history", out, "--step", step,
+             "--settle", 0.05, "--settle-max", 0.1, "--duration", 0.03)
+    assert r.returncode == 0, r.stderr[-2000:]
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("{")]
+    assert len(lines) == 1
+    res = json.loads(lines[0])
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] == "complete" and bool(f.attrs["complete"])
+        o = f["observables"]
+        assert sorted(o) == ["energy_kinetic", "floor_displacement", "settlement", "surface_height"]
+        t = o["surface_height"]["time"][()]
+        h = o["surface_height"]["value"][()]
+        assert (t[1:] > t[:-1]).all() and np.isfinite(h).all()
+        assert o["floor_displacement"]["value"][()].max() == 0.0   # the container at rest
+        y = f["yade"].attrs
+        rec = f["yade/stiffness_record"]
+        assert rec["time"] == o["settlement"]["time"]                # hard links to the pair
+        g = rec["gravity"][()]
+        assert g.shape == t.shape
+        up = (t > y["step_up_time"] + 1e-9) & (t <= y["step_down_time"] + 1e-9)
+        assert np.allclose(g[up], G * (1 + step)) and np.allclose(g[~up], G)
+        for name in ("before", "loaded", "after"):
+            assert name in f["yade"]
+        assert y["particle_count"] == res["particle_count"] == 350
+        for key in ("compression", "modulus", "fill_height", "bulk_density", "residual",
+                    "coordination_number", "normal_stiffness_mean", "wall_time", "floor_share"):
+            assert key in y and key in res, key
+            assert res[key] is None or res[key] == pytest.approx(float(y[key]), rel=1e-12)
+        assert y["gravity_step"] == step
+        assert 0.05 <= y["settle_duration"] <= 0.1 + 1e-3
+        assert y["step_down_time"] - y["step_up_time"] == pytest.approx(0.03, abs=1e-4)
+        with h5py.File(rest, "r") as fr:           # the packing crept a little, no more
+            assert y["surface_height_before"] == pytest.approx(
+                fr["yade/rest"].attrs["surface_height"], abs=1e-3)
+        # the frozen columns drift from the live ones only as far as the bed crept
+        assert abs(y["surface_definition_gap"]) < 1e-3
+        # at rest the floor and the walls together carry the weight, raised or not
+        w = y["weight"]
+        assert y["floor_force_before"] + y["wall_vertical_force_before"] == pytest.approx(w, rel=0.05)
+        assert (y["floor_force_loaded"] + y["wall_vertical_force_loaded"]
+                == pytest.approx(w * (1 + step), rel=0.05))
+        assert y["floor_share"] + y["wall_share"] == pytest.approx(1.0, abs=0.25)
+
+
 @pytest.mark.parametrize("script,args,needle", [
     ("deposit.py", ["--out", "x.yade.gz", "--diameter", "-0.1"], "--diameter must be in (0.005, 2] m, got -0.1"),
     ("deposit.py", ["--out", "x.yade.gz", "--set", "dem.yong=1e7"], "did you mean dem.young"),
     ("vibrate.py", ["missing.yade.gz", "--history", "v.h5"], "file not found: missing.yade.gz"),
+    ("stiffness.py", ["missing.yade.gz", "--history", "s.h5"], "file not found: missing.yade.gz"),
+    ("stiffness.py", ["x.yade.gz", "--history", "s.h5", "--step", "2"], "--step must be in (0, 1], got 2.0"),
+    ("stiffness.py", ["x.yade.gz", "--history", "s.h5", "--record-every", "2.5"],
+     "--record-every must be an integer in [1, 100000], got '2.5'"),
 ])
 def test_bad_arguments(tmp_path, script, args, needle):
     env = system_python_env(OMP_NUM_THREADS=1)

@@ -30,9 +30,9 @@
 #       r22d4_rest.h5 (predicted by the layered twin, validation/compaction_report.py)
 # `campaign` runs them all in order of value (see CAMPAIGN below).
 #
-# Stiffness (validation/data/yade/stiffness/, `stiffness`): the r27 and r20 seed-1
-# packings, gravity stepped up by 5 % for 0.15 s and back for 0.15 s after a 0.25 s
-# settle (yade_scripts/stiffness.py)     -> {r27,r20}_stiffness.h5, a few minutes each
+# Stiffness (validation/data/yade/stiffness/, `stiffness`, `stiffness-r27`): the r27 and
+# r20 seed-1 packings settled to rest (0.1-1 s), gravity stepped up by 5 % for 0.15 s and
+# back for 0.15 s (yade_scripts/stiffness.py) -> {r27,r20}_stiffness.h5, about 4 min each
 #
 # Every run is skipped when its output exists (FORCE=1 redoes it), writes to a temporary
 # file moved into place only when it ends well (a stopped run leaves no partial .h5),

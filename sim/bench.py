@@ -16,7 +16,8 @@ from sim.core.state import Drive
 from sim.integrate import Simulation
 
 
-def _kernel_rate(scene, backend, n_steps, repeats):
+def _kernel_timer(scene, backend, n_steps):
+    """(layers, call(n)): one kernel call of n steps from the same start, drive sampled beforehand."""
     sim = Simulation(scene, backend=backend)
     sim.set_initial()
     t = np.arange(n_steps + 1) * sim.dt
@@ -31,12 +32,30 @@ def _kernel_rate(scene, backend, n_steps, repeats):
         sim.kernel(n, 0, 0, bundles, Drive(z[:n + 1], zd[:n + 1], om[:n + 1], *ph[:, :n + 1]))
 
     call(min(n_steps, 10))  # compile / warm caches outside the timing
+    return sim.chain.n, call
+
+
+def _kernel_rate(scene, backend, n_steps, repeats):
+    n, call = _kernel_timer(scene, backend, n_steps)
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
         call(n_steps)
         best = min(best, time.perf_counter() - t0)
-    return sim.chain.n * n_steps / best
+    return n * n_steps / best
+
+
+def compare(scene, other, n_steps=200_000, repeats=5):
+    """Kernel layer-steps/s of ``scene`` and ``other``, timed alternately (best of ``repeats``
+    each), so that machine noise hits both alike. Returns (rate, other_rate)."""
+    timers = [_kernel_timer(sc, "numba", n_steps) for sc in (scene, other)]
+    best = [float("inf"), float("inf")]
+    for _ in range(repeats):
+        for j, (_n, call) in enumerate(timers):
+            t0 = time.perf_counter()
+            call(n_steps)
+            best[j] = min(best[j], time.perf_counter() - t0)
+    return tuple(n * n_steps / b for (n, _c), b in zip(timers, best))
 
 
 def _stepping_rate(scene, n_steps, repeats):

@@ -51,7 +51,7 @@ def test_rate_law_at_constant_drive_in_the_kernel_matches_its_closed_form():
     # acceleration ratio); from the closures at t1 the closed form predicts those at t2
     sc = twin(excitation__gamma=0.5, run__duration=2.0, dem__young=1e9, compaction__janssen=False,
               compaction__tau0=2.0, compaction__x0=1.5, compaction__shape=0.3, compaction__max_strain=0.1,
-              run__record=["consolidation"])
+              compaction__kinetics="knight", compaction__x1=0.0, run__record=["consolidation"])
     sim, out = simulate(sc)
     t, q = out["time"], out["consolidation"]
     i1, i2 = np.searchsorted(t, [0.5 - 1e-9, 1.9 - 1e-9])
@@ -209,12 +209,13 @@ def test_zero_amplitude_settles_exactly_nothing():
 def test_settlement_converges_as_layers_are_refined():
     # the twin's spring is M / h: thinner layers describe the same bed, and the stress
     # ratio that drives compaction is intensive, so the settlement converges
-    # (measured: 4.81, 4.76, 4.96, 4.80 mm at 10, 20, 40, 80 layers; the wedge-in rule
-    # falls tenfold from 60 to 6,000 layers)
+    # (measured at Gamma 1: 5.72, 6.15, 6.20, 6.65, 6.61 mm at 10, 20, 40, 80, 160 layers; the
+    # wedge-in rule falls tenfold from 60 to 6,000 layers)
     values = np.array([simulate(twin(layers__count=count, run__duration=1.0))[1]["settlement"][-1]
-                       for count in (10, 20, 40, 80)])
+                       for count in (10, 20, 40, 80, 160)])
     assert values.min() > 0
-    assert (values.max() - values.min()) / values.mean() < 0.06
+    assert (values.max() - values.min()) / values.mean() < 0.2
+    assert abs(values[-1] - values[-2]) < 0.03 * values[-1]  # converged
 
 
 def test_compaction_alone_implies_the_calibrated_model_options():

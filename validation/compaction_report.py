@@ -252,9 +252,9 @@ def stiffness_checks(runs):
         m_twin = twin_modulus(sc.section("dem"), sc.get("material.solid_fraction", TWIN_SOLID_FRACTION),
                               sc.get("material.coordination_number", TWIN_COORDINATION))
         out.append({"name": os.path.basename(path)[:-3], "m_twin": m_twin, "f1_twin": f1,
-                    "m_dem": float(y.get("modulus", float("nan"))),
-                    "f1_dem": float(y.get("fundamental_frequency", float("nan")))})
-        del load_scene
+                    "m_dem": float(y["modulus_unloading"]), "m_dem_loading": float(y["modulus"]),
+                    "m_dem_f": float(y["modulus_from_frequency"]), "f1_dem": float(y["fundamental_frequency"]),
+                    "floor_share": float(y["floor_share"])})
     return out
 
 
@@ -343,8 +343,11 @@ ITEMS.update({
             "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {dem_th} | {lay_th} |",
     "proto": "| {frequency:d} | {amp_mm:.3f} | {meas_mm:.2f} | {amp_diff:+.0%} | {gamma_at_max:.2f} | "
              "{max_mm:.1f} | {thesis_mm:.0f} | {wall:.1f} |",
-    "stiff": "{name}: affine M = {m_twin:.3g} Pa, f1 = {f1_twin:.0f} Hz; DEM M = {m_dem:.3g} Pa, "
-             "f1 = {f1_dem:.0f} Hz (ratio of moduli {ratio:.2f}).",
+    "stiff": "{name}: the twin's affine M = {m_twin:.3g} Pa and fundamental f1 = {f1_twin:.0f} Hz; the DEM's "
+             "gravity-step test (yade_scripts/stiffness.py): M = {m_dem:.3g} Pa unloading ({m_dem_loading:.3g} Pa "
+             "loading, with contact slip), {m_dem_f:.3g} Pa from its ringing at f1 = {f1_dem:.0f} Hz; twin / DEM "
+             "unloading modulus {ratio:.2f}. The floor took {floor_share:.0%} of the extra weight, the walls the "
+             "rest: the DEM bed is braced by wall friction, which the per-area twin does not have.",
     "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
                 "the twin's affine moduli: {moduli}.",
     "refit": "Refit from the neutral start {start} on {cases:d} cases: {values}; cost {cost:.3g} after "

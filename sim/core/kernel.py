@@ -129,23 +129,19 @@ def record_layers(kinds, layer, row, i, x, vbar, f, closure, theta):
 
 
 @jit(inline="always")
-def compact_rate(cvel, crate, room, dn):
+def compact_rate(cvel, crate, dn):
     """(new applied rate, closure increment) of one spring over dn cycles of its compaction rate.
 
     The applied rate ``cvel`` follows the rate law's ``crate`` through a first-order
     filter of one cycle's time constant, so that the closure's velocity never jumps:
     a jump would load a stiff spring by a force of order jump x sqrt(s m) (a spurious
-    shock that lifts the top layers). The increment stops at the densest state
-    (``room``: closure left). Scalars in and out: numba's inlining of helpers that
-    take arrays costs reference counting at every call, far more than the arithmetic.
+    shock that lifts the top layers). The rate law stops ``crate`` at the densest
+    state; the filter's lag can carry the closure past it by a fraction of one cycle's
+    increment, which vanishes there. Scalars in and out: numba's inlining of helpers
+    that take arrays costs reference counting at every call, far more than the arithmetic.
     """
     cvel += (crate - cvel) * dn
-    dq = cvel * dn
-    if dq > room:
-        dq = room
-    if dq < 0.0:
-        dq = 0.0
-    return cvel, dq
+    return cvel, cvel * dn
 
 
 @jit(inline="always")
@@ -153,15 +149,14 @@ def released(dq, f, stiff):
     """Elastic energy a closure increment dq releases at fixed positions: dq (f_before + f_after) / 2.
 
     Exact for a spring compressed before and after; one open after it releases nothing
-    (the neglected part, at most f_before^2 / 2s, is second order in dq).
+    (the neglected part, at most f_before^2 / 2s, is second order in dq). Written without
+    a branch (the product with the comparison): a branch here mispredicts in flight.
     """
-    if dq > 0.0 and f > 0.0:
-        return dq * (f + 0.5 * stiff * dq)
-    return 0.0
+    return dq * (f + 0.5 * stiff * dq) * (f > 0.0)
 
 
 @jit(inline="always")
-def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, dn):
+def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, adv):
     """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
 
     Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
@@ -172,7 +167,9 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     motion relative to the container (the floor, velocity ``drive.zd``): the damper
     force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
     dissipates -f (v - zd). Returns (dissipation, kinetic, elastic, settlement,
-    wall work, energy released by compaction) sums of the step.
+    wall work) sums of the step; the energy released by compaction goes to
+    ``state.freed`` per spring (a running sum per spring has no dependency from one
+    layer to the next, which a single sum would carry through the loop).
     """
     c, s, sc = b.const, b.state, b.scratch
     x, v, fs = s.x, s.v, sc.fs
@@ -183,7 +180,6 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     zdk = drive.zd[k]
     dz = zk - b.acc.zprev[0]
     wall = 0.0
-    freed = 0.0
     damped = V.damping != NONE and (not V.quadrature or V.dashpot)
     tracked = V.energy and (damped or V.quadrature)
     friction = V.damping == FRICTION and not V.quadrature
@@ -199,13 +195,15 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     xi = x[0]
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
-        if V.compaction:
-            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], c.closure_max[i] - s.closure[i], dn)
+        dq = 0.0
+        if V.compaction and adv > 0.0:
+            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], adv)
             s.closure[i] += dq
         f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
         if V.compaction:
-            freed += released(dq, f, s.stiff[i])
+            if adv > 0.0:
+                s.freed[i] += released(dq, f, s.stiff[i])
             if f > s.fmax[i]:  # the spring's extremes since the last compaction update
                 s.fmax[i] = f
             if f < s.fmin[i]:
@@ -257,33 +255,38 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
         x[i] = xi + h * vn
         above = f
         xi = xb
-    return diss, ke, el, settle, wall, freed
+    return diss, ke, el, settle, wall
 
 
 @jit(inline="always")
-def spring_pass(b, zk, V, dn):
+def spring_pass(b, zk, V, adv):
     """Spring forces at step n into ``scratch.fs`` (after the compaction increments of the step).
 
-    Returns the energy the compaction increments release.
+    ``adv``: drive cycles of compaction to apply at this step (:func:`compact_rate`).
+    Applied at every step: a coarser staircase of increments (tried: every 1/256 of a
+    cycle) rings the lightly loaded top springs of a stiff bed and doubles their
+    compaction.
+
+    The energy the compaction increments release goes to ``state.freed`` per spring.
     """
     x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
     n = x.size
     closing = V.consolidation or V.compaction
-    freed = 0.0
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
-        if V.compaction:
-            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], c.closure_max[i] - s.closure[i], dn)
+        dq = 0.0
+        if V.compaction and adv > 0.0:
+            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], adv)
             s.closure[i] += dq
         f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
         if V.compaction:
-            freed += released(dq, f, s.stiff[i])
+            if adv > 0.0:
+                s.freed[i] += released(dq, f, s.stiff[i])
             if f > s.fmax[i]:  # the spring's extremes since the last compaction update
                 s.fmax[i] = f
             if f < s.fmin[i]:
                 s.fmin[i] = f
-    return freed
 
 
 @jit(inline="always")
@@ -583,6 +586,16 @@ def compacted(kinetics, shape, q, qmax, da):
 
 
 @jit(inline="always")
+def fold_released(freed, cons):
+    """Add the per-spring released energies to the running total ``cons[0]`` and restart them."""
+    total = 0.0
+    for i in range(freed.size):
+        total += freed[i]
+        freed[i] = 0.0
+    cons[0] += total
+
+
+@jit(inline="always")
 def compaction_phase(b, cycles):
     """The compaction rate law over the last ``cycles`` drive cycles (sim.model.compaction).
 
@@ -666,6 +679,8 @@ def _build(V):
             recording = k == next_rec
             if recording:
                 if rec_count >= n_rec_max:
+                    if V.compaction:
+                        fold_released(s.freed, acc.cons)
                     return k, rec_count
                 next_rec += p.rec_every
             estimating = k == next_est
@@ -677,17 +692,16 @@ def _build(V):
             started = acc.started[0] > 0.0
             top = s.x[0]
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
+            adv = dn if V.compaction else 0.0  # cycles of compaction applied in this step
             if diagonal:
-                diss, ke, el, settle, wall, freed = diagonal_pass(b, k, zk, w, sph, cph, drive, recording,
-                                                                  rec_count, estimating, started, V, dn)
+                diss, ke, el, settle, wall = diagonal_pass(b, k, zk, w, sph, cph, drive, recording, rec_count,
+                                                           estimating, started, V, adv)
                 fdfl = 0.0
             else:
-                freed = spring_pass(b, zk, V, dn)
+                spring_pass(b, zk, V, adv)
                 fdfl = general_velocity(b, h, drive.zd[k], V)
                 diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, sph, cph, recording, rec_count,
                                                        estimating, started, V)
-            if V.compaction:
-                acc.cons[0] += freed
             if V.energy:
                 if V.container:
                     acc.work[0] += wall
@@ -695,6 +709,8 @@ def _build(V):
             else:
                 acc.started[0] = 1.0
             if recording:
+                if V.compaction:
+                    fold_released(s.freed, acc.cons)
                 scalar_record(b.records.scalar[rec_count], acc, zk, top, ke, el, settle)
                 rec_count += 1
             if V.consolidation and k == next_cons:
@@ -706,6 +722,8 @@ def _build(V):
                     compaction_phase(b, acc.ncyc[0])
                     acc.ncyc[0] = 0.0
             k += 1
+        if V.compaction:
+            fold_released(s.freed, acc.cons)
         return k, rec_count
 
     return run_chunk

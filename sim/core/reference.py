@@ -222,14 +222,20 @@ def _compact_step(b, dn):
     """Closure increments of the step (before the springs); returns them."""
     s = b.state
     s.cvel[:] += (s.crate - s.cvel) * dn
-    dq = np.minimum(s.cvel * dn, b.const.closure_max - s.closure)
-    s.closure[:] += np.where(dq > 0.0, dq, 0.0)
+    dq = s.cvel * dn
+    s.closure[:] += dq
     return dq
 
 
-def _released(dq, f, stiff):
-    """Energy the increments release at fixed positions, summed in layer order as the kernel."""
-    return sum(np.where((dq > 0.0) & (f > 0.0), dq * (f + 0.5 * stiff * dq), 0.0).tolist())
+def _released(s, dq, f):
+    """Energy the increments release at fixed positions, into each spring's running sum."""
+    s.freed[:] += dq * (f + 0.5 * s.stiff * dq) * (f > 0.0)
+
+
+def _fold(b):
+    """The springs' released energies into the running total, in layer order as the kernel."""
+    b.acc.cons[0] += sum(b.state.freed.tolist())
+    b.state.freed[:] = 0.0
 
 
 def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
@@ -239,13 +245,17 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
         step = step0 + k
         recording = step % p.rec_every == 0
         if recording and rec_count >= b.records.scalar.shape[0]:
+            if V.compaction:
+                _fold(b)
             return k, rec_count
         dn = drive.omega[k] * p.dt / (2.0 * np.pi)
-        if V.compaction:
+        advancing = V.compaction
+        if advancing:
             dq = _compact_step(b, dn)
         f = forces(s.x, drive.z[k], b.const.preload, s.stiff, s.closure, V.unilateral)
+        if advancing:
+            _released(s, dq, f)
         if V.compaction:
-            b.acc.cons[0] += _released(dq, f, s.stiff)
             np.maximum(s.fmax, f, out=s.fmax)
             np.minimum(s.fmin, f, out=s.fmin)
         vn, fdfl = _velocity(V, b, f, k, drive)
@@ -253,6 +263,8 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
             _energy_sums(V, b, f, vn, fdfl, drive.z[k])
         b.acc.started[0] = 1.0
         if recording:
+            if V.compaction:
+                _fold(b)
             _record(V, b, f, vn, drive.z[k], rec_count)
             rec_count += 1
         if (V.est_abs or V.est_rel) and step % p.est_every == 0:
@@ -266,6 +278,8 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
             if b.acc.ncyc[0] >= 1.0:
                 _compaction(b, b.acc.ncyc[0])
                 b.acc.ncyc[0] = 0.0
+    if V.compaction:
+        _fold(b)
     return n_steps, rec_count
 
 

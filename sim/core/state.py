@@ -62,6 +62,7 @@ State = namedtuple("State", [
     "fmin",
     "crate",    # m per drive cycle, closure rate of each spring set by the last compaction update
     "cvel",     # m per drive cycle, the applied closure rate: crate low-pass filtered over one cycle
+    "freed",    # J/m^2, elastic energy each spring's compaction released since the last fold into acc.cons
 ])
 
 Acc = namedtuple("Acc", [

@@ -120,10 +120,13 @@ SCHEMA = {
 }
 
 # keys of the project's layered-model scenes that the DEM does not use (ignored)
-FOREIGN_SECTIONS = ("layers", "model")
+FOREIGN_SECTIONS = ("layers", "model", "compaction", "loads", "arch", "description")
 FOREIGN_KEYS = ("material.bulk_density", "material.unit_area_rigidity",
-                "material.structure_angle", "excitation.type", "excitation.applied_at",
-                "run.dt", "run.record")
+                "material.structure_angle", "material.max_bulk_density", "material.wall_friction",
+                "material.solid_fraction", "material.coordination_number", "excitation.type",
+                "excitation.applied_at", "excitation.ramp_time", "run.dt", "run.dt_safety", "run.record",
+                "run.steps_per_period", "run.contact_steps", "run.flush_interval", "run.energy",
+                "run.memory_limit", "run.disk_limit")
 
 
 def _fmt_range(spec):

@@ -247,3 +247,22 @@ def test_bad_twin_and_compaction_input_is_refused():
         twin(model__gravity=False)
     with pytest.raises(SceneError, match="compaction.kinetics"):
         twin(compaction__kinetics="linear")
+
+
+def test_sim_fit_recovers_compaction_parameters_of_a_synthetic_history(tmp_path, capsys):
+    import json
+
+    from sim.cli.main import main
+
+    scene = tmp_path / "twin.toml"
+    scene.write_text(twin(run__duration=1.0, compaction__x0=2.0, compaction__x1=1.0).to_toml())
+    for name, gamma in (("a.h5", 1.5), ("b.h5", 0.7)):
+        assert main(["run", str(scene), "-o", str(tmp_path / name), "--quiet", "--set",
+                     f"excitation.amplitude={gamma * G / (2 * math.pi * 30.0) ** 2!r}"]) == 0
+    capsys.readouterr()
+    code = main(["fit", str(scene), str(tmp_path / "a.h5"), str(tmp_path / "b.h5"), "--params",
+                 "compaction.x0,compaction.x1", "--json", "--set", "compaction.x0=2.5", "--set", "compaction.x1=1.3"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["parameters"]["compaction.x0"]["value"] == pytest.approx(2.0, rel=0.01)
+    assert out["parameters"]["compaction.x1"]["value"] == pytest.approx(1.0, rel=0.01)

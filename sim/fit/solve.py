@@ -305,8 +305,11 @@ def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, p
         return out
 
     try:
+        # finite differences of 1 % of each (scaled) parameter: a contact that opens one step
+        # earlier or later makes the model's response rough at round-off scale (scipy's default
+        # step of 1.5e-8), where the Jacobian of a unilateral or compaction model is noise
         res = least_squares(lambda x: problem.residuals(x * scales), x0, bounds=(lb, ub), method="trf",
-                            x_scale=1.0, max_nfev=max_runs)
+                            x_scale=1.0, max_nfev=max_runs, diff_step=1e-2)
     except _Budget:
         best = problem.best
         where = f"best cost {best[0]:.3g} at {_point(params, best[1])}" if best else "no evaluation completed"

@@ -62,6 +62,8 @@ FIT_NOTE = "r27 bin at 15 and 60 Hz, seed 1"
 #: measured (Table 4-2; floor amplitudes, Sec. 4.4) and the thesis' maximum settlement (Sec. 4.5)
 MEASURED_AMPLITUDE = {23: 0.78e-3, 30: 0.44e-3, 48: 0.39e-3}
 MEASURED_MAX = 30e-3
+#: measured fundamental of the wheat column (Table 6-2)
+MEASURED_WHEAT_F1 = 3.5
 #: the fraction of its final value at which a protocol's settlement counts as "at its maximum"
 AT_MAXIMUM = 0.95
 FIT_KEYS = ("tau0", "x0", "shape", "max_strain", "x1")
@@ -161,11 +163,14 @@ def refit(runs):
 
     lo = np.log([1e-3, 1e-3, 0.01, 0.03, 0.01])
     hi = np.log([1e4, 20.0, 20.0, 0.3, 20.0])
+    from sim.model.compaction import CALIBRATION
+
     t0 = time.perf_counter()
     sol = least_squares(residuals, np.log([start[k] for k in FIT_KEYS]), bounds=(lo, hi), diff_step=0.05,
                         max_nfev=40)
+    shipped = 0.5 * float(np.sum(residuals(np.log([CALIBRATION[k] for k in FIT_KEYS])) ** 2))
     return {"values": dict(zip(FIT_KEYS, np.exp(sol.x).tolist())), "start": start, "cost": float(sol.cost),
-            "nfev": int(sol.nfev), "wall": time.perf_counter() - t0, "cases": len(fitset)}
+            "nfev": int(sol.nfev), "wall": time.perf_counter() - t0, "cases": len(fitset), "shipped_cost": shipped}
 
 
 def depth_profile(run, sim, out):
@@ -265,7 +270,7 @@ def protocol(quick, hold=None):
     from sim.scene.load import load_scene
 
     rows = []
-    for f in (23, 30, 48):
+    for f in sorted(MEASURED_AMPLITUDE):
         sets = []
         if quick or hold:
             hold = hold or 30.0
@@ -327,10 +332,22 @@ REPORT = [
     "The scenes `wheat-protocol-{{23,30,48}}hz-compaction` take from the thesis the wheat (bulk and particle "
     "density, the static k_A, {wheat_layers:d} layers in the fill) and the measured densest state (max bulk density, a "
     "largest layer strain of {wheat_strain:.1%}); from the DEM fit they take the rate parameters "
-    "(tau0, X0, beta, X1). Holds of {hold:g} s per step{quick:| (quick run; the full page holds as the experiment)}.",
+    "(tau0, X0, beta, X1). Holds of {hold:g} s per step{quick: (quick run; the full page holds as the experiment)|}.",
     "| f (Hz) | amplitude at maximum, ours (mm) | measured (mm) | difference | floor Gamma there | "
     "maximum settlement (mm) | thesis (mm) | wall time (s) |\n|---|---|---|---|---|---|---|---|\n{protocol_table}",
     "{protocol_text}",
+    "Why the protocol fails where the DEM runs agree: with the thesis' static k_A the wheat column's "
+    "fundamental is {wheat_f1:.2f} Hz (the thesis measured {wheat_f1_measured:g} Hz, Table 6-2), so at "
+    "{f_lo:d}-{f_hi:d} Hz it is driven far above its resonance: the floor shakes under a column that barely "
+    "moves, and the stress ratio that drives compaction stays below the floor's Gamma except near the floor. "
+    "The DEM beds ring at {dem_f1:.0f} Hz and move with the floor, so X is close to Gamma there. The law, "
+    "fitted where the two agree, then needs several times the measured amplitude in the soft wheat column, "
+    "and its settlement is still rising at the last step. The measured compaction at a floor Gamma near "
+    "{gamma_meas:.1f} says that the real bin did not behave as that soft column: what is missing is not the "
+    "rate law but the way the bin's shaking reaches the grain (a stiffer dynamic bed, or the walls that move "
+    "with the floor and shear the grain beside them; damping_reference = \"container\" with wall friction "
+    "alone does not supply it). The rate law is therefore shipped as the twins' and the `-compaction` "
+    "scenes' consolidation; the physical wheat scenes keep wedge-in until this is resolved.",
     "![protocol](figures/compaction_protocol.png)",
     "## Cost",
     "The twin runs took {twin_wall:.2f} s in all ({n_cases} runs); the DEM runs they reproduce took "
@@ -351,7 +368,9 @@ ITEMS.update({
     "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
                 "the twin's affine moduli: {moduli}.",
     "refit": "Refit from the neutral start {start} on {cases:d} cases: {values}; cost {cost:.3g} after "
-             "{nfev:d} evaluations ({wall:.0f} s).",
+             "{nfev:d} evaluations ({wall:.0f} s). The shipped set, from the same fit begun elsewhere, has cost "
+             "{shipped_cost:.3g} on the same residuals: X0, X1 and beta trade off (several minima of nearly "
+             "equal cost), so the held-out errors, not the parameter values, are the result.",
     "no_refit": "Quick run: no refit (the full run refits from a neutral start).",
     "seeds": "The DEM's own scatter over {n:d} packings of one case ({case}: {names}): {spread:.1%} (standard "
              "deviation over mean of the final settlement), beside the errors above.",
@@ -431,6 +450,10 @@ def numbers(rows, fit, stiff, proto, quick):
         else "the overburden", "profile_text": profile_text, "stiffness_text": stiffness_text,
         "wheat_strain": wheat_strain, "wheat_layers": wheat_layers, "hold": proto[0]["hold"] if proto else float("nan"), "quick": Pick(quick),
         "protocol_table": each(prot_rows, "proto"), "protocol_text": protocol_text,
+        "wheat_f1": wheat_f1(), "wheat_f1_measured": MEASURED_WHEAT_F1, "f_lo": min(MEASURED_AMPLITUDE),
+        "f_hi": max(MEASURED_AMPLITUDE),
+        "dem_f1": float(np.mean([x["f1_dem"] for x in stiff])) if stiff else float("nan"),
+        "gamma_meas": float(np.mean([MEASURED_AMPLITUDE[f] * (2 * math.pi * f) ** 2 / 9.81 for f in sorted(MEASURED_AMPLITUDE)[:2]])),
         "twin_wall": sum(r["wall"] for r in rows), "n_cases": len(rows), "dem_hours": dem_hours,
     }
 
@@ -446,6 +469,16 @@ def _dem_wall(row):
         path = os.path.join(DATA, row["name"] + ".h5")
     with h5py.File(path, "r") as f:
         return float(f["yade"].attrs.get("wall_time", 0.0))
+
+
+def wheat_f1():
+    """Fundamental (Hz) of the protocol scenes' wheat column."""
+    from sim.model.chain import build_chain
+    from sim.modes import natural_modes
+    from sim.scene.load import load_scene
+
+    chain = build_chain(load_scene("wheat-protocol-30hz-compaction"))
+    return math.sqrt(natural_modes(chain.mass, chain.stiffness, count=1, vectors=False).omega2[0]) / (2 * math.pi)
 
 
 def figures(rows, proto):

@@ -182,6 +182,10 @@ def _check_value(key, spec: Key, value, source):
 def validate(raw, source):
     """Check a raw scene dict; return the resolved dict (defaults filled in)."""
     out = {}
+    ex = raw.get("excitation")
+    if isinstance(ex, dict) and isinstance(ex.get("amplitude"), list) and len(ex["amplitude"]) == 1:
+        ex = dict(ex, amplitude=ex["amplitude"][0])  # a YADE scene's one-step list of amplitudes
+        raw = dict(raw, excitation=ex)
     for name, value in raw.items():
         spec = SCHEMA.get(name)
         if spec is None:

@@ -99,19 +99,20 @@ def _scalar_units(sim):
 def protocol_table(exc, times, top, floor, settlement):
     """One row per amplitude step: prescribed amplitude, measured floor and top amplitude, settlement.
 
-    Measured amplitudes are half the peak-to-peak of the last drive period of the step.
+    Measured amplitudes are half the peak-to-peak of the last drive period of the step
+    (NaN when no record falls in it: a record interval longer than the period).
     """
     rows = {"amplitude": [], "floor_amplitude": [], "top_amplitude": [], "settlement": [], "t_end": []}
     period = 1.0 / exc.frequency
     for k, amp in enumerate(exc.prescribed):
         t_end = exc.starts[k] + exc.ramp + exc.holds[k]
         sel = (times > t_end - period - 1e-12) & (times <= t_end + 1e-12)
-        if not sel.any():
+        if times.size == 0 or times[-1] < t_end - 1e-12:
             break
         last = np.nonzero(times <= t_end + 1e-12)[0][-1]
         rows["amplitude"].append(float(amp))
-        rows["floor_amplitude"].append(float(np.ptp(floor[sel]) / 2))
-        rows["top_amplitude"].append(float(np.ptp(top[sel]) / 2))
+        rows["floor_amplitude"].append(float(np.ptp(floor[sel]) / 2) if sel.sum() > 1 else math.nan)
+        rows["top_amplitude"].append(float(np.ptp(top[sel]) / 2) if sel.sum() > 1 else math.nan)
         rows["settlement"].append(float(settlement[last]))
         rows["t_end"].append(float(t_end))
     return rows

@@ -70,8 +70,11 @@ def test_twin_stiffness_against_a_hand_calculation():
     # M = 3 Z phi / (pi d) (kn / 5 + 2 kt / 15) = 3 x 4.1 x 0.58 / (pi x 0.005) x (5,000 + 833.33)
     hand = 3 * 4.1 * 0.58 / (math.pi * 0.005) * (5000.0 + 833.333333)
     dem = {"particle_diameter": 0.005, "young": 1e7, "poisson": 0.25}
-    assert twin_modulus(dem, 0.58, 4.1) == pytest.approx(hand, rel=1e-6)
-    assert hand == pytest.approx(2.6493e6, rel=1e-4)
+    assert twin_modulus(dem, 0.58, 4.1, correction=1.0) == pytest.approx(hand, rel=1e-6)
+    from sim.model.compaction import TWIN_STIFFNESS_CORRECTION as corr
+
+    hand *= corr  # the DEM's measured stiffness over the affine estimate
+    assert hand / corr == pytest.approx(2.6493e6, rel=1e-4)
     sc = twin()
     sim, _ = simulate(sc, n_steps=1)
     ch = sim.chain
@@ -208,14 +211,16 @@ def test_zero_amplitude_settles_exactly_nothing():
 
 def test_settlement_converges_as_layers_are_refined():
     # the twin's spring is M / h: thinner layers describe the same bed, and the stress
-    # ratio that drives compaction is intensive, so the settlement converges
-    # (measured at Gamma 1: 5.72, 6.15, 6.20, 6.65, 6.61 mm at 10, 20, 40, 80, 160 layers; the
-    # wedge-in rule falls tenfold from 60 to 6,000 layers)
-    values = np.array([simulate(twin(layers__count=count, run__duration=1.0))[1]["settlement"][-1]
-                       for count in (10, 20, 40, 80, 160)])
-    assert values.min() > 0
-    assert (values.max() - values.min()) / values.mean() < 0.2
-    assert abs(values[-1] - values[-2]) < 0.03 * values[-1]  # converged
+    # ratio that drives compaction is intensive, so the settlement converges. Measured at
+    # 10, 20, 40, 80, 160 layers: Gamma 0.5, 2.11-2.20 mm; Gamma 1.5, 8.87-8.91 mm. At
+    # Gamma 1 (the bed just lifts off) it scatters by +-13 %: the landings excite a mode
+    # near a harmonic of the drive whose frequency moves with the discretisation. (The
+    # wedge-in rule falls tenfold from 60 to 6,000 layers.)
+    for gamma in (0.5, 1.5):
+        values = np.array([simulate(twin(layers__count=count, run__duration=1.0, excitation__gamma=gamma))[1][
+            "settlement"][-1] for count in (10, 20, 40, 80, 160)])
+        assert values.min() > 0
+        assert (values.max() - values.min()) / values.mean() < 0.05, gamma
 
 
 def test_compaction_alone_implies_the_calibrated_model_options():

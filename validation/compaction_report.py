@@ -256,7 +256,9 @@ def stiffness_checks(runs):
             2 * math.pi)
         m_twin = twin_modulus(sc.section("dem"), sc.get("material.solid_fraction", TWIN_SOLID_FRACTION),
                               sc.get("material.coordination_number", TWIN_COORDINATION))
-        out.append({"name": os.path.basename(path)[:-3], "m_twin": m_twin, "f1_twin": f1,
+        m_affine = twin_modulus(sc.section("dem"), sc.get("material.solid_fraction", TWIN_SOLID_FRACTION),
+                                sc.get("material.coordination_number", TWIN_COORDINATION), correction=1.0)
+        out.append({"name": os.path.basename(path)[:-3], "m_twin": m_twin, "f1_twin": f1, "m_affine": m_affine,
                     "m_dem": float(y["modulus_unloading"]), "m_dem_loading": float(y["modulus"]),
                     "m_dem_f": float(y["modulus_from_frequency"]), "f1_dem": float(y["fundamental_frequency"]),
                     "floor_share": float(y["floor_share"])})
@@ -360,11 +362,13 @@ ITEMS.update({
             "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {dem_th} | {lay_th} |",
     "proto": "| {frequency:d} | {amp_mm:.3f} | {meas_mm:.2f} | {amp_diff:+.0%} | {gamma_at_max:.2f} | "
              "{max_mm:.1f} | {thesis_mm:.0f} | {wall:.1f} |",
-    "stiff": "{name}: the twin's affine M = {m_twin:.3g} Pa and fundamental f1 = {f1_twin:.0f} Hz; the DEM's "
+    "stiff": "{name}: the affine estimate M = {m_affine:.3g} Pa; the twin's (corrected by "
+             "TWIN_STIFFNESS_CORRECTION) M = {m_twin:.3g} Pa and fundamental f1 = {f1_twin:.0f} Hz; the DEM's "
              "gravity-step test (yade_scripts/stiffness.py): M = {m_dem:.3g} Pa unloading ({m_dem_loading:.3g} Pa "
-             "loading, with contact slip), {m_dem_f:.3g} Pa from its ringing at f1 = {f1_dem:.0f} Hz; twin / DEM "
-             "unloading modulus {ratio:.2f}. The floor took {floor_share:.0%} of the extra weight, the walls the "
-             "rest: the DEM bed is braced by wall friction, which the per-area twin does not have.",
+             "loading, with contact slip), {m_dem_f:.3g} Pa from its ringing at f1 = {f1_dem:.0f} Hz; affine / DEM "
+             "unloading modulus {ratio:.2f}, twin / DEM {twin_ratio:.2f}. The floor took {floor_share:.0%} of the extra weight, the walls the "
+             "rest: the DEM bed is braced by wall friction, which the per-area twin can only carry as a stiffer "
+             "spring; the twin's correction is the mean ratio of the two bins.",
     "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
                 "the twin's affine moduli: {moduli}.",
     "refit": "Refit from the neutral start {start} on {cases:d} cases: {values}; cost {cost:.3g} after "
@@ -411,7 +415,8 @@ def numbers(rows, fit, stiff, proto, quick):
     else:
         refit_text = each([{}], "no_refit")
     if stiff:
-        stiffness_text = each([dict(s, ratio=s["m_twin"] / s["m_dem"]) for s in stiff], "stiff")
+        stiffness_text = each([dict(s, ratio=s["m_affine"] / s["m_dem"], twin_ratio=s["m_twin"] / s["m_dem"])
+                               for s in stiff], "stiff")
     else:
         stiffness_text = each([{"moduli": Seq(f"{name} {m:.3g} Pa" for name, m in twin_moduli())}], "no_stiff")
     profiles = [r for r in rows if r["profile"] and r["name"] in ("r27_30hz_gamma1", "r27_30hz_gamma2",

@@ -11,8 +11,12 @@ layer (spring i), its closure q_i (m; the settlement is the sum) by
 * the drive: the cyclic stress ratio of the spring over the last drive cycle,
   ``X_i = (f_max - f_min) / (2 sigma_ref,i)``, with f the spring's force (the chain's
   own dynamics: depth, resonance of the bed, loss of contact and the impact after a
-  flight all act through it) and sigma_ref the static vertical stress there (Janssen's,
-  with the bin diameter and wall friction, or the overburden: ``compaction.janssen``).
+  flight all act through it) and sigma_ref the static vertical stress there: the
+  overburden the chain's springs carry (default), or Janssen's with the bin diameter
+  and wall friction (``compaction.janssen``). The DEM decides against Janssen here: the
+  chain's springs carry the whole dynamic load, so dividing it by Janssen's reduced
+  static stress makes X grow with depth, and the tall DEM bed (fill 4 bin diameters)
+  compacts less at depth, not more (held out: +34 % with Janssen, +15 % without).
   A rigid bed resting on a floor shaken at Gamma < 1 gives X = Gamma at every depth.
 * the time scale, Arrhenius in the drive as Philippe & Bideau (2002) found for taps:
   ``tau(X) = tau0 exp(X0 / X)`` cycles (X0: activation stress ratio);
@@ -37,9 +41,12 @@ follows from the DEM's linear contact law by the affine (uniform-strain) estimat
 a random isotropic packing of solid fraction phi with Z contacts per sphere, normal
 stiffness k_n = E r and tangential k_t = nu k_n (YADE's ViscElMat): per unit area,
 for layers of thickness h,
-``s = M / h``, ``M = (3 Z phi / (pi d)) (k_n / 5 + 2 k_t / 15)`` (constrained modulus).
+``s = M / h``, ``M = c (3 Z phi / (pi d)) (k_n / 5 + 2 k_t / 15)`` (constrained modulus).
 Assumptions: every contact deforms with the mean strain (no rearrangement, no
-sliding: an upper bound, the real packing is softer), isotropic contact normals.
+sliding), isotropic contact normals. The DEM's own gravity-step test finds its bed
+about twice as stiff as this estimate (walls brace it), so ``c`` =
+:data:`TWIN_STIFFNESS_CORRECTION` (measured, 1.84-1.99) makes the twin as stiff as the
+DEM; ``c = 1`` is the bare affine estimate.
 """
 
 import math
@@ -76,16 +83,23 @@ def restitution_damping_ratio(en):
     return -ln / math.sqrt(math.pi**2 + ln * ln)
 
 
-def twin_modulus(dem, solid_fraction, coordination):
-    """Affine constrained modulus M (Pa) of the DEM packing (see the module doc)."""
+#: the DEM's own stiffness over the affine estimate: the unloading modulus of the gravity-step test
+#: (yade_scripts/stiffness.py, validation/data/yade/stiffness/) is 1.99 (r27) and 1.84 (r20) times
+#: twin_modulus(..., correction=1): the walls brace the DEM bed (they took 65-71 % of the added
+#: weight), which a per-area chain can only carry as a stiffer spring
+TWIN_STIFFNESS_CORRECTION = 1.91
+
+
+def twin_modulus(dem, solid_fraction, coordination, correction=TWIN_STIFFNESS_CORRECTION):
+    """Constrained modulus M (Pa) of the DEM packing: the affine estimate (module doc) x ``correction``."""
     d = dem["particle_diameter"]
     kn = dem["young"] * 0.5 * d
     kt = dem["poisson"] * kn
-    return 3.0 * coordination * solid_fraction / (math.pi * d) * (kn / 5.0 + 2.0 * kt / 15.0)
+    return correction * 3.0 * coordination * solid_fraction / (math.pi * d) * (kn / 5.0 + 2.0 * kt / 15.0)
 
 
 def twin_rigidity(dem, solid_fraction, coordination, thickness, theta_deg):
-    """k_A (N/m per m^2) such that the layer spring 2 k_A sin^2(theta) is M / h."""
+    """k_A (N/m per m^2) such that the layer spring 2 k_A sin^2(theta) is M / h (M: :func:`twin_modulus`)."""
     s = twin_modulus(dem, solid_fraction, coordination) / thickness
     return s / (2.0 * math.sin(math.radians(theta_deg)) ** 2)
 
@@ -155,11 +169,11 @@ def reference_stress(scene, chain):
 CALIBRATION = {
     "kinetics": "stretched",
     "tau0": 1.0,
-    "x0": 2.832,
-    "shape": 0.3090,
-    "x1": 1.343,
-    "max_strain": 0.0906,
-    "janssen": True,
+    "x0": 1.953,
+    "shape": 0.3796,
+    "x1": 0.9259,
+    "max_strain": 0.08794,
+    "janssen": False,
 }
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the

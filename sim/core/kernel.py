@@ -145,6 +145,12 @@ def compact_rate(cvel, crate, dn):
 
 
 @jit(inline="always")
+def compaction_after(freed, fmax, fmin, dq, f, stiff):
+    """A spring's running released energy and force extremes, updated with its new force f."""
+    return (freed + released(dq, f, stiff), f if f > fmax else fmax, f if f < fmin else fmin)
+
+
+@jit(inline="always")
 def released(dq, f, stiff):
     """Elastic energy a closure increment dq releases at fixed positions: dq (f_before + f_after) / 2.
 
@@ -195,19 +201,13 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     xi = x[0]
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
-        dq = 0.0
-        if V.compaction and adv > 0.0:
+        if V.compaction:
             s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], adv)
             s.closure[i] += dq
         f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
         if V.compaction:
-            if adv > 0.0:
-                s.freed[i] += released(dq, f, s.stiff[i])
-            if f > s.fmax[i]:  # the spring's extremes since the last compaction update
-                s.fmax[i] = f
-            if f < s.fmin[i]:
-                s.fmin[i] = f
+            s.freed[i], s.fmax[i], s.fmin[i] = compaction_after(s.freed[i], s.fmax[i], s.fmin[i], dq, f, s.stiff[i])
         fnet = f - above - c.weight[i]
         vi = v[i]
         if V.quadrature:
@@ -274,19 +274,13 @@ def spring_pass(b, zk, V, adv):
     closing = V.consolidation or V.compaction
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
-        dq = 0.0
-        if V.compaction and adv > 0.0:
+        if V.compaction:
             s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], adv)
             s.closure[i] += dq
         f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
         if V.compaction:
-            if adv > 0.0:
-                s.freed[i] += released(dq, f, s.stiff[i])
-            if f > s.fmax[i]:  # the spring's extremes since the last compaction update
-                s.fmax[i] = f
-            if f < s.fmin[i]:
-                s.fmin[i] = f
+            s.freed[i], s.fmax[i], s.fmin[i] = compaction_after(s.freed[i], s.fmax[i], s.fmin[i], dq, f, s.stiff[i])
 
 
 @jit(inline="always")

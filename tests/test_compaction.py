@@ -271,3 +271,17 @@ def test_sim_fit_recovers_compaction_parameters_of_a_synthetic_history(tmp_path,
     assert code == 0
     assert out["parameters"]["compaction.x0"]["value"] == pytest.approx(2.0, rel=0.01)
     assert out["parameters"]["compaction.x1"]["value"] == pytest.approx(1.0, rel=0.01)
+
+
+def test_bench_against_times_both_scenes(capsys):
+    import json
+
+    from sim.cli.main import main
+
+    assert main(["bench", "wheat-model-bin", "--steps", "2000", "--set", "run.duration=0.5", "--against",
+                 'model.consolidation="none"', "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["against"] == ['model.consolidation="none"']
+    assert out["scene_layer_steps_per_s"] > 0 and out["against_layer_steps_per_s"] > 0
+    assert out["cost"] == pytest.approx(1 - out["scene_layer_steps_per_s"] / out["against_layer_steps_per_s"])
+    assert main(["bench", "wheat-model-bin", "--steps", "2000", "--against", "model.nope=1"]) == 2

@@ -60,3 +60,27 @@ def test_json_summary_keys(report, rows):
     assert set(s) == {"cases", "mean_abs_rel_error_held_out", "worst_abs_rel_error_held_out"}
     assert set(s["cases"][0]) == {"name", "held_out", "dem_settlement", "layered_settlement", "rel_error",
                                   "dem_t_half", "layered_t_half"}
+
+
+def test_a_twin_outside_the_campaign_predicts_its_dem_run(tmp_path, capsys):
+    # the check bin (R 22.5 mm, 4 mm spheres, 40 Hz) is in no fit: its scene file with only
+    # consolidation = "compaction" added, run by `sim run --json`, against its stored DEM run
+    import glob
+
+    import h5py
+
+    from sim.cli.main import main
+
+    runs = sorted(glob.glob(os.path.join(ROOT, "validation", "data", "yade", "campaign", "r22d4_40hz_gamma*.h5")))
+    assert runs
+    text = open(os.path.join(ROOT, "yade_scripts", "scenes", "wheat-bin-r22-d4.toml")).read()
+    for path in runs:
+        with h5py.File(path, "r") as f:
+            gamma = float(f["yade"].attrs["gammas"][0])
+            dem = float(f["yade"].attrs["settlement"])
+        scene = tmp_path / f"twin-{gamma:g}.toml"
+        scene.write_text(text.replace("gamma = 1.2 ", f"gamma = {gamma!r} ") + '\n[model]\nconsolidation = "compaction"\n')
+        capsys.readouterr()
+        assert main(["run", str(scene), "-o", str(tmp_path / f"{gamma:g}.h5"), "--json"]) == 0
+        layered = json.loads(capsys.readouterr().out)["settlement"]
+        assert abs(layered / dem - 1.0) <= 0.25, (gamma, layered, dem)

@@ -173,9 +173,8 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     motion relative to the container (the floor, velocity ``drive.zd``): the damper
     force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
     dissipates -f (v - zd). Returns (dissipation, kinetic, elastic, settlement,
-    wall work) sums of the step; the energy released by compaction goes to
-    ``state.freed`` per spring (a running sum per spring has no dependency from one
-    layer to the next, which a single sum would carry through the loop).
+    wall work) sums of the step; the energy released by compaction is summed over the
+    layers (beside the other sums of this pass) into ``state.freed[0]``.
     """
     c, s, sc = b.const, b.state, b.scratch
     x, v, fs = s.x, s.v, sc.fs
@@ -186,6 +185,7 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     zdk = drive.zd[k]
     dz = zk - b.acc.zprev[0]
     wall = 0.0
+    freed = 0.0
     damped = V.damping != NONE and (not V.quadrature or V.dashpot)
     tracked = V.energy and (damped or V.quadrature)
     friction = V.damping == FRICTION and not V.quadrature
@@ -207,7 +207,7 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
         f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
         if V.compaction:
-            s.freed[i], s.fmax[i], s.fmin[i] = compaction_after(s.freed[i], s.fmax[i], s.fmin[i], dq, f, s.stiff[i])
+            freed, s.fmax[i], s.fmin[i] = compaction_after(freed, s.fmax[i], s.fmin[i], dq, f, s.stiff[i])
         fnet = f - above - c.weight[i]
         vi = v[i]
         if V.quadrature:
@@ -255,6 +255,8 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
         x[i] = xi + h * vn
         above = f
         xi = xb
+    if V.compaction:
+        s.freed[0] += freed
     return diss, ke, el, settle, wall
 
 

@@ -186,3 +186,7 @@ TWIN_SOLID_FRACTION = 0.58
 TWIN_COORDINATION = 4.1
 #: YADE's defaults of the [dem] keys the chain uses (yade_scripts/dem_params.py)
 DEM_DEFAULTS = {"particle_diameter": 0.005, "young": 1.0e7, "poisson": 0.25, "en": 0.5}
+#: the YADE scripts' defaults of the other keys a twin needs (dem_params.SCHEMA): a twin whose
+#: file leaves them out describes the same DEM run as the scripts make from it
+YADE_DEFAULTS = {"bin.diameter": 0.055, "bin.height": 0.086, "material.particle_density": 1439.0,
+                 "material.friction_angle": 25.0, "excitation.frequency": 30.0}

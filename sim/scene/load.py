@@ -235,6 +235,10 @@ def _implied(s, source):
     from sim.model import compaction as cp
 
     ex, m = s["excitation"], s["model"]
+    if "dem" in s and "chain" not in s:
+        for dotted, value in cp.YADE_DEFAULTS.items():
+            sect, _, key = dotted.partition(".")
+            s.setdefault(sect, {}).setdefault(key, value)
     if "gamma" in ex:
         if not isinstance(ex["gamma"], list):
             ex["gamma"] = [ex["gamma"]]

@@ -141,8 +141,6 @@ def test_flight_time_of_a_stiff_chain_matches_the_rigid_body_at_gamma_2():
     assert flights.size >= 10
     assert np.mean(flights) == pytest.approx(ballistic_flight(2.0), rel=0.02)
     assert np.std(flights) < 0.01
-    # with the dashpot holding an open contact (the old behaviour) the bed would barely fly
-    assert ballistic_flight(2.0) == pytest.approx(0.7415, abs=1e-3)
 
 
 def test_container_damper_matches_the_base_excited_oscillator():

@@ -229,13 +229,12 @@ def twin_moduli():
     return out
 
 
-def stiffness_checks(runs):
+def stiffness_checks():
     """Twin stiffness (affine) against the DEM's own measurement, per stored stiffness file."""
     import h5py
 
     from sim.model.compaction import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_modulus
     from sim.modes import natural_modes
-    from sim.scene.load import load_scene
     from sim.model.chain import build_chain
 
     out = []
@@ -267,7 +266,6 @@ def stiffness_checks(runs):
 
 def protocol(quick, hold=None):
     """The three compaction protocol scenes (and the wedge-in ones) -> per-frequency summary."""
-    from sim.excitation import build_excitation  # noqa: F401  (the scene's own schedule)
     from sim.integrate import simulate
     from sim.scene.load import load_scene
 
@@ -558,7 +556,7 @@ def analyse(quick=False, with_protocol=True):
     runs = dem_runs()
     fit = None if quick else refit(runs)
     rows = case_rows(runs)
-    stiff = stiffness_checks(runs)
+    stiff = stiffness_checks()
     proto = protocol(quick) if with_protocol else []
     return rows, fit, stiff, proto
 

@@ -223,6 +223,26 @@ def read_scene(path):
     return flat, ignored
 
 
+#: sections a stored packing fixes: its spheres were made with them
+PACKING_SECTIONS = ("bin.", "material.", "dem.")
+
+
+def packing_params(stored, over, free=lambda key: True):
+    """A stored packing's parameters with the ``over`` settings applied.
+
+    Keys of :data:`PACKING_SECTIONS` are fixed by the packing: a different value is noted
+    and ignored. Other keys that ``free(key)`` accepts are checked and set.
+    """
+    p = dict(stored)
+    for k, v in over.items():
+        if k.startswith(PACKING_SECTIONS):
+            if v is not None and stored.get(k) is not None and check_value(k, v) != stored[k]:
+                note("%s = %r ignored: fixed by the packing (%r)" % (k, v, stored[k]))
+        elif free(k):
+            p[k] = check_value(k, v)
+    return p
+
+
 def parse_set(text):
     if "=" not in text:
         raise UsageError("--set expects key=value (value in TOML syntax), got %r" % text)

@@ -80,7 +80,6 @@ from dem_history import History  # noqa: E402
 from dem_bed import O, utils  # noqa: E402
 import numpy as np  # noqa: E402
 
-FIXED_SECTIONS = ("bin.", "material.", "dem.")
 #: observables of the history (the per-sample rest of the record is in RECORD)
 OBSERVABLES = ("settlement", "floor_displacement", "surface_height", "energy_kinetic")
 RECORD = "stiffness_record"
@@ -194,13 +193,7 @@ def main(argv):
                             % (opt["--settle"], opt["--settle-max"]))
     wall0, cpu0 = time.time(), time.process_time()
     stored = db.load_packing(args.packing)
-    p = dict(stored)
-    for k, v in over.items():
-        if k.startswith(FIXED_SECTIONS):
-            if v is not None and stored.get(k) is not None and dp.check_value(k, v) != stored[k]:
-                dp.note("%s = %r ignored: fixed by the packing (%r)" % (k, v, stored[k]))
-        elif k.startswith("measure."):
-            p[k] = dp.check_value(k, v)
+    p = dp.packing_params(stored, over, free=lambda k: k.startswith("measure."))
     step, duration, settle, settle_max, tol, every = (
         opt[f] for f in ("--step", "--duration", "--settle", "--settle-max", "--settle-tol",
                          "--record-every"))

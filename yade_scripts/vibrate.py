@@ -32,7 +32,6 @@ import dem_params as dp  # noqa: E402
 from dem_history import History, observable_names  # noqa: E402
 from dem_bed import O, HarmonicMotionEngine, utils  # noqa: E402
 
-FIXED_SECTIONS = ("bin.", "material.", "dem.")
 FREE_KEYS_PREFIX = ("excitation.", "run.", "measure.", "name")
 
 
@@ -89,13 +88,7 @@ def main(argv):
     probe = dp.resolve(free)
     wall0 = time.time()
     stored = db.load_packing(args.packing)
-    p = dict(stored)
-    for k, v in over.items():
-        if k.startswith(FIXED_SECTIONS):
-            if v is not None and stored.get(k) is not None and dp.check_value(k, v) != stored[k]:
-                dp.note("%s = %r ignored: fixed by the packing (%r)" % (k, v, stored[k]))
-            continue
-        p[k] = dp.check_value(k, v)
+    p = dp.packing_params(stored, over)
     for k in dp.SCHEMA:
         if k.startswith(FREE_KEYS_PREFIX) and k not in over:
             p[k] = dp.SCHEMA[k][1]

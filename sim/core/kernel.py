@@ -162,7 +162,7 @@ def released(dq, f, stiff):
 
 
 @jit(inline="always")
-def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, adv):
+def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, dn):
     """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
 
     Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
@@ -202,7 +202,7 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
         if V.compaction:
-            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], adv)
+            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], dn)
             s.closure[i] += dq
         f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
@@ -261,10 +261,10 @@ def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, star
 
 
 @jit(inline="always")
-def spring_pass(b, zk, V, adv):
+def spring_pass(b, zk, V, dn):
     """Spring forces at step n into ``scratch.fs`` (after the compaction increments of the step).
 
-    ``adv``: drive cycles of compaction to apply at this step (:func:`compact_rate`).
+    ``dn``: drive cycles in this step, the compaction applied (:func:`compact_rate`).
     Applied at every step: a coarser staircase of increments (tried: every 1/256 of a
     cycle) rings the lightly loaded top springs of a stiff bed and doubles their
     compaction.
@@ -277,7 +277,7 @@ def spring_pass(b, zk, V, adv):
     for i in range(n):
         xb = x[i + 1] if i + 1 < n else zk
         if V.compaction:
-            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], adv)
+            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], dn)
             s.closure[i] += dq
         f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
         fs[i] = f
@@ -688,13 +688,12 @@ def _build(V):
             started = acc.started[0] > 0.0
             top = s.x[0]
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
-            adv = dn if V.compaction else 0.0  # cycles of compaction applied in this step
             if diagonal:
                 diss, ke, el, settle, wall = diagonal_pass(b, k, zk, w, sph, cph, drive, recording, rec_count,
-                                                           estimating, started, V, adv)
+                                                           estimating, started, V, dn)
                 fdfl = 0.0
             else:
-                spring_pass(b, zk, V, adv)
+                spring_pass(b, zk, V, dn)
                 fdfl = general_velocity(b, h, drive.zd[k], V)
                 diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, sph, cph, recording, rec_count,
                                                        estimating, started, V)

@@ -249,11 +249,10 @@ def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
                 _fold(b)
             return k, rec_count
         dn = drive.omega[k] * p.dt / (2.0 * np.pi)
-        advancing = V.compaction
-        if advancing:
+        if V.compaction:
             dq = _compact_step(b, dn)
         f = forces(s.x, drive.z[k], b.const.preload, s.stiff, s.closure, V.unilateral)
-        if advancing:
+        if V.compaction:
             _released(s, dq, f)
         if V.compaction:
             np.maximum(s.fmax, f, out=s.fmax)

@@ -121,7 +121,7 @@ def twin_fill(data):
     The YADE scripts pour ``dem.count`` spheres, or as many as fill ``dem.fill_height``
     (else ``bin.height``) at a solid fraction of 0.57; the poured bed is looser at the
     wall and under the surface, so it stands higher: H = N <V> / (phi_o pi R^2) with
-    phi_o = phi (1 - A d / D)(1 - B d / H), solved for H by fixed point.
+    phi_o = phi (1 - A d / D)(1 - B d / H), which is linear in H.
     """
     dem, mat = data["dem"], data.get("material", {})
     d, spread = dem.get("particle_diameter", DEM_DEFAULTS["particle_diameter"]), dem.get("size_spread", 0.07)
@@ -133,11 +133,9 @@ def twin_fill(data):
         count = max(10, round(DEPOSIT_FRACTION * math.pi * radius**2 * target / mean_vol))
     phi = mat.get("solid_fraction", TWIN_SOLID_FRACTION)
     solid_height = count * mean_vol / (math.pi * radius**2)
-    fill = solid_height / phi
-    for _ in range(50):
-        phi_o = phi * (1.0 - WALL_LOSS * d / (2.0 * radius)) * (1.0 - SURFACE_LOSS * d / fill)
-        fill = solid_height / phi_o
-    return fill, phi_o
+    # H phi_o = solid height with phi_o = phi (1 - A d/D)(1 - B d/H): H = solid / (phi (1 - A d/D)) + B d
+    fill = solid_height / (phi * (1.0 - WALL_LOSS * d / (2.0 * radius))) + SURFACE_LOSS * d
+    return fill, solid_height / fill
 
 
 def reference_stress(scene, chain):

@@ -51,13 +51,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each,  # noqa: E402
+from report_template import (report_path, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each,  # noqa: E402
                              not_numbers, provenance, span, write_page)
 
 ROOT = os.path.dirname(HERE)
 DATA = os.path.join(HERE, "data", "yade")
-PAGE = os.path.join(HERE, "report", "compaction.md")
-FIGURES = os.path.join(HERE, "report", "figures")
+PAGE = report_path("compaction.md")
+FIGURES = report_path("figures")
 FIT_NOTE = "r27 bin at 15 and 60 Hz, seed 1"
 #: measured (Table 4-2; floor amplitudes, Sec. 4.4) and the thesis' maximum settlement (Sec. 4.5)
 MEASURED_AMPLITUDE = {23: 0.78e-3, 30: 0.44e-3, 48: 0.39e-3}

@@ -22,7 +22,8 @@ HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
-from report_template import HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance, write_page  # noqa: E402
+from report_template import (HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance,  # noqa: E402
+                             report_path, write_page)
 
 from sim.loads import janssen  # noqa: E402
 from sim.loads.api import pressure  # noqa: E402
@@ -32,7 +33,7 @@ from sim.steady.api import steady  # noqa: E402
 from sim.steady.thesis import cutoff_frequency  # noqa: E402
 
 COMMAND = "python3 validation/pressure_report.py"
-PAGE = HERE / "report" / "pressure.md"
+PAGE = report_path("pressure.md")
 
 # --- the thesis' values (Sec. 5.3)
 MEASURED_AVERAGE = 2541.7      # Pa, Hao et al., six points

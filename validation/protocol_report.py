@@ -26,7 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, span,  # noqa: E402
+from report_template import (report_path, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, span,  # noqa: E402
                              write_page)
 
 from sim.integrate import simulate  # noqa: E402
@@ -39,8 +39,8 @@ from sim.steady.settlement import column_limit, max_settlement_amplitude, settle
 from sim.steady.thesis import recurrence  # noqa: E402
 
 COMMAND = "python3 validation/protocol_report.py"
-PAGE = os.path.join(HERE, "report", "thesis_physics.md")
-FIGURES = os.path.join(HERE, "report", "figures")
+PAGE = report_path("thesis_physics.md")
+FIGURES = report_path("figures")
 
 # --- the thesis' values
 FREQS = (23, 30, 48)                                   # Hz, Sec. 4.4

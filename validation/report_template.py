@@ -23,6 +23,22 @@ from collections import ChainMap, namedtuple
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
+#: where the pages and their figures go: ``validation/report``, or the folder that the
+#: environment variable ``SIM_REPORT_DIR`` names (``run_all.py --out DIR`` sets it, so that
+#: a quick check does not overwrite the committed pages)
+REPORT_DIR = os.environ.get("SIM_REPORT_DIR") or os.path.join(ROOT, "validation", "report")
+FIGURES_DIR = os.path.join(REPORT_DIR, "figures")
+
+
+def report_path(name):
+    """Path of a page or figure (``"stability.md"``, ``"figures/x.png"``) in :data:`REPORT_DIR`."""
+    return os.path.join(REPORT_DIR, name)
+
+
+def summary_line(page, text, ok):
+    """The one line a script prints last and ``run_all.py`` collects: page, what it shows, verdict."""
+    return f"{page}: {text} [{'ok' if ok else 'OUT OF TOLERANCE'}]"
+
 #: digits that are names, not numbers, in any report: citations of the thesis
 #: (Eq. 4-26, Eq. (6-16), Figs. 4-5..4-7, Sec. 4.4), exponents (w^2, kg/m^3), program names
 COMMON_NOT_NUMBERS = (

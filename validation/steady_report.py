@@ -28,7 +28,7 @@ for _path in (HERE, HERE.parent / "tests"):
 
 from bench_modes import SIZES as BENCH_SIZES  # noqa: E402
 from bench_modes import rows as bench_rows  # noqa: E402
-from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers,  # noqa: E402
+from report_template import (report_path, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers,  # noqa: E402
                              provenance, span, write_page)
 from test_steady import dense_response as dense  # noqa: E402  (the tests' dense reference)
 
@@ -40,7 +40,7 @@ from sim.scene import load_scene  # noqa: E402
 from sim.steady import column_limit, max_settlement_amplitude, recurrence, settlement, solve  # noqa: E402
 
 COMMAND = "python3 validation/steady_report.py"
-PAGE = HERE / "report" / "steady_modes.md"
+PAGE = report_path("steady_modes.md")
 
 # --- the thesis' values
 FREQS = (23, 30, 48)                                   # Hz, Sec. 4.4

@@ -27,7 +27,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import HEADER, HEADER_ITEMS, Templates, each, provenance, write_page  # noqa: E402
+from report_template import report_path, HEADER, HEADER_ITEMS, Templates, each, provenance, write_page  # noqa: E402
 
 from sim.integrate import simulate  # noqa: E402
 from sim.model import build_chain  # noqa: E402
@@ -36,7 +36,7 @@ from sim.scene import load_scene  # noqa: E402
 from sim.scene.schema import ALL_KEYS  # noqa: E402
 
 COMMAND = "python3 validation/work_precision.py"
-PAGE = os.path.join(HERE, "report", "work_precision.md")
+PAGE = report_path("work_precision.md")
 SCENE = "wheat-model-bin"
 FREQUENCY = 30.0                        # Hz, floor drive
 AMPLITUDE = 1e-4                        # m, floor amplitude

@@ -45,12 +45,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (HEADER, HEADER_ITEMS, Named, Pick, Seq, Span, Templates, each,  # noqa: E402
+from report_template import (report_path, HEADER, HEADER_ITEMS, Named, Pick, Seq, Span, Templates, each,  # noqa: E402
                              not_numbers, provenance, span)
 
 DATA = os.path.join(HERE, "data", "yade")
-REPORT_DIR = os.path.join(HERE, "report")
-FIGURES = os.path.join(REPORT_DIR, "figures")
+FIGURES = report_path("figures")
 
 PARTICLE_DENSITY = 1439.0          # kg/m^3, as the DEM
 FRICTION_ANGLE = 25.0              # deg, particles and wall in the DEM
@@ -931,7 +930,7 @@ def main(argv=None):
     fig_settlement_amplitude(res, os.path.join(FIGURES, FIGURE_NAMES["amplitude"]))
     fig_structure_angle(res, os.path.join(FIGURES, FIGURE_NAMES["angle"]))
     fig_wall_pressure(res, os.path.join(FIGURES, FIGURE_NAMES["pressure"]))
-    path = os.path.join(REPORT_DIR, "yade.md")
+    path = report_path("yade.md")
     write_report(numbers(res, time.perf_counter() - t_start), path)
     print(f"wrote {path} in {time.perf_counter() - t_start:.1f} s")
     for c in res["ranking"]:

@@ -264,13 +264,13 @@ def stiffness_checks():
     return out
 
 
-def protocol(quick, hold=None):
-    """The three compaction protocol scenes (and the wedge-in ones) -> per-frequency summary."""
+def protocol(quick, hold=None, freqs=None):
+    """The compaction protocol scenes at ``freqs`` (default all three) -> per-frequency summary."""
     from sim.integrate import simulate
     from sim.scene.load import load_scene
 
     rows = []
-    for f in sorted(MEASURED_AMPLITUDE):
+    for f in sorted(MEASURED_AMPLITUDE) if freqs is None else freqs:
         sets = []
         if quick or hold:
             hold = hold or 30.0

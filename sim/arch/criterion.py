@@ -13,8 +13,8 @@ Units and readings (see THESIS_NOTES, "Arch destruction"):
 
 * the hopper angle alpha enters Eq. (7-23) in DEGREES, ``(130 + alpha) / 65`` for
   circular outlets (s = 1) and ``(200 + alpha) / 200`` for rectangular ones (s = 0),
-  Jenike's form; with alpha in radians, as the text says, Table 7-2 comes out 12 %
-  low;
+  Jenike's form; with alpha in radians, as the text says, Table 7-2 comes out 23 %
+  low (H = 2.01 instead of 2.62 at 40 deg);
 * ``h`` is the height of material above the arch (the fill above the outlet less
   the arch height, 0.220 - 0.025 = 0.195 m in Ch. 7), not the modal column;
 * the denominator ``U_ij U_ij`` printed in Eq. (7-26, 7-27) is Table 7-1's

@@ -59,10 +59,29 @@ BACKENDS = {"numba": _kernel_backend, "numpy": _numpy_backend}
 GAMMA_WARN = 20.0
 
 
-def needed_dt(chain, excitation, run, unilateral=False):
+def stability_limit(chain, damping=None, scheme=None):
+    """The largest stable step (s) of a scheme on a chain: ``scheme.radius / rate``.
+
+    Central difference (implicit damping): 2 / w_max. An explicit Runge-Kutta tableau
+    integrates the dampers explicitly too: every eigenvalue lambda of the damped chain
+    has |lambda| <= w_max + g_max (g_max: Gershgorin bound of M^-1 C), and h lambda must
+    lie in the tableau's region, which holds a left half-disk of radius ``scheme.radius``.
+    """
+    scheme = scheme or CentralDifference
+    rate = gershgorin_omega_max(chain.mass, chain.stiffness_max)
+    if scheme.explicit_damping and damping is not None and damping.coefficient is not None:
+        c = damping.coefficient / chain.mass
+        if damping.reference == "relative":
+            c_above = np.concatenate(([0.0], damping.coefficient[:-1])) / chain.mass
+            c = 2.0 * (c + c_above)
+        rate += float(np.max(c))
+    return scheme.radius / rate
+
+
+def needed_dt(chain, excitation, run, unilateral=False, limit=None):
     """The step ``dt = "auto"`` needs before it is fitted to ``record_interval`` (s)."""
     w_max = gershgorin_omega_max(chain.mass, chain.stiffness_max)
-    dt = run["dt_safety"] * 2.0 / w_max
+    dt = run["dt_safety"] * (2.0 / w_max if limit is None else limit)
     if unilateral:
         # impacts must be resolved: a contact lasts at least pi / w_max; give it
         # run.contact_steps steps (at ~3 steps per contact a 1000-layer bed at 1.6 g
@@ -74,12 +93,13 @@ def needed_dt(chain, excitation, run, unilateral=False):
     return dt
 
 
-def choose_dt(chain, excitation, run, unilateral=False):
-    """Return (dt, dt_limit) in seconds for a scene's run section."""
-    limit = 2.0 / gershgorin_omega_max(chain.mass, chain.stiffness_max)
+def choose_dt(chain, excitation, run, unilateral=False, limit=None):
+    """Return (dt, dt_limit) in seconds for a scene's run section (``limit``: the scheme's
+    stability limit, see :func:`stability_limit`; default the central difference's)."""
+    limit = 2.0 / gershgorin_omega_max(chain.mass, chain.stiffness_max) if limit is None else limit
     if run["dt"] == "auto":
         ri = run["record_interval"]
-        dt = needed_dt(chain, excitation, run, unilateral)
+        dt = needed_dt(chain, excitation, run, unilateral, limit)
         dt = ri / math.ceil(ri / dt - 1e-9)
     else:
         dt = float(run["dt"])
@@ -113,19 +133,23 @@ class Integrator:
         raise NotImplementedError
 
 
-class CentralDifference(Integrator):
-    """Central difference / leapfrog with implicit time-centred damping (see sim.core.kernel)."""
+class _Chunked(Integrator):
+    """A scheme stepped by a compiled kernel in chunks of at most ``max_chunk`` steps.
 
-    name = "central-difference"
-    order = 2
+    Subclasses give ``_kernel_call(n_steps, recorder, bundles) -> (taken, record count)``.
+    """
+
     max_chunk = 16384  # steps per kernel call: bounds the drive sample arrays
+    #: radius of the left half-disk of (h lambda) inside the scheme's stability region
+    radius = 2.0
+    #: the dampers enter the stability limit (explicit schemes)
+    explicit_damping = False
+    #: ``state.v`` holds the velocity half a step back (leapfrog) rather than at the step
+    half_step_velocity = True
 
     def _call(self, n_steps, recorder, bundles):
         s = self.sim
-        t = (s.step + np.arange(n_steps + 1)) * s.dt
-        z, zd, omega, phase = s.excitation.sample(t)
-        drive = Drive(z, zd, omega, *phase)
-        taken, count = s.kernel(n_steps, s.step, recorder.count, bundles._replace(records=recorder.records), drive)
+        taken, count = self._kernel_call(n_steps, recorder, bundles._replace(records=recorder.records))
         new_records = count - recorder.count
         if new_records:
             every = bundles.params.rec_every
@@ -164,7 +188,79 @@ class CentralDifference(Integrator):
         self._call(1, recorder, copies)
 
 
-INTEGRATORS = {"central-difference": CentralDifference}
+class CentralDifference(_Chunked):
+    """Central difference / leapfrog with implicit time-centred damping (see sim.core.kernel)."""
+
+    name = "central-difference"
+    order = 2
+
+    def _kernel_call(self, n_steps, recorder, bundles):
+        s = self.sim
+        t = (s.step + np.arange(n_steps + 1)) * s.dt
+        z, zd, omega, phase = s.excitation.sample(t)
+        return s.kernel(n_steps, s.step, recorder.count, bundles, Drive(z, zd, omega, *phase))
+
+
+class RungeKutta(_Chunked):
+    """Explicit Runge-Kutta at a fixed step for smooth scenes (see :mod:`sim.core.rk`).
+
+    Coefficients as class attributes (after scipy's ``RungeKutta``): ``A`` (s, s),
+    ``B`` (s,), ``C`` (s,); ``radius`` is the half-disk radius of the stability
+    region (:func:`sim.core.rk.stability_radius`, checked by a test).
+    """
+
+    explicit_damping = True
+    half_step_velocity = False
+    max_chunk = 4096
+    A = B = C = None
+
+    def __init__(self, sim):
+        super().__init__(sim)
+        from sim.core.rk import rk_kernel_for
+
+        d = sim.damping
+        damped = d.kind == "viscous"
+        self.kernel = rk_kernel_for(damped and d.reference == "relative", damped and d.reference == "container",
+                                    damped, len(self.B))
+        n = sim.chain.n
+        self.work = (np.zeros((len(self.B), n)), np.zeros((len(self.B), n)), np.zeros(n), np.zeros(n))
+
+    def _kernel_call(self, n_steps, recorder, bundles):
+        s = self.sim
+        t = ((s.step + np.arange(n_steps))[:, None] + self.C[None, :]).ravel() * s.dt
+        z, zd, _omega, _phase = s.excitation.sample(np.append(t, (s.step + n_steps) * s.dt))
+        return self.kernel(n_steps, s.step, recorder.count, bundles, self.A, self.B, z, zd, *self.work)
+
+
+class RK4(RungeKutta):
+    """The classical 4th-order Runge-Kutta scheme (4 stages)."""
+
+    name = "rk4"
+    order = 4
+    A = np.array([[0.0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]])
+    B = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
+    C = np.array([0.0, 0.5, 0.5, 1.0])
+    radius = 2.617
+
+
+def _dop853():
+    """The 12-stage 8th-order solution of Dormand and Prince's 8(5,3) pair (scipy's coefficients)."""
+    from scipy.integrate._ivp import dop853_coefficients as d
+
+    s = d.N_STAGES
+    return np.ascontiguousarray(d.A[:s, :s]), np.ascontiguousarray(d.B), np.ascontiguousarray(d.C[:s])
+
+
+class DOP853(RungeKutta):
+    """The 8th-order Dormand-Prince solution at a fixed step (12 stages, no error control)."""
+
+    name = "dop853"
+    order = 8
+    A, B, C = _dop853()
+    radius = 5.961
+
+
+INTEGRATORS = {k.name: k for k in (CentralDifference, RK4, DOP853)}
 
 
 class Recorder:
@@ -199,24 +295,28 @@ class Simulation:
     ``settlement_limit`` (m or None), ``warnings``.
     """
 
-    def __init__(self, scene, backend="numba", allow_unstable=False, integrator="central-difference"):
+    def __init__(self, scene, backend="numba", allow_unstable=False, integrator=None):
         self.scene = scene
         self.chain = chain = build_chain(scene)
         self.damping = build_damping(scene, chain)
         self.excitation = build_excitation(scene, floor_for_top(chain, self.damping))
         run = scene.section("run")
         self.unilateral = scene.get("model.contact") == "unilateral"
-        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run, self.unilateral)
+        scheme = INTEGRATORS[integrator or run.get("integrator", "central-difference")]
+        if scheme is not CentralDifference and backend != "numba":
+            raise SceneError(f'the {backend} reference implements the central difference only, not run.integrator = '
+                             f'"{scheme.name}"', key="run.integrator", source=scene.source)
+        limit = stability_limit(chain, self.damping, scheme)
+        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run, self.unilateral, limit)
         if run["dt"] != "auto" and self.dt >= self.dt_limit and not allow_unstable:
-            raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s "
-                             f"(2 / w_max, w_max = {2 / self.dt_limit:.6g} rad/s), got {self.dt:g}; "
-                             "use --allow-unstable to run anyway", key="run.dt", source=scene.source)
+            raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s of {scheme.name} "
+                             f"(w_max = {gershgorin_omega_max(chain.mass, chain.stiffness_max):.6g} rad/s), got "
+                             f"{self.dt:g}; use --allow-unstable to run anyway", key="run.dt", source=scene.source)
         self.rec_every = max(1, round(run["record_interval"] / self.dt))
         self.n_steps = int(round(run["duration"] / self.dt))
         #: things the user should know before the run starts (printed by the CLI)
         self.warnings = self._warnings(run)
         self.backend = backend
-        self.integrator = INTEGRATORS[integrator](self)
         self.layer_names = [k for k in LAYER_OBSERVABLES if k in run["record"]]
         a = assemble(scene, chain, self.damping, self.excitation, self.dt, self.rec_every)
         self.variant, self.settlement_limit = a.variant, a.settlement_limit
@@ -224,7 +324,9 @@ class Simulation:
         self.state_block, self.acc_block = a.state_block, a.acc_block
         self.bundles = Bundles(a.const, a.state, a.acc, a.params, a.tables, None, a.scratch)
         self.scalar_names = [k for k in SCALAR_OBSERVABLES if self.variant.energy or k not in ENERGY_OBSERVABLES]
-        self.kernel = BACKENDS[backend](self.variant)
+        # the central difference's kernel of this variant; another scheme compiles its own
+        self.kernel = BACKENDS[backend](self.variant) if scheme is CentralDifference else None
+        self.integrator = scheme(self)
         self._bounds()
         self.step = 0
 
@@ -260,8 +362,8 @@ class Simulation:
     def set_initial(self, x=None, v=None):
         """Start from displacement x (m, from equilibrium) and velocity v (m/s) at t = 0.
 
-        The half-step velocity v_{-1/2} = v_0 - (h/2) a_0 is set so that the scheme is
-        second order from the first step.
+        For the central difference the half-step velocity v_{-1/2} = v_0 - (h/2) a_0 is
+        set so that the scheme is second order from the first step.
         """
         n = self.chain.n
         x = np.zeros(n) if x is None else np.asarray(x, float)
@@ -270,16 +372,15 @@ class Simulation:
         f = spring_forces(x, z0, self.const.preload, self.state.stiff, self.state.closure, self.unilateral)
         a0 = net_forces(f, self.const.weight) / self.chain.mass
         self.state.x[:] = x
-        self.state.v[:] = v - 0.5 * self.dt * a0
+        # the central difference keeps v at half steps: v_{-1/2}; a Runge-Kutta state v_0
+        self.state.v[:] = v - 0.5 * self.dt * a0 if self.integrator.half_step_velocity else v
         stretch = np.append(x[1:], 0.0) - x
         self.energy_ref += float(0.5 * np.sum(self.chain.mass * v**2) + 0.5 * np.sum(self.chain.stiffness * stretch**2))
 
     def warm_up(self):
         """Compile (or load from numba's cache) the kernel with a zero-step call; return seconds."""
         t0 = time.perf_counter()
-        one = np.zeros(1)
-        drive = Drive(one, one, one + 1.0, one, one, one, one)
-        self.kernel(0, 0, 0, self.bundles._replace(records=self.make_recorder(1).records), drive)
+        self.integrator._call(0, self.make_recorder(1), self.bundles)
         return time.perf_counter() - t0
 
     def make_recorder(self, capacity=1024, sink=None):

@@ -20,7 +20,7 @@ VALIDATION = os.path.join(ROOT, "validation")
 
 #: quick analyses of the same shape as the reports' (each well under ten seconds)
 QUICK = {
-    "work_precision": {"steps_per_period": (50, 100)},
+    "work_precision": {"quick": True},
     "steady_report": {"uniform_n": 200, "bench_sizes": (10, 20)},
     "protocol_report": {"freqs": (30,), "amplitudes": (0.1e-3,), "duration": 0.5,
                         "profile_amplitudes": (0.1e-3,), "profile_duration": 0.2},
@@ -84,7 +84,9 @@ def test_page_states_how_it_was_made(scripts, quick_numbers, name):
     N = quick_numbers[name]
     text = scripts[name].TEMPLATES.render(N)
     head = text.split("\n\n")[1]
-    assert f"`{scripts[name].COMMAND}`" in head and f"validation/{name}.py" in scripts[name].COMMAND
+    # the command, with --quick when the page was made by a quick analysis
+    assert re.search(f"`{re.escape(scripts[name].COMMAND)}(?: --quick)?`", head)
+    assert f"validation/{name}.py" in scripts[name].COMMAND
     assert f"`sim` {sim.__version__}" in head
     assert re.search(r"commit `(?:[0-9a-f]{12}|unknown)`", head)
     assert f"{N['cpu']}, {N['cores']} cores" in head and N["cores"] >= 1

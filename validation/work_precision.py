@@ -1,182 +1,573 @@
-"""Work-precision study of the time integrator: error against run time and step size.
+"""Work-precision of the time integrators against scipy's ``solve_ivp``: error against run time.
 
-    python3 validation/work_precision.py        # writes validation/report/work_precision.md
+    python3 validation/work_precision.py           # writes validation/report/work_precision.md
+    python3 validation/work_precision.py --quick   # fewer steps and tolerances (same shape)
+    python3 validation/work_precision.py --json    # also prints {"targets": [...]} (problem a)
 
-A damped wheat chain (:data:`LAYERS` layers, linear contact, viscous damping ratio
-:data:`DAMPING_RATIO`) is driven at the floor with a sine of :data:`FREQUENCY`; the
-steady complex amplitude of every layer is fitted (least squares on sin/cos of the
-drive over the last :data:`FIT_PERIODS` periods) and compared with the exact frequency
-response (a dense complex solve). The table gives the largest error over the layers
-(relative to the largest amplitude) and the wall time of the run for each number of
-steps per drive period in :data:`STEPS_PER_PERIOD`, and the observed order. It is what
-justifies the default ``run.steps_per_period`` (error below 1 %). Takes a few seconds.
+Three problems, each integrated by the package (the central difference at
+dt = dt_crit x {0.9, 0.5, 0.25, ..., 1/256}; the compiled ``rk4`` and ``dop853`` of
+``run.integrator`` at a range of steps per drive period) and by ``scipy.integrate.solve_ivp``
+(RK45, DOP853, LSODA, Radau, BDF over a range of tolerances) on the same equations:
 
-The report is computed, then written: :func:`analyse` runs the study, :func:`numbers`
-returns every number the report states and :data:`TEMPLATES` renders them; no number is
-typed into the prose (``tests/test_reports.py`` checks it).
+(a) the linear damped chain: :data:`LAYERS` layers of wheat, viscous damping ratio
+    :data:`DAMPING_RATIO` (absolute dashpots), floor drive at :data:`FREQUENCY`, :data:`DURATION`
+    simulated; reference: the exact steady state (dense complex solve of the frequency
+    response), reached to 1e-10 by then (every mode decays at c/2m);
+(b) the full model: the ``wheat-model-bin`` scene (unilateral contact, Eq. 4-3 friction
+    with the lock-in amplitude estimate, wedge-in consolidation); reference: the same run at
+    dt_crit / :data:`REFERENCE_DIVISOR`. Its friction coefficient and closures are updated
+    step-wise from the amplitude estimate, so it has no ODE form that ``solve_ivp`` could
+    take without changing the model: scipy is not run on it;
+(c) a stiff case: problem (a) with the spring to the floor :data:`STIFF_FACTOR` times stiffer.
+
+Error: largest deviation of the top displacement from the reference over the last
+:data:`WINDOW_PERIODS` drive periods, relative to its largest value (and for (b) the
+relative error of the final settlement; problem (a)'s settlement is identically zero).
+Wall time: the stepping time (``Simulation.wall_time``: kernel and drive sampling) against
+the ``solve_ivp`` call, each the best of :data:`REPEATS` runs after a compiling run;
+neither includes setting up the model. scipy gets a vectorised right-hand side
+(one sparse product) and, for the implicit methods, the constant sparse Jacobian (Radau,
+BDF) or its band (LSODA, states interleaved x_0, v_0, x_1, ... so that it is banded).
 """
 
+import argparse
+import json
 import math
 import os
 import sys
 import time
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.integrate import solve_ivp
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import report_path, HEADER, HEADER_ITEMS, Templates, each, provenance, write_page  # noqa: E402
+from report_template import (HEADER, HEADER_ITEMS, Pick, Templates, each, not_numbers,  # noqa: E402
+                             provenance, report_path, summary_line, write_page)
 
-from sim.integrate import simulate  # noqa: E402
+from sim.errors import SceneError  # noqa: E402
+from sim.integrate import INTEGRATORS, simulate  # noqa: E402
 from sim.model import build_chain  # noqa: E402
 from sim.model.damping import build_damping  # noqa: E402
 from sim.scene import load_scene  # noqa: E402
-from sim.scene.schema import ALL_KEYS  # noqa: E402
+from sim.scene.load import dump_toml, scene_from_text  # noqa: E402
 
 COMMAND = "python3 validation/work_precision.py"
 PAGE = report_path("work_precision.md")
+JSON_PATH = report_path("work_precision.json")
+FIGURE = "work_precision.png"
 SCENE = "wheat-model-bin"
 FREQUENCY = 30.0                        # Hz, floor drive
 AMPLITUDE = 1e-4                        # m, floor amplitude
 LAYERS = 20
 DAMPING_RATIO = 0.2
-DURATION = 4.0                          # s per run
-FIT_PERIODS = 10                        # drive periods of the least-squares fit, at the end of the run
-STEPS_PER_PERIOD = (20, 50, 100, 200, 400, 800)
-DEFAULT_STEPS = ALL_KEYS["run.steps_per_period"].default
-TARGET_ERROR = 1e-4                     # the error the last sentence asks the cost of
+DURATION = 6.0                          # s simulated, problems (a) and (c)
+FULL_DURATION = 2.0                     # s simulated, problem (b)
+WINDOW_PERIODS = 10                     # drive periods at the end over which the error is taken
+RECORDS_PER_PERIOD = 20
+STIFF_FACTOR = 1e4                      # problem (c): floor spring / grain spring
+STIFF_DURATION = 1.0                    # s simulated, problem (c)
+STIFF_RK_FRACTION = 0.9                 # problem (c): the RK schemes' step, a fraction of their limit
+STIFF_SMALLEST = 1 / 16                 # problem (c): smallest fraction of dt_crit (its steps are many)
+REFERENCE_DIVISOR = 512                 # problem (b): reference dt = dt_crit / this
+TARGETS = (1e-2, 1e-4, 1e-6)
+REPEATS = 3
+#: the acceptance: the package at least this many times faster than the best scipy method at 1e-4 and 1e-6
+GOAL_RATIO = 30.0
+GOAL_TARGETS = (1e-4, 1e-6)
+EXIT_BAD_INPUT = SceneError.exit_code       # the CLI's exit code for a scene it refuses
+
+CD_FRACTIONS = (0.9, 0.5, 0.25, 0.125, 1 / 16, 1 / 32, 1 / 64, 1 / 128, 1 / 256)
+RK_STEPS = {"rk4": (10, 20, 40, 80, 160, 320), "dop853": (4, 6, 8, 12, 16, 24, 32)}
+SCIPY_METHODS = ("RK45", "DOP853", "LSODA", "Radau", "BDF")
+SCIPY_RTOL = (1e-3, 1e-5, 1e-7, 1e-9)
+#: problem (c): explicit scipy methods are held to the stability limit of the stiff floor spring
+#: whatever the tolerance, so they are run at the loosest one only
+STIFF_EXPLICIT_RTOL = (1e-3,)
+STIFF_RTOL = (1e-3, 1e-5, 1e-7)
+QUICK = dict(cd_fractions=(0.9, 0.25, 1 / 16), rk_steps={"rk4": (20, 80), "dop853": (6, 16)},
+             scipy_methods=("DOP853", "BDF"), scipy_rtol=(1e-4, 1e-7), stiff_rtol=(1e-3,), repeats=1, duration=1.0,
+             stiff_duration=0.1, full_duration=0.5, reference_divisor=64)
 
 
-def scene(steps_per_period, duration=DURATION):
-    return load_scene(SCENE, [
-        f"layers.count={LAYERS}", 'model.contact="linear"', 'model.damping="viscous"',
-        f"model.damping_ratio={DAMPING_RATIO}", 'model.consolidation="none"', f"excitation.frequency={FREQUENCY}",
-        f"excitation.amplitude={AMPLITUDE}", f"run.steps_per_period={steps_per_period}", f"run.duration={duration}",
-        f"run.record_interval={1.0 / (FREQUENCY * steps_per_period)}", 'run.record=["displacement"]'])
+# ----------------------------------------------------------------------------- problems
+def linear_scene(duration, stiff=False, run=()):
+    """Problem (a) (or (c) with ``stiff``) as a scene: a raw chain of the wheat layers."""
+    base = load_scene(SCENE, [f"layers.count={LAYERS}", 'model.contact="linear"', 'model.damping="none"',
+                              'model.consolidation="none"'])
+    chain = build_chain(base)
+    stiffness = chain.stiffness.copy()
+    if stiff:
+        stiffness[-1] *= STIFF_FACTOR
+    raw = {"name": "work-precision-stiff" if stiff else "work-precision-linear",
+           "chain": {"mass": [float(v) for v in chain.mass], "stiffness": [float(v) for v in stiffness]},
+           "model": {"contact": "linear", "gravity": False, "damping": "viscous", "damping_ratio": DAMPING_RATIO},
+           "excitation": {"type": "sine", "frequency": FREQUENCY, "amplitude": AMPLITUDE, "ramp_time": 0.0},
+           "run": {"duration": duration, "record_interval": 1.0 / (FREQUENCY * RECORDS_PER_PERIOD)}}
+    return scene_from_text(dump_toml(raw), "<work-precision>", list(run))
 
 
-def exact_response(sc):
-    """Complex layer amplitudes per unit floor amplitude (dense solve)."""
+def steady_amplitudes(sc):
+    """Complex steady amplitudes (m) of every layer of a linear scene (dense complex solve)."""
     chain = build_chain(sc)
     c = build_damping(sc, chain).coefficient
     w = 2 * math.pi * FREQUENCY
-    k = chain.stiffness_matrix().astype(complex)
-    a = k - w * w * np.diag(chain.mass) + 1j * w * np.diag(c)
+    a = chain.stiffness_matrix().astype(complex) - w * w * np.diag(chain.mass) + 1j * w * np.diag(c)
     rhs = np.zeros(chain.n, complex)
     rhs[-1] = chain.stiffness[-1]
-    return np.linalg.solve(a, rhs)
+    return np.linalg.solve(a, rhs) * AMPLITUDE
 
 
-def fitted_amplitudes(out, periods=FIT_PERIODS):
-    """Least-squares complex amplitude (x = Im(X e^{i w t})) of every layer over the last periods."""
-    t = out["time"]
-    sel = t >= t[-1] - periods / FREQUENCY
-    w = 2 * math.pi * FREQUENCY
-    basis = np.column_stack([np.sin(w * t[sel]), np.cos(w * t[sel]), np.ones(sel.sum())])
-    coef, *_ = np.linalg.lstsq(basis, out["displacement"][sel], rcond=None)
-    return coef[0] + 1j * coef[1]
+def exact_top(sc, t):
+    """Exact top displacement (m) at times t: the steady state, which the run starts on."""
+    return np.imag(steady_amplitudes(sc)[0] * np.exp(2j * math.pi * FREQUENCY * t))
 
 
-def error_and_time(steps_per_period, duration=DURATION):
-    """(largest error / largest amplitude, wall time s, steps, dt s) of one run."""
-    sc = scene(steps_per_period, duration)
-    t0 = time.perf_counter()
-    sim, out = simulate(sc)
-    wall = time.perf_counter() - t0
-    exact = exact_response(sc) * AMPLITUDE
-    err = np.max(np.abs(fitted_amplitudes(out) - exact)) / np.max(np.abs(exact))
-    return float(err), wall, sim.n_steps, sim.dt
+def steady_start(sc):
+    """(x0, v0) of the steady state at t = 0: the run has no transient, the reference is exact throughout."""
+    big_x = steady_amplitudes(sc)
+    return np.imag(big_x), np.real(big_x) * 2 * math.pi * FREQUENCY
 
 
-def analyse(steps_per_period=STEPS_PER_PERIOD, duration=DURATION):
-    """One run per entry of ``steps_per_period`` (after a compiling run) -> results dict.
+def window(t, duration):
+    return t >= duration - WINDOW_PERIODS / FREQUENCY - 1e-12
 
-    ``steps_per_period`` must hold :data:`DEFAULT_STEPS`; fewer entries or a shorter
-    ``duration`` give a quick (less converged) study of the same shape.
-    """
-    if DEFAULT_STEPS not in steps_per_period:
-        raise ValueError(f"steps_per_period must hold the default {DEFAULT_STEPS}, got {steps_per_period}")
-    error_and_time(steps_per_period[0], duration)  # compile outside the timings
+
+def relative_error(x, ref):
+    return float(np.max(np.abs(x - ref)) / np.max(np.abs(ref)))
+
+
+def timed(fn, repeats):
+    """(best wall time, result) of ``repeats`` calls; ``fn`` returns (wall, result)."""
+    best, out = math.inf, None
+    for _ in range(repeats):
+        wall, out = fn()
+        best = min(best, wall)
+    return best, out
+
+
+def run_package(sc, repeats, start=None):
+    """(stepping wall s, sim, records) of a scene, best of ``repeats``; ``start``: (x0, v0)."""
+    x0, v0 = start if start is not None else (None, None)
+
+    def once():
+        sim, out = simulate(sc, x0=x0, v0=v0)
+        return sim.wall_time, (sim, out)
+    wall, (sim, out) = timed(once, repeats)
+    return wall, sim, out
+
+
+def aligned_dt(dt, record_interval):
+    """The largest step at most ``dt`` that divides ``record_interval`` (records at the same times)."""
+    return record_interval / math.ceil(record_interval / dt - 1e-9)
+
+
+def package_ladder(duration, make_scene, reference, repeats, cd_fractions, rk_steps, start=None, align=False):
+    """Rows of the package's runs: the central difference at fractions of its dt_crit (with ``align``
+    each step shortened to divide the record interval, so that records fall at the reference's
+    times), the RK schemes at steps per drive period."""
+    from sim.integrate import Simulation
+
     rows = []
-    for spp in steps_per_period:
-        err, wall, steps, dt = error_and_time(spp, duration)
-        rows.append({"spp": spp, "err": err, "wall": wall, "steps": steps, "dt": dt})
-    for prev, row in zip(rows, rows[1:]):
-        row["order"] = math.log(prev["err"] / row["err"]) / math.log(row["spp"] / prev["spp"])
-    return {"rows": rows, "duration": duration}
+    ri = 1.0 / (FREQUENCY * RECORDS_PER_PERIOD)
+    dt_crit = Simulation(make_scene(duration, ())).dt_limit
+    settings = [("central-difference", f, aligned_dt(dt_crit * f, ri) if align else dt_crit * f)
+                for f in cd_fractions]
+    for name, steps in rk_steps.items():
+        limit = Simulation(make_scene(duration, (f'run.integrator="{name}"',))).dt_limit
+        settings += [(name, spp, 1.0 / (FREQUENCY * spp)) for spp in steps if 1.0 / (FREQUENCY * spp) < limit]
+    warmed = set()
+    for method, setting, dt in settings:
+        run = (f'run.integrator="{method}"', f"run.dt={dt!r}")
+        if method not in warmed:  # compile outside the timings
+            simulate(make_scene(min(duration, 0.1), run))
+            warmed.add(method)
+        wall, sim, out = run_package(make_scene(duration, run), repeats, start)
+        row = {"method": method, "setting": setting, "dt": sim.dt, "dt_ratio": sim.dt / dt_crit,
+               "steps": sim.n_steps, "wall": wall, "layer_steps": sim.n_steps * sim.chain.n}
+        row.update(reference(out))
+        rows.append(row)
+    return rows, dt_crit
 
 
-def _one_significant(x):
-    return float(f"{x:.1g}")
+class LinearODE:
+    """The chain's equations for ``solve_ivp``: y' = L y + b(t), states interleaved (x_i, v_i)."""
+
+    def __init__(self, sc):
+        from sim.integrate import Simulation
+
+        self.sim = Simulation(sc)
+        chain, c = self.sim.chain, self.sim.damping.coefficient
+        n = chain.n
+        m, s = chain.mass, chain.stiffness
+        lmat = sp.lil_matrix((2 * n, 2 * n))
+        for i in range(n):
+            lmat[2 * i, 2 * i + 1] = 1.0
+            above = s[i - 1] if i > 0 else 0.0
+            lmat[2 * i + 1, 2 * i] = -(s[i] + above) / m[i]
+            if i + 1 < n:
+                lmat[2 * i + 1, 2 * i + 2] = s[i] / m[i]
+            if i > 0:
+                lmat[2 * i + 1, 2 * i - 2] = s[i - 1] / m[i]
+            lmat[2 * i + 1, 2 * i + 1] = -c[i] / m[i]
+        self.L = lmat.tocsr()
+        self.jac = lmat.tocsc()
+        self.floor_gain = s[-1] / m[-1]
+        self.n = n
+        self.lband, self.uband = 2, 2
+        dense = lmat.toarray()
+        packed = np.zeros((self.lband + self.uband + 1, 2 * n))
+        for i in range(2 * n):
+            for j in range(max(0, i - self.lband), min(2 * n, i + self.uband + 1)):
+                packed[self.uband + i - j, j] = dense[i, j]
+        self.packed = packed
+
+    def rhs(self, t, y):
+        z = self.sim.excitation.sample(np.atleast_1d(t))[0]
+        out = self.L @ y
+        if y.ndim == 1:
+            out[-1] += self.floor_gain * z[0]
+        else:
+            out[-1, :] += self.floor_gain * z[0]
+        return out
+
+    def solve(self, method, rtol, t_eval, duration):
+        w = 2 * math.pi * FREQUENCY
+        atol = np.tile([rtol * AMPLITUDE, rtol * AMPLITUDE * w], self.n)
+        kw = {"vectorized": True}
+        if method in ("Radau", "BDF"):
+            kw["jac"] = self.jac
+        elif method == "LSODA":
+            kw.update(lband=self.lband, uband=self.uband, jac=lambda t, y: self.packed)
+        t0 = time.perf_counter()
+        y0 = np.zeros(2 * self.n)
+        y0[0::2], y0[1::2] = steady_start(self.sim.scene)
+        sol = solve_ivp(self.rhs, (0.0, duration), y0, method=method, t_eval=t_eval,
+                        rtol=rtol, atol=atol, **kw)
+        wall = time.perf_counter() - t0
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp {method} failed: {sol.message}")
+        return wall, sol
 
 
-def numbers(res):
-    """Every number (and choice of words) the report states, in the report's units."""
-    rows = res["rows"]
-    default = next(r for r in rows if r["spp"] == DEFAULT_STEPS)
-    wh = 2 * math.pi / DEFAULT_STEPS             # w h at the default step
-    # the order the study shows (the mean observed one, rounded) sets the extrapolation
-    mean_order = float(np.mean([r["order"] for r in rows[1:]]))
-    order = round(mean_order)
-    if order < 1:
-        raise ValueError(f"the study does not converge (observed order {mean_order:.2f}): runs too short?")
-    N = provenance(COMMAND)
+def scipy_ladder(sc, duration, methods, rtols, repeats, stiff=False):
+    ode = LinearODE(sc)
+    period = 1.0 / FREQUENCY
+    t_eval = np.arange(0.0, duration + 1e-12, period / RECORDS_PER_PERIOD)
+    ref = exact_top(sc, t_eval)
+    rows = []
+    for method in methods:
+        tols = STIFF_EXPLICIT_RTOL if stiff and method in ("RK45", "DOP853") else rtols
+        for rtol in tols:
+            wall, sol = timed(lambda: ode.solve(method, rtol, t_eval, duration), 1 if stiff else repeats)
+            rows.append({"method": method, "setting": rtol, "wall": wall, "steps": int(sol.nfev),
+                         "top_error": relative_error(sol.y[0], ref)})
+    return rows
+
+
+def linear_reference(sc):
+    def ref(out):
+        return {"top_error": relative_error(out["top_displacement"], exact_top(sc, out["time"]))}
+    return ref
+
+
+# ----------------------------------------------------------------------------- analysis
+def full_scene(duration, run=()):
+    return load_scene(SCENE, [f"run.duration={duration}",
+                              f"run.record_interval={1 / (FREQUENCY * RECORDS_PER_PERIOD)}", *run])
+
+
+def best(rows, key, target):
+    """The fastest row with error at most target (or None)."""
+    ok = [r for r in rows if r[key] <= target]
+    return min(ok, key=lambda r: r["wall"]) if ok else None
+
+
+def targets(pkg, sci, key="top_error"):
+    out = []
+    for e in TARGETS:
+        p, s = best(pkg, key, e), best(sci, key, e)
+        out.append({"error": e, "package_method": p and p["method"], "package_setting": p and p["setting"],
+                    "package_row": p,
+                    "package_wall": p and p["wall"], "scipy_method": s and s["method"],
+                    "scipy_setting": s and s["setting"], "scipy_wall": s and s["wall"],
+                    "ratio": (s["wall"] / p["wall"]) if p and s else None})
+    return out
+
+
+def observed_order(rows, method, key):
+    """Least-squares slope of log(error) against log(dt) of one method's runs (errors above 1e-12)."""
+    r = [x for x in rows if x["method"] == method and 1e-11 < x[key] < 0.3]
+    if len(r) < 2:
+        return None
+    return float(np.polyfit(np.log([x["dt"] for x in r]), np.log([x[key] for x in r]), 1)[0])
+
+
+def analyse(quick=False):
+    """Run the three problems; ``quick``: fewer settings and shorter runs (same shape)."""
+    from sim.integrate import Simulation
+
+    q = QUICK if quick else {}
+    cd = q.get("cd_fractions", CD_FRACTIONS)
+    rk = q.get("rk_steps", RK_STEPS)
+    methods = q.get("scipy_methods", SCIPY_METHODS)
+    rtols = q.get("scipy_rtol", SCIPY_RTOL)
+    repeats = q.get("repeats", REPEATS)
+    duration = q.get("duration", DURATION)
+    stiff_duration = q.get("stiff_duration", STIFF_DURATION)
+    full_duration = q.get("full_duration", FULL_DURATION)
+    divisor = q.get("reference_divisor", REFERENCE_DIVISOR)
+    res = {"quick": quick, "duration": duration, "stiff_duration": stiff_duration, "full_duration": full_duration,
+           "divisor": divisor}
+
+    # (a) the linear damped chain, started on its steady state
+    def make_a(d, run):
+        return linear_scene(d, False, run)
+    sc_a = make_a(duration, ())
+    res["a_pkg"], res["a_dt_crit"] = package_ladder(duration, make_a, linear_reference(sc_a), repeats, cd, rk,
+                                                    steady_start(sc_a))
+    res["a_sci"] = scipy_ladder(sc_a, duration, methods, rtols, repeats)
+    res["a_targets"] = targets(res["a_pkg"], res["a_sci"])
+
+    # (c) the stiff floor: every explicit scheme is held to the floor spring's stability limit
+    def make_c(d, run):
+        return linear_scene(d, True, run)
+    sc_c = make_c(stiff_duration, ())
+    stiff_limit = {name: Simulation(make_c(stiff_duration, (f'run.integrator="{name}"',))).dt_limit for name in rk}
+    stiff_rk = {name: [round(1.0 / (FREQUENCY * STIFF_RK_FRACTION * limit))] for name, limit in stiff_limit.items()}
+    res["c_pkg"], res["c_dt_crit"] = package_ladder(stiff_duration, make_c, linear_reference(sc_c), 1,
+                                                    tuple(f for f in cd if f >= STIFF_SMALLEST), stiff_rk,
+                                                    steady_start(sc_c))
+    res["c_sci"] = scipy_ladder(sc_c, stiff_duration, methods, q.get("stiff_rtol", STIFF_RTOL), 1, stiff=True)
+    res["c_targets"] = targets(res["c_pkg"], res["c_sci"])
+
+    # (b) the full model, against the same run at a much smaller step
+    ri = 1.0 / (FREQUENCY * RECORDS_PER_PERIOD)
+    ref_dt = aligned_dt(Simulation(full_scene(full_duration)).dt_limit / divisor, ri)
+    ref_sim, ref_out = simulate(full_scene(full_duration, (f"run.dt={ref_dt!r}",)))
+    ref_settle = float(ref_out["settlement"][-1])
+
+    def full_ref(out):
+        n = min(out["time"].size, ref_out["time"].size)
+        return {"top_error": relative_error(out["top_displacement"][:n], ref_out["top_displacement"][:n]),
+                "settlement_error": abs(float(out["settlement"][-1]) - ref_settle) / abs(ref_settle)}
+    res["b_pkg"], res["b_dt_crit"] = package_ladder(full_duration, full_scene, full_ref, repeats,
+                                                    tuple(f for f in cd if f >= 4.0 / divisor), {}, align=True)
+    res["b_ref"] = {"dt": ref_sim.dt, "steps": ref_sim.n_steps, "settlement": ref_settle,
+                    "dt_ratio": ref_sim.dt / res["b_dt_crit"]}
+    res["orders"] = {
+        "a_cd": observed_order(res["a_pkg"], "central-difference", "top_error"),
+        "a_rk4": observed_order(res["a_pkg"], "rk4", "top_error"),
+        "a_dop853": observed_order(res["a_pkg"], "dop853", "top_error"),
+        "b_top": observed_order(res["b_pkg"], "central-difference", "top_error"),
+        "b_settle": observed_order(res["b_pkg"], "central-difference", "settlement_error"),
+    }
+    return res
+
+
+# ----------------------------------------------------------------------------- report
+def _setting(r):
+    """Row template and fields of a run's setting (the three kinds of knob)."""
+    if r["method"] == "central-difference":
+        return each([{"f": r["dt_ratio"]}], "set_cd")
+    if r["method"] in INTEGRATORS:
+        return each([{"spp": r["setting"]}], "set_rk")
+    return each([{"rtol": r["setting"]}], "set_tol")
+
+
+def _rows(rows, settle=False):
+    out = []
+    for r in rows:
+        d = {"method": r["method"], "setting": _setting(r), "steps": r["steps"], "err": r["top_error"],
+             "wall": r["wall"]}
+        if settle:
+            d["serr"] = r["settlement_error"]
+        out.append(d)
+    return out
+
+
+def _target_rows(tg):
+    out = []
+    for t in tg:
+        if t["package_method"] is None or t["scipy_method"] is None:
+            out.append({"e": t["error"], "cells": each([{}], "unreached")})
+            continue
+        out.append({"e": t["error"], "cells": each([{
+            "pm": t["package_method"], "ps": _setting(t["package_row"]), "pw": t["package_wall"],
+            "sm": t["scipy_method"],
+            "ss": t["scipy_setting"], "sw": t["scipy_wall"], "ratio": t["ratio"]}], "reached")})
+    return out
+
+
+def verdict(res):
+    """(ok, ratios at the goal targets): the goal ratio met at 1e-4 and 1e-6, the orders as designed."""
+    ratios = [t["ratio"] for t in res["a_targets"] if t["error"] in GOAL_TARGETS]
+    o = res["orders"]
+    orders_ok = (o["a_cd"] is not None and abs(o["a_cd"] - 2) < 0.3 and o["a_rk4"] is not None
+                 and abs(o["a_rk4"] - 4) < 0.5 and o["a_dop853"] is not None and o["a_dop853"] > 6)
+    return all(r is not None and r >= GOAL_RATIO for r in ratios) and orders_ok, ratios
+
+
+def numbers(res, figure=FIGURE):
+    """Every number (and choice of words) the report states."""
+    ok, _ = verdict(res)
+    cd_a = [r for r in res["a_pkg"] if r["method"] == "central-difference" and r["top_error"] < 0.3]
+    # the central difference's error coefficient on (a): err = C (w h)^2, fitted on its runs
+    wh = np.array([2 * math.pi * FREQUENCY * r["dt"] for r in cd_a])
+    coef = float(np.exp(np.mean(np.log([r["top_error"] for r in cd_a]) - 2 * np.log(wh))))
+    default_spp = 100
+    o = res["orders"]
+    goal = [t for t in res["a_targets"] if t["error"] in GOAL_TARGETS]
+    N = provenance(COMMAND + (" --quick" if res["quick"] else ""))
     N.update({
         "layers": LAYERS, "damping_ratio": DAMPING_RATIO, "frequency": FREQUENCY, "duration": res["duration"],
-        "fit_periods": FIT_PERIODS,
-        "rows": each(({"spp": r["spp"], "dt": r["dt"], "steps": r["steps"], "err": r["err"], "wall": r["wall"],
-                       "order": each([{"order": r["order"]}], "order") if "order" in r else each([{}], "no_order")}
-                      for r in rows), "row"),
-        "order_claim": each([{"order": mean_order}], "second_order" if order == 2 else "other_order"),
-        "error_coefficient": default["err"] / wh ** 2,
-        "default_steps": DEFAULT_STEPS,
-        "default_error": default["err"],
-        # the default's error stays below the next power of ten, in per cent
-        "default_bound_pct": 10.0 ** math.ceil(math.log10(100 * default["err"])),
-        "halving_factor": 2.0 ** order,
-        "target_error": TARGET_ERROR,
-        "target_steps": _one_significant(DEFAULT_STEPS * (default["err"] / TARGET_ERROR) ** (1 / order)),
+        "stiff_duration": res["stiff_duration"], "full_duration": res["full_duration"],
+        "stiff_factor": STIFF_FACTOR, "repeats": REPEATS if not res["quick"] else 1,
+        "records": RECORDS_PER_PERIOD, "a_dt_crit": res["a_dt_crit"], "c_dt_crit": res["c_dt_crit"],
+        "b_dt_crit": res["b_dt_crit"], "divisor": res["divisor"], "b_ref_dt": res["b_ref"]["dt"],
+        "b_ref_steps": res["b_ref"]["steps"], "b_ref_settle_mm": 1e3 * res["b_ref"]["settlement"],
+        "a_pkg": each(_rows(res["a_pkg"]), "row"), "a_sci": each(_rows(res["a_sci"]), "row"),
+        "c_pkg": each(_rows(res["c_pkg"]), "row"), "c_sci": each(_rows(res["c_sci"]), "row"),
+        "b_pkg": each(_rows(res["b_pkg"], True), "row_b"),
+        "a_targets": each(_target_rows(res["a_targets"]), "target"),
+        "c_targets": each(_target_rows(res["c_targets"]), "target"),
+        "order_cd": o["a_cd"], "order_rk4": o["a_rk4"], "order_dop853": o["a_dop853"],
+        "order_b_top": o["b_top"], "order_b_settle": o["b_settle"],
+        "cd_coef": coef, "default_spp": default_spp, "default_err": coef * (2 * math.pi / default_spp) ** 2,
+        "goal_ratio": GOAL_RATIO, "goal_errors": each([{"e": t["error"]} for t in goal], "goal_e", " and "),
+        "goal": Pick(ok),
+        "goal_ratios": each([{"r": t["ratio"] or 0.0} for t in goal], "goal_r", " and "),
+        "figure": figure, "rk4_order": INTEGRATORS["rk4"].order, "dop853_order": INTEGRATORS["dop853"].order,
+        "exit_bad_input": EXIT_BAD_INPUT, "stiff_rk_fraction": STIFF_RK_FRACTION,
     })
     return N
 
 
 REPORT = [
-    "# Work-precision of the time integrator",
+    "# Work-precision: the package's integrators against scipy's `solve_ivp`",
     HEADER,
-    "A {layers:d}-layer wheat chain, viscous damping ratio {damping_ratio:g}, {frequency:g} Hz floor drive, "
-    "{duration:g} s; error = largest error of the steady complex amplitude (fitted over the last "
-    "{fit_periods:d} periods) over the layers against the exact frequency response, relative to the largest "
-    "amplitude.",
-    "| steps per period | dt (s) | steps | max error / max amplitude | observed order | wall time (s) |\n"
-    "|---|---|---|---|---|---|\n{rows}",
-    "{order_claim}: the error is about "
-    "{error_coefficient:.1f} (w h)^2 here. This chain has a mode close to the drive frequency, which magnifies "
-    "the scheme's phase error into the amplitude; far from resonance the error is smaller. The default "
-    "`run.steps_per_period = {default_steps:d}` keeps it below {default_bound_pct:g} % ({default_error:.1e}), "
-    "below the model's own uncertainty (the thesis' stiffness and friction are known to a few per cent) at a "
-    "cost that is rarely noticeable; each halving of dt doubles the cost and divides the error by "
-    "{halving_factor:.0f}, so {target_error:.0e} needs about {target_steps:.0f} steps per period.",
+    "Error against wall time on three problems. Package: the central difference (the default, any scene) at "
+    "fractions of its stability limit dt_crit, and the compiled Runge-Kutta schemes of `run.integrator` for "
+    "smooth scenes (`rk4`, classical, order {rk4_order:d}; `dop853`, the order-{dop853_order:d} solution of "
+    "Dormand and Prince's pair at a fixed step) at steps per drive period. scipy: `solve_ivp` over tolerances, with a vectorised "
+    "right-hand side (one sparse product) and the constant sparse Jacobian (Radau, BDF) or its band (LSODA). "
+    "Error: largest deviation of the top displacement from the reference over the run, relative to its "
+    "largest value. Wall time: the package's stepping time against the `solve_ivp` call, best of "
+    "{repeats:d} after a compiling run; neither includes building the model.",
+    "## (a) Linear damped chain",
+    "{layers:d} layers of wheat, viscous damping ratio {damping_ratio:g} (absolute dashpots), floor drive "
+    "{frequency:g} Hz, {duration:g} s simulated, started on the exact steady state (dense complex solve of the "
+    "frequency response) so that the reference is exact throughout; dt_crit = {a_dt_crit:.4g} s; records "
+    "{records:d} per period. Settlement is identically zero in a linear chain, so the top displacement "
+    "is the measure.",
+    "| method | setting | steps (scipy: evaluations) | top error | wall (s) |\n|---|---|---|---|---|\n{a_pkg}\n"
+    "{a_sci}",
+    "Fastest way to each error, measured in this run:",
+    "| error | package | wall (s) | best scipy | wall (s) | scipy / package |\n|---|---|---|---|---|---|\n"
+    "{a_targets}",
+    "Observed orders (slope of log error against log dt): central difference {order_cd:.2f}, rk4 "
+    "{order_rk4:.2f}, dop853 {order_dop853:.2f}. The central difference's error here is about "
+    "{cd_coef:.2f} (w h)^2, {default_err:.1e} at the default `run.steps_per_period = {default_spp:d}`: "
+    "enough where the model's own uncertainty is a few per cent, which is its use, but a second-order scheme "
+    "cannot reach high accuracy cheaply. At {goal_errors} the package is {goal_ratios} times faster than "
+    "the best scipy method{goal:, at least the| , short of the} {goal_ratio:g} times asked for.",
+    "![work-precision](figures/{figure})",
+    "## (c) Stiff floor",
+    "Problem (a) with the spring to the floor {stiff_factor:.0e} times stiffer, {stiff_duration:g} s simulated; "
+    "dt_crit = {c_dt_crit:.3g} s. Every explicit scheme is held to the floor spring's stability limit "
+    "whatever the accuracy asked (the Runge-Kutta schemes at {stiff_rk_fraction:g} of theirs; scipy's explicit methods at one "
+    "tolerance only, for the same reason): this is where the implicit methods with their banded Jacobian "
+    "can pay.",
+    "| method | setting | steps (scipy: evaluations) | top error | wall (s) |\n|---|---|---|---|---|\n{c_pkg}\n"
+    "{c_sci}",
+    "| error | package | wall (s) | best scipy | wall (s) | scipy / package |\n|---|---|---|---|---|---|\n"
+    "{c_targets}",
+    "## (b) Full model: unilateral contact, friction, wedge-in",
+    "The `wheat-model-bin` scene for {full_duration:g} s; reference: the same run at dt = {b_ref_dt:.3g} s "
+    "(dt_crit / {divisor:d}, {b_ref_steps:d} steps; settlement {b_ref_settle_mm:.4f} mm); dt_crit = "
+    "{b_dt_crit:.4g} s.",
+    "| method | setting | steps | top error | settlement error | wall (s) |\n|---|---|---|---|---|---|\n{b_pkg}",
+    "Observed orders: top displacement {order_b_top:.2f}, settlement {order_b_settle:.2f}. Non-smooth physics "
+    "limits the order: a layer landing (unilateral contact), the friction coefficient and the closures updated "
+    "step-wise from the amplitude estimate, and the friction cap all have kinks that a step straddles, so the "
+    "error is first or second order whatever the scheme. The package therefore refuses `rk4` and `dop853` on "
+    "such scenes (exit {exit_bad_input:d}, naming the component) and steps them with the central difference, which resolves "
+    "each landing with `run.contact_steps` steps. scipy is not run on this problem: its friction and "
+    "closure updates are discrete, not an ODE that `solve_ivp` could take without changing the model.",
 ]
 
 ITEMS = dict(HEADER_ITEMS, **{
-    "row": "| {spp:d} | {dt:.3g} | {steps:d} | {err:.2e} | {order} | {wall:.3f} |",
-    "order": "{order:.2f}",
-    "no_order": "",
-    "second_order": "Second order, as the central difference with time-centred damping should be",
-    "other_order": "Observed order {order:.2f}, not the second order of the central difference with "
-                   "time-centred damping",
+    "row": "| {method} | {setting} | {steps:d} | {err:.2e} | {wall:.4f} |",
+    "row_b": "| {method} | {setting} | {steps:d} | {err:.2e} | {serr:.2e} | {wall:.4f} |",
+    "set_cd": "dt = {f:.3g} dt_crit",
+    "set_rk": "{spp:d} steps per period",
+    "set_tol": "rtol {rtol:.0e}",
+    "target": "| {e:.0e} | {cells}",
+    "reached": "{pm}, {ps} | {pw:.4f} | {sm}, rtol {ss:.0e} | {sw:.4f} | {ratio:.0f} |",
+    "unreached": "not reached by one of the two in this run | | | | |",
+    "goal_e": "{e:.0e}",
+    "goal_r": "{r:.0f}",
 })
 
-TEMPLATES = Templates(REPORT, ITEMS)
+#: digits that are names: the schemes (rk4, dop853, RK45) and the page's figure
+TEMPLATES = Templates(REPORT, ITEMS, not_numbers(r"\b(?:rk4|dop853|DOP853|RK45)\b", r"figures/\w+\.png"))
 
 
-def main():
-    text = TEMPLATES.render(numbers(analyse()))
+def figures(res, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, key, title in ((axes[0], "a", "(a) linear damped chain"), (axes[1], "c", "(c) stiff floor")):
+        rows = res[f"{key}_pkg"] + res[f"{key}_sci"]
+        for method in dict.fromkeys(r["method"] for r in rows):
+            r = sorted((x for x in rows if x["method"] == method), key=lambda x: x["wall"])
+            pkg = method in INTEGRATORS
+            ax.loglog([x["wall"] for x in r], [max(x["top_error"], 1e-16) for x in r], "o-" if pkg else "s--",
+                      label=method + ("" if pkg else " (scipy)"))
+        for e in TARGETS:
+            ax.axhline(e, color="0.8", lw=0.8)
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel("relative error of the top displacement")
+        ax.set_title(title)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def json_targets(res):
+    return {"targets": [{k: t[k] for k in ("error", "package_method", "package_wall", "scipy_method",
+                                           "scipy_wall", "ratio")} for t in res["a_targets"]],
+            "commit": provenance(COMMAND)["commit"], "quick": res["quick"]}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer settings, shorter runs")
+    ap.add_argument("--json", action="store_true", help='print {"targets": [...]} of problem (a)')
+    args = ap.parse_args(argv)
+    res = analyse(quick=args.quick)
+    figures(res, report_path("figures/" + FIGURE))
+    text = TEMPLATES.render(numbers(res))
     write_page(PAGE, text)
-    print(text)
-    return 0
+    with open(JSON_PATH, "w") as fh:
+        json.dump(json_targets(res), fh, indent=1)
+    ok, ratios = verdict(res)
+    if args.json:
+        print(json.dumps(json_targets(res)))
+    else:
+        print(text)
+    shown = ", ".join(f"{t['error']:.0e}: {t['ratio']:.0f}x" if t["ratio"] else f"{t['error']:.0e}: n/a"
+                      for t in res["a_targets"])
+    print(summary_line("work_precision.md", f"package against the best solve_ivp on (a), {shown} (goal "
+                       f"{GOAL_RATIO:g}x at 1e-4 and 1e-6)", ok))
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

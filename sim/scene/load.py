@@ -326,6 +326,16 @@ def _cross_checks(s, source):
     if m["damping_reference"] == "container" and m["damping"] not in ("none", "viscous", "friction"):
         raise SceneError(f'damping_reference = "container" applies to viscous and friction dampers, got damping = '
                          f'"{m["damping"]}"', key="model.damping_reference", source=source)
+    integrator = s["run"]["integrator"]
+    if integrator != "central-difference":
+        rough = [f"{k} = \"{m[k]}\"" for k, smooth in (("contact", ("linear",)), ("damping", ("none", "viscous")),
+                                                      ("consolidation", ("none",))) if m[k] not in smooth]
+        if rough:
+            raise SceneError(f'run.integrator = "{integrator}" needs a smooth scene (contact = "linear", damping '
+                             f'"none" or "viscous", consolidation = "none"), got {", ".join(rough)}: a '
+                             "high-order scheme is no better than first or second order across the kinks of "
+                             'contact, friction and closure; use integrator = "central-difference"',
+                             key="run.integrator", source=source)
     if m["consolidation"] == "compaction" and not m["gravity"]:
         raise SceneError("compaction needs gravity (its stress ratio is taken against the static stress)",
                          key="model.gravity", source=source)

@@ -301,6 +301,11 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                          lo_open=True, default=0.8),
         "steps_per_period": Key("int", "", "dt = auto takes at least this many steps per vibration period", lo=10,
                                 hi=100000, default=100),
+        "integrator": Key("str", "", "time integrator: central-difference (2nd order, any scene); rk4 (classical "
+                          "Runge-Kutta, 4th order) or dop853 (8th-order Dormand-Prince solution at a fixed step) for "
+                          "smooth scenes only (linear contact, no or viscous damping, no consolidation): they reach "
+                          "1e-4 to 1e-8 relative error at a fraction of the central difference's cost",
+                          choices=("central-difference", "rk4", "dop853"), default="central-difference"),
         "contact_steps": Key("int", "", "with unilateral contact, dt = auto resolves each landing of a layer with at "
                               "least this many steps",
                              lo=2, hi=1000, default=8),

@@ -21,7 +21,7 @@ prose (``tests/test_thesis_report.py`` checks it). The thesis' values are the na
 constants below, each with its table or section. Where the thesis contradicts itself
 the choice follows ``THESIS_NOTES.md`` and the row says so.
 
-The full run takes about three minutes (the compaction protocol, 15 steps held
+The full run takes about four minutes (the compaction protocol, 15 steps held
 15 minutes at three frequencies, in a pool of two processes); ``--quick`` holds each
 step :data:`QUICK_HOLD` s and takes about half a minute.
 """

@@ -51,12 +51,14 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (report_path, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each,  # noqa: E402
+from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each,  # noqa: E402
                              not_numbers, provenance, span, write_page)
 
 ROOT = os.path.dirname(HERE)
 DATA = os.path.join(HERE, "data", "yade")
 PAGE = report_path("compaction.md")
+#: the held-out DEM runs' acceptance: mean and worst |relative error| of the final settlement
+HELD_OUT_MEAN_TOL, HELD_OUT_WORST_TOL = 0.20, 0.35
 FIGURES = report_path("figures")
 FIT_NOTE = "r27 bin at 15 and 60 Hz, seed 1"
 #: measured (Table 4-2; floor amplitudes, Sec. 4.4) and the thesis' maximum settlement (Sec. 4.5)
@@ -442,8 +444,9 @@ def numbers(rows, fit, stiff, proto, quick):
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
         "fit_note": FIT_NOTE, "n_held": len(held),
         "mean_held": float(np.mean(err_h)), "worst_held": float(np.max(err_h)), "worst_name": worst["name"],
-        "mean_fit": float(np.mean(err_f)), "worst_fit": float(np.max(err_f)), "accept_mean": 0.20,
-        "accept_worst": 0.35, "accepted": Pick(np.mean(err_h) <= 0.20 and np.max(err_h) <= 0.35),
+        "mean_fit": float(np.mean(err_f)), "worst_fit": float(np.max(err_f)), "accept_mean": HELD_OUT_MEAN_TOL,
+        "accept_worst": HELD_OUT_WORST_TOL,
+        "accepted": Pick(np.mean(err_h) <= HELD_OUT_MEAN_TOL and np.max(err_h) <= HELD_OUT_WORST_TOL),
         "seed_text": each([{"n": len(seeds), "case": "r27, 30 Hz, Gamma 1.5", "names": Seq(r["name"] for r in seeds),
                             "spread": float(np.std(vals) / np.mean(vals)) if len(vals) > 1 else 0.0}],
                           "seeds" if len(seeds) > 1 else "no_seeds"),
@@ -583,7 +586,11 @@ def main(argv=None):
           f"{s['worst_abs_rel_error_held_out']:.1%} over {sum(r['held_out'] for r in rows)} cases", file=sys.stderr)
     if args.json:
         print(json.dumps(s))
-    return 0
+    mean, worst = s["mean_abs_rel_error_held_out"], s["worst_abs_rel_error_held_out"]
+    ok = mean <= HELD_OUT_MEAN_TOL and worst <= HELD_OUT_WORST_TOL
+    print(summary_line("compaction.md", f"held-out DEM runs: mean |error| {mean:.1%}, worst {worst:.1%} (tolerance "
+                       f"{HELD_OUT_MEAN_TOL:.0%} and {HELD_OUT_WORST_TOL:.0%})", ok))
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
 from report_template import (HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance,  # noqa: E402
-                             report_path, write_page)
+                             report_path, summary_line, write_page)
 
 from sim.loads import janssen  # noqa: E402
 from sim.loads.api import pressure  # noqa: E402
@@ -198,10 +198,14 @@ TEMPLATES = Templates(REPORT, ITEMS, not_numbers(r"p_h[012]", r"D/4", r"\b0\.15 
 
 
 def main():
-    text = TEMPLATES.render(analyse())
+    N = analyse()
+    text = TEMPLATES.render(N)
     write_page(str(PAGE), text)
     print(text)
-    return 0
+    ok = abs(N["janssen_dev"]) <= JANSSEN_TOL
+    print(summary_line("pressure.md", f"Hao bin's six-point Janssen average {100 * N['janssen_dev']:+.1f} % from the "
+                       f"thesis' (tolerance {100 * JANSSEN_TOL:g} %)", ok))
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (report_path, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, span,  # noqa: E402
+from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, span,  # noqa: E402
                              write_page)
 
 from sim.integrate import simulate  # noqa: E402
@@ -332,12 +332,28 @@ ITEMS = dict(HEADER_ITEMS, **{
 TEMPLATES = Templates(REPORT, ITEMS)
 
 
-def main():
-    res = analyse()
-    text = TEMPLATES.render(numbers(res, figures(res)))
+#: a quick analysis of the same shape (``--quick``, run_all.py --quick, the report tests)
+QUICK = {"freqs": (30,), "amplitudes": (0.1e-3,), "duration": 0.5, "profile_amplitudes": (0.1e-3,),
+         "profile_duration": 0.2}
+#: the thesis-compatible twins reproduce the steady port's Table 4-2 to this fraction
+TWIN_TOL = 0.02
+
+
+def main(argv=None):
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one frequency, one amplitude, short runs")
+    args = ap.parse_args(argv)
+    res = analyse(**(QUICK if args.quick else {}))
+    N = numbers(res, figures(res))
+    text = TEMPLATES.render(N)
     write_page(PAGE, text)
     print(text)
-    return 0
+    ok = N["twin_port_pct"] <= 100 * TWIN_TOL
+    print(summary_line("thesis_physics.md", f"time-domain thesis twins within {N['twin_port_pct']:.2g} % of the "
+                       f"steady port's Table 4-2 (tolerance {100 * TWIN_TOL:g} %)", ok))
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ for _path in (HERE, HERE.parent / "tests"):
 
 from bench_modes import SIZES as BENCH_SIZES  # noqa: E402
 from bench_modes import rows as bench_rows  # noqa: E402
-from report_template import (report_path, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers,  # noqa: E402
+from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers,  # noqa: E402
                              provenance, span, write_page)
 from test_steady import dense_response as dense  # noqa: E402  (the tests' dense reference)
 
@@ -308,11 +308,37 @@ ITEMS = dict(HEADER_ITEMS, **{
 TEMPLATES = Templates(REPORT, ITEMS, not_numbers(r"X_0", r"\b2 - 2 cos\b", r"\b3-DOF\b"))
 
 
-def main():
-    text = TEMPLATES.render(numbers(analyse()))
+#: a quick analysis of the same shape (``--quick``, run_all.py --quick, the report tests)
+QUICK = {"uniform_n": 200, "bench_sizes": (10, 20)}
+#: the port reproduces the recomputed reference of Table 4-2 to this fraction
+PORT_TOL = 0.01
+#: and the wheat column's natural frequencies to this (Hz)
+FREQUENCY_TOL = 1e-3
+
+
+def verdict(res, N):
+    """(ok, text): Table 4-2's port against the recomputed reference, Sec. 6.5's frequencies."""
+    dev = max(abs(r["amplitude"] / (1e-3 * NOTES_PORT[r["f"]]) - 1) for r in res["table_4_2"]["rows"])
+    ok = dev <= PORT_TOL and N["wheat_dev"] <= FREQUENCY_TOL
+    return ok, (f"Table 4-2 port within {100 * dev:.1f} % of the recomputed reference (tolerance "
+                f"{100 * PORT_TOL:g} %), wheat column frequencies within {N['wheat_dev']:.0e} Hz "
+                f"(tolerance {FREQUENCY_TOL:g})")
+
+
+def main(argv=None):
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a smaller modes benchmark")
+    args = ap.parse_args(argv)
+    res = analyse(**(QUICK if args.quick else {}))
+    N = numbers(res)
+    text = TEMPLATES.render(N)
     write_page(str(PAGE), text)
     print(text)
-    return 0
+    ok, line = verdict(res, N)
+    print(summary_line("steady_modes.md", line, ok))
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

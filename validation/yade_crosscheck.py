@@ -45,7 +45,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (report_path, HEADER, HEADER_ITEMS, Named, Pick, Seq, Span, Templates, each,  # noqa: E402
+from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Named, Pick, Seq, Span, Templates, each,  # noqa: E402
                              not_numbers, provenance, span)
 
 DATA = os.path.join(HERE, "data", "yade")
@@ -935,7 +935,12 @@ def main(argv=None):
     print(f"wrote {path} in {time.perf_counter() - t_start:.1f} s")
     for c in res["ranking"]:
         print(f"  {c:12s} mean |rel. error| {100 * res['mean_abs_error'][c]:6.1f} %")
-    return 0
+    best = res["ranking"][0]
+    # a cross-check, not a reproduction: the page states the gaps; it fails only if a number is not finite
+    ok = all(math.isfinite(v) for v in res["mean_abs_error"].values())
+    print(summary_line("yade.md", f"{len(res['mean_abs_error'])} model variants against the stored DEM runs, "
+                       f"closest {best} (mean |error| {100 * res['mean_abs_error'][best]:.0f} %)", ok))
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

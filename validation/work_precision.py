@@ -45,7 +45,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (HEADER, HEADER_ITEMS, Pick, Templates, each, not_numbers,  # noqa: E402
+from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers,  # noqa: E402
                              provenance, report_path, summary_line, write_page)
 
 from sim.errors import SceneError  # noqa: E402
@@ -84,9 +84,13 @@ CD_FRACTIONS = (0.9, 0.5, 0.25, 0.125, 1 / 16, 1 / 32, 1 / 64, 1 / 128, 1 / 256)
 RK_STEPS = {"rk4": (10, 20, 40, 80, 160, 320), "dop853": (4, 6, 8, 12, 16, 24, 32)}
 SCIPY_METHODS = ("RK45", "DOP853", "LSODA", "Radau", "BDF")
 SCIPY_RTOL = (1e-3, 1e-5, 1e-7, 1e-9)
+#: the implicit methods (order 5 at most) are slow at the tightest tolerance and never the fastest there
+IMPLICIT_RTOL_MIN = 1e-7
 #: problem (c): explicit scipy methods are held to the stability limit of the stiff floor spring
-#: whatever the tolerance, so they are run at the loosest one only
+#: whatever the tolerance, so they are run at the loosest one only; so are LSODA and BDF, which
+#: take far more evaluations than Radau on this problem at every tolerance
 STIFF_EXPLICIT_RTOL = (1e-3,)
+STIFF_ONE_RTOL = ("RK45", "DOP853", "LSODA", "BDF")
 STIFF_RTOL = (1e-3, 1e-5, 1e-7)
 QUICK = dict(cd_fractions=(0.9, 0.25, 1 / 16), rk_steps={"rk4": (20, 80), "dop853": (6, 16)},
              scipy_methods=("DOP853", "BDF"), scipy_rtol=(1e-4, 1e-7), stiff_rtol=(1e-3,), repeats=1, duration=1.0,
@@ -140,12 +144,18 @@ def relative_error(x, ref):
     return float(np.max(np.abs(x - ref)) / np.max(np.abs(ref)))
 
 
+#: a run slower than this (s) is not repeated: its timing noise is small against it
+REPEAT_BELOW = 1.0
+
+
 def timed(fn, repeats):
-    """(best wall time, result) of ``repeats`` calls; ``fn`` returns (wall, result)."""
+    """(best wall time, result) of up to ``repeats`` calls; ``fn`` returns (wall, result)."""
     best, out = math.inf, None
     for _ in range(repeats):
         wall, out = fn()
         best = min(best, wall)
+        if wall > REPEAT_BELOW:
+            break
     return best, out
 
 
@@ -260,7 +270,12 @@ def scipy_ladder(sc, duration, methods, rtols, repeats, stiff=False):
     ref = exact_top(sc, t_eval)
     rows = []
     for method in methods:
-        tols = STIFF_EXPLICIT_RTOL if stiff and method in ("RK45", "DOP853") else rtols
+        if stiff and method in STIFF_ONE_RTOL:
+            tols = STIFF_EXPLICIT_RTOL
+        elif method in ("Radau", "BDF"):
+            tols = tuple(r for r in rtols if r >= IMPLICIT_RTOL_MIN)
+        else:
+            tols = rtols
         for rtol in tols:
             wall, sol = timed(lambda: ode.solve(method, rtol, t_eval, duration), 1 if stiff else repeats)
             rows.append({"method": method, "setting": rtol, "wall": wall, "steps": int(sol.nfev),
@@ -441,7 +456,9 @@ def numbers(res, figure=FIGURE):
         "goal": Pick(ok),
         "goal_ratios": each([{"r": t["ratio"] or 0.0} for t in goal], "goal_r", " and "),
         "figure": figure, "rk4_order": INTEGRATORS["rk4"].order, "dop853_order": INTEGRATORS["dop853"].order,
-        "exit_bad_input": EXIT_BAD_INPUT, "stiff_rk_fraction": STIFF_RK_FRACTION,
+        "exit_bad_input": EXIT_BAD_INPUT, "repeat_below": REPEAT_BELOW, "implicit_min": IMPLICIT_RTOL_MIN,
+        "rtols": Seq(sorted({r["setting"] for r in res["a_sci"]}, reverse=True), sep=", "),
+        "stiff_rk_fraction": STIFF_RK_FRACTION,
     })
     return N
 
@@ -452,11 +469,14 @@ REPORT = [
     "Error against wall time on three problems. Package: the central difference (the default, any scene) at "
     "fractions of its stability limit dt_crit, and the compiled Runge-Kutta schemes of `run.integrator` for "
     "smooth scenes (`rk4`, classical, order {rk4_order:d}; `dop853`, the order-{dop853_order:d} solution of "
-    "Dormand and Prince's pair at a fixed step) at steps per drive period. scipy: `solve_ivp` over tolerances, with a vectorised "
+    "Dormand and Prince's pair at a fixed step) at steps per drive period. scipy: `solve_ivp` over rtol "
+    "{rtols:.0e} (Radau and BDF down to {implicit_min:.0e}; atol the same fraction of the drive's displacement "
+    "and velocity), with a vectorised "
     "right-hand side (one sparse product) and the constant sparse Jacobian (Radau, BDF) or its band (LSODA). "
     "Error: largest deviation of the top displacement from the reference over the run, relative to its "
     "largest value. Wall time: the package's stepping time against the `solve_ivp` call, best of "
-    "{repeats:d} after a compiling run; neither includes building the model.",
+    "{repeats:d} (a run over {repeat_below:g} s once) after a compiling run; neither includes building the "
+    "model.",
     "## (a) Linear damped chain",
     "{layers:d} layers of wheat, viscous damping ratio {damping_ratio:g} (absolute dashpots), floor drive "
     "{frequency:g} Hz, {duration:g} s simulated, started on the exact steady state (dense complex solve of the "
@@ -478,9 +498,9 @@ REPORT = [
     "## (c) Stiff floor",
     "Problem (a) with the spring to the floor {stiff_factor:.0e} times stiffer, {stiff_duration:g} s simulated; "
     "dt_crit = {c_dt_crit:.3g} s. Every explicit scheme is held to the floor spring's stability limit "
-    "whatever the accuracy asked (the Runge-Kutta schemes at {stiff_rk_fraction:g} of theirs; scipy's explicit methods at one "
-    "tolerance only, for the same reason): this is where the implicit methods with their banded Jacobian "
-    "can pay.",
+    "whatever the accuracy asked (the Runge-Kutta schemes at {stiff_rk_fraction:g} of theirs; scipy's explicit "
+    "methods at one tolerance only, for the same reason, and so LSODA and BDF, which take far more evaluations "
+    "than Radau here): this is where the implicit methods with their banded Jacobian can pay.",
     "| method | setting | steps (scipy: evaluations) | top error | wall (s) |\n|---|---|---|---|---|\n{c_pkg}\n"
     "{c_sci}",
     "| error | package | wall (s) | best scipy | wall (s) | scipy / package |\n|---|---|---|---|---|---|\n"
@@ -494,8 +514,8 @@ REPORT = [
     "limits the order: a layer landing (unilateral contact), the friction coefficient and the closures updated "
     "step-wise from the amplitude estimate, and the friction cap all have kinks that a step straddles, so the "
     "error is first or second order whatever the scheme. The package therefore refuses `rk4` and `dop853` on "
-    "such scenes (exit {exit_bad_input:d}, naming the component) and steps them with the central difference, which resolves "
-    "each landing with `run.contact_steps` steps. scipy is not run on this problem: its friction and "
+    "such scenes (exit {exit_bad_input:d}, naming the component) and steps them with the central difference, "
+    "which resolves each landing with `run.contact_steps` steps. scipy is not run on this problem: its friction and "
     "closure updates are discrete, not an ODE that `solve_ivp` could take without changing the model.",
 ]
 

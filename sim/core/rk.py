@@ -35,8 +35,6 @@ the step: (settlement 0, floor z, top x_0, kinetic and elastic energy, dissipate
 work) and the per-layer rows ``params.record`` asks for.
 """
 
-import math
-
 from sim.core.jit import jit
 from sim.core.kernel import record_layers, spring_energy
 

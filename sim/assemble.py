@@ -75,8 +75,46 @@ def _every(f_drive, dt, per_period):
     return max(1, int(1.0 / (per_period * f_drive * dt))) if f_drive > 0 else 1
 
 
+#: largest relative error of the response that the round-off of the spring forces may cause
+#: (:func:`check_resolution`)
+RESOLUTION_RTOL = 1e-2
+
+
+def check_resolution(scene, chain, excitation):
+    """SceneError for a drive too small for the spring forces to resolve.
+
+    Each spring force is ``preload + s (gap - closure)``: with gravity it carries the
+    static preload P to float64 precision, so a motion below ``eps P / s`` (5.6e-19 m
+    at the floor of the model bin) is lost in the round-off and the layers do not move
+    at all (a floor amplitude of 1e-30 m gave exactly zero response, the steady state
+    5.5e-31 m). The relative error of the response is about ``eps max(P / s) / A``
+    for the smallest nonzero floor amplitude A; above :data:`RESOLUTION_RTOL` the run is
+    refused. An amplitude of exactly zero is exact (nothing moves); without gravity
+    there is no preload.
+    """
+    levels = np.abs(excitation.levels)
+    levels = levels[levels > 0.0]
+    if levels.size == 0 or not np.any(chain.preload > 0.0):
+        return
+    a = float(np.min(levels))
+    i = int(np.argmax(chain.preload / chain.stiffness))
+    grain = float(np.finfo(float).eps * chain.preload[i] / chain.stiffness[i])
+    if grain / a <= RESOLUTION_RTOL:
+        return
+    ex = scene.section("excitation")
+    key = next((f"excitation.{k}" for k in ("amplitudes", "gamma", "amplitude") if k in ex), "excitation.amplitude")
+    raise SceneError(f"`{key}` gives a floor amplitude of {a:.3g} m, below what the spring forces resolve: they "
+                     f"carry the static preload (up to {chain.preload[i]:.4g} {chain.force_unit}) to float64 "
+                     f"precision, a displacement of {grain:.2g} m (eps P / s), so the response would be off by "
+                     f"about {grain / a:.2g} of itself (more than {RESOLUTION_RTOL:g}); use a floor amplitude of "
+                     f"at least {grain / RESOLUTION_RTOL:.2g} m, or `model.gravity = false` (no preload: the "
+                     "response of a linear chain is then proportional to the amplitude)", key=key,
+                     source=scene.source)
+
+
 def assemble(scene, chain, damping, excitation, dt, rec_every):
     """The kernel's variant and bundles for a scene (see the module doc)."""
+    check_resolution(scene, chain, excitation)
     m = scene.section("model")
     n = chain.n
     quadrature = is_quadrature(damping)

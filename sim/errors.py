@@ -31,6 +31,11 @@ class InputError(SimError):
 
 
 class NumericalError(SimError):
-    """The integration blew up (non-finite state or runaway energy)."""
+    """The integration blew up (non-finite state or runaway energy), or a result is not computable.
+
+    ``result``: what a failed run recorded (:func:`sim.run` sets it), None for a failure
+    before any step (a drive that cannot be computed).
+    """
 
     exit_code = 3
+    result = None

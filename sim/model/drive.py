@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from sim.errors import SceneError
+from sim.errors import NumericalError, SceneError
 
 
 def is_quadrature(damping):
@@ -26,15 +26,35 @@ def floor_for_top(chain, damping):
     Appendix A friction (quadrature force) is the thesis recurrence itself (Eq. 4-20,
     4-22, continued one layer to the floor); every other damper uses the banded,
     self-consistent describing-function solve.
+
+    The steady response is held to the bounds of ``sim steady``
+    (:func:`sim.steady.api.check_top_prescription`): above the chain's cut-off a
+    prescribed top needs a floor that grows geometrically with depth (3.6e63 m for
+    0.44 mm at 300 Hz on the 60-layer model bin), which a run would otherwise take as
+    its drive and finish "complete" with a top nowhere near the prescribed one. Such a
+    prescription is a :class:`sim.errors.NumericalError` (exit 3) naming the cut-off.
     """
+    from sim.steady.api import check_top_prescription
+
     if is_quadrature(damping):
         from sim.steady.thesis import recurrence
 
-        return lambda amplitude, frequency: complex(
-            recurrence(chain, damping, 2.0 * math.pi * frequency, amplitude).z)
-    from sim.steady.banded import floor_for_top as banded_floor
+        method, respond = "thesis", lambda w, amplitude: recurrence(chain, damping, w, amplitude)
+    else:
+        from sim.steady.banded import solve
 
-    return lambda amplitude, frequency: banded_floor(chain, damping, 2.0 * math.pi * frequency, amplitude)
+        method, respond = "banded", lambda w, amplitude: solve(chain, damping, w, amplitude, applied_at="top")
+
+    def floor(amplitude, frequency):
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            r = respond(2.0 * math.pi * frequency, amplitude)
+        try:
+            check_top_prescription(chain, method, frequency, amplitude, r.x, r.z)
+        except NumericalError as exc:
+            raise NumericalError(f'`excitation.applied_at` = "top": no floor motion can drive this top; {exc}') from None
+        return complex(r.z)
+
+    return floor
 
 
 def quadrature_table(chain, damping, excitation, source=None):

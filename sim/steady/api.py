@@ -147,6 +147,16 @@ def _check_response(chain, method, frequency, amplitude, applied_at, x, z, bound
     return ratio if applied_at == "top" else None
 
 
+def check_top_prescription(chain, method, frequency, amplitude, x, z):
+    """NumericalError for the steady response of a prescribed top that no scene could drive (module doc).
+
+    The time domain's floor for ``excitation.applied_at = "top"`` (:func:`sim.model.drive.floor_for_top`)
+    is held to the same bounds as ``sim steady``'s answer: non-finite, a floor above
+    :data:`MAX_AMPLITUDE` or :data:`ABSURD_RATIO` times the top, a layer above MAX_AMPLITUDE.
+    """
+    _check_response(chain, method, frequency, amplitude, "top", x, z)
+
+
 def _ratio_warnings(ratios):
     """One warning per frequency whose floor moves more than WARN_RATIO times the prescribed top."""
     out = []

@@ -6,6 +6,7 @@ densest packing, the structure angle and the spring ``2 k_A sin^2 theta`` that t
 time-stepping kernel interpolates when a closure grows.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -15,6 +16,20 @@ from sim.model.packing import (RATIO_DENSEST, RATIO_LOOSEST, THETA_DENSEST, spri
 
 #: the relations a scene can choose (``model.theta_relation``)
 THETA_RELATIONS = ("density", "contact", "fixed")
+
+
+@functools.lru_cache(maxsize=64)
+def _density_angles(rho_p, rho0, q_max, size):
+    """Eq. (4-26)'s theta (deg) at ``size`` closure fractions 0..q_max of a fill of density rho0.
+
+    2049 root solves: cached, so that the runs of a sweep over the drive or the stiffness
+    (the same densities) build their chains in milliseconds. Read-only.
+    """
+    q = np.linspace(0.0, q_max, size)
+    ratio = np.clip(rho_p * (1.0 - q) / rho0, RATIO_DENSEST, RATIO_LOOSEST)
+    th = np.array([structure_angle_from_ratio(r) for r in ratio])
+    th.flags.writeable = False
+    return th
 
 
 def stiffness_table(chain, relation, size=2049):
@@ -43,8 +58,7 @@ def stiffness_table(chain, relation, size=2049):
         # horizontal spacing AB stays, so tan(theta) = h / AB falls with the closure
         th = np.degrees(np.arctan((1.0 - q) * math.tan(math.radians(theta0))))
     elif relation == "density" and rho_p:
-        ratio = np.clip(rho_p * (1.0 - q) / rho0, RATIO_DENSEST, RATIO_LOOSEST)
-        th = np.array([structure_angle_from_ratio(r) for r in ratio])
+        th = _density_angles(rho_p, rho0, q_max, size)
         th = np.minimum(theta0 + th - th[0], THETA_DENSEST)
     else:
         th = np.full(size, theta0)

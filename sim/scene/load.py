@@ -384,11 +384,17 @@ def load_scene(ref=None, overrides=()):
     ------
     SceneError  with the file, the key, the allowed range and the value received
     """
+    text, source = read_scene_text(ref)
+    return scene_from_text(text, source, overrides)
+
+
+def read_scene_text(ref=None):
+    """(TOML text, source) of a named scene or a file, named after it when it has no ``name``."""
     ref = ref or "wheat-model-bin"
     text, source = _read_source(ref)
     if "name" not in tomllib.loads(text) if _valid_toml(text) else False:
         text = f'name = "{Path(source).stem if source.endswith(".toml") else source}"\n' + text
-    return scene_from_text(text, source, overrides)
+    return text, source
 
 
 def _valid_toml(text):

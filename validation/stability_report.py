@@ -585,7 +585,7 @@ REPORT = [
     "message (the last column). Silent failure: exit {exit_done:d} with a non-finite value in the output or an "
     "error beyond the tolerance, a traceback, another exit code, or a failure without a message. "
     "Tolerances: energy balance {round_off:.0e} of the largest energy for linear springs (round-off) and "
-    "{contact_tol:.0e} with unilateral contact (O(h^2) at each contact change, `sim/core/kernel.py`); frequency "
+    "{contact_tol:.2g} with unilateral contact (O(h^2) at each contact change, `sim/core/kernel.py`); frequency "
     "response {response_tol:.0e} of the largest amplitude (the integrator's error at the default steps per period, "
     "`work_precision.md`); recurrence against banded {pairs_tol:.0e}; nothing may move where nothing drives "
     "(exactly zero). Wall time: of the command, kernel compilation aside.",

@@ -618,7 +618,7 @@ ITEMS = dict(HEADER_ITEMS, **{
              "{w_gersh:.6g} rad/s gives {dt_gersh:.6g} s ({gersh_ratio:.4f} of the exact limit){refused}. Observed: "
              "stable at {stable} x, blown up (exit {exit_numerical:d}) at {unstable} x the exact limit; bisection: "
              "stable at "
-             "{lo:.5f} x, blown up at {hi:.5f} x. {match}",
+             "{lo:.6f} x, blown up at {hi:.6f} x. {match}",
     "refused_some": ", so without `--allow-unstable` the package refuses {n:d} of the factors",
     "refused_none": "",
     "match": "The observed limit is the predicted one.",

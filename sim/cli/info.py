@@ -54,7 +54,7 @@ LIVE_RETRY_S = 0.1
 
 
 def add_args(parser):
-    parser.add_argument("history", metavar="HISTORY.h5", help="history file to summarise")
+    parser.add_argument("history", metavar="HISTORY.h5", help="history file (or sweep index) to summarise")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -307,6 +307,14 @@ def format_report(info):
 
 
 def run(args):
+    from sim.sweep.index import is_sweep
+
+    if is_sweep(args.history):  # a sweep's index: the table of its points
+        from sim.sweep.plot import format_summary, summary as sweep_summary
+
+        info = sweep_summary(args.history)
+        print(json_text(info, indent=2) if args.json else format_summary(info))
+        return 0
     info = summary(args.history)
     print(json_text(info, indent=2) if args.json else format_report(info))
     return 0

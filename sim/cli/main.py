@@ -26,6 +26,7 @@ COMMANDS = {
     "export": ("sim.cli.export", "write a history's observables as CSV files"),
     "pressure": ("sim.cli.pressure", "lateral wall pressure: Janssen plus the vibration-induced parts (Ch. 5)"),
     "fit": ("sim.cli.fit", "fit scene keys to measured settlement histories (least squares)"),
+    "sweep": ("sim.cli.sweep", "run a scene over a grid or samples of its keys (serial, process pool, Dask)"),
 }
 
 

@@ -98,6 +98,11 @@ def run(args):
     if args.times is not None and not args.profiles:
         raise InputError("--times goes with --profiles")
     _check_output(args.output, paths, args.force)
+    from sim.sweep.index import is_sweep
+
+    sweeps = [p for p in paths if os.path.exists(p) and is_sweep(p)]
+    if sweeps:
+        return _plot_sweep(args, paths, names, sweeps)
     specs = [panel_spec(name) for name in names]
     with contextlib.ExitStack() as stack:
         histories = [stack.enter_context(open_history(p)) for p in paths]
@@ -112,4 +117,21 @@ def run(args):
         for note in notes:
             print(f"sim plot: note: {note}", file=sys.stderr)
         print(f"sim plot: wrote {output} ({len(panels)} panel{'s' if len(panels) != 1 else ''})", file=sys.stderr)
+    return 0
+
+
+def _plot_sweep(args, paths, names, sweeps):
+    """A sweep index: settlement against its key, a map over two keys, or the samples' spread."""
+    from sim.history.plot import save_figure
+    from sim.sweep.plot import plot_sweep
+
+    if len(paths) > 1 or names:
+        raise InputError(f"{sweeps[0]}: a sweep index is drawn alone (no other histories or observable names)")
+    fig, kind = plot_sweep(paths[0])
+    output = save_figure(fig, args.output, force=args.force)
+    if args.json:
+        print(json.dumps({"output": output, "notes": [], "panels": [{"kind": f"sweep-{kind}", "names": ["settlement"],
+                                                                     "histories": paths}]}))
+    else:
+        print(f"sim plot: wrote {output} (sweep, {kind})", file=sys.stderr)
     return 0

@@ -1,0 +1,97 @@
+"""Parameter sweeps: many runs of one scene over a grid or random samples of its keys.
+
+>>> from sim.sweep import sweep                                          # doctest: +SKIP
+>>> r = sweep("wheat-model-bin", "map.h5", grids=[("excitation.amplitude", [2e-4, 4e-4]),
+...                                              ("excitation.frequency", [20.0, 30.0])],
+...           executor="local", workers=2)
+>>> r["points"][0]["settlement"]
+
+The points are validated before any runs (:mod:`sim.sweep.points`), run by an
+executor (:mod:`sim.sweep.executors`: serial, a local process pool, Dask), each into
+its own history, and tabulated in one index file (:mod:`sim.sweep.index`) as they
+finish. Rerunning the same sweep resumes it.
+"""
+
+import math
+import sys
+import time
+
+from sim.sweep.executors import EXECUTORS, make_executor
+from sim.sweep.index import SweepIndex, read_sweep
+from sim.sweep.points import build_points, point_sets, resolve
+from sim.sweep.task import run_point
+
+__all__ = ["sweep", "read_sweep", "build_points", "point_sets", "EXECUTORS"]
+
+
+class _Progress:
+    """A line on stderr every few seconds: points done, failures, rate, time left."""
+
+    def __init__(self, total, enabled, every=2.0):
+        self.total, self.enabled, self.every = total, enabled, every
+        self.t0 = self.last = time.perf_counter()
+        self.done = self.failed = 0
+
+    def update(self, row):
+        self.done += 1
+        self.failed += row["status"] != "complete"
+        now = time.perf_counter()
+        if self.enabled and (now - self.last > self.every or self.done == self.total):
+            rate = self.done / max(now - self.t0, 1e-9)
+            left = (self.total - self.done) / rate if rate > 0 else math.inf
+            print(f"sim sweep: {self.done}/{self.total} points ({self.failed} failed), {rate:.2f} points/s"
+                  + (f", about {left:.0f} s left" if self.done < self.total else ""), file=sys.stderr, flush=True)
+            self.last = now
+
+
+def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=(), executor="serial",
+          workers=None, scheduler=None, quiet=True, retries=2):
+    """Run a sweep into the index ``out``; return {"points": [...], "wall_time", ...}.
+
+    Parameters
+    ----------
+    scene : str  named scene or TOML path;  sets : list of ``KEY=VALUE`` applied to every point
+    grids : list of (key, values);  zipped : bool  lists side by side instead of crossed
+    samples : int, dists : list of (key, kind, a, b), seed : int  random points (crossed with the grid)
+    executor : "serial" | "local" | "dask";  workers : int;  scheduler : Dask address
+
+    Raises InputError / SceneError (exit 2) before any point runs: a bad key or value in
+    any point, an empty grid, an unreachable scheduler, an ``out`` that is not this
+    sweep's index.
+    """
+    points = build_points(grids, zipped, samples, dists, seed)
+    base, texts = resolve(scene, sets, points)
+    ex = make_executor(executor, workers, scheduler)  # connects before the index exists
+    t0 = time.perf_counter()
+    status = "interrupted"
+    try:
+        index = SweepIndex.open(out, base.to_toml(), base.source, sets, points, executor)
+        try:
+            todo = index.pending()
+            skipped = len(points) - len(todo)
+            progress = _Progress(len(todo), not quiet)
+
+            def on_result(row):
+                index.record(row)
+                progress.update(row)
+
+            tasks = [(i, (texts[i], base.source, index.history_path(i))) for i in todo]
+            ex.run(run_point, tasks, index.started, on_result, retries=retries)
+            status = "complete"
+        finally:
+            index.close(status)
+    finally:
+        ex.close()
+    wall = time.perf_counter() - t0
+    table = read_sweep(out)
+    rows = []
+    for i, point in enumerate(points):
+        rows.append({"parameters": point, "status": str(table["status"][i]),
+                     "settlement": float(table["settlement"][i]),
+                     "max_settlement_amplitude": float(table["max_settlement_amplitude"][i]),
+                     "wall_time": float(table["wall_time"][i]), "kernel_time": float(table["kernel_time"][i]),
+                     "exit_class": int(table["exit_class"][i]), "attempts": int(table["attempts"][i]),
+                     "error": str(table["error"][i]), "history": table["history"][i]})
+    return {"points": rows, "wall_time": wall, "output": str(out), "executor": executor, "workers": ex.workers,
+            "skipped": skipped, "run": len(todo), "points_per_s": len(todo) / wall if wall > 0 else math.nan,
+            "failed": sum(r["status"] != "complete" for r in rows)}

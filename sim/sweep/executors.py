@@ -1,0 +1,223 @@
+"""Where the points of a sweep run: in this process, a local process pool, or a Dask cluster.
+
+Every executor takes the same tasks, ``(index, args)`` for a top-level function
+``fn(index, *args) -> row`` (a dict with at least ``index`` and ``status``), and calls
+``on_start(index)`` when a task is handed to a worker and ``on_result(row)`` as each
+finishes, in the calling thread: one writer. Tasks are independent.
+
+* ``serial``: one after the other in this process.
+* ``local``: ``workers`` processes (spawned: each imports the package once and loads the
+  compiled kernels from numba's cache once). Each worker holds one task at a time, so the
+  pool knows which point a worker was running: when a worker dies (SIGKILL, out of
+  memory) only that point is lost; it is run again (at most ``retries`` more times) and a
+  new worker takes the dead one's place.
+* ``dask``: a ``dask.distributed.Client`` to the scheduler at ``scheduler`` (a cluster
+  whose workers can import ``sim`` and write to the output's folder), or, without an
+  address, a ``LocalCluster`` of ``workers`` single-threaded worker processes. A task
+  whose worker dies is rescheduled by Dask (``retries``). A scheduler that does not answer
+  within :data:`CONNECT_TIMEOUT` seconds is an InputError (exit 2).
+"""
+
+import collections
+import os
+import queue as _queue
+
+from sim.errors import InputError
+
+EXECUTORS = ("serial", "local", "dask")
+#: seconds to wait for a Dask scheduler before giving up (exit 2)
+CONNECT_TIMEOUT = 10
+#: how often (s) the local pool looks for dead workers while it waits for results
+POLL = 0.2
+
+
+def default_workers():
+    return max(1, os.cpu_count() or 1)
+
+
+class SerialExecutor:
+    name = "serial"
+    workers = 1
+
+    def run(self, fn, tasks, on_start, on_result, retries=2):
+        for index, args in tasks:
+            on_start(index)
+            on_result(fn(index, *args))
+
+    def close(self):
+        pass
+
+
+def _worker_loop(task_q, result_q, wid):
+    """A local pool worker: run the tasks handed to it until it gets None."""
+    try:
+        while True:
+            item = task_q.get()
+            if item is None:
+                return
+            fn, index, args = item
+            result_q.put((wid, fn(index, *args)))
+    except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent cleans up
+        return
+
+
+class LocalExecutor:
+    """A pool of ``workers`` spawned processes, one task each at a time (see the module doc)."""
+
+    name = "local"
+
+    def __init__(self, workers=None):
+        import multiprocessing
+
+        self.workers = int(workers or default_workers())
+        if self.workers < 1:
+            raise InputError(f"--workers must be >= 1, got {self.workers}")
+        self.ctx = multiprocessing.get_context("spawn")
+        self.result_q = self.ctx.Queue()
+        self.procs = {}
+        self._next_id = 0
+
+    def _spawn(self):
+        wid = self._next_id
+        self._next_id += 1
+        task_q = self.ctx.Queue()
+        p = self.ctx.Process(target=_worker_loop, args=(task_q, self.result_q, wid), daemon=True)
+        p.start()
+        self.procs[wid] = {"proc": p, "queue": task_q, "task": None}
+        return wid
+
+    def worker_pids(self):
+        return [w["proc"].pid for w in self.procs.values()]
+
+    def run(self, fn, tasks, on_start, on_result, retries=2):
+        todo = collections.deque(tasks)
+        deaths = collections.Counter()
+        done = set()
+        while len(self.procs) < min(self.workers, max(len(todo), 1)):
+            self._spawn()
+        while todo or any(w["task"] is not None for w in self.procs.values()):
+            for w in self.procs.values():
+                if w["task"] is None and todo:
+                    index, args = todo.popleft()
+                    w["task"] = (index, args)
+                    on_start(index)
+                    w["queue"].put((fn, index, args))
+            try:
+                wid, row = self.result_q.get(timeout=POLL)
+            except _queue.Empty:
+                self._reap(fn, todo, deaths, on_result, retries, done)
+                continue
+            self._finish(wid, row, on_result, done)
+
+    def _finish(self, wid, row, on_result, done):
+        if wid in self.procs:
+            self.procs[wid]["task"] = None
+        if row["index"] not in done:  # a result can only come twice if a worker died after sending it
+            done.add(row["index"])
+            on_result(row)
+
+    def _reap(self, fn, todo, deaths, on_result, retries, done):
+        """Replace dead workers; put the task each was running back in front (or give it up)."""
+        dead = [wid for wid, w in self.procs.items() if not w["proc"].is_alive()]
+        if not dead:
+            return
+        while True:  # results a worker sent before it died are kept
+            try:
+                wid, row = self.result_q.get_nowait()
+            except _queue.Empty:
+                break
+            self._finish(wid, row, on_result, done)
+        for wid in dead:
+            w = self.procs.pop(wid)
+            task, code = w["task"], w["proc"].exitcode
+            if task is not None and task[0] not in done:
+                deaths[task[0]] += 1
+                if deaths[task[0]] <= retries:
+                    todo.appendleft(task)
+                else:
+                    done.add(task[0])
+                    on_result({"index": task[0], "status": "error", "exit_class": 1,
+                               "error": f"its worker died {deaths[task[0]]} times (last exit code {code})"})
+            if todo or any(x["task"] is not None for x in self.procs.values()):
+                self._spawn()
+
+    def close(self):
+        for w in self.procs.values():
+            try:
+                w["queue"].put(None)
+            except (OSError, ValueError):
+                pass
+        for w in self.procs.values():
+            w["proc"].join(timeout=5)
+            if w["proc"].is_alive():
+                w["proc"].terminate()
+        self.procs = {}
+
+
+class DaskExecutor:
+    """Points as Dask tasks on an existing scheduler or a LocalCluster (see the module doc)."""
+
+    name = "dask"
+
+    def __init__(self, scheduler=None, workers=None):
+        try:
+            import distributed
+        except ImportError:
+            raise InputError("--executor dask needs dask.distributed: pip install 'sim[dask]'") from None
+        import logging
+
+        self.cluster = None
+        if scheduler:
+            try:
+                self.client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise InputError(f"--scheduler {scheduler}: no Dask scheduler answered within "
+                                 f"{CONNECT_TIMEOUT} s ({type(exc).__name__})") from None
+            self.workers = len(self.client.scheduler_info().get("workers", {}))
+        else:
+            self.workers = int(workers or default_workers())
+            if self.workers < 1:
+                raise InputError(f"--workers must be >= 1, got {self.workers}")
+            self.cluster = distributed.LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                                    dashboard_address=None, silence_logs=logging.ERROR)
+            self.client = distributed.Client(self.cluster)
+
+    def worker_pids(self):
+        return list(self.client.run(os.getpid).values())
+
+    def run(self, fn, tasks, on_start, on_result, retries=2):
+        import uuid
+
+        import distributed
+
+        tag = uuid.uuid4().hex[:8]
+        futures = {}
+        for index, args in tasks:
+            on_start(index)
+            futures[self.client.submit(fn, index, *args, key=f"sim-point-{tag}-{index}", pure=False,
+                                       retries=retries)] = index
+        for fut in distributed.as_completed(list(futures)):
+            try:
+                row = fut.result()
+            except Exception as exc:  # KilledWorker after too many deaths, a lost scheduler
+                row = {"index": futures[fut], "status": "error", "exit_class": 1,
+                       "error": f"{type(exc).__name__}: {exc}"}
+            on_result(row)
+
+    def close(self):
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def make_executor(name, workers=None, scheduler=None):
+    """The executor of ``--executor`` (InputError for an unknown name or an unreachable scheduler)."""
+    if name not in EXECUTORS:
+        raise InputError(f"--executor must be one of {', '.join(EXECUTORS)}, got `{name}`")
+    if scheduler and name != "dask":
+        raise InputError("--scheduler is the address of a Dask scheduler: it needs --executor dask")
+    if name == "serial":
+        return SerialExecutor()
+    if name == "local":
+        return LocalExecutor(workers)
+    return DaskExecutor(scheduler, workers)

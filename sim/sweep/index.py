@@ -1,0 +1,201 @@
+"""The index file of a sweep (HDF5): the table of points and links to one history per point.
+
+Layout::
+
+    /            attrs: format = "sim-sweep", version, status (running | complete |
+                 interrupted), scene (the base scene, resolved TOML), source, sets (JSON),
+                 keys (JSON list of the swept keys), digest (of scene, sets and points),
+                 executor, n_points, created
+    /points/parameters/<key>   (N,) float64, or strings for a key with text values
+    /points/status             (N,) str  pending | complete | failed | error
+    /points/exit_class         (N,) int  0 ok, 2 bad input, 3 numerical failure, 1 crash, -1 not run
+    /points/settlement         (N,) m    final settlement (NaN when not computed)
+    /points/max_settlement_amplitude (N,) m  protocol scenes: amplitude of maximum settlement
+    /points/wall_time          (N,) s    the point's wall time in its worker
+    /points/kernel_time        (N,) s    its stepping time
+    /points/attempts           (N,) int  runs started (a retried point has more than one)
+    /points/error              (N,) str  the failure's one-line message
+    /points/history            (N,) str  the point's history, relative to the index
+    /histories/pNNNNN          external link to that history's root, once the point ran
+
+The points' histories live in ``SWEEP.points/`` beside the index. One writer (the
+process that runs the sweep) updates a row and flushes as each result arrives, so an
+interrupted or killed sweep keeps every finished point and a rerun of the same
+command resumes: points whose status is complete or failed are not run again.
+"""
+
+import datetime
+import hashlib
+import json
+import math
+import os
+
+import numpy as np
+
+from sim.errors import HistoryError, InputError
+
+FORMAT = "sim-sweep"
+VERSION = 1
+RESULT_COLUMNS = {"settlement": "m", "max_settlement_amplitude": "m", "wall_time": "s", "kernel_time": "s"}
+DONE = ("complete", "failed", "error")
+
+
+def digest(scene_text, sets, points):
+    blob = json.dumps({"scene": scene_text, "sets": list(sets), "points": points}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def points_dir(path):
+    return os.path.splitext(os.fspath(path))[0] + ".points"
+
+
+def history_name(i, n):
+    width = max(5, len(str(n - 1)))
+    return f"p{i:0{width}d}"
+
+
+def is_sweep(path):
+    """True when ``path`` is a sweep index."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("format") == FORMAT
+    except (OSError, ValueError):
+        return False
+
+
+class SweepIndex:
+    """The open index of one sweep (the single writer)."""
+
+    def __init__(self, f, path):
+        self.f, self.path = f, os.fspath(path)
+        self.n = int(f.attrs["n_points"])
+        self.keys = json.loads(f.attrs["keys"])
+
+    # ------------------------------------------------------------------ creation / resume
+    @classmethod
+    def open(cls, path, scene_text, source, sets, points, executor):
+        """Create the index, or reopen it to resume the same sweep.
+
+        Raises InputError (exit 2) when ``path`` exists and is not this sweep's index: a
+        file the user wrote is never overwritten.
+        """
+        import h5py
+
+        path = os.fspath(path)
+        dig = digest(scene_text, sets, points)
+        folder = points_dir(path)
+        if os.path.lexists(path):
+            if not is_sweep(path):
+                raise InputError(f"{path} exists and is not a sweep index; choose another -o (nothing is overwritten)")
+            f = h5py.File(path, "r+")
+            if f.attrs.get("digest") != dig:
+                f.close()
+                raise InputError(f"{path} is the index of another sweep (its scene, --set values or points differ); "
+                                 "rerun that sweep's command to resume it, or choose another -o")
+            f.attrs["status"] = "running"
+            f.attrs["executor"] = executor
+            os.makedirs(folder, exist_ok=True)
+            return cls(f, path)
+        if os.path.isdir(folder) and os.listdir(folder):
+            raise InputError(f"{folder} exists and holds files, but {path} does not: choose another -o "
+                             "(nothing is overwritten)")
+        parent = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(parent):
+            raise InputError(f"{path}: directory {parent} does not exist")
+        os.makedirs(folder, exist_ok=True)
+        f = h5py.File(path, "w")
+        n = len(points)
+        keys = list(dict.fromkeys(k for p in points for k in p))
+        f.attrs.update(format=FORMAT, version=VERSION, status="running", scene=scene_text, source=source,
+                       sets=json.dumps(list(sets)), keys=json.dumps(keys), digest=dig, executor=executor,
+                       n_points=n, created=datetime.datetime.now().isoformat(timespec="seconds"))
+        g = f.create_group("points")
+        par = g.create_group("parameters")
+        text = h5py.string_dtype()
+        for key in keys:
+            values = [p.get(key) for p in points]
+            if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+                par.create_dataset(key, data=np.array(values, float))
+            else:
+                par.create_dataset(key, data=[json.dumps(v) if not isinstance(v, str) else v for v in values],
+                                   dtype=text)
+        g.create_dataset("status", data=["pending"] * n, dtype=text)
+        g.create_dataset("exit_class", data=np.full(n, -1, np.int64))
+        for col, unit in RESULT_COLUMNS.items():
+            g.create_dataset(col, data=np.full(n, np.nan)).attrs["unit"] = unit
+        g.create_dataset("attempts", data=np.zeros(n, np.int64))
+        g.create_dataset("error", data=[""] * n, dtype=text)
+        rel = os.path.basename(folder)
+        g.create_dataset("history", data=[f"{rel}/{history_name(i, n)}.h5" for i in range(n)], dtype=text)
+        f.create_group("histories")
+        f.flush()
+        return cls(f, path)
+
+    # ------------------------------------------------------------------ rows
+    def history_path(self, i):
+        """Absolute path of point i's history."""
+        rel = self.f["points/history"][i]
+        rel = rel.decode() if isinstance(rel, bytes) else rel
+        return os.path.join(os.path.dirname(os.path.abspath(self.path)), rel)
+
+    def pending(self):
+        """Indices of the points not yet run to an end (pending, or started and lost)."""
+        status = self.f["points/status"].asstr()[...]
+        return [i for i in range(self.n) if status[i] not in DONE]
+
+    def started(self, i):
+        self.f["points/attempts"][i] += 1
+
+    def record(self, row):
+        """Write one result row and flush (the index is consistent after every point)."""
+        import h5py
+
+        i = int(row["index"])
+        g = self.f["points"]
+        g["status"][i] = row["status"]
+        g["exit_class"][i] = int(row["exit_class"])
+        for col in RESULT_COLUMNS:
+            v = row.get(col)
+            g[col][i] = float(v) if v is not None else math.nan
+        g["error"][i] = str(row.get("error", ""))[:2000]
+        name = history_name(i, self.n)
+        if row["status"] in ("complete", "failed") and name not in self.f["histories"]:
+            rel = self.f["points/history"].asstr()[i]
+            self.f["histories"][name] = h5py.ExternalLink(rel, "/")
+        self.f.flush()
+
+    def close(self, status):
+        if self.f:
+            self.f.attrs["status"] = status
+            self.f.flush()
+            self.f.close()
+            self.f = None
+
+
+def read_sweep(path):
+    """The table of a sweep index: dict with ``keys``, ``parameters`` {key: array}, the result
+    columns, ``status``, ``exit_class``, ``error``, ``history`` (absolute paths), ``attrs``."""
+    import h5py
+
+    if not is_sweep(path):
+        raise HistoryError("is not a sweep index (sim sweep -o writes one)", path=path)
+    with h5py.File(path, "r") as f:
+        g = f["points"]
+        out = {"keys": json.loads(f.attrs["keys"]), "attrs": {k: (v.decode() if isinstance(v, bytes) else v)
+                                                               for k, v in f.attrs.items()}}
+        par = {}
+        for key in out["keys"]:
+            d = g["parameters"][key]
+            par[key] = d.asstr()[...] if d.dtype.kind == "O" else d[...]
+        out["parameters"] = par
+        for col in RESULT_COLUMNS:
+            out[col] = g[col][...]
+        out["status"] = g["status"].asstr()[...]
+        out["error"] = g["error"].asstr()[...]
+        out["exit_class"] = g["exit_class"][...]
+        out["attempts"] = g["attempts"][...]
+        base = os.path.dirname(os.path.abspath(path))
+        out["history"] = [os.path.join(base, h) for h in g["history"].asstr()[...]]
+    return out

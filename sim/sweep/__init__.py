@@ -19,7 +19,7 @@ import time
 from sim.sweep.executors import EXECUTORS, make_executor
 from sim.sweep.index import SweepIndex, read_sweep
 from sim.sweep.points import build_points, point_sets, resolve
-from sim.sweep.task import run_point
+from sim.sweep.task import run_points
 
 __all__ = ["sweep", "read_sweep", "build_points", "point_sets", "EXECUTORS"]
 
@@ -42,6 +42,25 @@ class _Progress:
             print(f"sim sweep: {self.done}/{self.total} points ({self.failed} failed), {rate:.2f} points/s"
                   + (f", about {left:.0f} s left" if self.done < self.total else ""), file=sys.stderr, flush=True)
             self.last = now
+
+
+#: a task of a pool should hold about this much work (s): the per-task cost of dispatch (a
+#: Dask scheduler's is of the order of a millisecond) is then a small part of it
+TASK_SECONDS = 0.25
+#: and each worker should get at least this many tasks, so that the last ones balance
+TASKS_PER_WORKER = 4
+
+
+def batch_size(base, n_points, workers):
+    """Points per task: about :data:`TASK_SECONDS` of work, at least :data:`TASKS_PER_WORKER` tasks
+    per worker; 1 for points longer than that (a killed worker then loses only its point)."""
+    from sim.integrate import Simulation
+
+    sim = Simulation(base)
+    seconds = 0.01 + sim.n_steps * sim.chain.n / 1e8  # history file + stepping at ~1e8 layer-steps/s
+    by_work = max(1, int(TASK_SECONDS / seconds))
+    by_balance = max(1, math.ceil(n_points / (TASKS_PER_WORKER * max(1, workers))))
+    return max(1, min(by_work, by_balance))
 
 
 def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=(), executor="serial",
@@ -75,8 +94,12 @@ def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=
                 index.record(row)
                 progress.update(row)
 
-            tasks = [(i, (texts[i], base.source, index.history_path(i))) for i in todo]
-            ex.run(run_point, tasks, index.started, on_result, retries=retries)
+            size = 1 if executor == "serial" else batch_size(base, len(todo), ex.workers)
+            tasks = []
+            for k in range(0, len(todo), size):
+                chunk = todo[k:k + size]
+                tasks.append((tuple(chunk), ([(i, texts[i], base.source, index.history_path(i)) for i in chunk],)))
+            ex.run(run_points, tasks, index.started, on_result, retries=retries)
             status = "complete"
         finally:
             index.close(status)

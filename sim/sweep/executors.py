@@ -1,9 +1,10 @@
 """Where the points of a sweep run: in this process, a local process pool, or a Dask cluster.
 
-Every executor takes the same tasks, ``(index, args)`` for a top-level function
-``fn(index, *args) -> row`` (a dict with at least ``index`` and ``status``), and calls
-``on_start(index)`` when a task is handed to a worker and ``on_result(row)`` as each
-finishes, in the calling thread: one writer. Tasks are independent.
+Every executor takes the same tasks, ``(indices, args)`` for a top-level function
+``fn(*args) -> rows`` (a list of dicts, one per index, each with at least ``index`` and
+``status``; a task may batch several points), and calls ``on_start(index)`` for each
+point when its task is handed to a worker and ``on_result(row)`` as each finishes, in the
+calling thread: one writer. Tasks are independent.
 
 * ``serial``: one after the other in this process.
 * ``local``: ``workers`` processes (spawned: each imports the package once and loads the
@@ -40,9 +41,11 @@ class SerialExecutor:
     workers = 1
 
     def run(self, fn, tasks, on_start, on_result, retries=2):
-        for index, args in tasks:
-            on_start(index)
-            on_result(fn(index, *args))
+        for indices, args in tasks:
+            for index in indices:
+                on_start(index)
+            for row in fn(*args):
+                on_result(row)
 
     def close(self):
         pass
@@ -55,8 +58,8 @@ def _worker_loop(task_q, result_q, wid):
             item = task_q.get()
             if item is None:
                 return
-            fn, index, args = item
-            result_q.put((wid, fn(index, *args)))
+            fn, args = item
+            result_q.put((wid, fn(*args)))
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent cleans up
         return
 
@@ -98,23 +101,25 @@ class LocalExecutor:
         while todo or any(w["task"] is not None for w in self.procs.values()):
             for w in self.procs.values():
                 if w["task"] is None and todo:
-                    index, args = todo.popleft()
-                    w["task"] = (index, args)
-                    on_start(index)
-                    w["queue"].put((fn, index, args))
+                    indices, args = todo.popleft()
+                    w["task"] = (indices, args)
+                    for index in indices:
+                        on_start(index)
+                    w["queue"].put((fn, args))
             try:
-                wid, row = self.result_q.get(timeout=POLL)
+                wid, rows = self.result_q.get(timeout=POLL)
             except _queue.Empty:
                 self._reap(fn, todo, deaths, on_result, retries, done)
                 continue
-            self._finish(wid, row, on_result, done)
+            self._finish(wid, rows, on_result, done)
 
-    def _finish(self, wid, row, on_result, done):
+    def _finish(self, wid, rows, on_result, done):
         if wid in self.procs:
             self.procs[wid]["task"] = None
-        if row["index"] not in done:  # a result can only come twice if a worker died after sending it
-            done.add(row["index"])
-            on_result(row)
+        for row in rows:
+            if row["index"] not in done:  # a result can only come twice if a worker died after sending it
+                done.add(row["index"])
+                on_result(row)
 
     def _reap(self, fn, todo, deaths, on_result, retries, done):
         """Replace dead workers; put the task each was running back in front (or give it up)."""
@@ -123,21 +128,26 @@ class LocalExecutor:
             return
         while True:  # results a worker sent before it died are kept
             try:
-                wid, row = self.result_q.get_nowait()
+                wid, rows = self.result_q.get_nowait()
             except _queue.Empty:
                 break
-            self._finish(wid, row, on_result, done)
+            self._finish(wid, rows, on_result, done)
         for wid in dead:
             w = self.procs.pop(wid)
             task, code = w["task"], w["proc"].exitcode
-            if task is not None and task[0] not in done:
-                deaths[task[0]] += 1
-                if deaths[task[0]] <= retries:
+            if task is not None and not set(task[0]) <= done:
+                key = task[0]
+                deaths[key] += 1
+                if deaths[key] <= retries:
+                    # the whole task again: the points it finished before it died are taken from
+                    # their complete histories, not run again (sim.sweep.task.run_points)
                     todo.appendleft(task)
                 else:
-                    done.add(task[0])
-                    on_result({"index": task[0], "status": "error", "exit_class": 1,
-                               "error": f"its worker died {deaths[task[0]]} times (last exit code {code})"})
+                    for index in key:
+                        if index not in done:
+                            done.add(index)
+                            on_result({"index": index, "status": "error", "exit_class": 1,
+                                       "error": f"its worker died {deaths[key]} times (last exit code {code})"})
             if todo or any(x["task"] is not None for x in self.procs.values()):
                 self._spawn()
 
@@ -179,7 +189,7 @@ class DaskExecutor:
             if self.workers < 1:
                 raise InputError(f"--workers must be >= 1, got {self.workers}")
             self.cluster = distributed.LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                                    dashboard_address=None, silence_logs=logging.ERROR)
+                                                    dashboard_address=None, silence_logs=logging.CRITICAL)
             self.client = distributed.Client(self.cluster)
 
     def worker_pids(self):
@@ -192,19 +202,26 @@ class DaskExecutor:
 
         tag = uuid.uuid4().hex[:8]
         futures = {}
-        for index, args in tasks:
-            on_start(index)
-            futures[self.client.submit(fn, index, *args, key=f"sim-point-{tag}-{index}", pure=False,
-                                       retries=retries)] = index
+        for indices, args in tasks:
+            for index in indices:
+                on_start(index)
+            futures[self.client.submit(fn, *args, key=f"sim-point-{tag}-{indices[0]}", pure=False,
+                                       retries=retries)] = indices
         for fut in distributed.as_completed(list(futures)):
             try:
-                row = fut.result()
+                rows = fut.result()
             except Exception as exc:  # KilledWorker after too many deaths, a lost scheduler
-                row = {"index": futures[fut], "status": "error", "exit_class": 1,
-                       "error": f"{type(exc).__name__}: {exc}"}
-            on_result(row)
+                rows = [{"index": index, "status": "error", "exit_class": 1, "error": f"{type(exc).__name__}: {exc}"}
+                        for index in futures[fut]]
+            for row in rows:
+                on_result(row)
 
     def close(self):
+        import logging
+
+        # a worker that loses the scheduler while the cluster shuts down logs a traceback: not news
+        for name in ("distributed.worker", "distributed.nanny", "distributed.core", "distributed.comm"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()

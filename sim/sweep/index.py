@@ -19,9 +19,11 @@ Layout::
     /histories/pNNNNN          external link to that history's root, once the point ran
 
 The points' histories live in ``SWEEP.points/`` beside the index. One writer (the
-process that runs the sweep) updates a row and flushes as each result arrives, so an
-interrupted or killed sweep keeps every finished point and a rerun of the same
-command resumes: points whose status is complete or failed are not run again.
+process that runs the sweep) takes each result as it arrives and writes the finished
+rows every half second (:attr:`SweepIndex.WRITE_EVERY`) and at the end, so an interrupted
+sweep keeps every finished point (a killed one all but the last half second's) and a
+rerun of the same command resumes: points whose status is complete or failed are not
+run again.
 """
 
 import datetime
@@ -68,10 +70,25 @@ def is_sweep(path):
 class SweepIndex:
     """The open index of one sweep (the single writer)."""
 
+    #: seconds between writes of the finished rows (and at the end): a killed sweep loses at
+    #: most this much of its table, and those points run again when it is resumed
+    WRITE_EVERY = 0.5
+    COLUMNS = ("status", "exit_class", "attempts", "error") + tuple(RESULT_COLUMNS)
+
     def __init__(self, f, path):
+        import time
+
         self.f, self.path = f, os.fspath(path)
         self.n = int(f.attrs["n_points"])
         self.keys = json.loads(f.attrs["keys"])
+        g = f["points"]
+        # the table in memory; rows are written to the file in spans (see :meth:`_write`)
+        self.cols = {c: (g[c].asstr()[...].astype(object) if g[c].dtype.kind == "O" else g[c][...])
+                     for c in self.COLUMNS}
+        self.rel = g["history"].asstr()[...]
+        self.dirty = set()
+        self.clock = time.perf_counter
+        self.last = self.clock()
 
     # ------------------------------------------------------------------ creation / resume
     @classmethod
@@ -136,38 +153,51 @@ class SweepIndex:
     # ------------------------------------------------------------------ rows
     def history_path(self, i):
         """Absolute path of point i's history."""
-        rel = self.f["points/history"][i]
-        rel = rel.decode() if isinstance(rel, bytes) else rel
-        return os.path.join(os.path.dirname(os.path.abspath(self.path)), rel)
+        return os.path.join(os.path.dirname(os.path.abspath(self.path)), self.rel[i])
 
     def pending(self):
         """Indices of the points not yet run to an end (pending, or started and lost)."""
-        status = self.f["points/status"].asstr()[...]
-        return [i for i in range(self.n) if status[i] not in DONE]
+        return [i for i in range(self.n) if self.cols["status"][i] not in DONE]
 
     def started(self, i):
-        self.f["points/attempts"][i] += 1
+        self.cols["attempts"][i] += 1
+        self.dirty.add(i)
 
     def record(self, row):
-        """Write one result row and flush (the index is consistent after every point)."""
-        import h5py
-
+        """Take one result row; the rows are written every :data:`WRITE_EVERY` s and at the end."""
         i = int(row["index"])
-        g = self.f["points"]
-        g["status"][i] = row["status"]
-        g["exit_class"][i] = int(row["exit_class"])
+        c = self.cols
+        c["status"][i] = row["status"]
+        c["exit_class"][i] = int(row["exit_class"])
         for col in RESULT_COLUMNS:
             v = row.get(col)
-            g[col][i] = float(v) if v is not None else math.nan
-        g["error"][i] = str(row.get("error", ""))[:2000]
-        name = history_name(i, self.n)
-        if row["status"] in ("complete", "failed") and name not in self.f["histories"]:
-            rel = self.f["points/history"].asstr()[i]
-            self.f["histories"][name] = h5py.ExternalLink(rel, "/")
+            c[col][i] = float(v) if v is not None else math.nan
+        c["error"][i] = str(row.get("error", ""))[:2000]
+        self.dirty.add(i)
+        if self.clock() - self.last > self.WRITE_EVERY:
+            self._write()
+
+    def _write(self):
+        """Write the span of rows that changed since the last write, link the finished histories, flush."""
+        import h5py
+
+        if self.dirty:
+            lo, hi = min(self.dirty), max(self.dirty) + 1
+            g = self.f["points"]
+            for col in self.COLUMNS:
+                g[col][lo:hi] = self.cols[col][lo:hi]
+            links = self.f["histories"]
+            for i in sorted(self.dirty):
+                name = history_name(i, self.n)
+                if self.cols["status"][i] in ("complete", "failed") and name not in links:
+                    links[name] = h5py.ExternalLink(self.rel[i], "/")
+            self.dirty.clear()
         self.f.flush()
+        self.last = self.clock()
 
     def close(self, status):
         if self.f:
+            self._write()
             self.f.attrs["status"] = status
             self.f.flush()
             self.f.close()

@@ -46,6 +46,41 @@ def run_point(index, scene_text, source, path):
     return row
 
 
+def finished_row(index, scene_text, path):
+    """The result row of a point whose history is already complete and of the same scene, or None.
+
+    A task of several points that was cut short (its worker killed) is run again whole; the
+    points it had finished are read back from their histories instead of being run twice.
+    """
+    if not os.path.exists(path):
+        return None
+    from sim.errors import HistoryError
+    from sim.history.reader import open_history
+
+    import tomllib
+
+    try:
+        with open_history(path) as h:
+            if h.status != "complete" or tomllib.loads(h.scene_toml or "") != tomllib.loads(scene_text):
+                return None
+            stats = dict(h.run_stats)
+    except (HistoryError, OSError, tomllib.TOMLDecodeError):
+        return None
+    nan = float("nan")
+    return {"index": index, "pid": os.getpid(), "status": "complete", "exit_class": EXIT_OK, "error": "",
+            "settlement": float(stats.get("settlement", nan)),
+            "max_settlement_amplitude": float(stats.get("max_settlement_amplitude", nan)),
+            "kernel_time": float(stats.get("wall_time", nan)), "wall_time": 0.0, "reused": True}
+
+
+def run_points(batch):
+    """Run the points of one task in turn: ``batch`` is a list of (index, scene_text, source, path)."""
+    rows = []
+    for index, scene_text, source, path in batch:
+        rows.append(finished_row(index, scene_text, path) or run_point(index, scene_text, source, path))
+    return rows
+
+
 def run_command(index, argv, cwd=None, log=None, timeout=None):
     """Run an external program (a YADE script) as one task; return its result row.
 

@@ -213,8 +213,8 @@ def read_sweep(path):
         raise HistoryError("is not a sweep index (sim sweep -o writes one)", path=path)
     with h5py.File(path, "r") as f:
         g = f["points"]
-        out = {"keys": json.loads(f.attrs["keys"]), "attrs": {k: (v.decode() if isinstance(v, bytes) else v)
-                                                               for k, v in f.attrs.items()}}
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        out = {"keys": json.loads(f.attrs["keys"]), "attrs": attrs}
         par = {}
         for key in out["keys"]:
             d = g["parameters"][key]

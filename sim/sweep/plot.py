@@ -97,7 +97,8 @@ def summary(path):
     t = read_sweep(path)
     status, s = t["status"], t["settlement"]
     ok = status == "complete"
-    out = {"kind": "sweep", "path": str(path), "status": t["attrs"].get("status"), "source": t["attrs"].get("source"),
+    out = {"kind": "sweep", "path": str(path), "status": t["attrs"].get("status"),
+           "source": t["attrs"].get("source"),
            "executor": t["attrs"].get("executor"), "created": t["attrs"].get("created"),
            "points": int(len(status)), "keys": t["keys"],
            "counts": {k: int((status == k).sum()) for k in ("complete", "failed", "error", "pending")},
@@ -116,7 +117,8 @@ def format_summary(info):
     lines = [f"{info['path']}: sweep of {info['source']} over {', '.join(info['keys'])} ({info['points']} points, "
              f"{info['status']}, executor {info['executor']})"]
     c = info["counts"]
-    lines.append(f"  points: {c['complete']} complete, {c['failed']} failed, {c['error']} error, {c['pending']} pending")
+    lines.append(f"  points: {c['complete']} complete, {c['failed']} failed, {c['error']} error, "
+                 f"{c['pending']} pending")
     for k, r in info["ranges"].items():
         lines.append(f"  {k}: " + (f"{r[0]:g} .. {r[1]:g}" if r and isinstance(r[0], float) else ", ".join(r)))
     if info["settlement_range"]:

@@ -81,26 +81,40 @@ def run_points(batch):
     return rows
 
 
-def run_command(index, argv, cwd=None, log=None, timeout=None):
+def run_command(index, argv, cwd=None, log=None, outputs=(), env=None):
     """Run an external program (a YADE script) as one task; return its result row.
 
-    ``log``: a file for its stdout and stderr. The exit class is the program's exit code.
+    ``outputs``: (temporary, final) paths; when the program ends well each temporary file
+    is moved into place, so a run that fails or is killed leaves no partial output.
+    ``log``: a file for its stdout and stderr; ``env``: its whole environment. The exit
+    class is the program's exit code.
     """
     import subprocess
 
     t0 = time.perf_counter()
     row = {"index": index, "pid": os.getpid(), "error": ""}
     try:
+        for tmp, _final in outputs:
+            if os.path.lexists(tmp):
+                os.remove(tmp)
         out = open(log, "w") if log else subprocess.DEVNULL
         try:
-            p = subprocess.run(argv, cwd=cwd, stdout=out, stderr=subprocess.STDOUT, timeout=timeout)
+            p = subprocess.run(argv, cwd=cwd, stdout=out, stderr=subprocess.STDOUT, env=env)
         finally:
             if log:
                 out.close()
+        if p.returncode == 0:
+            for tmp, final in outputs:
+                os.replace(tmp, final)
         row.update(status="complete" if p.returncode == 0 else "failed", exit_class=p.returncode)
         if p.returncode:
-            row["error"] = f"{argv[0]} exited with {p.returncode}" + (f" (log: {log})" if log else "")
+            row["error"] = f"{' '.join(argv[-6:])} exited with {p.returncode}" + (f" (log: {log})" if log else "")
     except (OSError, subprocess.SubprocessError) as exc:
         row.update(status="error", exit_class=EXIT_CRASH, error=f"{type(exc).__name__}: {exc}")
     row["wall_time"] = time.perf_counter() - t0
     return row
+
+
+def run_commands(batch):
+    """A task of external programs: ``batch`` is a list of run_command keyword dicts (with ``index``)."""
+    return [run_command(**item) for item in batch]

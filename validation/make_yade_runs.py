@@ -1,0 +1,293 @@
+"""Regenerate the stored YADE (DEM) runs, each run a task on one of sim sweep's executors.
+
+    python3 validation/make_yade_runs.py campaign                     # one after the other
+    python3 validation/make_yade_runs.py campaign --executor local --workers 2
+    python3 validation/make_yade_runs.py campaign --executor dask --scheduler tcp://host:8786
+    python3 validation/make_yade_runs.py --list campaign-check
+    python3 validation/make_yade_runs.py r27                          # the first stored runs of r27
+    python3 validation/make_yade_runs.py stiffness-r20
+
+Selectors as ``make_yade_runs.sh`` (which calls this): a bin prefix (``r27``, ``r20``: the
+first stored runs, 1.5 s at 30 Hz, Gamma 0.5, 1.5, 3), ``campaign`` or a subset of it
+(``campaign-r27-15hz`` ...), a campaign run by name (``r27_15hz_gamma1.5``), ``stiffness``
+or ``stiffness-BIN``. The runs and files are listed in ``validation/data/yade/README.md``.
+
+Two phases, each a set of independent tasks: the deposits the selected runs need (one per
+bin and seed, kept in ``YADE_WORK`` and reused), then the runs themselves from those
+packings. On a Dask cluster the workers need Debian's ``yade`` and a shared file system
+holding the checkout, ``YADE_WORK`` and the output folder. Every run is skipped when its
+output exists (``--force`` or ``FORCE=1`` redoes it); it writes a temporary file that is
+moved into place only when the run ends well, so a run that fails or whose worker is
+killed leaves nothing partial (and, on a pool, is retried); its wall time goes to
+``YADE_WORK/wall_times.tsv``.
+
+Environment (as the shell script): ``YADE_RUNNER`` (default ``/usr/bin/python3``; ``yade -n
+-x`` for the launcher), ``YADE_WORK`` (default ``$TMPDIR/yade-campaign``), ``YADE_CPUS``
+(pin to these CPUs with taskset), ``YADE_STOP_AT`` (start no new task after this time,
+ISO format), ``FORCE=1``. YADE runs on Debian's Python, in an environment that cannot see
+the project's virtual environment.
+"""
+
+import argparse
+import datetime
+import os
+import shlex
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DATA = os.path.join(ROOT, "validation", "data", "yade")
+SCENES = os.path.join("yade_scripts", "scenes")
+GAMMAS = ("0.5", "1", "1.5", "2", "3")
+FIRST_GAMMAS = ("0.5", "1.5", "3")
+SUBSETS = {
+    "campaign-r27-15hz": [f"r27_15hz_gamma{g}" for g in GAMMAS],
+    "campaign-r27-30hz": [f"r27_30hz_gamma{g}" for g in GAMMAS],
+    "campaign-r27-60hz": [f"r27_60hz_gamma{g}" for g in GAMMAS],
+    "campaign-r20-30hz": [f"r20_30hz_gamma{g}" for g in GAMMAS],
+    "campaign-tall-30hz": ["tall_30hz_gamma1", "tall_30hz_gamma2"],
+    "campaign-seeds": ["r27_30hz_gamma1.5_seed2", "r27_30hz_gamma1.5_seed3"],
+    "campaign-check": ["r22d4_40hz_gamma1.2", "r22d4_40hz_gamma2.5"],
+}
+#: the campaign in order of value (the frequency pair at Gamma 1.5 first)
+CAMPAIGN = """r27_15hz_gamma1.5 r27_60hz_gamma1.5 r27_30hz_gamma1 r27_30hz_gamma2
+r27_15hz_gamma0.5 r27_60hz_gamma0.5 r27_15hz_gamma1 r27_60hz_gamma1 r27_15hz_gamma2 r27_60hz_gamma2
+r27_15hz_gamma3 r27_60hz_gamma3 r27_30hz_gamma1.5 r27_30hz_gamma0.5 r27_30hz_gamma3
+r27_30hz_gamma1.5_seed2 r27_30hz_gamma1.5_seed3 r20_30hz_gamma0.5 r20_30hz_gamma1 r20_30hz_gamma1.5
+r20_30hz_gamma2 r20_30hz_gamma3 tall_30hz_gamma1 tall_30hz_gamma2 r22d4_40hz_gamma1.2
+r22d4_40hz_gamma2.5""".split()
+CAMPAIGN_DURATION = "3"
+SCENE_BIN = {"tall": "r27-tall", "r22d4": "r22-d4"}
+
+
+class Selection(Exception):
+    pass
+
+
+def parse(name):
+    """A campaign run name BIN_{F}hz_gamma{G}[_seed{S}] -> (bin, frequency, gamma, seed)."""
+    try:
+        b, tail = name.split("_", 1)
+        f, rest = tail.split("hz_gamma", 1)
+        g, _, seed = rest.partition("_seed")
+    except ValueError:
+        raise Selection(f"not a campaign run name: {name}") from None
+    if b not in ("r27", "r20", "tall", "r22d4"):
+        raise Selection(f"unknown bin in {name}")
+    return b, f, g, seed or "1"
+
+
+class Plan:
+    """The deposits and runs of the selected runs, with their commands."""
+
+    def __init__(self, data, work, runner, pin=(), force=False):
+        self.data, self.work, self.runner, self.pin, self.force = data, work, runner, list(pin), force
+        self.camp = os.path.join(data, "campaign")
+        self.deposits = {}   # (scene bin, seed) -> dict(pack, rest, argv, outputs)
+        self.runs = []       # dicts: name, output, argv, outputs, needs
+
+    @staticmethod
+    def scene(scene_bin):
+        return os.path.join(SCENES, f"wheat-bin-{scene_bin}.toml")
+
+    def command(self, script, *args):
+        return self.pin + ["nice", "-n", "10"] + self.runner + [os.path.join("yade_scripts", script), *args]
+
+    def packing(self, scene_bin, seed, rest):
+        key = (scene_bin, seed)
+        pack = os.path.join(self.work, f"{scene_bin}_seed{seed}.yade.gz")
+        if key in self.deposits:
+            return pack
+        if os.path.exists(pack) and os.path.exists(rest) and not self.force:
+            return pack
+        hist = rest if not (os.path.exists(rest) and not self.force) else os.path.join(
+            self.work, f"{scene_bin}_seed{seed}_rest.h5")
+        tmp_pack = os.path.join(self.work, f"part_{scene_bin}_seed{seed}.yade.gz")
+        tmp_hist = os.path.join(self.work, f"part_{scene_bin}_seed{seed}_rest.h5")
+        extra = ["--set", f"dem.seed={seed}"] if seed != "1" else []
+        self.deposits[key] = {"name": f"{scene_bin}_seed{seed}_deposit", "output": hist,
+                              "argv": self.command("deposit.py", "--scene", self.scene(scene_bin), *extra,
+                                                   "--out", tmp_pack, "--history", tmp_hist),
+                              "outputs": [(tmp_pack, pack), (tmp_hist, hist)]}
+        return pack
+
+    def add(self, name, output, script, pack, scene_bin, args):
+        if os.path.exists(output) and not self.force:
+            return
+        tmp = os.path.join(self.work, f"part_{name}.h5")
+        self.runs.append({"name": name, "output": output, "outputs": [(tmp, output)],
+                          "argv": self.command(script, pack, "--scene", self.scene(scene_bin), *args,
+                                               "--history", tmp)})
+
+    def campaign_run(self, name):
+        b, f, g, seed = parse(name)
+        scene_bin = SCENE_BIN.get(b, b)
+        if seed == "1" and b in ("r27", "r20"):
+            rest = os.path.join(self.work, f"{scene_bin}_seed1_rest.h5")
+        elif b in SCENE_BIN:
+            rest = os.path.join(self.camp, f"{b}_rest.h5")
+        else:
+            rest = os.path.join(self.camp, f"{b}_seed{seed}_rest.h5")
+        output = os.path.join(self.camp, f"{name}.h5")
+        if os.path.exists(output) and not self.force:
+            return
+        pack = self.packing(scene_bin, seed, rest)
+        self.add(name, output, "vibrate.py", pack, scene_bin,
+                 ["--frequency", f, "--gamma", g, "--duration", CAMPAIGN_DURATION])
+
+    def missing(self, *outputs):
+        return self.force or not all(os.path.exists(o) for o in outputs)
+
+    def stored(self, prefix):
+        for b in ("r27", "r20"):
+            if not b.startswith(prefix) or not self.missing(
+                    *(os.path.join(self.data, f"{b}_30hz_gamma{g}.h5") for g in FIRST_GAMMAS)):
+                continue
+            pack = self.packing(b, "1", os.path.join(self.data, f"{b}_rest.h5"))
+            for g in FIRST_GAMMAS:
+                self.add(f"{b}_30hz_gamma{g}", os.path.join(self.data, f"{b}_30hz_gamma{g}.h5"), "vibrate.py", pack,
+                         b, ["--gamma", g])
+
+    def stiffness(self, prefix):
+        for b in ("r27", "r20"):
+            if not b.startswith(prefix) or not self.missing(os.path.join(self.data, "stiffness", f"{b}_stiffness.h5")):
+                continue
+            pack = self.packing(b, "1", os.path.join(self.data, f"{b}_rest.h5"))
+            self.add(f"{b}_stiffness", os.path.join(self.data, "stiffness", f"{b}_stiffness.h5"), "stiffness.py",
+                     pack, b, [])
+
+    def select(self, sel):
+        if sel == "campaign":
+            for r in CAMPAIGN:
+                self.campaign_run(r)
+        elif sel in SUBSETS:
+            for r in SUBSETS[sel]:
+                self.campaign_run(r)
+        elif "hz_gamma" in sel:
+            self.campaign_run(sel)
+        elif sel == "stiffness" or sel.startswith("stiffness-"):
+            self.stiffness(sel[len("stiffness-"):] if "-" in sel else "")
+        elif sel == "" or "r27".startswith(sel) or "r20".startswith(sel):
+            self.stored(sel)
+        else:
+            raise Selection(f"unknown selector {sel} (a bin prefix, campaign, {', '.join(SUBSETS)}, stiffness, or a "
+                            "run name)")
+
+
+def yade_env():
+    """The environment YADE runs in: Debian's Python must not see the project's venv."""
+    env = {k: v for k, v in os.environ.items() if k not in (
+        "VIRTUAL_ENV", "VIRTUAL_ENV_PROMPT", "PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "PYTHONUSERBASE")}
+    venv = os.environ.get("VIRTUAL_ENV")
+    if venv:
+        env["PATH"] = ":".join(p for p in env.get("PATH", "").split(":") if p != os.path.join(venv, "bin"))
+    env.update(PYTHONNOUSERSITE="1", OMP_NUM_THREADS="1")
+    return env
+
+
+def stop_reached(stop_at):
+    return stop_at is not None and datetime.datetime.now() >= stop_at
+
+
+def run_phase(tasks, executor, work, stop_at, label):
+    """Submit one phase's tasks; return the names that failed."""
+    from sim.sweep.task import run_commands
+
+    if not tasks:
+        return []
+    if stop_reached(stop_at):
+        print(f"== {label}: not started ({len(tasks)} tasks; YADE_STOP_AT passed)", file=sys.stderr)
+        return []
+    env = yade_env()
+    items = []
+    for i, t in enumerate(tasks):
+        items.append(((i,), ([{"index": i, "argv": t["argv"], "cwd": ROOT, "env": env, "outputs": t["outputs"],
+                               "log": os.path.join(work, f"{t['name']}.log")}],)))
+        print(f"== {t['name']}: submitted {datetime.datetime.now():%F %T}", file=sys.stderr)
+    failed = []
+
+    def done(row):
+        t = tasks[row["index"]]
+        if row["status"] == "complete":
+            print(f"== {t['name']}: {t['output']} written, {row['wall_time']:.0f} s wall", file=sys.stderr)
+            with open(os.path.join(work, "wall_times.tsv"), "a") as fh:
+                fh.write(f"{datetime.datetime.now():%F %T}\t{t['name']}\t{t['output']}\t{row['wall_time']:.0f}\n")
+        else:
+            print(f"== {t['name']}: FAILED ({row['error']}), nothing written", file=sys.stderr)
+            failed.append(t["name"])
+
+    executor.run(run_commands, items, lambda i: None, done)
+    return failed
+
+
+def main(argv=None):
+    try:
+        from sim.errors import SimError
+        from sim.sweep.executors import EXECUTORS, make_executor
+    except ModuleNotFoundError:
+        print("make_yade_runs.py: the sim package is not importable: run it from the project's environment "
+              "(. .venv/bin/activate)", file=sys.stderr)
+        return 2
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("selectors", nargs="*", help="what to run (default: the first stored runs of both bins)")
+    ap.add_argument("--list", action="store_true", help="print the selected runs and their state; run nothing")
+    ap.add_argument("--executor", choices=EXECUTORS, default="serial")
+    ap.add_argument("--workers", type=int)
+    ap.add_argument("--scheduler", metavar="ADDR")
+    ap.add_argument("--force", action="store_true", help="redo runs whose output exists (also FORCE=1)")
+    ap.add_argument("--data", default=DATA, help=argparse.SUPPRESS)  # tests: another output folder
+    args = ap.parse_args(argv)
+    work = os.environ.get("YADE_WORK") or os.path.join(tempfile.gettempdir(), "yade-campaign")
+    runner = shlex.split(os.environ.get("YADE_RUNNER", "/usr/bin/python3"))
+    pin = ["taskset", "-c", os.environ["YADE_CPUS"]] if os.environ.get("YADE_CPUS") else []
+    stop = os.environ.get("YADE_STOP_AT")
+    stop_at = datetime.datetime.fromisoformat(stop) if stop else None
+    force = args.force or bool(os.environ.get("FORCE"))
+    plan = Plan(os.path.abspath(args.data), work, runner, pin, force)
+    selectors = args.selectors or [""]
+    try:
+        for sel in selectors:
+            plan.select(sel)
+    except Selection as exc:
+        print(f"make_yade_runs.py: {exc}", file=sys.stderr)
+        return 2
+    if args.list:
+        listed = Plan(plan.data, work, runner, pin, force=True)
+        for sel in selectors:
+            listed.select(sel)
+        for r in listed.runs:
+            print(("done  " if os.path.exists(r["output"]) else "to do ") + r["name"])
+        return 0
+    os.makedirs(work, exist_ok=True)
+    import fcntl
+
+    lock = open(os.path.join(work, "lock"), "w")  # one instance at a time: the runs share YADE_WORK
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        print(f"make_yade_runs.py: another instance is running (lock {lock.name})", file=sys.stderr)
+        return 1
+    os.makedirs(plan.camp, exist_ok=True)
+    os.makedirs(os.path.join(plan.data, "stiffness"), exist_ok=True)
+    try:
+        executor = make_executor(args.executor, args.workers, args.scheduler)
+    except SimError as exc:
+        print(f"make_yade_runs.py: {exc}", file=sys.stderr)
+        return 2
+    try:
+        failed = run_phase(list(plan.deposits.values()), executor, work, stop_at, "deposits")
+        if failed:
+            print(f"== failed: {' '.join(failed)}; the runs from them are not started", file=sys.stderr)
+            return 1
+        failed = run_phase(plan.runs, executor, work, stop_at, "runs")
+    finally:
+        executor.close()
+    if failed:
+        print(f"== failed: {' '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -266,3 +266,23 @@ def test_model_blow_up_is_exit_3(histories, monkeypatch, capsys):
                                 *_sets(*CHEAP), "--json")
     assert code == 3 and stdout == ""  # no run completed: no best point to print
     assert "model run 1 for" in one_error_line(err) and "failed: non-finite state" in err
+
+
+@pytest.mark.parametrize("executor", ["local", "dask"])
+def test_parallel_jacobian_gives_the_serial_fit(histories, capsys, executor):
+    """--executor runs each Jacobian's model runs side by side, with the steps of scipy's 2-point
+    differences: the same fit (these synthetic data are fitted to round-off, where the last
+    iterations of the two wander differently, so the values agree to 1e-8 and both standard
+    errors are round-off)."""
+    a, b = histories
+    args = ["wheat-model-bin", a, b, "--params", KEYS, *_sets(*CHEAP), *_starts(), "--json"]
+    code, stdout, err = run_cli(capsys, *args)
+    assert code == 0, err
+    serial = json.loads(stdout)
+    code, stdout, err = run_cli(capsys, *args, "--executor", executor, "--workers", "2")
+    assert code == 0, err
+    par = json.loads(stdout)
+    for key, true in TRUE.items():
+        assert par["parameters"][key]["value"] == pytest.approx(serial["parameters"][key]["value"], rel=1e-8)
+        assert par["parameters"][key]["stderr"] < 1e-6 * true
+    assert par["success"] and abs(par["runs"] - serial["runs"]) <= 0.2 * serial["runs"]

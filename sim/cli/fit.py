@@ -80,6 +80,11 @@ def add_args(p):
     p.add_argument("--force", action="store_true", help="replace an existing -o file (never one being read)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress or summary on stderr")
+    p.add_argument("--executor", choices=("serial", "local", "dask"), default="serial",
+                   help="where the model runs of each finite-difference Jacobian go: in turn (serial), side by side "
+                        "on a local process pool or a Dask cluster (pays when a model run takes seconds)")
+    p.add_argument("--workers", type=int, help="workers of the local pool or of a started LocalCluster")
+    p.add_argument("--scheduler", metavar="ADDR", help="address of a running Dask scheduler")
 
 
 def _check_output(path, force, protect):
@@ -190,14 +195,22 @@ def run(args):
     if args.output is not None:
         _check_output(args.output, args.force, [scene.source, *args.data])
     progress = _Progress(not (args.json or args.quiet))
+    executor = None
+    if args.executor != "serial" or args.scheduler:
+        from sim.sweep.executors import make_executor
+
+        executor = make_executor(args.executor, args.workers, args.scheduler)  # exit 2 if it cannot start
     try:
         result = fit(scene, args.data, keys, bounds=bounds, match=args.match, max_runs=args.max_runs,
-                     progress=progress)
+                     progress=progress, executor=executor)
     except FitError as exc:
         if args.json and exc.result is not None:
             exc.result["output"] = None
             print(json_line(exc.result))
         raise
+    finally:
+        if executor is not None:
+            executor.close()
     result["output"] = args.output
     text = json_line(result)  # a result strict JSON refuses (not finite) is exit 3 before anything is written
     if args.output is not None:

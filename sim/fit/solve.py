@@ -184,13 +184,23 @@ class Problem:
         order = np.argsort(amps)
         return np.interp(target.x, amps[order], settlement[order])
 
-    def residuals(self, values):
-        """(model - data) / scale over all targets, stacked; values in the keys' units."""
-        runs = {}  # targets with the same scene share one run
-        parts = []
-        for k, (target, base) in enumerate(zip(self.targets, self.bases)):
+    def scenes(self, values):
+        """The model scenes at ``values``, one per target: [(target, scene, its TOML)]."""
+        out = []
+        for target, base in zip(self.targets, self.bases):
             scene = self._scene_at(target, base, values)
-            text = scene.to_toml()
+            out.append((target, scene, scene.to_toml()))
+        return out
+
+    def residuals(self, values, runs=None):
+        """(model - data) / scale over all targets, stacked; values in the keys' units.
+
+        ``runs``: {scene TOML: result} of model runs already made elsewhere (a parallel
+        Jacobian); the others are run here.
+        """
+        runs = {} if runs is None else dict(runs)  # targets with the same scene share one run
+        parts = []
+        for k, (target, scene, text) in enumerate(self.scenes(values)):
             if text not in runs:
                 runs[text] = self._run(target, scene, values)
             parts.append((self._model(k, runs[text]) - target.data[self.select[k]]) / target.scale)
@@ -233,6 +243,106 @@ class Problem:
                 "histories": histories, "warnings": warnings}
 
 
+class _Result:
+    """What :meth:`Problem._model` reads of a model run made in a worker."""
+
+    def __init__(self, time, settlement, protocol):
+        self.time, self.values, self.protocol = time, {OBSERVABLE: settlement}, protocol
+        self.status = "complete"
+
+
+def run_models(batch):
+    """A worker's task of a parallel Jacobian: run each (index, scene TOML, source); return rows."""
+    from sim.scene.load import scene_from_text
+
+    rows = []
+    for index, text, source in batch:
+        try:
+            result = api.run(scene_from_text(text, source), quiet=True)
+            protocol = None if result.protocol is None else {k: np.asarray(result.protocol[k])
+                                                              for k in ("amplitude", "settlement")}
+            rows.append({"index": index, "status": result.status, "text": text, "time": np.asarray(result.time),
+                         "settlement": np.asarray(result.values[OBSERVABLE]), "protocol": protocol})
+        except NumericalError as exc:
+            rows.append({"index": index, "status": "failed", "error": str(exc), "text": text})
+    return rows
+
+
+def fd_step(x, lb, ub, diff_step):
+    """scipy's 2-point step: diff_step * sign(x) * max(1, |x|), reversed where it would leave the bounds."""
+    sign = np.where(x >= 0, 1.0, -1.0)
+    h = diff_step * sign * np.maximum(1.0, np.abs(x))
+    out = (x + h < lb) | (x + h > ub)
+    h = np.where(out, -h, h)
+    return (x + h) - x  # the step the arithmetic takes
+
+
+class ParallelJacobian:
+    """2-point finite-difference Jacobian whose columns' model runs go to an executor at once.
+
+    Columns and targets are independent runs: with p fitted keys and t target scenes, the
+    p t runs of a Jacobian run side by side, which pays when a model run takes long
+    against the pool's start (about a second).
+    """
+
+    def __init__(self, problem, scales, lb, ub, executor, diff_step):
+        self.problem, self.scales, self.lb, self.ub = problem, scales, lb, ub
+        self.executor, self.diff_step = executor, diff_step
+
+    def __call__(self, x, *args):
+        p = self.problem
+        f0 = p.residuals(x * self.scales)
+        h = fd_step(x, self.lb, self.ub, self.diff_step)
+        points, tasks, n = [], [], 0
+        for j in range(x.size):
+            xj = x.copy()
+            xj[j] += h[j]
+            values = xj * self.scales
+            texts = list(dict.fromkeys(text for _t, _s, text in p.scenes(values)))
+            points.append((values, texts))
+            for text in texts:
+                if p.runs + n >= p.max_runs:
+                    raise _Budget()
+                tasks.append(((n,), ([(n, text, p.scene.source)],)))
+                n += 1
+        rows = {}
+        self.executor.run(run_models, tasks, lambda i: None, lambda row: rows.__setitem__(row["index"], row))
+        p.runs += n
+        results, k = {}, 0
+        for values, texts in points:
+            for text in texts:
+                row = rows[k]
+                k += 1
+                if row["status"] != "complete":
+                    raise FitError(f"model run for the Jacobian at {_point(p.params, values)} failed: "
+                                   f"{row.get('error', row['status'])}")
+                results[text] = _Result(row["time"], row["settlement"], row["protocol"])
+        jac = np.empty((f0.size, x.size))
+        for j, (values, texts) in enumerate(points):
+            jac[:, j] = (p.residuals(values, {t: results[t] for t in texts}) - f0) / h[j]
+        return jac
+
+
+#: finite differences of 1 % of each (scaled) parameter (see :func:`fit`)
+DIFF_STEP = 1e-2
+
+
+def _cached_residuals(fn):
+    """Residuals remembered for the last values (the parallel Jacobian asks again for f(x))."""
+    memo = {}
+
+    def residuals(values, runs=None):
+        key = tuple(np.asarray(values, float).tolist())
+        if runs is None and key in memo:
+            return memo[key]
+        r = fn(values, runs)
+        if runs is None:
+            memo.clear()
+            memo[key] = r
+        return r
+    return residuals
+
+
 def _finite(x):
     return x if math.isfinite(x) else None
 
@@ -258,7 +368,7 @@ def _statistics(jac, r, scales, keys):
     return np.sqrt(np.diag(inv) * float(r @ r) / (m - p)) * scales, corr, []
 
 
-def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, progress=None):
+def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, progress=None, executor=None):
     """Fit scene keys to settlement histories and/or protocol tables (``sim fit``).
 
     Parameters
@@ -270,6 +380,8 @@ def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, p
     match : bool  each history gives the model its own excitation and run.duration (default)
     max_runs : int  model runs allowed
     progress : callable (runs, cost, best cost), optional
+    executor : a :mod:`sim.sweep.executors` executor, optional  runs the model runs of each
+        finite-difference Jacobian in parallel (:class:`ParallelJacobian`); None: in turn
 
     Returns
     -------
@@ -308,8 +420,12 @@ def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, p
         # finite differences of 1 % of each (scaled) parameter: a contact that opens one step
         # earlier or later makes the model's response rough at round-off scale (scipy's default
         # step of 1.5e-8), where the Jacobian of a unilateral or compaction model is noise
-        res = least_squares(lambda x: problem.residuals(x * scales), x0, bounds=(lb, ub), method="trf",
-                            x_scale=1.0, max_nfev=max_runs, diff_step=1e-2)
+        jac = "2-point"
+        if executor is not None:
+            problem.residuals = _cached_residuals(problem.residuals)
+            jac = ParallelJacobian(problem, scales, lb, ub, executor, DIFF_STEP)
+        res = least_squares(lambda x: problem.residuals(x * scales), x0, jac=jac, bounds=(lb, ub), method="trf", x_scale=1.0, max_nfev=max_runs,
+                            diff_step=DIFF_STEP)
     except _Budget:
         best = problem.best
         where = f"best cost {best[0]:.3g} at {_point(params, best[1])}" if best else "no evaluation completed"

@@ -373,6 +373,7 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "steps": sim.step,
         "dt": sim.dt,
         "dt_limit": sim.dt_limit,
+        "integrator": sim.integrator.name,
         "wall_time": wall_before + elapsed,
         "layer_steps_per_s": (sim.step - steps_start) * sim.chain.n / max(elapsed, 1e-9),
         "compile_time": compile_time,

@@ -283,3 +283,14 @@ def test_cli_text_units(capsys):
     assert header.split() == ["f", "(Hz)", "amp", "(mm)", "settl", "(mm)", "top", "(mm)", "floor", "(mm)"]
     assert len(rows) == 15 and best.endswith(" mm)") and "30 Hz: 0.4553 mm" in best
     assert "column limit 30.0015 mm" in err
+
+
+def test_a_steps_scene_overridden_to_a_sine_takes_the_sines_amplitude():
+    """`excitation.amplitudes` of a steps scene no longer applies once the type is a sine."""
+    from sim.steady.api import steady
+
+    sc = load_scene("wheat-protocol-30hz", ['excitation.type="sine"', "excitation.amplitude=3e-4"])
+    out = steady(sc)
+    assert [r["amplitude"] for r in out["results"]] == [3e-4]
+    steps = steady(load_scene("wheat-protocol-30hz"))
+    assert len(steps["results"]) == len(load_scene("wheat-protocol-30hz").get("excitation.amplitudes"))

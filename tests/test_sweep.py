@@ -243,3 +243,32 @@ def test_a_killed_worker_loses_only_its_point(tmp_path, executor):
     ref = sweep("wheat-model-bin", tmp_path / "serial.h5", grids=[parse_grid(grid)], sets=["run.duration=40"])
     for i, q in enumerate(ref["points"]):
         assert identical(t["history"][i], q["history"], rtol=0.0, atol=0.0), i
+
+
+def test_ctrl_c_leaves_a_consistent_index_that_resumes(tmp_path):
+    """SIGINT (Ctrl-C) during a local sweep: exit 130, the index readable and marked interrupted,
+    its finished rows complete; the same command then finishes the rest."""
+    grid = "excitation.amplitude=1e-4,2e-4,3e-4,4e-4,5e-4,6e-4,7e-4,8e-4"
+    out = tmp_path / "c.h5"
+    cmd = [sys.executable, "-m", "sim.cli.main", "sweep", "wheat-model-bin", "--grid", grid, "--set",
+           "run.duration=20", "-o", str(out), "--executor", "local", "--workers", "2", "-q"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        time.sleep(0.2)
+        if out.exists() and len(list((tmp_path / "c.points").glob("*.h5"))) >= 3:
+            break
+    os.killpg(p.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    _, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    t = read_sweep(out)
+    assert t["attrs"]["status"] == "interrupted"
+    done = t["status"] == "complete"
+    assert np.isfinite(t["settlement"][done]).all()
+    assert set(t["status"]) <= {"complete", "pending"}
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    t2 = read_sweep(out)
+    assert list(t2["status"]) == ["complete"] * 8 and t2["attrs"]["status"] == "complete"
+    assert np.array_equal(t2["settlement"][done], t["settlement"][done])

@@ -64,7 +64,8 @@ def _summary(scene, s, message):
     lines = [
         f"sim run: {scene.name} -> {s['output']} ({state})",
         f"  settlement {s['settlement'] * 1e3:.4g} mm after {s['duration']:.4g} s simulated",
-        f"  {s['steps']} steps of {s['dt']:.4g} s (limit {s['dt_limit']:.4g} s), wall {s['wall_time']:.3g} s, "
+        f"  {s['steps']} steps of {s['dt']:.4g} s ({s['integrator']}, limit {s['dt_limit']:.4g} s), "
+        f"wall {s['wall_time']:.3g} s, "
         f"{s['layer_steps_per_s']:.3g} layer-steps/s",
     ]
     if message:

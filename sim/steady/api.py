@@ -222,8 +222,9 @@ def steady(scene, frequency=None, amplitude=None, method=None, cap=None, tol=1e-
     solver = _Solver(chain, damping, method, applied_at, {"tol": tol, "max_iter": max_iter, "relaxation": relaxation})
     freqs = _values(frequency, ex.get("frequency"), "frequency", SCHEMA["excitation"]["frequency"])
     # a steps scene contributes its amplitude steps (the protocol), a sine its amplitude
-    amps = _values(amplitude, ex.get("amplitudes", ex.get("amplitude")), "amplitude",
-                   SCHEMA["excitation"]["amplitude"])
+    # (by the type: a steps scene overridden to a sine keeps its list, which no longer applies)
+    scene_amps = ex.get("amplitudes") if ex.get("type") == "steps" else ex.get("amplitude")
+    amps = _values(amplitude, scene_amps, "amplitude", SCHEMA["excitation"]["amplitude"])
     results = [solver.result(f, a, cap) for f in freqs for a in amps]
     out = {"scene": scene.name, "method": method, "applied_at": applied_at, "cap": cap,
            "limit": column_limit(chain), "results": results, "warnings": warnings}

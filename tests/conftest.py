@@ -4,17 +4,31 @@
   then ``code, out, err = run_cli(capsys, path, "--json")``.
 * :func:`one_error_line` asserts that stderr holds exactly one line and no traceback.
 * :func:`wait_for_records` waits for a running ``sim run`` to flush.
+* :func:`validation_script` imports a script of ``validation/`` as a module (the reports).
 * :func:`make_history` writes a real history with ``sim run``; the session fixtures
   ``short_history``, ``layered`` (per-layer records) and ``protocol`` (amplitude steps)
   are made once per test session (treat them as read-only).
 """
 
+import importlib.util
+import os
 import time
 
 import h5py
 import pytest
 
 from sim.cli.main import main
+
+
+VALIDATION = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "validation")
+
+
+def validation_script(name):
+    """The script ``validation/<name>.py`` imported as a module (its folder goes on sys.path)."""
+    spec = importlib.util.spec_from_file_location(f"validation_{name}", os.path.join(VALIDATION, name + ".py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def cli_runner(command):

@@ -1,23 +1,20 @@
 """The compaction report: the law against the stored DEM runs (held out from its fit), and a
 page whose every number is computed (validation/compaction_report.py)."""
 
-import importlib.util
 import json
 import os
 
 import numpy as np
 import pytest
 
+from conftest import validation_script
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.fixture(scope="module")
 def report():
-    spec = importlib.util.spec_from_file_location("compaction_report",
-                                                  os.path.join(ROOT, "validation", "compaction_report.py"))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return validation_script("compaction_report")
 
 
 @pytest.fixture(scope="module")

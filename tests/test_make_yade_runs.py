@@ -7,12 +7,13 @@ it ends well (a failing one leaves nothing); existing outputs are skipped on a r
 local pool runs them as the serial executor does.
 """
 
-import importlib.util
 import json
 import os
 import sys
 
 import pytest
+
+from conftest import validation_script
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -34,11 +35,7 @@ for flag in ("--out", "--history"):
 
 @pytest.fixture()
 def mod():
-    spec = importlib.util.spec_from_file_location("make_yade_runs", os.path.join(ROOT, "validation",
-                                                                                "make_yade_runs.py"))
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return validation_script("make_yade_runs")
 
 
 @pytest.fixture()

@@ -6,7 +6,6 @@ work_precision.json and the page's conventions (every number a field, every fiel
 the header, the summary line) are. The template checks mirror ``tests/test_reports.py``.
 """
 
-import importlib.util
 import json
 import math
 import os
@@ -15,17 +14,15 @@ import re
 import numpy as np
 import pytest
 
+from conftest import validation_script
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STORED_RUN = os.path.join(ROOT, "validation", "data", "yade", "campaign", "r27_30hz_gamma1.5.h5")
 
 
 @pytest.fixture(scope="module")
 def report():
-    spec = importlib.util.spec_from_file_location("performance_report",
-                                                  os.path.join(ROOT, "validation", "performance_report.py"))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return validation_script("performance_report")
 
 
 @pytest.fixture(scope="module")

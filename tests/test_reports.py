@@ -9,11 +9,12 @@ copies of the real templates. The YADE report has its own test
 (``tests/test_yade_crosscheck.py``).
 """
 
-import importlib.util
 import os
 import re
 
 import pytest
+
+from conftest import validation_script
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VALIDATION = os.path.join(ROOT, "validation")
@@ -29,10 +30,7 @@ SCRIPTS = tuple(QUICK)
 
 
 def _load(name):
-    spec = importlib.util.spec_from_file_location(f"report_{name}", os.path.join(VALIDATION, name + ".py"))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return validation_script(name)
 
 
 @pytest.fixture(scope="module")

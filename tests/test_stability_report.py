@@ -9,12 +9,13 @@ floor amplitude below the resolution of the spring forces, used to run to exit 0
 wrong answer; they are now refused with a message.
 """
 
-import importlib.util
 import os
 import re
 
 import numpy as np
 import pytest
+
+from conftest import validation_script
 
 import sim
 from sim.cli.main import main as sim_main
@@ -25,10 +26,7 @@ SCRIPT = os.path.join(ROOT, "validation", "stability_report.py")
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("report_stability", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return validation_script("stability_report")
 
 
 @pytest.fixture(scope="module")

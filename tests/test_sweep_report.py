@@ -1,20 +1,18 @@
 """validation/sweep_report.py: the sweep page (map, uncertainty band, cost estimate) from a quick analysis."""
 
-import importlib.util
 import os
 
 import numpy as np
 import pytest
+
+from conftest import validation_script
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.fixture(scope="module")
 def mod():
-    spec = importlib.util.spec_from_file_location("sweep_report", os.path.join(ROOT, "validation", "sweep_report.py"))
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return validation_script("sweep_report")
 
 
 @pytest.fixture(scope="module")

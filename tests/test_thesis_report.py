@@ -7,7 +7,6 @@ reports (no number typed into the prose, every number used, every digit of the p
 written by a field, the header), and the checks are shown to fail on broken copies.
 """
 
-import importlib.util
 import math
 import os
 import re
@@ -15,16 +14,15 @@ import re
 import numpy as np
 import pytest
 
+from conftest import validation_script
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(ROOT, "validation", "thesis_report.py")
 
 
 @pytest.fixture(scope="module")
 def mod():
-    spec = importlib.util.spec_from_file_location("report_thesis_report", SCRIPT)
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return validation_script("thesis_report")
 
 
 @pytest.fixture(scope="module")

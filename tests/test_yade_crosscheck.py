@@ -1,13 +1,14 @@
 """Fast check of the YADE cross-check: data loading, one comparison, and a report whose
 every number comes from the analysis (no number typed into the templates)."""
 
-import importlib.util
 import math
 import os
 import re
 
 import numpy as np
 import pytest
+
+from conftest import validation_script
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(ROOT, "validation", "yade_crosscheck.py")
@@ -17,10 +18,7 @@ OPEN, CLOSE = "\x00", "\x01"
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("yade_crosscheck", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return validation_script("yade_crosscheck")
 
 
 @pytest.fixture(scope="module")

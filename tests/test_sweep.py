@@ -252,7 +252,10 @@ def test_ctrl_c_leaves_a_consistent_index_that_resumes(tmp_path):
     out = tmp_path / "c.h5"
     cmd = [sys.executable, "-m", "sim.cli.main", "sweep", "wheat-model-bin", "--grid", grid, "--set",
            "run.duration=20", "-o", str(out), "--executor", "local", "--workers", "2", "-q"]
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    # a process started in the background of a non-interactive shell (as CI may be) ignores SIGINT,
+    # and so would its children: give the sweep the default handling, as a terminal does
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while time.time() < deadline:
         time.sleep(0.2)

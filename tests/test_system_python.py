@@ -59,6 +59,7 @@ def test_make_yade_runs_hides_the_venv(tmp_path):
     tree = tmp_path / "tree"
     (tree / "validation").mkdir(parents=True)
     shutil.copy(os.path.join(ROOT, "validation", "make_yade_runs.sh"), tree / "validation")
+    shutil.copy(os.path.join(ROOT, "validation", "make_yade_runs.py"), tree / "validation")
     shutil.copytree(os.path.join(ROOT, "yade_scripts", "scenes"), tree / "yade_scripts" / "scenes")
     log = tmp_path / "env.log"
     runner = tmp_path / "runner.sh"
@@ -72,6 +73,7 @@ done
 """)
     runner.chmod(0o755)
     env = dict(os.environ, VIRTUAL_ENV=str(venv), PYTHONPATH="/somewhere", YADE_RUNNER=str(runner),
+               SIM_PYTHON=sys.executable,
                YADE_WORK=str(tmp_path / "work"),
                PATH=os.pathsep.join([str(venv / "bin"), os.environ.get("PATH", "/usr/bin")]))
     r = subprocess.run(["sh", str(tree / "validation" / "make_yade_runs.sh"), "r20"], env=env,

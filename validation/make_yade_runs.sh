@@ -56,7 +56,8 @@
 # Runs are single-threaded and niced (the machine is shared).
 set -eu
 cd "$(dirname "$0")/.."
-# the project's environment when it is in the checkout, else the python3 on PATH
-PY=python3
-if [ -z "${VIRTUAL_ENV:-}" ] && [ -x .venv/bin/python ]; then PY=.venv/bin/python; fi
+# the interpreter that has `sim`: SIM_PYTHON, else the project's environment when it is in
+# the checkout and none is active, else the python3 on PATH
+PY=${SIM_PYTHON:-python3}
+if [ -z "${SIM_PYTHON:-}" ] && [ -z "${VIRTUAL_ENV:-}" ] && [ -x .venv/bin/python ]; then PY=.venv/bin/python; fi
 exec "$PY" validation/make_yade_runs.py "$@"

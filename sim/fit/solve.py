@@ -281,42 +281,49 @@ class ParallelJacobian:
     """2-point finite-difference Jacobian whose columns' model runs go to an executor at once.
 
     Columns and targets are independent runs: with p fitted keys and t target scenes, the
-    p t runs of a Jacobian run side by side, which pays when a model run takes long
-    against the pool's start (about a second).
+    p t runs of a Jacobian run side by side, and so do the t runs of each residual
+    evaluation (:meth:`residuals`). It pays when a model run takes long against the
+    executor's dispatch and start-up (about a second for a local pool).
     """
 
     def __init__(self, problem, scales, lb, ub, executor, diff_step):
         self.problem, self.scales, self.lb, self.ub = problem, scales, lb, ub
         self.executor, self.diff_step = executor, diff_step
 
+    def _run_all(self, texts):
+        """Run the scenes ``texts`` (TOML) on the executor; {text: result}."""
+        p = self.problem
+        if p.runs + len(texts) > p.max_runs:
+            raise _Budget()
+        rows = {}
+        tasks = [((n,), ([(n, text, p.scene.source)],)) for n, text in enumerate(texts)]
+        self.executor.run(run_models, tasks, lambda i: None, lambda row: rows.__setitem__(row["index"], row))
+        p.runs += len(texts)
+        out = {}
+        for n, text in enumerate(texts):
+            row = rows[n]
+            if row["status"] != "complete":
+                raise FitError(f"a model run failed: {row.get('error', row['status'])}")
+            out[text] = _Result(row["time"], row["settlement"], row["protocol"])
+        return out
+
+    def residuals(self, values):
+        """The residuals at ``values`` with the targets' model runs side by side."""
+        p = self.problem
+        texts = list(dict.fromkeys(text for _t, _s, text in p.scenes(values)))
+        return p.residuals(values, self._run_all(texts) if len(texts) > 1 else None)
+
     def __call__(self, x, *args):
         p = self.problem
         f0 = p.residuals(x * self.scales)
         h = fd_step(x, self.lb, self.ub, self.diff_step)
-        points, tasks, n = [], [], 0
+        points = []
         for j in range(x.size):
             xj = x.copy()
             xj[j] += h[j]
             values = xj * self.scales
-            texts = list(dict.fromkeys(text for _t, _s, text in p.scenes(values)))
-            points.append((values, texts))
-            for text in texts:
-                if p.runs + n >= p.max_runs:
-                    raise _Budget()
-                tasks.append(((n,), ([(n, text, p.scene.source)],)))
-                n += 1
-        rows = {}
-        self.executor.run(run_models, tasks, lambda i: None, lambda row: rows.__setitem__(row["index"], row))
-        p.runs += n
-        results, k = {}, 0
-        for values, texts in points:
-            for text in texts:
-                row = rows[k]
-                k += 1
-                if row["status"] != "complete":
-                    raise FitError(f"model run for the Jacobian at {_point(p.params, values)} failed: "
-                                   f"{row.get('error', row['status'])}")
-                results[text] = _Result(row["time"], row["settlement"], row["protocol"])
+            points.append((values, list(dict.fromkeys(text for _t, _s, text in p.scenes(values)))))
+        results = self._run_all(list(dict.fromkeys(t for _v, texts in points for t in texts)))
         jac = np.empty((f0.size, x.size))
         for j, (values, texts) in enumerate(points):
             jac[:, j] = (p.residuals(values, {t: results[t] for t in texts}) - f0) / h[j]
@@ -328,17 +335,17 @@ DIFF_STEP = 1e-2
 
 
 def _cached_residuals(fn):
-    """Residuals remembered for the last values (the parallel Jacobian asks again for f(x))."""
+    """Residuals remembered for the last values (the parallel Jacobian asks again for f(x), which
+    the optimiser has just evaluated); the same values give the same residuals however run."""
     memo = {}
 
     def residuals(values, runs=None):
         key = tuple(np.asarray(values, float).tolist())
-        if runs is None and key in memo:
+        if key in memo:
             return memo[key]
         r = fn(values, runs)
-        if runs is None:
-            memo.clear()
-            memo[key] = r
+        memo.clear()
+        memo[key] = r
         return r
     return residuals
 
@@ -420,12 +427,13 @@ def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, p
         # finite differences of 1 % of each (scaled) parameter: a contact that opens one step
         # earlier or later makes the model's response rough at round-off scale (scipy's default
         # step of 1.5e-8), where the Jacobian of a unilateral or compaction model is noise
-        jac = "2-point"
+        jac, fun = "2-point", problem.residuals
         if executor is not None:
             problem.residuals = _cached_residuals(problem.residuals)
             jac = ParallelJacobian(problem, scales, lb, ub, executor, DIFF_STEP)
-        res = least_squares(lambda x: problem.residuals(x * scales), x0, jac=jac, bounds=(lb, ub), method="trf", x_scale=1.0, max_nfev=max_runs,
-                            diff_step=DIFF_STEP)
+            fun = jac.residuals
+        res = least_squares(lambda x: fun(x * scales), x0, jac=jac, bounds=(lb, ub), method="trf", x_scale=1.0,
+                            max_nfev=max_runs, diff_step=DIFF_STEP)
     except _Budget:
         best = problem.best
         where = f"best cost {best[0]:.3g} at {_point(params, best[1])}" if best else "no evaluation completed"

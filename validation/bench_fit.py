@@ -1,7 +1,7 @@
 """Benchmark of ``sim fit --executor``: a fit whose model runs take long, in turn and on a pool.
 
-    python3 validation/bench_fit.py                 # model runs of about 0.5 s, 2 workers
-    python3 validation/bench_fit.py --duration 10   # longer model runs
+    python3 validation/bench_fit.py                 # 600 s histories: model runs of about 0.7 s, 2 workers
+    python3 validation/bench_fit.py --duration 4    # short model runs (about 0.02 s): the pool does not pay
 
 Two synthetic settlement histories of ``wheat-model-bin`` (the true k_A and relaxation
 time, 30 Hz 0.44 mm and 25 Hz 0.30 mm, ``--duration`` s each) are fitted from start values
@@ -30,7 +30,7 @@ START = {"material.unit_area_rigidity": 8.2875e5, "model.relaxation_time": 0.3}
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=4.0, help="simulated s of each history (default 4)")
+    ap.add_argument("--duration", type=float, default=600.0, help="simulated s of each history (default 600)")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     base = [f"run.duration={args.duration}", "run.record_interval=0.01", 'model.theta_relation="fixed"']

@@ -417,6 +417,18 @@ def _target_rows(tg):
     return out
 
 
+def _b_targets(rows):
+    """Per target error: the fastest run reaching it in settlement and in top displacement, or none."""
+    out = []
+    for e in TARGETS:
+        cells = []
+        for key in ("settlement_error", "top_error"):
+            r = best(rows, key, e)
+            cells.append(each([{"s": _setting(r), "w": r["wall"]}], "b_cell") if r else each([{}], "b_none"))
+        out.append({"e": e, "s_cell": cells[0], "t_cell": cells[1]})
+    return out
+
+
 def verdict(res):
     """(ok, ratios at the goal targets): the goal ratio met at 1e-4 and 1e-6, the orders as designed."""
     ratios = [t["ratio"] for t in res["a_targets"] if t["error"] in GOAL_TARGETS]
@@ -447,6 +459,7 @@ def numbers(res, figure=FIGURE):
         "a_pkg": each(_rows(res["a_pkg"]), "row"), "a_sci": each(_rows(res["a_sci"]), "row"),
         "c_pkg": each(_rows(res["c_pkg"]), "row"), "c_sci": each(_rows(res["c_sci"]), "row"),
         "b_pkg": each(_rows(res["b_pkg"], True), "row_b"),
+        "b_targets": each(_b_targets(res["b_pkg"]), "b_target"),
         "a_targets": each(_target_rows(res["a_targets"]), "target"),
         "c_targets": each(_target_rows(res["c_targets"]), "target"),
         "order_cd": o["a_cd"], "order_rk4": o["a_rk4"], "order_dop853": o["a_dop853"],
@@ -510,6 +523,8 @@ REPORT = [
     "(dt_crit / {divisor:d}, {b_ref_steps:d} steps; settlement {b_ref_settle_mm:.4f} mm); dt_crit = "
     "{b_dt_crit:.4g} s.",
     "| method | setting | steps | top error | settlement error | wall (s) |\n|---|---|---|---|---|---|\n{b_pkg}",
+    "Fastest way to each error on this problem (the central difference; the Runge-Kutta schemes refuse it):",
+    "| error | settlement | wall (s) | top displacement | wall (s) |\n|---|---|---|---|---|\n{b_targets}",
     "Observed orders: top displacement {order_b_top:.2f}, settlement {order_b_settle:.2f}. Non-smooth physics "
     "limits the order: a layer landing (unilateral contact), the friction coefficient and the closures updated "
     "step-wise from the amplitude estimate, and the friction cap all have kinks that a step straddles, so the "
@@ -529,6 +544,9 @@ ITEMS = dict(HEADER_ITEMS, **{
     "reached": "{pm}, {ps} | {pw:.4f} | {sm}, rtol {ss:.0e} | {sw:.4f} | {ratio:.0f} |",
     "unreached": "not reached by one of the two in this run | | | | |",
     "goal_e": "{e:.0e}",
+    "b_target": "| {e:.0e} | {s_cell} | {t_cell} |",
+    "b_cell": "{s} | {w:.4f}",
+    "b_none": "not reached down to the smallest step run |",
     "goal_r": "{r:.0f}",
 })
 

@@ -79,9 +79,10 @@ def stability_limit(chain, damping=None, scheme=None):
 
 
 def needed_dt(chain, excitation, run, unilateral=False, limit=None):
-    """The step ``dt = "auto"`` needs before it is fitted to ``record_interval`` (s)."""
+    """The step ``dt = "auto"`` needs before it is fitted to ``record_interval`` (s); ``limit``:
+    the scheme's stability limit (:func:`stability_limit`, default the central difference's)."""
     w_max = gershgorin_omega_max(chain.mass, chain.stiffness_max)
-    dt = run["dt_safety"] * (2.0 / w_max if limit is None else limit)
+    dt = run["dt_safety"] * (stability_limit(chain) if limit is None else limit)
     if unilateral:
         # impacts must be resolved: a contact lasts at least pi / w_max; give it
         # run.contact_steps steps (at ~3 steps per contact a 1000-layer bed at 1.6 g
@@ -96,7 +97,7 @@ def needed_dt(chain, excitation, run, unilateral=False, limit=None):
 def choose_dt(chain, excitation, run, unilateral=False, limit=None):
     """Return (dt, dt_limit) in seconds for a scene's run section (``limit``: the scheme's
     stability limit, see :func:`stability_limit`; default the central difference's)."""
-    limit = 2.0 / gershgorin_omega_max(chain.mass, chain.stiffness_max) if limit is None else limit
+    limit = stability_limit(chain) if limit is None else limit
     if run["dt"] == "auto":
         ri = run["record_interval"]
         dt = needed_dt(chain, excitation, run, unilateral, limit)
@@ -306,8 +307,8 @@ class Simulation:
         if scheme is not CentralDifference and backend != "numba":
             raise SceneError(f'the {backend} reference implements the central difference only, not run.integrator = '
                              f'"{scheme.name}"', key="run.integrator", source=scene.source)
-        limit = stability_limit(chain, self.damping, scheme)
-        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run, self.unilateral, limit)
+        self.dt, self.dt_limit = choose_dt(chain, self.excitation, run, self.unilateral,
+                                           stability_limit(chain, self.damping, scheme))
         if run["dt"] != "auto" and self.dt >= self.dt_limit and not allow_unstable:
             raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s of {scheme.name} "
                              f"(w_max = {gershgorin_omega_max(chain.mass, chain.stiffness_max):.6g} rad/s), got "
@@ -324,17 +325,26 @@ class Simulation:
         self.state_block, self.acc_block = a.state_block, a.acc_block
         self.bundles = Bundles(a.const, a.state, a.acc, a.params, a.tables, None, a.scratch)
         self.scalar_names = [k for k in SCALAR_OBSERVABLES if self.variant.energy or k not in ENERGY_OBSERVABLES]
-        # the central difference's kernel of this variant; another scheme compiles its own
-        self.kernel = BACKENDS[backend](self.variant) if scheme is CentralDifference else None
+        self._kernel = None
         self.integrator = scheme(self)
         self._bounds()
         self.step = 0
+
+    @property
+    def kernel(self):
+        """The central difference's compiled kernel of this variant, loaded (or compiled) on first
+        use: a Simulation built only for its step and size (a sweep's batching) costs none, nor
+        does another scheme, which compiles its own."""
+        if self._kernel is None:
+            self._kernel = BACKENDS[self.backend](self.variant)
+        return self._kernel
 
     def _warnings(self, run):
         out = []
         ri = run["record_interval"]
         if run["dt"] == "auto":
-            if self.dt >= ri * (1 - 1e-9) and self.dt < needed_dt(self.chain, self.excitation, run, self.unilateral):
+            needed = needed_dt(self.chain, self.excitation, run, self.unilateral, self.dt_limit)
+            if self.dt >= ri * (1 - 1e-9) and self.dt < needed:
                 out.append(f"`run.record_interval` = {ri:g} s is shorter than the time step the scene needs; "
                            f"the step is shortened to it ({self.dt:.4g} s) and every step is recorded")
         elif abs(self.rec_every * self.dt - ri) > 1e-9 * ri:

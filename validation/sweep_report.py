@@ -33,7 +33,7 @@ from report_template import (HEADER, HEADER_ITEMS, Templates, each, not_numbers,
 
 from sim.history.reader import open_history  # noqa: E402
 from sim.scene import load_scene  # noqa: E402
-from sim.sweep import TASK_SECONDS, sweep  # noqa: E402
+from sim.sweep import TASK_SECONDS, points_per_task, sweep  # noqa: E402
 from sim.sweep.plot import plot_sweep  # noqa: E402
 
 COMMAND = "python3 validation/sweep_report.py"
@@ -130,7 +130,7 @@ def numbers(res):
     s_map = np.array([p["settlement"] for p in m["points"]])
     # the median: a worker's first point also loads the compiled kernels
     per_point = float(np.median([p["wall_time"] for p in m["points"]]))
-    per_task = max(1, int(TASK_SECONDS / per_point))  # sim sweep's batching (sim.sweep.batch_size)
+    per_task = points_per_task(per_point)  # sim sweep's batching (sim.sweep.batch_size)
     lo, med, hi = np.percentile(res["curves"], BAND, axis=0)
     steps = [{"a": 1e3 * a, "lo": 1e3 * x, "med": 1e3 * y, "hi": 1e3 * z}
              for a, x, y, z in zip(res["amplitude"], lo, med, hi)]

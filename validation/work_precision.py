@@ -48,6 +48,8 @@ if HERE not in sys.path:
 from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers,  # noqa: E402
                              provenance, report_path, summary_line, write_page)
 
+from stability_report import dense_response  # noqa: E402
+
 from sim.errors import SceneError  # noqa: E402
 from sim.integrate import INTEGRATORS, simulate  # noqa: E402
 from sim.model import build_chain  # noqa: E402
@@ -117,12 +119,7 @@ def linear_scene(duration, stiff=False, run=()):
 def steady_amplitudes(sc):
     """Complex steady amplitudes (m) of every layer of a linear scene (dense complex solve)."""
     chain = build_chain(sc)
-    c = build_damping(sc, chain).coefficient
-    w = 2 * math.pi * FREQUENCY
-    a = chain.stiffness_matrix().astype(complex) - w * w * np.diag(chain.mass) + 1j * w * np.diag(c)
-    rhs = np.zeros(chain.n, complex)
-    rhs[-1] = chain.stiffness[-1]
-    return np.linalg.solve(a, rhs) * AMPLITUDE
+    return dense_response(chain, build_damping(sc, chain).coefficient, 2 * math.pi * FREQUENCY, AMPLITUDE)
 
 
 def exact_top(sc, t):

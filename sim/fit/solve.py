@@ -289,6 +289,7 @@ class ParallelJacobian:
     def __init__(self, problem, scales, lb, ub, executor, diff_step):
         self.problem, self.scales, self.lb, self.ub = problem, scales, lb, ub
         self.executor, self.diff_step = executor, diff_step
+        self.last = None  # (values, residuals) of the last :meth:`residuals`: the Jacobian's f(x)
 
     def _run_all(self, texts):
         """Run the scenes ``texts`` (TOML) on the executor; {text: result}."""
@@ -308,14 +309,19 @@ class ParallelJacobian:
         return out
 
     def residuals(self, values):
-        """The residuals at ``values`` with the targets' model runs side by side."""
+        """The residuals at ``values`` with the targets' model runs side by side (kept as f(x)
+        for the Jacobian the optimiser asks for next, at the same point)."""
         p = self.problem
         texts = list(dict.fromkeys(text for _t, _s, text in p.scenes(values)))
-        return p.residuals(values, self._run_all(texts) if len(texts) > 1 else None)
+        r = p.residuals(values, self._run_all(texts) if len(texts) > 1 else None)
+        self.last = (np.array(values, float), r)
+        return r
 
     def __call__(self, x, *args):
         p = self.problem
-        f0 = p.residuals(x * self.scales)
+        values = x * self.scales
+        same = self.last is not None and np.array_equal(self.last[0], values)
+        f0 = self.last[1] if same else self.residuals(values)
         h = fd_step(x, self.lb, self.ub, self.diff_step)
         points = []
         for j in range(x.size):
@@ -332,22 +338,6 @@ class ParallelJacobian:
 
 #: finite differences of 1 % of each (scaled) parameter (see :func:`fit`)
 DIFF_STEP = 1e-2
-
-
-def _cached_residuals(fn):
-    """Residuals remembered for the last values (the parallel Jacobian asks again for f(x), which
-    the optimiser has just evaluated); the same values give the same residuals however run."""
-    memo = {}
-
-    def residuals(values, runs=None):
-        key = tuple(np.asarray(values, float).tolist())
-        if key in memo:
-            return memo[key]
-        r = fn(values, runs)
-        memo.clear()
-        memo[key] = r
-        return r
-    return residuals
 
 
 def _finite(x):
@@ -429,7 +419,6 @@ def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, p
         # step of 1.5e-8), where the Jacobian of a unilateral or compaction model is noise
         jac, fun = "2-point", problem.residuals
         if executor is not None:
-            problem.residuals = _cached_residuals(problem.residuals)
             jac = ParallelJacobian(problem, scales, lb, ub, executor, DIFF_STEP)
             fun = jac.residuals
         res = least_squares(lambda x: fun(x * scales), x0, jac=jac, bounds=(lb, ub), method="trf", x_scale=1.0,

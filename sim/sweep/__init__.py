@@ -51,16 +51,20 @@ TASK_SECONDS = 0.25
 TASKS_PER_WORKER = 4
 
 
+def points_per_task(seconds):
+    """Points of ``seconds`` each that make about :data:`TASK_SECONDS` of work (at least 1)."""
+    return max(1, int(TASK_SECONDS / seconds))
+
+
 def batch_size(base, n_points, workers):
     """Points per task: about :data:`TASK_SECONDS` of work, at least :data:`TASKS_PER_WORKER` tasks
     per worker; 1 for points longer than that (a killed worker then loses only its point)."""
     from sim.integrate import Simulation
 
-    sim = Simulation(base)
+    sim = Simulation(base)  # its step and size only: the kernel is loaded on first use, not here
     seconds = 0.01 + sim.n_steps * sim.chain.n / 1e8  # history file + stepping at ~1e8 layer-steps/s
-    by_work = max(1, int(TASK_SECONDS / seconds))
     by_balance = max(1, math.ceil(n_points / (TASKS_PER_WORKER * max(1, workers))))
-    return max(1, min(by_work, by_balance))
+    return max(1, min(points_per_task(seconds), by_balance))
 
 
 def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=(), executor="serial",

@@ -60,6 +60,60 @@ CAMPAIGN_DURATION = "3"
 SCENE_BIN = {"tall": "r27-tall", "r22d4": "r22-d4"}
 
 
+def _general():
+    """The second campaign (``general/``): is the compaction law general?  Designed as an
+    experiment, in order of value, each run (name, scene bin, seed, vibrate.py arguments):
+
+    - materials: friction 15 / 35 deg, restitution 0.3 / 0.8, Young's modulus 5e7 Pa on the
+      r20 bin (the base material, 25 deg / 0.5 / 1e7, is ``campaign/r20_*``), 30 Hz, Gamma 1, 2;
+    - long holds of 20 s (600-1,200 cycles): r20 at 30 Hz Gamma 0.7, 1.5, 3; 60 Hz Gamma 1.5;
+      friction 35 deg at 30 Hz Gamma 1.5;
+    - frequency at fixed Gamma 1.5 (15, 45, 80 Hz; 30 and 60 Hz in ``campaign/``) and at a
+      fixed amplitude of 0.414 mm (15, 20, 45 Hz: Gamma 0.37, 0.67, 3.37), r20;
+    - Gamma 0.3 and 4 at 30 Hz, r20; seeds 2 and 3 of r20 at 30 Hz Gamma 1.5;
+    - bins: D/d 16 (r40: R 40 mm, fill about 65 mm) and a 0.3 m deep r20 bed, 30 Hz Gamma 1, 2;
+    - the stiff and bouncy materials at 60 Hz Gamma 1.5, friction 15 deg held 20 s.
+    """
+    g3 = ["--duration", CAMPAIGN_DURATION]
+    hold = ["--duration", "20", "--record-interval", "0.01"]
+    runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
+            "general-seeds": [], "general-bins": [], "general-more": []}
+    for mat in ("f15", "f35", "e03", "e08", "y5e7"):
+        for g in ("1", "2"):
+            runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
+                                              ["--frequency", "30", "--gamma", g] + g3))
+    for b, f, g in (("r20", "30", "1.5"), ("r20", "30", "0.7"), ("r20", "60", "1.5"), ("r20", "30", "3"),
+                    ("r20f35", "30", "1.5")):
+        runs["general-holds"].append((f"{b}_{f}hz_gamma{g}_hold20s", b.replace("r20", "r20-").rstrip("-"), "1",
+                                      ["--frequency", f, "--gamma", g] + hold))
+    for f in ("15", "45", "80"):
+        runs["general-frequency"].append((f"r20_{f}hz_gamma1.5", "r20", "1", ["--frequency", f, "--gamma", "1.5"] + g3))
+    for f in ("15", "20", "45"):
+        runs["general-frequency"].append((f"r20_{f}hz_a0.414mm", "r20", "1",
+                                          ["--frequency", f, "--amplitude", "0.414e-3"] + g3))
+    for g in ("0.3", "4"):
+        runs["general-gamma"].append((f"r20_30hz_gamma{g}", "r20", "1", ["--frequency", "30", "--gamma", g] + g3))
+    for s in ("2", "3"):
+        runs["general-seeds"].append((f"r20_30hz_gamma1.5_seed{s}", "r20", s, ["--frequency", "30", "--gamma", "1.5"] + g3))
+    for b in ("r40", "r20-deep"):
+        for g in ("1", "2"):
+            runs["general-bins"].append((f"{b.replace('-', '')}_30hz_gamma{g}", b, "1",
+                                         ["--frequency", "30", "--gamma", g] + g3))
+    for mat in ("y5e7", "e08"):
+        runs["general-more"].append((f"r20{mat}_60hz_gamma1.5", f"r20-{mat}", "1",
+                                     ["--frequency", "60", "--gamma", "1.5"] + g3))
+    runs["general-more"].append(("r20f15_30hz_gamma1.5_hold20s", "r20-f15", "1",
+                                 ["--frequency", "30", "--gamma", "1.5"] + hold))
+    return runs
+
+
+GENERAL_SUBSETS = _general()
+#: the order of value: a first pass of each group, then the rest
+GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
+                       "general-seeds", "general-bins", "general-more") for r in GENERAL_SUBSETS[k]]
+GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
+
+
 class Selection(Exception):
     pass
 
@@ -135,6 +189,19 @@ class Plan:
         self.add(name, output, "vibrate.py", pack, scene_bin,
                  ["--frequency", f, "--gamma", g, "--duration", CAMPAIGN_DURATION])
 
+    def general_run(self, name):
+        _, scene_bin, seed, args = GENERAL_BY_NAME[name]
+        gen = os.path.join(self.data, "general")
+        output = os.path.join(gen, f"{name}.h5")
+        if os.path.exists(output) and not self.force:
+            return
+        if scene_bin == "r20" and seed == "1":
+            rest = os.path.join(self.data, "r20_rest.h5")  # the stored deposit of the first runs
+        else:
+            rest = os.path.join(gen, f"{scene_bin}_seed{seed}_rest.h5")
+        pack = self.packing(scene_bin, seed, rest)
+        self.add(name, output, "vibrate.py", pack, scene_bin, args)
+
     def missing(self, *outputs):
         return self.force or not all(os.path.exists(o) for o in outputs)
 
@@ -160,6 +227,14 @@ class Plan:
         if sel == "campaign":
             for r in CAMPAIGN:
                 self.campaign_run(r)
+        elif sel == "general":
+            for r in GENERAL:
+                self.general_run(r[0])
+        elif sel in GENERAL_SUBSETS:
+            for r in GENERAL_SUBSETS[sel]:
+                self.general_run(r[0])
+        elif sel in GENERAL_BY_NAME:
+            self.general_run(sel)
         elif sel in SUBSETS:
             for r in SUBSETS[sel]:
                 self.campaign_run(r)
@@ -269,6 +344,7 @@ def main(argv=None):
         print(f"make_yade_runs.py: another instance is running (lock {lock.name})", file=sys.stderr)
         return 1
     os.makedirs(plan.camp, exist_ok=True)
+    os.makedirs(os.path.join(plan.data, "general"), exist_ok=True)
     os.makedirs(os.path.join(plan.data, "stiffness"), exist_ok=True)
     try:
         executor = make_executor(args.executor, args.workers, args.scheduler)

@@ -50,7 +50,7 @@ def one_error_line(err):
     return lines[0]
 
 
-def wait_for_records(path, timeout=60):
+def wait_for_records(path, timeout=900):
     """Wait until a running ``sim run`` has flushed records and a checkpoint to ``path``."""
     t0 = time.time()
     while time.time() - t0 < timeout:

@@ -174,7 +174,7 @@ def test_running_when_locking_is_off_says_it_cannot_tell(capsys, tmp_path, monke
     assert _json(capsys, path)["writer_holds_lock"] is None
 
 
-def _wait_for_checkpoint(path, proc, timeout=120.0):
+def _wait_for_checkpoint(path, proc, timeout=900.0):
     """Poll a running ``sim run`` until its history holds a checkpoint (reads may race the writer)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

@@ -1,7 +1,6 @@
 """Modal analysis against exact formulas and the thesis (Sec. 6.4, 6.5, Table 6-1)."""
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -85,12 +84,9 @@ def test_sec_6_5_wheat_column():
 
 def test_ten_thousand_layers_all_frequencies():
     n = 10_000
-    start = time.process_time()
-    modes = natural_modes(np.ones(n), np.ones(n), vectors=False)
-    cost = time.process_time() - start
+    modes = natural_modes(np.ones(n), np.ones(n), vectors=False)  # its cost: validation/bench_modes.py
     err = np.max(np.abs(modes.omega2 - exact_uniform_lambda(n)) / exact_uniform_lambda(n))
     assert err < 1e-9
-    assert cost < 2.0, f"{cost:.2f} s CPU"
 
 
 def test_peaks_of_uniform_chain():

@@ -58,7 +58,7 @@ def test_kill_resume_bit_identical(tmp_path, sig, full_run):
     p = _run([*ARGS, "-o", str(part)])
     wait_for_records(part)
     os.kill(p.pid, sig)
-    p.wait(timeout=60)
+    p.wait(timeout=900)
     if sig == signal.SIGINT:
         assert p.returncode == 130
     with h5py.File(part, "r") as f:

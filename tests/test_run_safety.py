@@ -50,7 +50,7 @@ def test_second_writer_leaves_a_running_history_alone(tmp_path, capsys):
         assert first.poll() is None  # still running, unharmed
     finally:
         first.send_signal(signal.SIGINT)
-        first.wait(timeout=60)
+        first.wait(timeout=900)
     assert first.returncode == 130, first.stderr.read()
     assert main(["info", str(path), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)

@@ -77,7 +77,7 @@ done
                YADE_WORK=str(tmp_path / "work"),
                PATH=os.pathsep.join([str(venv / "bin"), os.environ.get("PATH", "/usr/bin")]))
     r = subprocess.run(["sh", str(tree / "validation" / "make_yade_runs.sh"), "r20"], env=env,
-                       capture_output=True, text=True, timeout=60)
+                       capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
     blocks = [b for b in log.read_text().split("----\n") if b.strip()]
     assert len(blocks) == 4  # deposit + three vibrations

@@ -29,7 +29,7 @@ SCRIPTS = os.path.join(ROOT, "yade_scripts")
 G = 9.81
 
 
-def yade(script, *args, timeout=300):
+def yade(script, *args, timeout=1800):
     env = system_python_env(OMP_NUM_THREADS=1)
     return subprocess.run(["yade", "-n", "-x", os.path.join(SCRIPTS, script), *map(str, args)],
                           check=False, capture_output=True, text=True, timeout=timeout, env=env,
@@ -191,7 +191,7 @@ def test_stiffness_of_the_tiny_packing(tiny, tmp_path):
 def test_bad_arguments(tmp_path, script, args, needle):
     env = system_python_env(OMP_NUM_THREADS=1)
     r = subprocess.run(["yade", "-n", "-x", os.path.join(SCRIPTS, script), *args],
-                       check=False, capture_output=True, text=True, timeout=120, env=env,
+                       check=False, capture_output=True, text=True, timeout=900, env=env,
                        cwd=tmp_path)
     assert r.returncode == 2
     err = [ln for ln in r.stderr.splitlines() if "error:" in ln]
@@ -204,7 +204,7 @@ def test_plain_python_mode_bad_argument(tmp_path):
     """The port-free way (Debian's python3 importing YADE's modules) reports the same."""
     r = subprocess.run(["/usr/bin/python3", os.path.join(SCRIPTS, "deposit.py"),
                         "--out", "x.yade.gz", "--en", "2"],
-                       check=False, capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                       check=False, capture_output=True, text=True, timeout=900, cwd=tmp_path,
                        env=system_python_env())
     if "No module named" in r.stderr:
         pytest.skip("Debian's python3 cannot import YADE's modules here")

@@ -110,7 +110,7 @@ def _sampled(tmp_path, name, dt, bump=0.0, omega=OMEGA, phase=0.0):
 
 def test_coarse_against_fine_sampling_matches_within_the_interpolation_bound(tmp_path):
     coarse, fine = _sampled(tmp_path, "coarse.h5", 1e-3), _sampled(tmp_path, "fine.h5", 2.5e-4)
-    result = compare(coarse, fine, rtol=0.0, atol=0.0)
+    result = compare(coarse, fine, rtol=0.0, atol=0.0, resample=True)
     assert result["match"] is True
     assert result["interpolated"] == ["layers", "sine"] and "interp_error_bound" in result["note"]
     for name, scale in (("sine", 1), ("layers", N_LAYERS)):
@@ -127,7 +127,7 @@ def test_safety_factor_covers_curvature_peaks_between_samples(tmp_path):
     omega, dt = 2 * np.pi * 50.0, 1e-3
     coarse = _sampled(tmp_path, "coarse.h5", dt, omega=omega, phase=omega * dt / 2)
     fine = _sampled(tmp_path, "fine.h5", dt / 4, omega=omega, phase=omega * dt / 2)
-    result = compare(coarse, fine, rtol=0.0, atol=0.0)
+    result = compare(coarse, fine, rtol=0.0, atol=0.0, resample=True)
     entry = result["datasets"]["sine"]
     assert entry["interp_error_bound"] / INTERP_SAFETY < entry["max_abs"] <= entry["interp_error_bound"]
     assert entry["max_abs"] <= exact_interp_bound(dt, omega=omega)
@@ -136,7 +136,7 @@ def test_safety_factor_covers_curvature_peaks_between_samples(tmp_path):
 
 def test_fine_against_coarse_sampling_picks_samples_exactly(tmp_path):
     coarse, fine = _sampled(tmp_path, "coarse.h5", 1e-3), _sampled(tmp_path, "fine.h5", 2.5e-4)
-    result = compare(fine, coarse, rtol=0.0, atol=0.0)
+    result = compare(fine, coarse, rtol=0.0, atol=0.0, resample=True)
     assert result["match"] is True and result["interpolated"] == []
     assert result["datasets"]["sine"]["max_abs"] == 0.0
 
@@ -144,7 +144,7 @@ def test_fine_against_coarse_sampling_picks_samples_exactly(tmp_path):
 def test_real_difference_is_detected_across_sampling_rates(tmp_path):
     bump = 10 * INTERP_SAFETY * exact_interp_bound(1e-3)
     coarse, fine = _sampled(tmp_path, "coarse.h5", 1e-3), _sampled(tmp_path, "fine.h5", 2.5e-4, bump=bump)
-    result = compare(coarse, fine, rtol=0.0, atol=0.0)
+    result = compare(coarse, fine, rtol=0.0, atol=0.0, resample=True)
     assert result["match"] is False
     entry = result["datasets"]["sine"]
     assert entry["ok"] is False and entry["time_of_max"] == pytest.approx(0.5, abs=2e-3)
@@ -170,7 +170,7 @@ def test_yade_history_compares_on_common_observables(tmp_path):
     from test_history_reader import write_yade_history
 
     yade = write_yade_history(tmp_path / "yade.h5")
-    result = compare(yade, write_history(tmp_path / "sim.h5"), rtol=0.0, atol=0.0)
+    result = compare(yade, write_history(tmp_path / "sim.h5"), rtol=0.0, atol=0.0, overlap=True, resample=True)
     assert list(result["datasets"]) == ["settlement"] and result["match"] is True
     assert result["only_in_a"] == ["top_displacement"]
     assert "displacement" in result["only_in_b"] and "model/mass" in result["only_in_b"]
@@ -189,7 +189,7 @@ def test_layer_shape_mismatch_is_reported(capsys, tmp_path, shape_a, shape_b, no
     code, result = run_json(capsys, a, b)
     assert code == 1
     assert result["datasets"]["displacement"] == {"max_abs": None, "max_rel": None, "rms": None, "ok": False,
-                                                  "time_of_max": None, "note": note}
+                                                  "time_of_max": None, "reason": "shape", "note": note}
     assert result["datasets"]["model/mass"]["note"] == f"shape ({shape_a[0] if shape_a else 1},) vs (30,)"
     code, out, _ = run_cli(capsys, a, b)
     assert f"  displacement: {note}" in out
@@ -199,19 +199,97 @@ def test_no_overlap_in_time_is_reported(tmp_path):
     t = sim_time(0.1)
     a = write_history(tmp_path / "a.h5", time=t, observables={"x": (f_sine(t), "m")})
     b = write_history(tmp_path / "b.h5", time=t + 10.0, observables={"x": (f_sine(t), "m")})
-    entry = compare(a, b)["datasets"]["x"]
+    entry = compare(a, b, overlap=True)["datasets"]["x"]
     assert entry["ok"] is False and entry["note"].startswith("no overlap in time")
 
 
-def test_killed_run_compares_on_the_overlap(tmp_path):
+@pytest.fixture
+def killed_and_full(tmp_path):
+    """A run killed at 0.399 s (400 records) and the same run complete (1 s, 1001 records)."""
     t = sim_time()
     killed = write_history(tmp_path / "killed.h5", time=t[:400],
                            observables={"x": (f_sine(t[:400]), "m")}, root={"status": "running", "complete": False})
     full = write_history(tmp_path / "full.h5", time=t, observables={"x": (f_sine(t), "m")})
-    result = compare(killed, full, rtol=0.0, atol=0.0)
+    return killed, full
+
+
+def test_killed_run_differs_from_the_full_run_by_its_span(capsys, killed_and_full):
+    """The records both hold agree, but a run that stopped early is not the run: exit 1, both spans named."""
+    result = compare(*killed_and_full, rtol=0.0, atol=0.0)
     entry = result["datasets"]["x"]
-    assert result["match"] is True and result["interpolated"] == []
+    assert result["match"] is False and entry["ok"] is False and entry["reason"] == "span"
+    assert entry["note"].startswith("spans differ: A [0, 0.399] s, B [0, 1] s")
+    assert entry["span_a"] == [0.0, 0.399] and entry["span_b"] == [0.0, 1.0]
+    assert result["spans"] == {"a": [0.0, 0.399], "b": [0.0, 1.0]} and result["overlap_span"] is None
+    code, out, _ = run_cli(capsys, *killed_and_full)
+    assert code == 1
+    assert out.splitlines()[-1].endswith(": DIFFER in x (span)")
+    assert "  x: spans differ: A [0, 0.399] s, B [0, 1] s (--overlap compares on the common span only)" in out
+
+
+def test_killed_run_compares_on_the_overlap_when_asked(capsys, killed_and_full):
+    result = compare(*killed_and_full, rtol=0.0, atol=0.0, overlap=True)
+    entry = result["datasets"]["x"]
+    assert result["match"] is True and result["interpolated"] == [] and result["overlap"] is True
     assert entry["n_compared"] == 400 and "400 of 1001 records of B" in entry["note"]
+    assert result["overlap_span"] == [0.0, 0.399]
+    code, out, _ = run_cli(capsys, *killed_and_full, "--overlap")
+    assert code == 0
+    assert out.splitlines()[-1].endswith(": match on the overlap [0, 0.399] s only (--overlap)")
+
+
+def test_two_durations_of_one_scene_differ(capsys, tmp_path):
+    """A 2 s run against a 1 s run of the same scene (the same records up to 1 s): exit 1, not a match."""
+    t = sim_time(2.0)
+    a = write_history(tmp_path / "a.h5", time=t, observables={"settlement": (f_settlement(t), "m")}, scene=SCENE_A)
+    b = write_history(tmp_path / "b.h5", time=t[:1001], observables={"settlement": (f_settlement(t[:1001]), "m")},
+                      scene=SCENE_B)
+    code, result = run_json(capsys, a, b)
+    assert code == 1 and result["match"] is False
+    assert result["datasets"]["settlement"]["reason"] == "span"
+
+
+def test_other_record_counts_differ_unless_resampled(capsys, tmp_path):
+    coarse, fine = _sampled(tmp_path, "coarse.h5", 1e-3), _sampled(tmp_path, "fine.h5", 2.5e-4)
+    result = compare(coarse, fine)
+    entry = result["datasets"]["sine"]
+    assert result["match"] is False and entry["reason"] == "records"
+    assert entry["note"] == ("record counts differ: A 1001 records every 0.001 s, B 4001 records every 0.00025 s "
+                             "(--resample compares A at B's times)")
+    assert entry["n_records_a"] == 1001 and entry["n_records_b"] == 4001
+    code, out, _ = run_cli(capsys, coarse, fine)
+    assert code == 1 and "DIFFER in layers (records), sine (records)" in out
+    code, out, _ = run_cli(capsys, coarse, fine, "--resample")
+    assert code == 0 and out.splitlines()[-1].endswith(": match with A interpolated at B's times (--resample)")
+
+
+def test_same_count_at_other_times_differs_unless_resampled(tmp_path):
+    t = sim_time(0.1)
+    a = write_history(tmp_path / "a.h5", time=t, observables={"x": (f_sine(t), "m")}, model=None)
+    shifted = t.copy()
+    shifted[1:-1] -= 5e-4  # the same span and count, other times inside
+    b = write_history(tmp_path / "b.h5", time=shifted, observables={"x": (f_sine(shifted), "m")}, model=None)
+    entry = compare(a, b)["datasets"]["x"]
+    assert entry["reason"] == "records" and entry["note"].startswith("sample times differ: A 101 records")
+    assert compare(a, b, resample=True)["datasets"]["x"]["reason"] is None
+
+
+@pytest.mark.parametrize("kind", ["observable", "model"])
+def test_other_units_differ_and_are_not_compared_as_numbers(capsys, tmp_path, kind):
+    """J against J/m^2 of equal numbers: a difference, no statistics of the numbers."""
+    t = sim_time(0.1)
+    energy = np.linspace(0.0, 2.0, len(t))
+    a = write_history(tmp_path / "a.h5", time=t, observables={"energy_kinetic": (energy, "J")},
+                      model={"mass": (np.ones(3), "kg")})
+    b = write_history(tmp_path / "b.h5", time=t, observables={"energy_kinetic": (energy, "J/m^2")},
+                      model={"mass": (np.ones(3), "kg/m^2")})
+    name, (unit_a, unit_b) = {"observable": ("energy_kinetic", ("J", "J/m^2")),
+                              "model": ("model/mass", ("kg", "kg/m^2"))}[kind]
+    code, result = run_json(capsys, a, b)
+    entry = result["datasets"][name]
+    assert code == 1 and entry["ok"] is False and entry["reason"] == "units"
+    assert entry["max_abs"] is None and entry["rms"] is None
+    assert entry["note"] == f"units differ: A {unit_a}, B {unit_b}: not compared as numbers"
 
 
 @pytest.mark.parametrize("nan_a, nan_b, ok", [([5], [5], True), ([5], [], False), ([], [7], False), ([5], [7], False)])

@@ -26,12 +26,17 @@ def real_history(tmp_path_factory):
 
 
 def commands(damaged, good):
-    """The commands of the report, as argv lists, each with its name."""
+    """The commands of the report, as argv lists, each with its name.
+
+    compare takes ``--overlap --resample``: what is judged here is whether the damaged
+    file reads consistently, so it is compared on the records both files hold (a second
+    writer's shorter run over the first one's bytes reads as that shorter run).
+    """
     return {
         "info": ["info", damaged],
         "info --json": ["info", damaged, "--json"],
-        "compare dam good": ["compare", damaged, good],
-        "compare good dam": ["compare", good, damaged],
+        "compare dam good": ["compare", damaged, good, "--overlap", "--resample"],
+        "compare good dam": ["compare", good, damaged, "--overlap", "--resample"],
     }
 
 

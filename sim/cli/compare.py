@@ -7,6 +7,10 @@ interpolated onto B's times when their samples differ; see
 make the files differ. Defaults: ``--rtol 1e-6`` (catches any change of physics,
 tolerates reordered floating-point sums) and ``--atol 0`` (one absolute number
 cannot suit m, J and N at once; give one when comparing values that cross zero).
+Different time spans, record counts (sample times) or units of a dataset are
+differences too (exit 1, the note names both sides), not numbers to compare:
+``--overlap`` compares on the common time span only, ``--resample`` picks or
+interpolates A at B's times; the verdict says when either was used.
 Exit codes: 0 all within tolerance, 1 some dataset differs, 2 a file is missing,
 unreadable, damaged or truncated (also when found while reading the values) or not
 a history, or a bad option. When the two stored scenes differ, the differing keys
@@ -35,6 +39,12 @@ def add_args(parser):
                         help=f"absolute tolerance, in each dataset's unit (default {DEFAULT_ATOL:g})")
     parser.add_argument("--only", metavar="NAME", action="append",
                         help="compare only this dataset (observable name or model/<name>); repeatable")
+    parser.add_argument("--overlap", action="store_true",
+                        help="compare histories of different time spans on their common span only "
+                             "(e.g. a killed run against the full one); the verdict says so")
+    parser.add_argument("--resample", action="store_true",
+                        help="compare histories sampled at other times (other record counts): A is picked or "
+                             "linearly interpolated at B's times, the interpolation error bound added to atol")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -93,15 +103,30 @@ def format_table(result):
     scenes = scene_line(result)
     if scenes:
         lines.append(scenes)
-    differing = [name for name, entry in result["datasets"].items() if not entry["ok"]]
-    verdict = f"DIFFER in {', '.join(differing)}" if differing else "match"
-    lines.append(f"{result['a']} vs {result['b']} (rtol {result['rtol']:g}, atol {result['atol']:g}): {verdict}")
+    lines.append(f"{result['a']} vs {result['b']} (rtol {result['rtol']:g}, atol {result['atol']:g}): "
+                 f"{verdict(result)}")
     return "\n".join(lines)
+
+
+def verdict(result):
+    """The last words of the report: ``match`` (and on what), or what differs and why."""
+    differing = [name + (f" ({entry['reason']})" if entry.get("reason") not in (None, "values") else "")
+                 for name, entry in result["datasets"].items() if not entry["ok"]]
+    if differing:
+        return f"DIFFER in {', '.join(differing)}"
+    qualifiers = []
+    if result.get("overlap_span"):
+        lo, hi = result["overlap_span"]
+        qualifiers.append(f"on the overlap [{lo:g}, {hi:g}] s only (--overlap)")
+    if result["interpolated"]:
+        qualifiers.append("with A interpolated at B's times (--resample)")
+    return " ".join(["match"] + qualifiers)
 
 
 def run(args):
     rtol = check_tolerance("--rtol", args.rtol)
     atol = check_tolerance("--atol", args.atol)
-    result = compare(args.a, args.b, rtol=rtol, atol=atol, only=args.only)
+    result = compare(args.a, args.b, rtol=rtol, atol=atol, only=args.only, overlap=args.overlap,
+                     resample=args.resample)
     print(json_text(result, indent=2) if args.json else format_table(result))
     return 0 if result["match"] else 1

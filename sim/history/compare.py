@@ -12,21 +12,33 @@ interpolated, see below). ``max_rel`` is ``max |a - b| / |b|`` over the elements
 with ``|b| > 0`` (None if there are none). NaN in either file counts as a
 difference unless both hold NaN at the same place; likewise +-inf unless equal.
 
-Time alignment. When both files hold the same time samples (same length, identical
-times) the values are compared element-wise. When B's times inside the overlap
-are a subset of A's (e.g. a killed run against the full one), those samples of A
-are picked, again without interpolation. Otherwise A is linearly interpolated onto
-B's times inside the overlap ``[max(t0a, t0b), min(t1a, t1b)]``, per layer for 2-D
-values. Linear interpolation of a smooth ``f`` errs by at most
-``(dt_a**2 / 8) max|f''|``; ``max|f''|`` is estimated from A's second divided
-differences and ``dt_a`` is A's largest sampling interval. Sampled second
-differences miss curvature peaks between samples, so the bound reported as
-``interp_error_bound`` carries a safety factor :data:`INTERP_SAFETY` (2), and it is
-added to ``atol`` so that coarse and fine sampling of the same run compare equal;
-a real difference larger than the bound is still detected.
+What must agree before values are compared. Two histories that cover different
+time spans, hold different record counts (or other sample times), or store a
+dataset in different units differ, whatever their numbers: a regression check must
+not pass on a run that stopped early, and a J next to a J/m^2 is not a number to
+subtract. Each such dataset is ``ok`` false with a ``reason`` (``"span"``,
+``"records"``, ``"units"``, ``"shape"``; ``"values"`` for numbers out of tolerance)
+and a ``note`` that names both sides. Spans and sample times agree when they are
+equal to :data:`TIME_RTOL` of the largest time (the same run writes them to the bit).
 
-Shape mismatches along the layer axis and the absence of a time overlap are
-reported in the dataset entry (``ok`` false, ``note``), never raised. A damaged
+Two options relax this, each named in the result (``overlap``, ``resample``) and in
+the verdict:
+
+* ``overlap``: compare on the common span ``[max(t0a, t0b), min(t1a, t1b)]`` only
+  (e.g. a killed run against the full one); no common span is still a difference.
+* ``resample``: compare histories sampled at other times. Where B's times are a
+  subset of A's, those samples of A are picked, without interpolation; otherwise A
+  is linearly interpolated onto B's times, per layer for 2-D values. Linear
+  interpolation of a smooth ``f`` errs by at most ``(dt_a**2 / 8) max|f''|``;
+  ``max|f''|`` is estimated from A's second divided differences and ``dt_a`` is A's
+  largest sampling interval. Sampled second differences miss curvature peaks
+  between samples, so the bound reported as ``interp_error_bound`` carries a safety
+  factor :data:`INTERP_SAFETY` (2), and it is added to ``atol`` so that coarse and
+  fine sampling of the same run compare equal; a real difference larger than the
+  bound is still detected.
+
+Shape mismatches along the layer axis, spans, record counts and units are reported
+in the dataset entry (``ok`` false, ``reason``, ``note``), never raised. A damaged
 file raises :class:`~sim.errors.HistoryError` wherever it is read, also while the
 values are read one dataset at a time (the CLI: exit 2, never 1).
 
@@ -58,6 +70,9 @@ INTERP_NOTE = (
     f"interp_error_bound = {INTERP_SAFETY:g} * dt_a^2/8 * max|f''| (f'' from A's second "
     "differences) is added to atol"
 )
+#: relative tolerance of two times that are the same sample (times are step * dt, so a
+#: run and its resumed or repeated twin write them to the bit)
+TIME_RTOL = 1e-9
 MODEL_PREFIX = "model/"
 _ABSENT = object()  # a scene key missing from one side
 
@@ -103,6 +118,7 @@ def _differences(a, b, rtol, atol, times=None):
         "time_of_max": None,
         "n_compared": int(a.size),
         "n_differ": int(fail.sum()),
+        "reason": "values" if fail.any() else None,
     }
     if entry["max_abs"] > 0:
         where = np.unravel_index(int(np.argmax(diff)), diff.shape)
@@ -116,9 +132,10 @@ def _differences(a, b, rtol, atol, times=None):
     return entry
 
 
-def _failed(note):
-    """Dataset entry of a pair that could not be compared at all."""
-    return {"max_abs": None, "max_rel": None, "rms": None, "ok": False, "time_of_max": None, "note": note}
+def _failed(note, reason):
+    """Dataset entry of a pair that could not be compared as numbers (``reason``: what differs)."""
+    return {"max_abs": None, "max_rel": None, "rms": None, "ok": False, "time_of_max": None, "reason": reason,
+            "note": note}
 
 
 def _interp_bound(ta, va):
@@ -144,61 +161,132 @@ def _interp_bound(ta, va):
     return INTERP_SAFETY * h.max() ** 2 / 8.0 * peak, None
 
 
-def _align(ta, va, tb, vb):
-    """Put A's values on B's times.
+def _span(t):
+    """(first, last) time of a record, s; None without records."""
+    return (float(t[0]), float(t[-1])) if len(t) else None
+
+
+def _span_text(span):
+    return "no records" if span is None else f"[{span[0]:g}, {span[1]:g}] s"
+
+
+def _same_times(ta, tb):
+    """Whether two time arrays hold the same samples (to :data:`TIME_RTOL` of the largest time)."""
+    if ta.shape != tb.shape:
+        return False
+    if not len(ta):
+        return True
+    tol = TIME_RTOL * max(abs(ta[0]), abs(ta[-1]), abs(tb[0]), abs(tb[-1]))
+    return bool(np.all(np.abs(ta - tb) <= tol))
+
+
+def _same_span(ta, tb):
+    if not len(ta) or not len(tb):
+        return len(ta) == len(tb)
+    return _same_times(ta[[0, -1]], tb[[0, -1]])
+
+
+def _sampling_text(t, span):
+    """``1001 records every 0.001 s`` (the largest interval when they are uneven)."""
+    if len(t) < 2:
+        return f"{len(t)} record{'s' if len(t) != 1 else ''}"
+    steps = np.diff(t)
+    every = f"every {steps.max():g} s" if np.ptp(steps) <= TIME_RTOL * abs(span[1]) + 1e-15 else \
+        f"at most {steps.max():g} s apart"
+    return f"{len(t)} records {every}"
+
+
+def _align(ta, va, tb, vb, overlap=False, resample=False):
+    """Put A's values on B's times, or say why they cannot be compared.
 
     Returns
     -------
-    a, b : ndarray, same shape (rows = records of B inside the overlap)
-    times : ndarray, shape (rows,) s
-    bound : ndarray, shape (n_layers,) or (), interpolation error bound (0 if exact)
-    notes : list of str
-    interpolated : bool
-    Or None and a note when there is no overlap.
+    aligned : tuple or None
+        ``(a, b, times, bound, notes, interpolated)``: ``a`` and ``b`` of one shape (rows =
+        records of B compared), ``times`` (rows,) s, ``bound`` the interpolation error
+        bound, shape (n_layers,) or () (0 if exact), ``notes`` list of str,
+        ``interpolated`` bool. None when they cannot be compared.
+    failure : (note, reason) or None
+    overlap_span : (lo, hi) or None
+        The common span compared on, when ``overlap`` cut either side.
     """
-    if ta.shape == tb.shape and np.array_equal(ta, tb):
-        return (va, vb, tb, np.zeros(va.shape[1:]), [], False), None
+    span_a, span_b = _span(ta), _span(tb)
+    notes, cut = [], None
+    if not _same_span(ta, tb):
+        spans = f"A {_span_text(span_a)}, B {_span_text(span_b)}"
+        if not overlap:
+            return None, (f"spans differ: {spans} (--overlap compares on the common span only)", "span"), None
+        if span_a is None or span_b is None:
+            return None, (f"no overlap in time: {spans}", "span"), None
+        lo, hi = max(span_a[0], span_b[0]), min(span_a[1], span_b[1])
+        if not lo <= hi:
+            return None, (f"no overlap in time: {spans}", "span"), None
+        tol = TIME_RTOL * max(abs(x) for x in span_a + span_b)
+        inside_a = (ta >= lo - tol) & (ta <= hi + tol)
+        inside_b = (tb >= lo - tol) & (tb <= hi + tol)
+        notes.append(f"compared on the overlap [{lo:g}, {hi:g}] s only ({spans}): "
+                     f"{int(inside_b.sum())} of {len(tb)} records of B")
+        cut = [lo, hi]
+        ta, va, tb, vb = ta[inside_a], va[inside_a], tb[inside_b], vb[inside_b]
+    if _same_times(ta, tb):
+        return (va, vb, tb, np.zeros(va.shape[1:]), notes, False), None, cut
+    if not resample:
+        what = "record counts differ" if len(ta) != len(tb) else "sample times differ"
+        span = _span(tb) or (0.0, 0.0)
+        return None, (f"{what}: A {_sampling_text(ta, span)}, B {_sampling_text(tb, span)} "
+                      "(--resample compares A at B's times)", "records"), cut
     if not len(ta) or not len(tb):
-        return None, f"no overlap in time (A has {len(ta)} records, B {len(tb)})"
-    lo, hi = max(ta[0], tb[0]), min(ta[-1], tb[-1])
-    if not lo <= hi:
-        return None, f"no overlap in time: A [{ta[0]:g}, {ta[-1]:g}] s, B [{tb[0]:g}, {tb[-1]:g}] s"
-    inside = (tb >= lo) & (tb <= hi)
-    notes = []
-    if not inside.all():
-        notes.append(f"compared on the overlap [{lo:g}, {hi:g}] s: {int(inside.sum())} of {len(tb)} records of B")
-    tb, vb = tb[inside], vb[inside]
+        return None, (f"nothing to compare: A has {len(ta)} records, B {len(tb)}", "records"), cut
     pick = np.clip(np.searchsorted(ta, tb), 0, len(ta) - 1)
-    if np.array_equal(ta[pick], tb):
-        return (va[pick], vb, tb, np.zeros(va.shape[1:]), notes, False), None
+    if _same_times(ta[pick], tb):
+        return (va[pick], vb, tb, np.zeros(va.shape[1:]), notes, False), None, cut
     columns = va.reshape(len(ta), -1)
     a = np.column_stack([np.interp(tb, ta, col) for col in columns.T]).reshape((len(tb),) + va.shape[1:])
     bound, note = _interp_bound(ta, columns)
     if note:
         notes.append(note)
-    return (a, vb, tb, bound.reshape(va.shape[1:]), notes, True), None
+    return (a, vb, tb, bound.reshape(va.shape[1:]), notes, True), None, cut
 
 
-def _compare_observable(ha, hb, name, rtol, atol):
-    """Dataset entry of one observable and whether A was interpolated."""
+def _units_differ(unit_a, unit_b):
+    """The failure note of two different units; None when they agree."""
+    if unit_a == unit_b:
+        return None
+    return f"units differ: A {unit_a or '(none)'}, B {unit_b or '(none)'}: not compared as numbers"
+
+
+def _compare_observable(ha, hb, name, rtol, atol, overlap=False, resample=False):
+    """(dataset entry, whether A was interpolated, the overlap span compared on or None) of one observable."""
+    units = _units_differ(ha.unit(name), hb.unit(name))
+    if units:
+        return _failed(units, "units"), False, None
     va, vb = ha.value(name), hb.value(name)
     if va.shape[1:] != vb.shape[1:]:
-        return _failed(f"shape {shape_text(('T',) + va.shape[1:])} vs {shape_text(('T',) + vb.shape[1:])}"), False
-    aligned, failure = _align(ha.time(name), va, hb.time(name), vb)
+        return _failed(f"shape {shape_text(('T',) + va.shape[1:])} vs {shape_text(('T',) + vb.shape[1:])}",
+                       "shape"), False, None
+    aligned, failure, cut = _align(ha.time(name), va, hb.time(name), vb, overlap, resample)
     if failure:
-        return _failed(failure), False
+        entry = _failed(*failure)
+        entry["span_a"], entry["span_b"] = (None if span is None else list(span)
+                                            for span in (_span(ha.time(name)), _span(hb.time(name))))
+        entry["n_records_a"], entry["n_records_b"] = len(va), len(vb)
+        return entry, False, cut
     a, b, times, bound, notes, interpolated = aligned
     entry = _differences(a, b, rtol, atol + bound, times)
     if interpolated:
         entry["interp_error_bound"] = float(np.max(bound, initial=0.0))
     if notes:
         entry["note"] = "; ".join(notes + ([entry["note"]] if "note" in entry else []))
-    return entry, interpolated
+    return entry, interpolated, cut
 
 
-def _compare_model(ma, mb, rtol, atol):
+def _compare_model(ha, hb, key, rtol, atol):
+    units = _units_differ(ha.model_unit(key), hb.model_unit(key))
+    if units:
+        return _failed(units, "units")
+    ma, mb = ha.model[key], hb.model[key]
     if ma.shape != mb.shape:
-        return _failed(f"shape {shape_text(ma.shape)} vs {shape_text(mb.shape)}")
+        return _failed(f"shape {shape_text(ma.shape)} vs {shape_text(mb.shape)}", "shape")
     return _differences(ma, mb, rtol, atol)
 
 
@@ -257,7 +345,7 @@ def _scene_order(key):
     return "." in key, key
 
 
-def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
+def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None, overlap=False, resample=False):
     """Compare history A against the reference history B.
 
     Parameters
@@ -270,19 +358,30 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
         Absolute tolerance in each dataset's unit (default :data:`DEFAULT_ATOL`).
     only : list of str, optional
         Restrict to these dataset names (observables, or ``model/<name>``).
+    overlap : bool
+        Compare observables of different spans on their common span only (else
+        different spans differ).
+    resample : bool
+        Compare observables sampled at other times (other record counts) by picking
+        or interpolating A at B's times (else they differ).
 
     Returns
     -------
     dict
         ``match`` (bool: every compared dataset ok; names only in one file do not
         count), ``datasets`` {name: {``max_abs``, ``max_rel``, ``rms``, ``ok``,
-        ``time_of_max`` (s of B's time at ``max_abs``; None for model arrays or
-        when there is no difference), ``n_compared``, ``n_differ``, and when
-        relevant ``layer_of_max`` (0-based column), ``interp_error_bound``,
-        ``note``}}, ``only_in_a``, ``only_in_b`` (sorted names), ``interpolated``
-        (names compared after interpolation; with a top-level ``note`` if any),
-        ``scene_diff`` and ``scene_note`` (see :func:`scene_diff`), and the inputs
-        ``a``, ``b``, ``rtol``, ``atol``.
+        ``reason`` (None when ok, else ``"values"``, ``"span"``, ``"records"``,
+        ``"units"`` or ``"shape"``), ``time_of_max`` (s of B's time at ``max_abs``;
+        None for model arrays or when there is no difference), ``n_compared``,
+        ``n_differ``, and when relevant ``layer_of_max`` (0-based column),
+        ``interp_error_bound``, ``note``, ``span_a``/``span_b`` ([first, last] s)
+        and ``n_records_a``/``n_records_b``}}, ``only_in_a``, ``only_in_b`` (sorted
+        names), ``interpolated`` (names compared after interpolation; with a
+        top-level ``note`` if any), ``spans`` {``a``, ``b``} (each file's [first,
+        last] recorded time, s, or None), ``overlap`` and ``resample`` (the
+        options), ``overlap_span`` ([lo, hi] s where ``overlap`` cut a dataset to
+        the common span, else None), ``scene_diff`` and ``scene_note`` (see
+        :func:`scene_diff`), and the inputs ``a``, ``b``, ``rtol``, ``atol``.
 
     Raises
     ------
@@ -308,14 +407,16 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
             wanted = set(only)
         observables = sorted(n for n in wanted & names_a & names_b if not n.startswith(MODEL_PREFIX))
         models = sorted(n for n in wanted & names_a & names_b if n.startswith(MODEL_PREFIX))
-        datasets, interpolated = {}, []
+        datasets, interpolated, cuts = {}, [], []
         for name in observables:
-            datasets[name], was_interpolated = _compare_observable(ha, hb, name, rtol, atol)
+            datasets[name], was_interpolated, cut = _compare_observable(ha, hb, name, rtol, atol, overlap, resample)
             if was_interpolated:
                 interpolated.append(name)
+            if cut:
+                cuts.append(cut)
         for name in models:
-            key = name[len(MODEL_PREFIX):]
-            datasets[name] = _compare_model(ha.model[key], hb.model[key], rtol, atol)
+            datasets[name] = _compare_model(ha, hb, name[len(MODEL_PREFIX):], rtol, atol)
+        spans = {"a": ha.time_span, "b": hb.time_span}
     result = {
         "a": str(a_path),
         "b": str(b_path),
@@ -326,6 +427,10 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None):
         "only_in_a": sorted((names_a - names_b) & wanted),
         "only_in_b": sorted((names_b - names_a) & wanted),
         "interpolated": interpolated,
+        "spans": {side: None if span[0] is None else list(span) for side, span in spans.items()},
+        "overlap": bool(overlap),
+        "resample": bool(resample),
+        "overlap_span": [min(lo for lo, _ in cuts), max(hi for _, hi in cuts)] if cuts else None,
         "scene_diff": scenes,
         "scene_note": scene_note,
     }

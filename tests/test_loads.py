@@ -7,6 +7,7 @@ import h5py
 import numpy as np
 import pytest
 
+from conftest import one_error_line
 from sim.cli.main import main
 from sim.errors import InputError, SceneError
 from sim.loads import contact_change, expansion, janssen, lateral_ratio, window_average
@@ -117,17 +118,82 @@ def test_sim_pressure_en1991_raises_k(capsys):
     assert (given["k"], given["k_method"]) == (0.403, "given")
 
 
-def test_sim_pressure_of_a_history_writes_its_group(tmp_path, capsys):
-    path = tmp_path / "run.h5"
+@pytest.fixture(scope="module")
+def consolidated(tmp_path_factory):
+    """A short run of the model bin recording the per-layer consolidation (read-only here)."""
+    path = tmp_path_factory.mktemp("consolidated") / "run.h5"
     assert main(["run", "wheat-model-bin", "-o", str(path), "--quiet", "--set", "run.duration=0.05",
                  "--set", 'run.record=["consolidation"]']) == 0
-    capsys.readouterr()
-    out = _json(capsys, ["pressure", str(path), "--json"])
-    assert out["source"] == "history"
-    with h5py.File(path, "r") as f:
-        np.testing.assert_allclose(f["pressure/total"][()], out["total"])
+    path.chmod(0o444)
+    return path
+
+
+def md5(path):
+    import hashlib
+
+    return hashlib.md5(path.read_bytes()).hexdigest()
+
+
+@pytest.fixture
+def h5_modes(monkeypatch):
+    """The modes in which h5py.File opens each file during the test: path -> list of modes."""
+    import os
+
+    opened = {}
+    original = h5py.File.__init__
+
+    def spy(self, name, mode="r", *args, **kwargs):
+        if isinstance(name, (str, os.PathLike)):
+            opened.setdefault(os.path.realpath(name), []).append(mode)
+        original(self, name, mode, *args, **kwargs)
+
+    monkeypatch.setattr(h5py.File, "__init__", spy)
+    return opened
+
+
+@pytest.mark.parametrize("argv", [[], ["--json"], ["--set", 'loads.k_method="en1991-4"', "--json"]])
+def test_sim_pressure_never_writes_the_history(capsys, consolidated, h5_modes, argv):
+    """The history is read-only (mode 0444, and opened only with mode "r"): its bytes do not change."""
+    import os
+
+    before = md5(consolidated)
+    assert main(["pressure", str(consolidated), *argv]) == 0
+    out, err = capsys.readouterr()
+    assert md5(consolidated) == before
+    assert set(h5_modes[os.path.realpath(consolidated)]) == {"r"}
+    assert "/pressure" not in err and "cannot write" not in err
+    with h5py.File(consolidated, "r") as f:
+        assert "pressure" not in f
+    if "--json" in argv:
+        assert json.loads(out)["source"] == "history"
+
+
+def test_sim_pressure_stores_its_result_only_with_o(tmp_path, capsys, consolidated):
+    before = md5(consolidated)
+    target = tmp_path / "pressure.h5"
+    out = _json(capsys, ["pressure", str(consolidated), "--json", "-o", str(target)])
+    assert md5(consolidated) == before
+    with h5py.File(target, "r") as f:
+        assert f.attrs["format"] == "sim-pressure" and f.attrs["source"] == "history"
+        np.testing.assert_array_equal(f["pressure/total"][()], out["total"])
         assert f["pressure/janssen"].attrs["unit"] == "Pa"
-        assert f["pressure"].attrs["average_total"] == pytest.approx(out["average"]["total"])
+        assert f["pressure"].attrs["average_total"] == out["average"]["total"]
+    # a second call with other values does not replace it silently
+    assert main(["pressure", str(consolidated), "--set", 'loads.k_method="en1991-4"', "-o", str(target)]) == 2
+    assert one_error_line(capsys.readouterr().err) == f"sim pressure: error: {target}: exists; use --force to " \
+                                                       "overwrite it, or choose another -o"
+    assert main(["pressure", str(consolidated), "--set", 'loads.k_method="en1991-4"', "-o", str(target),
+                 "--force", "--json"]) == 0
+    with h5py.File(target, "r") as f:
+        assert f["pressure"].attrs["k_method"] == "en1991-4"
+
+
+def test_sim_pressure_refuses_to_write_its_input(capsys, consolidated):
+    before = md5(consolidated)
+    assert main(["pressure", str(consolidated), "-o", str(consolidated), "--force"]) == 2
+    assert one_error_line(capsys.readouterr().err) == (f"sim pressure: error: {consolidated}: is the input being "
+                                                       "read; write the pressure to another file")
+    assert md5(consolidated) == before
 
 
 @pytest.mark.parametrize("setting, match", [

@@ -6,14 +6,16 @@ floor, per layer, top first), ``depth``, ``consolidation`` (m), ``janssen``,
 {``height``, ``janssen``, ``total``} (means over ``loads.window`` layers), ``average``
 {``janssen``, ``total``} (Pa), ``k``, ``k_method``, ``wall_friction``, ``window``,
 ``consolidation_total`` (m), ``consolidation_scale``, ``source`` ("steady" |
-"history"). Given a history (``.h5``), the profiles are also written to its
-``/pressure`` group (refused while a writer holds the file).
+"history"). Reading a history never changes it: the profiles are stored only when
+asked, with ``-o OUT.h5`` (a new file with a ``/pressure`` group, see
+:func:`sim.loads.api.write_pressure`; never the history or scene being read, an
+existing file only with ``--force``).
 """
 
 import sys
 
 from sim.cli import add_set_option, json_line
-from sim.loads.api import is_history, pressure, write_pressure
+from sim.loads.api import pressure, write_pressure
 
 
 def add_args(parser):
@@ -21,14 +23,19 @@ def add_args(parser):
                         help="named scene, .toml file (consolidation by the steady solver) or history (.h5: "
                              "its last consolidation record)")
     add_set_option(parser, "loads.k_method=\"en1991-4\"")
+    parser.add_argument("-o", "--output", metavar="OUT.h5",
+                        help="also store the profiles in this new HDF5 file (group /pressure); the input is never "
+                             "written")
+    parser.add_argument("--force", action="store_true", help="replace an existing -o file")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
 def run(args):
     out = pressure(args.source, args.overrides)
     text = json_line(out) if args.json else None
-    if is_history(args.source):
-        write_pressure(args.source, out)
+    if args.output is not None:
+        write_pressure(args.output, out, force=args.force, protect=[args.source])
+        print(f"sim pressure: wrote {args.output}", file=sys.stderr)
     if args.json:
         print(text)
         return 0

@@ -34,7 +34,7 @@ import h5py
 import numpy as np
 
 from sim.errors import HistoryError, InputError
-from sim.history.reader import open_history, writer_holds_lock
+from sim.history.reader import open_history
 from sim.loads.pressure import contact_change, expansion, janssen, lateral_ratio, window_average
 from sim.model.chain import build_chain
 from sim.modes.checks import as_scene
@@ -180,19 +180,48 @@ def _with_overrides(source, overrides):
     return scene_from_text(base.to_toml(), base.source, list(overrides))
 
 
-def write_pressure(path, out):
-    """Write ``out`` (from :func:`pressure`) to the history's ``/pressure`` group, replacing an old one.
+def write_pressure(path, out, force=False, protect=()):
+    """Write ``out`` (from :func:`pressure`) to a new HDF5 file ``path``, group ``/pressure``.
+
+    A history read by :func:`pressure` is never written: the result goes to a file of its
+    own (``sim pressure ... -o OUT.h5``). The root carries ``format="sim-pressure"``,
+    ``creator``, ``created``, ``scene`` and ``source``; ``/pressure`` one dataset per
+    profile (:data:`DATASETS`, attr ``unit``) and the averages, ``k``, ``k_method``,
+    ``wall_friction`` and ``window`` as attributes.
+
+    Parameters
+    ----------
+    path : str or os.PathLike  the file to write
+    out : dict  a :func:`pressure` result
+    force : bool  replace an existing file (never one of ``protect`` nor one a run holds)
+    protect : sequence of str  files that must not be written (the history or scene read)
 
     Raises
     ------
-    HistoryError  the file is held by a writer (a running ``sim run``) or cannot be opened
+    HistoryError  ``path`` is one of ``protect``, exists (without ``force``), is held
+        by a running writer, or cannot be written (a ``FileExistsError``,
+        ``PermissionError`` ... as well, by the exception classes)
     """
-    if writer_holds_lock(path):
-        raise HistoryError("is held open by a running writer; /pressure not written", path=path)
+    import datetime
+    import os
+
+    from sim import __version__
+    from sim.history.writer import check_output
+
+    path = os.fspath(path)
+    for other in protect:
+        if other and os.path.exists(path) and os.path.exists(other) and os.path.samefile(path, other):
+            raise HistoryError("is the input being read; write the pressure to another file", path=path)
+    check_output(path, force=force)
     try:
-        with h5py.File(path, "r+") as f:
-            if "pressure" in f:
-                del f["pressure"]
+        f = h5py.File(path, "w")
+    except OSError as exc:
+        raise HistoryError(f"cannot write: {exc.strerror or str(exc).splitlines()[0]}", path=path) from None
+    try:
+        with f:
+            f.attrs.update({"format": "sim-pressure", "creator": f"sim {__version__}",
+                            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                            "scene": out["scene"] or "", "source": out["source"]})
             g = f.create_group("pressure")
             for name, unit in DATASETS.items():
                 g.create_dataset(name, data=np.asarray(out[name], dtype=float)).attrs["unit"] = unit
@@ -203,5 +232,9 @@ def write_pressure(path, out):
             g.attrs["k_method"] = out["k_method"]
             g.attrs["wall_friction"] = out["wall_friction"]
             g.attrs["window"] = out["window"]
-    except OSError as exc:
-        raise HistoryError(f"cannot write /pressure: {exc}", path=path) from None
+    except BaseException as exc:
+        os.remove(path)  # no half-written result
+        if isinstance(exc, OSError):
+            raise HistoryError(f"cannot write: {exc.strerror or str(exc).splitlines()[0]}", path=path) from None
+        raise
+    return path

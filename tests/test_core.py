@@ -6,6 +6,7 @@ the complex frequency response of a damped chain (a dense solve written here).
 
 import itertools
 import math
+import os
 
 import numpy as np
 import pytest
@@ -249,3 +250,102 @@ def test_thin_unilateral_layers_stay_stable_at_auto_dt():
     assert sim.dt <= math.pi / (2.0 / sim.dt_limit) / 8 * (1 + 1e-12)
     e = out["energy_kinetic"] + out["energy_elastic"]
     assert np.all(np.isfinite(e)) and np.max(e) <= 1.1 * np.max(out["work_input"])
+
+
+# ---------------------------------------------------------------------------------------
+# the compiled cache is keyed on every compiled source (STYLE.md 20)
+
+#: a kernel in one file that inlines a helper of another (as sim.core.kernel inlines
+#: sim.core.friction.coefficient); written into a copied package tree only
+PROBE = '''
+from sim.core.friction import coefficient
+from sim.core.jit import jit
+
+
+@jit()
+def probe(omega):
+    return coefficient(0, 1.0, 1.0, 1e9, 1e-3, omega)
+'''
+
+PROBE_RUN = '''
+import sys
+import sim
+from sim.core import _probe
+from sim.core.jit import is_ready
+assert sim.__file__.startswith(sys.argv[1]), sim.__file__
+ready = is_ready(_probe.probe)
+print(repr((_probe.probe(100.0), ready)))
+'''
+
+
+def exact_coefficient(capacity, omega, amplitude):
+    """Eq. 4-3 below the cap: c = 4 C / (pi w X)."""
+    return 4.0 * capacity / (math.pi * omega * amplitude)
+
+
+@pytest.fixture
+def package_copy(tmp_path):
+    """A copy of the package (plus a probe kernel) importable from ``tmp_path / "src"``."""
+    import shutil
+
+    import sim
+
+    src = tmp_path / "src"
+    shutil.copytree(os.path.dirname(sim.__file__), src / "sim",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    (src / "sim" / "core" / "_probe.py").write_text(PROBE)
+    return src
+
+
+def _run_probe(src, cache):
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_CACHE_DIR": str(cache)}
+    env.pop("NUMBA_DISABLE_JIT", None)
+    out = subprocess.run([sys.executable, "-c", PROBE_RUN, str(src)], env=env, capture_output=True, text=True,
+                         cwd=src, timeout=600)
+    assert out.returncode == 0, out.stderr
+    return eval(out.stdout.strip())
+
+
+def test_cached_kernel_follows_an_edit_of_an_inlined_helper(package_copy, tmp_path):
+    """Halving what friction.coefficient returns halves the next run's result, although the
+    kernel's own file is unchanged (numba alone served the stale cached code: issue 19.13)."""
+    cache = tmp_path / "numba-cache"
+    first, ready = _run_probe(package_copy, cache)
+    assert first == pytest.approx(exact_coefficient(1.0, 100.0, 1e-3), rel=1e-12) and not ready
+    again, ready = _run_probe(package_copy, cache)
+    assert again == first and ready  # served from the disk cache
+    friction = package_copy / "sim" / "core" / "friction.py"
+    text = friction.read_text()
+    assert text.count("return c if c < cap else cap") == 1
+    friction.write_text(text.replace("return c if c < cap else cap", "return 0.5 * (c if c < cap else cap)"))
+    edited, ready = _run_probe(package_copy, cache)
+    assert not ready  # the index is stale: it compiles
+    assert edited == pytest.approx(0.5 * first, rel=1e-12)
+
+
+def test_source_key_covers_every_compiled_file(package_copy):
+    """The key changes with any file of sim/core and with a compiled module elsewhere, not with others."""
+    from sim.core.jit import compiled_sources, source_key
+
+    pkg = package_copy / "sim"
+    names = {p.relative_to(pkg).as_posix() for p in compiled_sources(pkg)}
+    assert {"core/kernel.py", "core/friction.py", "core/state.py", "core/rk.py", "core/_probe.py"} <= names
+    assert "runner.py" not in names and "model/chain.py" not in names
+    key = source_key(pkg)
+    state = pkg / "core" / "state.py"
+    state.write_text(state.read_text() + "\n# an edit\n")
+    source_key.cache_clear()
+    key_core = source_key(pkg)
+    assert key_core != key
+    (pkg / "model" / "jitted.py").write_text("from sim.core.jit import jit\n")
+    source_key.cache_clear()
+    assert source_key(pkg) != key_core
+    runner = pkg / "runner.py"
+    before = source_key(pkg)
+    runner.write_text(runner.read_text() + "\n# not compiled\n")
+    source_key.cache_clear()
+    assert source_key(pkg) == before
+    source_key.cache_clear()

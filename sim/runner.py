@@ -21,6 +21,7 @@ import numpy as np
 
 from sim.core.state import LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
 from sim.errors import HistoryError, NumericalError, SceneError
+from sim.history.reader import MEASURED_AMPLITUDES
 from sim.history.writer import HistoryWriter, check_output
 from sim.integrate import Simulation
 
@@ -96,26 +97,47 @@ def _scalar_units(sim):
     return {name: SCALAR_OBSERVABLES[name] for name in sim.scalar_names}
 
 
+#: relative slack of a step's end against the record times: the ends are sums of ramps and
+#: holds (13501.500000000004 s after 15 steps, against the last record at 13501.5 s)
+STEP_END_RTOL = 1e-9
+
+
 def protocol_table(exc, times, top, floor, settlement):
     """One row per amplitude step: prescribed amplitude, measured floor and top amplitude, settlement.
 
-    Measured amplitudes are half the peak-to-peak of the last drive period of the step
-    (NaN when no record falls in it: a record interval longer than the period).
+    Every step that the records reach (to :data:`STEP_END_RTOL` of its end time) has a
+    row. Measured amplitudes are half the peak-to-peak of the records in the last drive
+    period of the step: NaN when fewer than two records fall in it (a record interval
+    longer than half the period); :func:`amplitude_note` then says why.
     """
     rows = {"amplitude": [], "floor_amplitude": [], "top_amplitude": [], "settlement": [], "t_end": []}
     period = 1.0 / exc.frequency
     for k, amp in enumerate(exc.prescribed):
         t_end = exc.starts[k] + exc.ramp + exc.holds[k]
-        sel = (times > t_end - period - 1e-12) & (times <= t_end + 1e-12)
-        if times.size == 0 or times[-1] < t_end - 1e-12:
+        slack = STEP_END_RTOL * max(abs(t_end), period)
+        if times.size == 0 or times[-1] < t_end - slack:
             break
-        last = np.nonzero(times <= t_end + 1e-12)[0][-1]
+        sel = (times > t_end - period - slack) & (times <= t_end + slack)
+        last = np.nonzero(times <= t_end + slack)[0][-1]
         rows["amplitude"].append(float(amp))
         rows["floor_amplitude"].append(float(np.ptp(floor[sel]) / 2) if sel.sum() > 1 else math.nan)
         rows["top_amplitude"].append(float(np.ptp(top[sel]) / 2) if sel.sum() > 1 else math.nan)
         rows["settlement"].append(float(settlement[last]))
         rows["t_end"].append(float(t_end))
     return rows
+
+
+def amplitude_note(rows, record_interval, frequency):
+    """Why measured amplitudes of a :func:`protocol_table` are NaN (text), or None when none is."""
+    missing = sum(math.isnan(v) for v in rows["floor_amplitude"])
+    if not missing:
+        return None
+    period = 1.0 / frequency
+    total = len(rows["floor_amplitude"])
+    steps = "every step" if missing == total else f"{missing} of {total} steps"
+    return (f"{', '.join(MEASURED_AMPLITUDES)} not measured for {steps}: fewer than 2 records (every "
+            f"{record_interval:.6g} s) fall in the last drive period ({period:.6g} s) of a step; "
+            f"run.record_interval <= {period / 2:.6g} s measures them")
 
 
 def amplitude_at_limit(amplitudes, settlements, limit, rtol=1e-3):
@@ -399,6 +421,9 @@ def _write_protocol(writer, sim):
     a_max = amplitude_at_limit(rows["amplitude"], rows["settlement"], limit) if limit else None
     attrs = {"applied_at": sim.excitation.applied_at, "frequency": sim.excitation.frequency,
              "settlement_limit": limit or 0.0}
+    note = amplitude_note(rows, sim.rec_every * sim.dt, sim.excitation.frequency)
+    if note:
+        attrs["amplitude_note"] = note
     if a_max is not None:
         attrs["max_settlement_amplitude"] = a_max
     writer.write_group("protocol", rows, {"amplitude": "m", "floor_amplitude": "m", "top_amplitude": "m",

@@ -295,7 +295,41 @@ def test_final_settlement_against_the_last_record(capsys, tmp_path, case):
     assert _final_lines(capsys, path)[:len(lines)] == lines
     final = _json(capsys, path)["final_settlement"]
     assert final == {"recorded": S_END, "recorded_time": pytest.approx(T_END), "final": extra["settlement"],
-                     "final_time": extra["duration"], "at_final_time": at_final, "agree": agree, "unreadable": None}
+                     "final_time": extra["duration"], "at_final_time": at_final, "agree": agree,
+                     "tolerance": None if agree is None else pytest.approx(1e-9 * max(S_END, extra["settlement"])),
+                     "unreadable": None}
+
+
+#: a short compaction protocol: 15 steps of 0.5 s holds, records every 0.25 s
+COMPACTION = ("wheat-protocol-30hz-compaction", "excitation.hold=0.5", "run.duration=9.0", "run.record_interval=0.25")
+
+
+def test_compaction_run_last_record_is_the_final_state_one_step_on(capsys, tmp_path):
+    """No false MISMATCH: the record of the last step holds that step's compaction increment.
+
+    The independent reference: the same run one step longer ends on exactly the state
+    the shorter run's last record holds.
+    """
+    from conftest import make_history
+
+    short = make_history(tmp_path / "short.h5", *COMPACTION)
+    with h5py.File(short, "r") as f:
+        dt, steps = float(f["run"].attrs["dt"]), int(f["run"].attrs["steps"])
+        recorded = float(f["observables/settlement/value"][-1])
+        final = float(f["run"].attrs["settlement"])
+    longer = make_history(tmp_path / "longer.h5", *COMPACTION[:3], f"run.dt={dt!r}",
+                          f"run.duration={(steps + 1) * dt!r}", "run.record_interval=0.25")
+    with h5py.File(longer, "r") as f:
+        assert int(f["run"].attrs["steps"]) == steps + 1
+        assert float(f["run"].attrs["settlement"]) == pytest.approx(recorded, rel=1e-12, abs=0)
+    assert recorded != final  # the one step's increment is really there
+    capsys.readouterr()
+    info = _json(capsys, short)["final_settlement"]
+    assert info["at_final_time"] is True and info["agree"] is True
+    assert abs(recorded - final) < info["tolerance"] < 10 * abs(recorded - final)
+    line = _final_lines(capsys, short)[0]
+    assert "MISMATCH" not in "\n".join(_final_lines(capsys, short))
+    assert "(last record = final state to within one step of the compaction law: " in line
 
 
 def test_final_settlement_without_run_statistics(capsys, tmp_path):

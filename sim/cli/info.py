@@ -12,11 +12,21 @@ run --resume`` can continue it), ``writer_holds_lock`` (for a file whose status 
 ``running``: True if a process holds it open for writing, False if none does, None
 if that cannot be told or was not asked), ``run_units`` {statistic: unit, ""
 for counts and names}, ``protocol`` (list of row dicts, SI; None without
-``/protocol``), ``protocol_attrs`` and ``final_settlement`` {``recorded``,
+``/protocol``; a value not measured is null), ``protocol_notes`` {column: why it
+holds no value, for each column with NaN in it; {} when none, None without
+``/protocol``}, ``protocol_attrs`` and ``final_settlement`` {``recorded``,
 ``recorded_time`` (last record of ``observables/settlement``), ``final``,
 ``final_time`` (the run statistics' final state), ``at_final_time``, ``agree``,
-``unreadable`` (why the last record could not be read, or None)} (m, s; None where
-unknown).
+``tolerance`` (m: how far the two may differ and agree), ``unreadable`` (why the last
+record could not be read, or None)} (m, s; None where unknown).
+
+The last record and the final state agree to :data:`SETTLEMENT_RTOL` (the same sum,
+maybe reordered). Under the compaction law (``model.consolidation = "compaction"``)
+they may differ by one step of it: the record of step n is taken inside the step n ->
+n+1 (its time-centred velocity needs v_{n+1/2}), after that step's closure increment
+was applied, while the final state has not taken it. The allowance is
+:data:`STEP_SAFETY` times one step of the settlement rate over the last two record
+intervals (a compaction rate decays through a hold, so the recent mean bounds it).
 
 A status ``running`` does not say whether the writer still runs: a killed run leaves
 it too. HDF5's file lock tells (the writer holds it until it closes the file, the
@@ -33,9 +43,12 @@ complete history they are damage: one line, exit 2.
 import time
 import tomllib
 
+import numpy as np
+
 from sim.cli import json_text
 from sim.errors import HistoryError
-from sim.history.reader import file_locking_disabled, open_history, shape_text, writer_holds_lock
+from sim.history.reader import (MEASURED_AMPLITUDES, file_locking_disabled, open_history, shape_text,
+                                writer_holds_lock)
 
 #: unit of each run statistic ``sim run`` stores in ``/run`` ("" for counts and names)
 RUN_STAT_UNITS = {
@@ -48,6 +61,8 @@ PROTOCOL_DISPLAY = {"amplitude": ("mm", 1e3), "floor_amplitude": ("mm", 1e3), "t
                     "settlement": ("mm", 1e3), "t_end": ("s", 1.0)}
 #: relative agreement of the recorded and the final settlement (the same sum, maybe reordered)
 SETTLEMENT_RTOL = 1e-9
+#: margin on one step's settlement (the allowance of a compaction run, module doc)
+STEP_SAFETY = 2.0
 #: reads of a file that a live writer holds: attempts, and wall seconds between them
 LIVE_ATTEMPTS = 10
 LIVE_RETRY_S = 0.1
@@ -118,10 +133,25 @@ def _unless_torn(h, read, unreadable):
 
 
 def _last_settlement(h):
-    """(value m, time s) of the last settlement record; (None, None) if there is none."""
+    """(value m, time s, rate m/s) of the last settlement record; Nones if there is none.
+
+    ``rate``: the largest mean rate of change over the last two record intervals (None
+    with fewer than two records).
+    """
     if "settlement" not in h.names or not h.shape("settlement")[0]:
-        return None, None
-    return float(h.value("settlement")[-1]), float(h.time("settlement")[-1])
+        return None, None, None
+    value, time = h.value("settlement")[-3:], h.time("settlement")[-3:]
+    rate = float(np.max(np.abs(np.diff(value) / np.diff(time)))) if len(time) > 1 else None
+    return float(value[-1]), float(time[-1]), rate
+
+
+def _compaction(toml_text):
+    """Whether a stored scene uses the compaction law (False when absent or unparsable)."""
+    try:
+        model = tomllib.loads(toml_text or "").get("model", {})
+    except tomllib.TOMLDecodeError:
+        return False
+    return isinstance(model, dict) and model.get("consolidation") == "compaction"
 
 
 def _real(value):
@@ -131,19 +161,37 @@ def _real(value):
 
 def _final_settlement(h):
     """The last record of ``settlement`` against the run statistics' final state (m, s; None if unknown)."""
-    (recorded, recorded_time), unreadable = _unless_torn(h, lambda: _last_settlement(h), (None, None))
+    (recorded, recorded_time, rate), unreadable = _unless_torn(h, lambda: _last_settlement(h), (None, None, None))
     stats = {key: _real(value) for key, value in h.run_stats.items()}
     final = stats.get("settlement")
     final_time = stats.get("duration")
     if final_time is None and stats.get("steps") is not None and stats.get("dt") is not None:
         final_time = stats["steps"] * stats["dt"]
-    at_final = agree = None
+    at_final = agree = tolerance = None
     if recorded_time is not None and final_time is not None:
         at_final = abs(recorded_time - final_time) <= max(0.5 * (stats.get("dt") or 0.0), 1e-12 * abs(final_time))
     if at_final and final is not None:
-        agree = abs(recorded - final) <= SETTLEMENT_RTOL * max(abs(final), abs(recorded))
+        tolerance = SETTLEMENT_RTOL * max(abs(final), abs(recorded))
+        if _compaction(h.scene_toml) and rate is not None and stats.get("dt") is not None:
+            tolerance += STEP_SAFETY * rate * stats["dt"]
+        agree = abs(recorded - final) <= tolerance
     return {"recorded": recorded, "recorded_time": recorded_time, "final": final, "final_time": final_time,
-            "at_final_time": at_final, "agree": agree, "unreadable": unreadable}
+            "at_final_time": at_final, "agree": agree, "tolerance": tolerance, "unreadable": unreadable}
+
+
+def _protocol_notes(table):
+    """{column: why it holds NaN} of a /protocol table (the writer's note for the measured amplitudes)."""
+    if table is None:
+        return None
+    notes = {}
+    for name, column in table.columns.items():
+        missing = int(np.isnan(column).sum()) if column.dtype.kind == "f" else 0
+        if not missing:
+            continue
+        note = table.attrs.get("amplitude_note") if name in MEASURED_AMPLITUDES else None
+        notes[name] = note if isinstance(note, str) else \
+            f"no value stored for {missing} of {len(column)} steps (NaN; the file says not why)"
+    return notes
 
 
 def _protocol_rows(table):
@@ -195,6 +243,7 @@ def _summary(path):
             "resumable": resumable,
             "run_units": {key: RUN_STAT_UNITS[key] for key in h.run_stats if key in RUN_STAT_UNITS},
             "protocol": _protocol_rows(protocol),
+            "protocol_notes": _protocol_notes(protocol),
             "protocol_attrs": None if protocol is None else protocol.attrs,
             "final_settlement": _final_settlement(h),
         }
@@ -230,18 +279,28 @@ def _datasets(title, entries):
     return lines
 
 
-def _protocol_lines(rows, attrs):
+def _cell(value, factor, width):
+    """One protocol cell: the number in display units, ``-`` for a value not measured."""
+    return f"{'-':>{width}}" if value != value else f"{value * factor:>{width}.6g}"
+
+
+def _protocol_lines(rows, attrs, notes=None):
     drive = f"applied at {attrs.get('applied_at', '-')}"
     if _real(attrs.get("frequency")) is not None:
         drive += f", {_real(attrs['frequency']):g} Hz"
     lines = [f"protocol ({drive}): {len(rows)} steps"]
-    if rows:
-        names = list(rows[0])
+    notes = notes or {}
+    # a column with no value at all is left out of the table; its note says why
+    names = [name for name in (rows[0] if rows else ()) if not all(row[name] != row[name] for row in rows)]
+    if names:
         shown = {name: PROTOCOL_DISPLAY.get(name, ("", 1.0)) for name in names}
         width = max(len(name) for name in names)
         lines.append("  " + "  ".join(f"{name:>{width}}" for name in names))
         lines.append("  " + "  ".join(f"{shown[name][0] or '-':>{width}}" for name in names))
-        lines += ["  " + "  ".join(f"{row[name] * shown[name][1]:>{width}.6g}" for name in names) for row in rows]
+        lines += ["  " + "  ".join(_cell(row[name], shown[name][1], width) for name in names) for row in rows]
+    for note in dict.fromkeys(notes.values()):
+        columns = [name for name, text in notes.items() if text == note]
+        lines.append(f"  {', '.join(columns)}: {note.removeprefix(', '.join(columns) + ' ')}")
     for key in ("settlement_limit", "max_settlement_amplitude"):
         if (_real(attrs.get(key)) or 0.0) > 0:  # the writer stores limit 0.0 for "none"
             lines.append(f"  {key} = {_metres(_real(attrs[key]))}")
@@ -259,6 +318,10 @@ def _settlement_lines(final):
     if final["final"] is None:
         return [f"settlement: last record {last} (no final state stored)"]
     if final["at_final_time"] and final["agree"]:
+        gap = abs(final["final"] - final["recorded"])
+        if gap > SETTLEMENT_RTOL * max(abs(final["final"]), abs(final["recorded"])):
+            return [f"settlement: {last} (last record = final state to within one step of the compaction law: "
+                    f"{gap:.3g} m, allowed {final['tolerance']:.3g} m)"]
         return [f"settlement: {last} (last record = final state)"]
     lines = [f"settlement: last record {last}; final state {_metres(final['final'])} at t = "
              f"{final['final_time']:g} s (run statistics)"]
@@ -300,7 +363,7 @@ def format_report(info):
     else:
         lines.append("run: no statistics")
     if info["protocol"] is not None:
-        lines += _protocol_lines(info["protocol"], info["protocol_attrs"])
+        lines += _protocol_lines(info["protocol"], info["protocol_attrs"], info.get("protocol_notes"))
     lines += _settlement_lines(info["final_settlement"])
     lines.append(f"groups:    {', '.join(info['groups']) or 'none'}")
     return "\n".join(lines)

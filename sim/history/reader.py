@@ -40,6 +40,8 @@ DAMAGED = "damaged or truncated history"
 H5_ERRORS = (OSError, KeyError, RuntimeError, ValueError, TypeError)
 #: the columns of ``/protocol`` in the writer's order (others follow, sorted)
 PROTOCOL_COLUMNS = ("amplitude", "floor_amplitude", "top_amplitude", "settlement", "t_end")
+#: the measured-amplitude columns of ``/protocol``; its attr ``amplitude_note`` says why they hold NaN
+MEASURED_AMPLITUDES = ("floor_amplitude", "top_amplitude")
 
 #: a small table of 1-D columns (``/protocol``): name -> ndarray, name -> unit, group attrs
 Table = namedtuple("Table", "columns units attrs")

@@ -56,7 +56,7 @@ def test_csv_dir_holds_one_file_per_table(capsys, layered, tmp_path):
     code, stdout, err = run_cli(capsys, layered, "--csv", out, "--json")
     assert code == 0
     names = ["scalars.csv", "consolidation.csv", "displacement.csv", "model.csv"]
-    assert json.loads(stdout) == {"files": [str(out / n) for n in names]}
+    assert json.loads(stdout) == {"files": [str(out / n) for n in names], "notes": []}
     assert sorted(p.name for p in out.iterdir()) == sorted(names)
 
 
@@ -238,3 +238,23 @@ def test_bad_history_file_exits_2(capsys, tmp_path, kind):
     assert code == 2 and out == "" and err.count("\n") == 1
     assert re.search(message, err)
     assert not (tmp_path / "out").exists()
+
+
+#: a /protocol table whose measured amplitudes are NaN (records sparser than the drive period), with its note
+NOT_MEASURED = "floor_amplitude, top_amplitude not measured for every step: fewer than 2 records (every 0.5 s) ..."
+
+
+def test_protocol_columns_without_values_are_left_out_and_said_why(capsys, tmp_path):
+    from test_history_reader import PROTOCOL, PROTOCOL_ATTRS, add_protocol
+
+    columns = {**PROTOCOL, "floor_amplitude": ([np.nan, np.nan], "m"), "top_amplitude": ([np.nan, np.nan], "m")}
+    path = add_protocol(write_history(tmp_path / "p.h5"), columns, {**PROTOCOL_ATTRS, "amplitude_note": NOT_MEASURED})
+    code, out, err = run_cli(capsys, path, "-o", "-", "--only", "protocol")
+    assert code == 0 and "nan" not in out.lower()
+    header, values = read_csv(out)
+    assert header == ["amplitude [m]", "settlement [m]", "t_end [s]"]
+    np.testing.assert_array_equal(values[1], PROTOCOL["settlement"][0])
+    assert err == ("sim export: note: protocol.csv: floor_amplitude, top_amplitude left out: not measured for "
+                   "every step: fewer than 2 records (every 0.5 s) ...\n")
+    code, out, _ = run_cli(capsys, path, "--csv", tmp_path / "csv", "--json")
+    assert code == 0 and json.loads(out)["notes"] == [err.removeprefix("sim export: note: ").strip()]

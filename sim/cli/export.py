@@ -10,7 +10,9 @@ scalars, or the one table ``--only`` names. ``--only NAME`` (repeatable; an
 observable, ``protocol`` or ``model``) restricts what is written. Numbers are
 written at full precision (shortest repr: they read back to the bit). Existing
 files are never overwritten without ``--force``; when one of the CSV files exists,
-nothing is written. ``--json`` prints ``{"files": [...]}`` on stdout. Details:
+nothing is written. A protocol column without any value (amplitudes not measured) is
+left out, with a note on stderr saying why. ``--json`` prints ``{"files": [...],
+"notes": [...]}`` on stdout. Details:
 :mod:`sim.history.export`.
 """
 
@@ -50,23 +52,32 @@ def _one_table(path, only):
 
 
 def run(args):
+    notes = []
     if args.csv is not None:
-        files = export_csv(args.history, args.csv, only=args.only, force=args.force)
+        files = export_csv(args.history, args.csv, only=args.only, force=args.force, notes=notes)
     else:
         if args.output == "-" and args.json:
             raise InputError("--json and -o - would both write to stdout; give -o FILE or --csv DIR")
         if args.output != "-" and os.path.exists(args.output) and os.path.samefile(args.output, args.history):
             raise InputError(f"{args.output}: is the history being read; choose another output")
         table = _one_table(args.history, args.only)
+        notes = table.notes
         if args.output == "-":
             write_table(table, sys.stdout)
+            _say_notes(notes)
             return 0
         with open_output(args.output, force=args.force) as stream:
             write_table(table, stream)
         files = [args.output]
     if args.json:
-        print(json.dumps({"files": files}))
+        print(json.dumps({"files": files, "notes": notes}))
     else:
+        _say_notes(notes)
         print(f"sim export: wrote {', '.join(files)}", file=sys.stderr)
     return 0
+
+
+def _say_notes(notes):
+    for note in notes:
+        print(f"sim export: note: {note}", file=sys.stderr)
 

@@ -47,7 +47,7 @@ import numpy as np
 
 from sim.cli import json_text
 from sim.errors import HistoryError
-from sim.history.reader import (MEASURED_AMPLITUDES, file_locking_disabled, open_history, shape_text,
+from sim.history.reader import (file_locking_disabled, grouped_notes, open_history, protocol_notes, shape_text,
                                 writer_holds_lock)
 
 #: unit of each run statistic ``sim run`` stores in ``/run`` ("" for counts and names)
@@ -179,21 +179,6 @@ def _final_settlement(h):
             "at_final_time": at_final, "agree": agree, "tolerance": tolerance, "unreadable": unreadable}
 
 
-def _protocol_notes(table):
-    """{column: why it holds NaN} of a /protocol table (the writer's note for the measured amplitudes)."""
-    if table is None:
-        return None
-    notes = {}
-    for name, column in table.columns.items():
-        missing = int(np.isnan(column).sum()) if column.dtype.kind == "f" else 0
-        if not missing:
-            continue
-        note = table.attrs.get("amplitude_note") if name in MEASURED_AMPLITUDES else None
-        notes[name] = note if isinstance(note, str) else \
-            f"no value stored for {missing} of {len(column)} steps (NaN; the file says not why)"
-    return notes
-
-
 def _protocol_rows(table):
     if table is None:
         return None
@@ -243,7 +228,7 @@ def _summary(path):
             "resumable": resumable,
             "run_units": {key: RUN_STAT_UNITS[key] for key in h.run_stats if key in RUN_STAT_UNITS},
             "protocol": _protocol_rows(protocol),
-            "protocol_notes": _protocol_notes(protocol),
+            "protocol_notes": None if protocol is None else protocol_notes(protocol),
             "protocol_attrs": None if protocol is None else protocol.attrs,
             "final_settlement": _final_settlement(h),
         }
@@ -298,9 +283,7 @@ def _protocol_lines(rows, attrs, notes=None):
         lines.append("  " + "  ".join(f"{name:>{width}}" for name in names))
         lines.append("  " + "  ".join(f"{shown[name][0] or '-':>{width}}" for name in names))
         lines += ["  " + "  ".join(_cell(row[name], shown[name][1], width) for name in names) for row in rows]
-    for note in dict.fromkeys(notes.values()):
-        columns = [name for name, text in notes.items() if text == note]
-        lines.append(f"  {', '.join(columns)}: {note.removeprefix(', '.join(columns) + ' ')}")
+    lines += [f"  {names}: {reason}" for names, reason in grouped_notes(notes)]
     for key in ("settlement_limit", "max_settlement_amplitude"):
         if (_real(attrs.get(key)) or 0.0) > 0:  # the writer stores limit 0.0 for "none"
             lines.append(f"  {key} = {_metres(_real(attrs[key]))}")

@@ -12,7 +12,9 @@ A history becomes these tables, one CSV file each:
     the top layer first, as the chain is numbered; the bottom layer rests on the floor.
 ``protocol.csv``, when the history has a ``/protocol`` group (steps excitation)
     one row per amplitude step: ``amplitude``, ``floor_amplitude``, ``top_amplitude``,
-    ``settlement`` and the other columns of the group, each with its unit.
+    ``settlement`` and the other columns of the group, each with its unit. A column
+    that holds no value at all (NaN in every row: amplitudes not measured) is left out,
+    and the table's ``notes`` say why (the CLI prints them on stderr).
 ``model.csv``, when the history has a ``/model`` group (not YADE histories)
     ``layer`` (1 = top), then the per-layer constants (``mass [kg/m^2]``, ...).
 
@@ -25,12 +27,12 @@ CSV holds the stored values to the bit; integer columns as integers.
 import contextlib
 import csv
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from sim.errors import HistoryError, InputError
-from sim.history.reader import open_history
+from sim.history.reader import grouped_notes, open_history, protocol_notes
 
 #: table names besides the observables
 SCALARS, PROTOCOL, MODEL = "scalars", "protocol", "model"
@@ -60,11 +62,14 @@ class CsvTable:
         ``scalars``, ``protocol``, ``model`` or an observable name; the file is ``<name>.csv``.
     header : list of str
     columns : list of ndarray, each shape (rows,)
+    notes : list of str
+        What was left out and why (columns without any value).
     """
 
     name: str
     header: list
     columns: list
+    notes: list = field(default_factory=list)
 
     @property
     def filename(self):
@@ -133,7 +138,12 @@ def _model_table(history):
 
 def _protocol_table(history):
     table = protocol_table(history)
-    return CsvTable(PROTOCOL, [column_label(n, table.units[n]) for n in table.columns], list(table.columns.values()))
+    why = protocol_notes(table)
+    empty = [n for n, c in table.columns.items() if n in why and np.isnan(c).all()]
+    kept = [n for n in table.columns if n not in empty]
+    notes = [f"{PROTOCOL}.csv: {names} left out: {reason}"
+             for names, reason in grouped_notes({n: why[n] for n in empty})]
+    return CsvTable(PROTOCOL, [column_label(n, table.units[n]) for n in kept], [table.columns[n] for n in kept], notes)
 
 
 def tables(history, only=None):
@@ -178,7 +188,7 @@ def write_table(table, stream):
     writer.writerows(zip(*(map(repr, np.asarray(c).tolist()) for c in table.columns)))
 
 
-def export_csv(path, directory, only=None, force=False):
+def export_csv(path, directory, only=None, force=False, notes=None):
     """Write the tables of a history as CSV files in ``directory`` (made if missing).
 
     Parameters
@@ -191,6 +201,8 @@ def export_csv(path, directory, only=None, force=False):
     force : bool
         Overwrite existing CSV files of the same names; without it, nothing is
         written when any of them exists.
+    notes : list, optional
+        Receives the tables' notes (what was left out and why).
 
     Returns
     -------
@@ -199,6 +211,8 @@ def export_csv(path, directory, only=None, force=False):
     """
     with open_history(path) as history:
         selected = tables(history, only)
+    if notes is not None:
+        notes += [note for table in selected for note in table.notes]
     directory = os.fspath(directory)
     if os.path.exists(directory) and not os.path.isdir(directory):
         raise InputError(f"{directory}: exists and is not a directory")

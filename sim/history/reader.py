@@ -92,6 +92,36 @@ def _plain_attrs(node):
     return {key: _plain(node.attrs[key]) for key in sorted(node.attrs)}
 
 
+def protocol_notes(table):
+    """{column: why it holds NaN} of a ``/protocol`` :class:`Table`, for each column with NaN in it.
+
+    The measured amplitudes take the writer's ``amplitude_note``; another column (or a
+    file without the note) says how many steps hold no value.
+    """
+    notes = {}
+    for name, column in table.columns.items():
+        missing = int(np.isnan(column).sum()) if column.dtype.kind == "f" else 0
+        if not missing:
+            continue
+        note = table.attrs.get("amplitude_note") if name in MEASURED_AMPLITUDES else None
+        notes[name] = note if isinstance(note, str) else \
+            f"no value stored for {missing} of {len(column)} steps (NaN; the file says not why)"
+    return notes
+
+
+def grouped_notes(notes):
+    """``[(columns text, reason)]`` of :func:`protocol_notes`: one pair per reason, the columns it names.
+
+    A reason that starts with its own column names (the writer's ``amplitude_note``)
+    loses them: ``("floor_amplitude, top_amplitude", "not measured for every step: ...")``.
+    """
+    pairs = []
+    for note in dict.fromkeys(notes.values()):
+        names = ", ".join(name for name, text in notes.items() if text == note)
+        pairs.append((names, note.removeprefix(names + " ")))
+    return pairs
+
+
 def shape_text(shape):
     """A shape as compact text: ``(T,)``, ``(T,60)``, ``(1001,60)``, ``(60,)``."""
     return "(" + ",".join(str(n) for n in shape) + ("," if len(shape) == 1 else "") + ")"

@@ -195,6 +195,10 @@ class CentralDifference(_Chunked):
     name = "central-difference"
     order = 2
 
+    def compiled(self):
+        """The kernel this scheme calls (the backend's, loaded on first use)."""
+        return self.sim.kernel
+
     def _kernel_call(self, n_steps, recorder, bundles):
         s = self.sim
         t = (s.step + np.arange(n_steps + 1)) * s.dt
@@ -225,6 +229,10 @@ class RungeKutta(_Chunked):
                                     damped, len(self.B))
         n = sim.chain.n
         self.work = (np.zeros((len(self.B), n)), np.zeros((len(self.B), n)), np.zeros(n), np.zeros(n))
+
+    def compiled(self):
+        """The compiled stepper of this tableau and damper layout."""
+        return self.kernel
 
     def _kernel_call(self, n_steps, recorder, bundles):
         s = self.sim
@@ -386,6 +394,15 @@ class Simulation:
         self.state.v[:] = v - 0.5 * self.dt * a0 if self.integrator.half_step_velocity else v
         stretch = np.append(x[1:], 0.0) - x
         self.energy_ref += float(0.5 * np.sum(self.chain.mass * v**2) + 0.5 * np.sum(self.chain.stiffness * stretch**2))
+
+    def kernel_ready(self):
+        """True when the first step will not compile: a numpy backend, or a kernel compiled in this
+        process or cached on disk for the present sources (:func:`sim.core.jit.is_ready`)."""
+        if self.backend != "numba":
+            return True
+        from sim.core.jit import is_ready
+
+        return is_ready(self.integrator.compiled())
 
     def warm_up(self):
         """Compile (or load from numba's cache) the kernel with a zero-step call; return seconds."""

@@ -31,6 +31,8 @@ from sim.integrate import Simulation
 NOMINAL_RATE = {"numba": 5e7, "numpy": 5e5}
 #: a run whose estimated wall time exceeds this (s) gets its estimate printed
 LONG_RUN = 60.0
+#: s, a run estimated to take longer is refused unless `run.wall_time_limit` is raised (24 h)
+WALL_TIME_LIMIT = 86400.0
 #: records held in memory between flushes are bounded to about this many bytes
 RECORD_BUFFER_BYTES = 16e6
 
@@ -194,8 +196,11 @@ def estimate(sim, writer_rows):
     ``memory`` counts the packed state and tables already built, the record buffer,
     the drive samples of one kernel call and the HDF5 chunk buffers (about three
     chunks per per-layer dataset: data, compressed copy, checkpoint tail). ``file``
-    is the uncompressed size of every record (step, time, scalars, per-layer values)
-    and of the model arrays: an upper bound, gzip usually writes 2-5x less.
+    is the uncompressed size of every record (step, time, scalars, per-layer values),
+    of the model arrays and of the two checkpoint slots (each the packed state and
+    accumulators plus an uncompressed tail of one chunk of records, see
+    :mod:`sim.history.writer`): an upper bound, gzip usually writes 2-5x less
+    of the records. ``checkpoint`` is the slots' part of ``file``.
     """
     n, kinds = sim.chain.n, len(sim.layer_names)
     steps = sim.n_steps - sim.step
@@ -205,14 +210,25 @@ def estimate(sim, writer_rows):
     arrays = sum(a.nbytes for bundle in (b.const, b.state, b.tables, b.scratch) for a in bundle)
     buffers = record_capacity(sim) * row + 5 * 8 * sim.integrator.max_chunk
     chunks = 3 * kinds * 8 * writer_rows * n
+    checkpoint = 2 * (sum(a.nbytes for a in sim.checkpoint_arrays().values()) + writer_rows * row)
     return {"steps": steps, "records": records, "layer_steps": steps * n,
             "wall_time": steps * n / NOMINAL_RATE.get(sim.backend, NOMINAL_RATE["numpy"]),
-            "memory": arrays + buffers + chunks, "file": records * row + 8 * n * 8}
+            "memory": arrays + buffers + chunks, "file": records * row + 8 * n * 8 + checkpoint,
+            "checkpoint": checkpoint}
 
 
 def check_resources(sim, est, path):
-    """Refuse (SceneError, exit 2) a run whose estimate exceeds the memory or disk limit."""
+    """Refuse (SceneError, exit 2) a run whose estimate exceeds the wall-time, memory or disk limit."""
     run = sim.scene.section("run")
+    limit = run.get("wall_time_limit", WALL_TIME_LIMIT)
+    if est["wall_time"] > limit:
+        rate = NOMINAL_RATE.get(sim.backend, NOMINAL_RATE["numpy"])
+        raise SceneError(f"the run would take about {_duration_text(est['wall_time'])} of wall time "
+                         f"({est['steps']:.3g} steps of {sim.dt:.3g} s x {sim.chain.n} layers at {rate:.0e} "
+                         f"layer-steps/s), above `run.wall_time_limit` = {_duration_text(limit)}: shorten "
+                         "`run.duration`, use fewer layers (`layers.count`), check the stiffness that sets the "
+                         "step, or raise `run.wall_time_limit` (s)", key="run.wall_time_limit",
+                         source=sim.scene.source)
     kinds = len(sim.layer_names)
     what = (f"{est['records']} records x {sim.chain.n} layers x {kinds} per-layer observable(s)" if kinds
             else f"{est['records']} records")
@@ -237,6 +253,7 @@ def check_resources(sim, est, path):
     disk_limit = limit * 1e9 if limit is not None else 0.95 * free
     if est["file"] > disk_limit:
         source = "`run.disk_limit`" if limit is not None else f"the free space ({_gb(free)}, less 5 %)"
+        what += f", and {_gb(est['checkpoint'])} of checkpoints"
         raise SceneError(f"the history would need up to {_gb(est['file'])} on disk ({what}, uncompressed), above "
                          f"{source}: record fewer per-layer observables (`run.record`), a longer "
                          "`run.record_interval`, a shorter `run.duration`, or raise `run.disk_limit` (GB; the "
@@ -263,9 +280,11 @@ def _say(quiet, text):
 
 
 def _prepare(scene, path, quiet, allow_unstable, resume, backend, force):
-    """Checks, the Simulation and its history (created, or reopened at its checkpoint).
+    """Checks, the Simulation, its compiled kernel and its history (created, or reopened at its checkpoint).
 
-    Returns (sim, writer, wall seconds of the run before a resume).
+    The kernel is compiled (or loaded from the cache) before a new history is created,
+    so that an interrupt during a first compile leaves no file behind. Returns (sim,
+    writer, wall seconds of the run before a resume, seconds spent compiling).
     """
     if path is not None and not resume:
         protect = [scene.source] if scene.source and os.path.exists(scene.source) else []
@@ -282,13 +301,21 @@ def _prepare(scene, path, quiet, allow_unstable, resume, backend, force):
         _say(quiet, f"warning: {note}")
     attrs = {}
     if resume:
-        _check_resume(path, scene_text)
+        stored_status = _check_resume(path, scene_text)
         arrays, attrs = writer.reopen()
-        sim.restore(arrays, attrs["step"], attrs)
-    est = estimate(sim, writer.rows)
-    check_resources(sim, est, path)
-    if est["wall_time"] > LONG_RUN:
-        _say(quiet, estimate_text(sim, est))
+    try:
+        if resume:
+            sim.restore(arrays, attrs["step"], attrs)
+        est = estimate(sim, writer.rows)
+        check_resources(sim, est, path)
+        if est["wall_time"] > LONG_RUN:
+            _say(quiet, estimate_text(sim, est))
+        compile_time = _compile(sim, quiet)
+    except BaseException:
+        if resume:  # refused or interrupted before a step: the history stays as it was
+            writer.f.attrs["status"] = stored_status
+            writer.close()
+        raise
     if not resume:
         sim.set_initial()
         model = sim.chain.model_arrays()
@@ -296,7 +323,19 @@ def _prepare(scene, path, quiet, allow_unstable, resume, backend, force):
             model["friction_capacity"] = (sim.damping.capacity, sim.chain.force_unit)
         writer.create(scene_text, scene.source, model,
                       attrs={"scene_sha256": scene_digest(scene_text), "dt": sim.dt, "record_every": sim.rec_every})
-    return sim, writer, float(attrs.get("wall_time", 0.0))
+    return sim, writer, float(attrs.get("wall_time", 0.0)), compile_time
+
+
+def _compile(sim, quiet):
+    """Compile (or load from the cache) the kernel, saying so first when it compiles; return seconds."""
+    fresh = not sim.kernel_ready()
+    if fresh:
+        _say(quiet, "compiling the time-stepping kernel for this set of components (the first run only, "
+                    "later runs load it from the cache)")
+    compile_time = sim.warm_up()
+    if fresh or compile_time > 1.0:
+        _say(quiet, f"compiled the time-stepping kernel in {compile_time:.1f} s (cached for later runs)")
+    return compile_time
 
 
 def _step_to_end(sim, writer, quiet, wall_before, t_start):
@@ -375,13 +414,11 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
     keep_open : bool  return the open writer as ``summary["writer"]`` (its ``f`` is the file)
 
     Before anything is built the output is checked (:func:`sim.history.writer.check_output`);
-    before stepping the run's cost is estimated and refused when it exceeds the memory
-    or disk limit (:func:`check_resources`), and printed when it is long.
+    before stepping the run's cost is estimated and refused when it exceeds the wall-time,
+    memory or disk limit (:func:`check_resources`), and printed when it is long; the
+    kernel is compiled before the history is created (a first compile says so first).
     """
-    sim, writer, wall_before = _prepare(scene, path, quiet, allow_unstable, resume, backend, force)
-    compile_time = sim.warm_up()
-    if compile_time > 1.0:
-        _say(quiet, f"compiled the time-stepping kernel in {compile_time:.1f} s (cached for later runs)")
+    sim, writer, wall_before, compile_time = _prepare(scene, path, quiet, allow_unstable, resume, backend, force)
     t_start = time.perf_counter()
     steps_start = sim.step
     status, code, message = _step_to_end(sim, writer, quiet, wall_before, t_start)
@@ -442,6 +479,7 @@ def _stored(path):
 
 
 def _check_resume(path, scene_text):
+    """Refuse a history that cannot be resumed with this scene; return its status."""
     stored, _source, status, has_cp = _stored(path)
     if not has_cp:
         raise HistoryError("cannot resume: the history holds no checkpoint", path=path)
@@ -450,6 +488,7 @@ def _check_resume(path, scene_text):
     if stored != scene_text:
         raise SceneError(f"cannot resume {path}: the scene differs from the one the history was started with "
                          "(resume with the same scene and --set values, or start a new run)")
+    return status
 
 
 def stored_scene_text(path):

@@ -121,3 +121,55 @@ def test_blow_up_exit_3_keeps_the_history(tmp_path, capsys):
         assert f.attrs["status"] == "failed" and not f.attrs["complete"]
         assert f["observables/settlement/value"].shape[0] > 0
         assert "message" in f["run"].attrs
+
+
+# a component set of its own (Coulomb friction against the layer above, no energy
+# bookkeeping), run with an empty numba cache: its first run compiles
+FIRST_COMPILE = ["wheat-model-bin", "--set", "run.energy=false", "--set", 'model.damping="coulomb"',
+                 "--set", 'model.damping_reference="relative"', "--set", "run.duration=0.05"]
+
+
+def _fresh_cache_run(args, cache):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    env.pop("NUMBA_DISABLE_JIT", None)
+    return subprocess.Popen([sys.executable, "-m", "sim.cli.main", "run", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+
+
+def test_first_compile_is_announced_and_an_interrupt_leaves_no_file(tmp_path):
+    """The first run of a component set says on stderr that it compiles before it does; Ctrl-C
+    then leaves no output file, and the same command (no --force) runs afterwards (issue 19.10, 19.11)."""
+    cache, out = tmp_path / "numba-cache", tmp_path / "cc.h5"
+    p = _fresh_cache_run([*FIRST_COMPILE, "-o", str(out)], cache)
+    first = p.stderr.readline()
+    assert "compiling the time-stepping kernel" in first, first
+    assert not out.exists()  # nothing is created before the kernel is ready
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=600)
+    assert p.returncode == 130, stderr
+    assert stdout == "" and "Traceback" not in stderr
+    assert sorted(os.listdir(tmp_path)) == ["numba-cache"]  # no history, no partial file
+    again = _fresh_cache_run([*FIRST_COMPILE, "-o", str(out)], cache)
+    stdout, stderr = again.communicate(timeout=900)
+    assert again.returncode == 0, stderr
+    assert stderr.index("compiling the time-stepping kernel") < stderr.index("compiled the time-stepping kernel")
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] == "complete"
+    cached = _fresh_cache_run([*FIRST_COMPILE, "-o", str(tmp_path / "cc2.h5"), "--json"], cache)
+    stdout, stderr = cached.communicate(timeout=600)
+    assert cached.returncode == 0, stderr
+    assert json.loads(stdout)["complete"] is True and "the time-stepping kernel" not in stderr  # cached: nothing to announce
+
+
+def test_compile_notice_stays_off_quiet_and_json(tmp_path, capsys, monkeypatch):
+    """--json (and so --quiet) prints no compile notice: stdout stays one JSON object."""
+    from sim.integrate import Simulation
+
+    monkeypatch.setattr(Simulation, "kernel_ready", lambda self: False)
+    assert main(["run", "-o", str(tmp_path / "a.h5"), "--json", "--set", "run.duration=0.01"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["complete"] is True and "the time-stepping kernel" not in err
+    assert main(["run", "-o", str(tmp_path / "q.h5"), "--quiet", "--set", "run.duration=0.01"]) == 0
+    assert capsys.readouterr() == ("", "")
+    assert main(["run", "-o", str(tmp_path / "b.h5"), "--set", "run.duration=0.01"]) == 0
+    assert "compiling the time-stepping kernel" in capsys.readouterr().err

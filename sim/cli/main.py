@@ -10,7 +10,7 @@ import importlib
 import sys
 
 from sim import __version__
-from sim.errors import SimError
+from sim.errors import SimError, cli_wording
 
 #: subcommand name -> (module, one-line help)
 COMMANDS = {
@@ -63,7 +63,8 @@ def main(argv=None):
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args._run(args) or 0)
+        with cli_wording():  # messages name options as --force, -o
+            return int(args._run(args) or 0)
     except SimError as exc:
         print(f"sim {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.errors import HistoryError, InputError
+from sim.errors import HistoryError, InputError, OutputExistsError, option
 from sim.history.reader import grouped_notes, open_history, protocol_notes
 
 #: table names besides the observables
@@ -219,8 +219,8 @@ def export_csv(path, directory, only=None, force=False, notes=None):
     targets = [os.path.join(directory, t.filename) for t in selected]
     existing = [p for p in targets if os.path.exists(p)]
     if existing and not force:
-        raise InputError(f"{existing[0]}: exists{f' (and {len(existing) - 1} more)' if len(existing) > 1 else ''}; "
-                         "use --force to overwrite")
+        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+        raise OutputExistsError(f"{existing[0]}: exists{more}; use {option('force')} to overwrite")
     try:
         os.makedirs(directory, exist_ok=True)
     except OSError as exc:
@@ -244,7 +244,7 @@ def open_output(path, force=False, binary=False):
     try:
         stream = open(path, mode, **({} if binary else {"newline": "", "encoding": "utf-8"}))
     except FileExistsError:
-        raise InputError(f"{path}: exists; use --force to overwrite") from None
+        raise OutputExistsError(f"{path}: exists; use {option('force')} to overwrite") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot write: {exc.strerror or exc}") from None
     try:

@@ -28,13 +28,14 @@ time in s.
 """
 
 import contextlib
+import json
 import math
 import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.errors import HistoryError, InputError
+from sim.errors import HistoryError, InputError, override
 from sim.history.export import PROTOCOL, column_label, open_output, protocol_table
 from sim.history.reader import History, open_history
 
@@ -115,7 +116,7 @@ def _not_recorded(histories, name):
     files = ", ".join(h.path for h in histories)
     if name in LAYER_OBSERVABLES:
         return InputError(f"{files}: per-layer observable {name!r} is not recorded; the scene must record it "
-                          f"(run.record, e.g. --set 'run.record=[\"{name}\"]')")
+                          f"(run.record, e.g. {override('run.record', json.dumps([name]))})")
     hint = " (and no such history file)" if "." in name or os.sep in name else ""
     return InputError(f"no observable {name!r} in {files}{hint} (available: {', '.join(_available(histories))})")
 
@@ -362,7 +363,7 @@ def plot(sources, specs=None, profiles=False, times=None):
 
     Parameters
     ----------
-    sources : list of str, os.PathLike or History
+    sources : str, os.PathLike, History, or a list of them
     specs : list of str or tuple of str, optional
         Panel specs: ``"settlement"``, ``"floor_displacement+top_displacement"``,
         ``"displacement"``, ``"protocol"``; default as the module docstring says.
@@ -375,6 +376,10 @@ def plot(sources, specs=None, profiles=False, times=None):
     -------
     matplotlib.figure.Figure
     """
+    if isinstance(sources, (str, os.PathLike, History)):
+        sources = [sources]  # one history
+    if isinstance(specs, str):
+        specs = [specs]
     specs = [panel_spec(s) if isinstance(s, str) else tuple(s) for s in (specs or [])]
     with contextlib.ExitStack() as stack:
         histories = [s if isinstance(s, History) else stack.enter_context(open_history(s)) for s in sources]

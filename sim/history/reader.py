@@ -30,7 +30,7 @@ from collections import namedtuple
 import h5py
 import numpy as np
 
-from sim.errors import HistoryError
+from sim.errors import HistoryError, HistoryNotFoundError, SimError, UnknownNameError
 from sim.history.format import FORMAT, FORMAT_VERSION, TRIPLET  # noqa: F401 - also this module's names
 
 #: start of the message of every error caused by a damaged file
@@ -68,6 +68,8 @@ def _guarded(what=None):
         def guarded(self, *args):
             try:
                 return method(self, *args)
+            except SimError:
+                raise  # said already (its classes also derive from ValueError, KeyError)
             except H5_ERRORS as exc:
                 raise _damaged(self.path, _detail(exc), what and what.format(*args)) from None
         return guarded
@@ -221,7 +223,8 @@ class History:
 
     def _member(self, name, key):
         if name not in self._lengths:
-            raise self._error(f"no observable {name!r} (available: {', '.join(self.names) or 'none'})")
+            raise UnknownNameError(f"no observable {name!r} (available: {', '.join(self.names) or 'none'})",
+                                   path=self.path)
         return self._obs[name][key]
 
     @_guarded("observables/{0}/{1}")
@@ -325,7 +328,8 @@ class History:
     def model_unit(self, name):
         """The ``unit`` attribute of ``/model/<name>`` ('' if absent)."""
         if name not in self.model:
-            raise self._error(f"no model array {name!r} (available: {', '.join(self.model) or 'none'})")
+            raise UnknownNameError(f"no model array {name!r} (available: {', '.join(self.model) or 'none'})",
+                                   path=self.path)
         return _plain(self._h5["model"][name].attrs.get("unit", ""))
 
     # -- checkpoint and tables ----------------------------------------------------
@@ -419,7 +423,7 @@ def open_history(path):
     """
     path = os.fspath(path)
     if not os.path.exists(path):
-        raise HistoryError("no such file", path=path)
+        raise HistoryNotFoundError("no such file", path=path)
     if os.path.isdir(path):
         raise HistoryError("is a directory, not a history file", path=path)
     try:

@@ -34,7 +34,7 @@ import h5py
 import numpy as np
 
 from sim import __version__
-from sim.errors import HistoryError
+from sim.errors import HistoryError, OutputExistsError, option
 from sim.history.format import FORMAT, FORMAT_VERSION
 from sim.history.reader import open_history, writer_holds_lock
 
@@ -76,7 +76,7 @@ def check_output(path, force=False, protect=()):
     """
     path = os.fspath(path)
     if not path.strip():
-        raise HistoryError("the output file name is empty (give -o FILE.h5)")
+        raise HistoryError(f"the output file name is empty (give {option('output FILE.h5')})")
     parent = os.path.dirname(os.path.abspath(path))
     if os.path.isdir(path):
         raise HistoryError("is a directory; give a file name for the history", path=path)
@@ -86,16 +86,17 @@ def check_output(path, force=False, protect=()):
         return path
     for other in protect:
         if other and os.path.exists(other) and os.path.samefile(path, other):
-            raise HistoryError("is the scene being read; write the history to another file (-o OUT.h5)",
-                               path=path)
+            raise HistoryError(f"is the scene being read; write the history to another file "
+                               f"({option('output OUT.h5')})", path=path)
     if held_by_another(path):
-        raise HistoryError("another run is writing this file; choose another -o", path=path)
+        raise HistoryError(f"another run is writing this file; choose {option('another output')}", path=path)
     status = _resumable(path)
     if status is not None:
         raise HistoryError(f"holds an unfinished run (status {status}) that can be continued with "
                            f"`sim run --resume {path}`; delete the file to start over", path=path)
     if not force:
-        raise HistoryError("exists; use --force to overwrite it, or choose another -o", path=path)
+        raise OutputExistsError(f"exists; use {option('force')} to overwrite it, or choose "
+                                f"{option('another output')}", path=path)
     return path
 
 
@@ -173,8 +174,8 @@ class HistoryWriter:
         try:
             fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
         except FileExistsError:
-            raise HistoryError("exists (created by another process meanwhile); choose another -o",
-                               path=self.path) from None
+            raise OutputExistsError(f"exists (created by another process meanwhile); choose "
+                                    f"{option('another output')}", path=self.path) from None
         except OSError as exc:
             raise HistoryError(f"cannot create history: {exc.strerror or exc}", path=self.path) from None
         os.close(fd)

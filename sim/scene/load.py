@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from sim.errors import SceneError
+from sim.errors import SceneError, SceneNotFoundError, UnknownKeyError
 from sim.scene.schema import ALL_KEYS, SCHEMA, SECTIONS, Key
 
 _SCENE_PACKAGE = "sim.scene.scenes"
@@ -70,7 +70,8 @@ def _read_source(ref):
         try:
             data = path.read_bytes()
         except OSError as exc:
-            raise SceneError(f"cannot read scene file: {exc.strerror}", source=str(ref)) from None
+            kind = SceneNotFoundError if isinstance(exc, FileNotFoundError) else SceneError
+            raise kind(f"cannot read scene file: {exc.strerror}", source=str(ref)) from None
         if data.startswith(b"\x89HDF"):
             raise SceneError("is an HDF5 history, not a scene (TOML); `sim info` reads it, "
                              "`sim run --resume` continues it", source=str(ref))
@@ -85,7 +86,7 @@ def _read_source(ref):
     names = list(named_scenes())
     near = difflib.get_close_matches(ref, names, n=1)
     hint = f"; did you mean `{near[0]}`?" if near else f"; named scenes: {', '.join(names)}"
-    raise SceneError(f"no scene file or named scene `{ref}`{hint}")
+    raise SceneNotFoundError(f"no scene file or named scene `{ref}`{hint}")
 
 
 def parse_override(expr):
@@ -109,7 +110,7 @@ def _nearest(name, candidates):
 def _set_dotted(data, key, value, source):
     parts = key.split(".")
     if key not in ALL_KEYS:
-        raise SceneError(f"unknown key `{key}`{_nearest(key, list(ALL_KEYS))}", key=key, source=source)
+        raise UnknownKeyError(f"unknown key `{key}`{_nearest(key, list(ALL_KEYS))}", key=key, source=source)
     node = data
     for part in parts[:-1]:
         node = node.setdefault(part, {})
@@ -190,7 +191,7 @@ def validate(raw, source):
         spec = SCHEMA.get(name)
         if spec is None:
             cands = list(SCHEMA) + list(ALL_KEYS)
-            raise SceneError(f"unknown key `{name}`{_nearest(name, cands)}", key=name, source=source)
+            raise UnknownKeyError(f"unknown key `{name}`{_nearest(name, cands)}", key=name, source=source)
         if isinstance(spec, dict):
             if not isinstance(value, dict):
                 raise SceneError(f"`{name}` must be a table [{name}]", key=name, source=source)
@@ -198,7 +199,8 @@ def validate(raw, source):
             for key, v in value.items():
                 dotted = f"{name}.{key}"
                 if key not in spec:
-                    raise SceneError(f"unknown key `{dotted}`{_nearest(key, list(spec))}", key=dotted, source=source)
+                    raise UnknownKeyError(f"unknown key `{dotted}`{_nearest(key, list(spec))}", key=dotted,
+                                          source=source)
                 sect[key] = _check_value(dotted, spec[key], v, source)
         else:
             out[name] = _check_value(name, spec, value, source)

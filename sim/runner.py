@@ -218,17 +218,25 @@ def estimate(sim, writer_rows):
 
 
 def check_resources(sim, est, path):
-    """Refuse (SceneError, exit 2) a run whose estimate exceeds the wall-time, memory or disk limit."""
-    run = sim.scene.section("run")
-    limit = run.get("wall_time_limit", WALL_TIME_LIMIT)
+    """Refuse (SceneError, exit 2) a run whose estimate exceeds the memory, disk or wall-time limit."""
+    _check_space(sim, est, path)
+    _check_wall_time(sim, est)
+
+
+def _check_wall_time(sim, est):
+    limit = sim.scene.section("run").get("wall_time_limit", WALL_TIME_LIMIT)
     if est["wall_time"] > limit:
         rate = NOMINAL_RATE.get(sim.backend, NOMINAL_RATE["numpy"])
         raise SceneError(f"the run would take about {_duration_text(est['wall_time'])} of wall time "
                          f"({est['steps']:.3g} steps of {sim.dt:.3g} s x {sim.chain.n} layers at {rate:.0e} "
-                         f"layer-steps/s), above `run.wall_time_limit` = {_duration_text(limit)}: shorten "
+                         f"layer-steps/s), above `run.wall_time_limit` = {limit:g} s ({limit / 3600:.3g} h): shorten "
                          "`run.duration`, use fewer layers (`layers.count`), check the stiffness that sets the "
                          "step, or raise `run.wall_time_limit` (s)", key="run.wall_time_limit",
                          source=sim.scene.source)
+
+
+def _check_space(sim, est, path):
+    run = sim.scene.section("run")
     kinds = len(sim.layer_names)
     what = (f"{est['records']} records x {sim.chain.n} layers x {kinds} per-layer observable(s)" if kinds
             else f"{est['records']} records")

@@ -212,3 +212,88 @@ def test_a_blown_up_history_prints_strict_json(tmp_path, capsys):
     _strict(capsys.readouterr().out)
     assert main(["compare", str(out), str(out), "--json"]) in (0, 1)
     _strict(capsys.readouterr().out)
+
+
+def test_a_run_beyond_the_wall_time_limit_is_refused(tmp_path, capsys):
+    """k_A = 1e30 needs a step of about 1e-15 s: refused with its estimate, nothing written (issue 19.6)."""
+    out = tmp_path / "a.h5"
+    assert main(["run", "-o", str(out), "--set", "material.unit_area_rigidity=1e30"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "`run.wall_time_limit`" in line and "= 86400 s (24 h)" in line and "days of wall time" in line
+    sim = Simulation(load_scene("wheat-model-bin", ["material.unit_area_rigidity=1e30"]))
+    days = sim.n_steps * sim.chain.n / 5e7 / 86400  # steps x layers at the nominal 5e7 layer-steps/s
+    assert f"about {days:.3g} days" in line
+    assert not os.listdir(tmp_path)
+
+
+def test_the_wall_time_limit_is_a_scene_key(tmp_path, capsys, monkeypatch):
+    import sim.runner
+
+    monkeypatch.setattr(sim.runner, "NOMINAL_RATE", {"numba": 1e3, "numpy": 1e3})  # 1 s: 3000 x 60 / 1e3 = 180 s
+    out = tmp_path / "a.h5"
+    assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=1", "--set", "run.wall_time_limit=100"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "about 3 min of wall time" in line and "above `run.wall_time_limit` = 100 s (0.0278 h)" in line
+    assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=1", "--set", "run.wall_time_limit=200"]) == 0
+    with pytest.raises(Exception, match=r"`run.wall_time_limit` must be in \(0, inf\] s, got 0"):
+        load_scene("wheat-model-bin", ["run.wall_time_limit=0"])
+
+
+def _storage(group):
+    """Bytes every dataset under an HDF5 group occupies in the file."""
+    sizes = []
+    group.visititems(lambda name, obj: sizes.append(obj.id.get_storage_size()) if isinstance(obj, h5py.Dataset)
+                     else None)
+    return sum(sizes)
+
+
+def test_the_disk_estimate_holds_the_checkpoints(tmp_path, monkeypatch):
+    """2e5 layers for 1 ms: the file is mostly checkpoint state; the estimate bounds it (issue 19.8)."""
+    import sim.runner
+
+    seen = {}
+    check = sim.runner.check_resources
+    monkeypatch.setattr(sim.runner, "check_resources", lambda s, est, path: (seen.update(est), check(s, est, path)))
+    out = tmp_path / "big.h5"
+    scene = load_scene("wheat-model-bin", ["layers.count=200000", "run.duration=1e-3", 'run.record=["displacement"]'])
+    assert run_to_file(scene, out, quiet=True)["complete"]
+    with h5py.File(out, "r") as f:
+        checkpoints = _storage(f["checkpoint"])
+    assert checkpoints > 0.5 * os.path.getsize(out)
+    assert seen["checkpoint"] >= checkpoints
+    assert seen["file"] >= os.path.getsize(out)
+
+
+@pytest.mark.parametrize("target", ["/proc/x.h5", "/proc/self/x.h5"])
+def test_an_unwritable_folder_is_said(tmp_path, capsys, target):
+    """Not raw h5py text, not "disk full": the folder cannot be written (issue 19.9)."""
+    assert main(["run", "-o", target, *QUICK]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    folder = os.path.dirname(target)
+    assert f"the folder {folder} cannot be written" in line and "disk" not in line and "o_flags" not in line
+
+
+def test_a_read_only_file_system_is_said(tmp_path, capsys, monkeypatch):
+    """EROFS (a read-only mount) when the folder is probed: one line naming the folder, nothing written."""
+    import errno
+
+    real_open = os.open
+
+    def read_only(path, flags, *args):
+        if flags & os.O_CREAT:
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS), path)
+        return real_open(path, flags, *args)
+
+    monkeypatch.setattr(os, "open", read_only)
+    assert main(["run", "-o", str(tmp_path / "a.h5"), *QUICK]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert f"the folder {tmp_path} cannot be written" in line and "Read-only file system" in line
+    assert not os.listdir(tmp_path)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a folder without write permission")
+def test_a_folder_without_write_permission_is_said(tmp_path, capsys):
+    folder = tmp_path / "ro"
+    folder.mkdir(mode=0o555)
+    assert main(["run", "-o", str(folder / "a.h5"), *QUICK]) == 2
+    assert f"the folder {folder} cannot be written" in _one_error_line(capsys.readouterr().err)

@@ -82,6 +82,7 @@ def check_output(path, force=False, protect=()):
         raise HistoryError("is a directory; give a file name for the history", path=path)
     if not os.path.isdir(parent):
         raise HistoryError(f"directory {parent} does not exist", path=path)
+    check_writable(parent, path)
     if not os.path.lexists(path):
         return path
     for other in protect:
@@ -98,6 +99,27 @@ def check_output(path, force=False, protect=()):
         raise OutputExistsError(f"exists; use {option('force')} to overwrite it, or choose "
                                 f"{option('another output')}", path=path)
     return path
+
+
+def unwritable(folder, exc, path):
+    """The one-line HistoryError of a folder in which a file cannot be created (``exc``: the OSError)."""
+    detail = getattr(exc, "strerror", None) or (str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+    return HistoryError(f"the folder {folder} cannot be written (creating a file there fails: {detail}); "
+                        "write the history to a folder you can write", path=path)
+
+
+def check_writable(folder, path):
+    """Raise :func:`unwritable` unless a file can be created in ``folder`` (a probe, removed at once).
+
+    Permission bits do not tell (root, read-only mounts, /proc): only creating a file does.
+    """
+    probe = os.path.join(folder, f".{os.path.basename(path)}.{uuid.uuid4().hex[:12]}.probe")
+    try:
+        fd = os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600)
+    except OSError as exc:
+        raise unwritable(folder, exc, path) from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def free_name(path):
@@ -153,7 +175,7 @@ class HistoryWriter:
             try:
                 self.f = h5py.File(tmp, "w")
             except OSError as exc:
-                raise HistoryError(f"cannot create history: {exc}", path=self.path) from None
+                raise unwritable(os.path.dirname(tmp), exc, self.path) from None
         try:
             self._write_header(scene_toml, scene_source, model_arrays, attrs)
             if tmp is not None:

@@ -328,6 +328,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "disk_limit": Key("float", "GB", "largest history a run may write (estimated before it starts, "
                           "uncompressed bound); default: the free space of the output's file system less 5 %",
                           lo=0, lo_open=True),
+        "wall_time_limit": Key("float", "s", "longest wall-clock time a run may take, estimated before it "
+                               "starts from its steps and layers at the kernel's nominal rate (5e7 layer-steps/s); "
+                               "a longer run is refused; default 86400 (24 h)", lo=0, lo_open=True),
     },
     "arch": {
         "hopper_angle": Key("float", "deg", "hopper wall slope alpha from the vertical; Jenike's corrective factor "

@@ -158,7 +158,7 @@ def test_map_of_a_long_history_draws_every_kth_record(tmp_path):
     path = write_history(tmp_path / "long.h5", time=t,
                          observables={"displacement": (np.outer(np.sin(t), np.ones(N_LAYERS)) * 1e-4, "m")})
     (ax,) = data_axes(plot([path], ["displacement"]))
-    assert ax.get_title() == "long.h5 (every 3th record)"
+    assert ax.get_title() == "long.h5 (every 3rd record)"
     assert ax.collections[0].get_array().size == len(t[::3]) * N_LAYERS
 
 
@@ -323,3 +323,34 @@ def test_bad_history_file_exits_2(capsys, tmp_path, kind):
     assert code == 2 and err.count("\n") == 1
     assert re.search(message, err)
     assert not (tmp_path / "f.png").exists()
+
+
+@pytest.mark.parametrize("n, text", [(1, "1st"), (2, "2nd"), (3, "3rd"), (4, "4th"), (11, "11th"), (12, "12th"),
+                                     (13, "13th"), (21, "21st"), (22, "22nd"), (101, "101st"), (112, "112th")])
+def test_ordinal(n, text):
+    from sim.history.plot import ordinal
+
+    assert ordinal(n) == text
+
+
+def test_every_second_record_is_said_so(tmp_path):
+    t = np.arange(MAX_MAP_RECORDS + 2) * 1e-3
+    path = write_history(tmp_path / "long.h5", time=t,
+                         observables={"displacement": (np.outer(np.sin(t), np.ones(N_LAYERS)) * 1e-4, "m")})
+    (ax,) = data_axes(plot([path], ["displacement"]))
+    assert ax.get_title() == "long.h5 (every 2nd record)"
+
+
+def test_time_series_figure_is_titled_with_the_scene_names(tmp_path):
+    a = write_history(tmp_path / "a.h5", scene='name = "wheat-model-bin"\n')
+    b = write_history(tmp_path / "b.h5", scene='name = "hao-bin"\n')
+    nameless = write_history(tmp_path / "c.h5", scene=None)
+    assert plot(str(a))._suptitle.get_text() == "wheat-model-bin"
+    assert plot([a, b, a, nameless])._suptitle.get_text() == "wheat-model-bin, hao-bin, c.h5"
+
+
+def test_every_axis_of_a_history_figure_has_a_unit_or_is_a_count(tmp_path, layered):
+    for fig in (plot([layered]), plot([layered], ["displacement"]), plot([layered], ["consolidation"], profiles=True)):
+        for ax in fig.axes:
+            for label in (ax.get_xlabel(), ax.get_ylabel()):
+                assert label == "" or label.endswith("]") or label == "layer (1 = top)", label

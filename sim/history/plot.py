@@ -24,13 +24,15 @@ Without specs the panels are :data:`DEFAULT_PANELS` (``settlement``;
 ``floor_displacement`` with ``top_displacement``) and ``protocol`` when any history
 has the group; a default a history lacks is left out (YADE histories have no
 ``top_displacement``). Display units: :data:`DISPLAY_UNITS` (m as mm, m/s as mm/s);
-time in s.
+time in s. Every axis and colour bar says its unit; the figure's title names the
+scene(s) of the histories.
 """
 
 import contextlib
 import json
 import math
 import os
+import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,6 +77,24 @@ class Panel:
 def display(unit):
     """(unit shown, factor) for values stored in ``unit``: ``("mm", 1e3)`` for ``"m"``."""
     return DISPLAY_UNITS.get(unit, (unit, 1.0))
+
+
+def ordinal(n):
+    """``2nd``, ``3rd``, ``4th``, ``11th``, ``21st``: an integer as an English ordinal."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
+def scene_title(histories):
+    """The figure title: the scene name(s) of the histories (their file names where a scene has none)."""
+    names = []
+    for h in histories:
+        try:
+            name = tomllib.loads(h.scene_toml or "").get("name")
+        except tomllib.TOMLDecodeError:
+            name = None
+        names.append(name if isinstance(name, str) and name else os.path.basename(h.path))
+    return ", ".join(dict.fromkeys(names))
 
 
 def panel_spec(text):
@@ -250,7 +270,7 @@ def _draw_map(fig, ax, label, h, name):
                else {"cmap": "viridis"})
     mesh = ax.pcolormesh(time[::stride], y, shown_value, shading="nearest", rasterized=True, **colours)
     fig.colorbar(mesh, ax=ax, label=column_label(name, shown))
-    ax.set_title(label + (f" (every {stride}th record)" if stride > 1 else ""), fontsize="medium")
+    ax.set_title(label + (f" (every {ordinal(stride)} record)" if stride > 1 else ""), fontsize="medium")
     ax.set_xlabel(column_label("time", "s"))
     ax.set_ylabel(ylabel)
     if invert:
@@ -355,6 +375,7 @@ def draw_panels(histories, panels, labels=None, times=None):
             _draw_profiles(ax, entries, panel.names[0], times)
         else:
             _draw_protocol(ax, entries)
+    fig.suptitle(scene_title(histories), fontsize="medium")
     return fig
 
 

@@ -4,13 +4,30 @@
   with the amplitude of maximum settlement (protocol scenes) a second panel;
 * two keys on a full grid: a map of the settlement over the two (cells that did not
   complete are blank), each cell labelled;
-* random samples (or more keys): the settlement against the first key, and the spread
-  of the settlement (median and 5-95 % band, histogram).
+* random samples (or more keys): the settlement against each numeric key, one panel
+  per key, and the spread of the settlement (median and 5-95 % band, histogram).
+
+Every axis says its unit: a swept key's from the scene schema, shown as
+:func:`sim.history.plot.display` shows it (m as mm); the settlement in mm.
 """
 
 import numpy as np
 
+from sim.history.export import column_label
+from sim.history.plot import display
 from sim.sweep.index import read_sweep
+
+#: the settlement axis of every sweep figure (stored in m)
+SETTLEMENT_LABEL = column_label("final settlement", "mm")
+
+
+def key_axis(key):
+    """(axis label with its unit, factor from the stored SI value) of a swept scene key."""
+    from sim.scene.schema import ALL_KEYS
+
+    spec = ALL_KEYS.get(key)
+    shown, factor = display(spec.unit if spec is not None else "")
+    return column_label(key, shown), factor
 
 
 def _numeric(values):
@@ -43,17 +60,20 @@ def plot_sweep(path, output=None):
         key = t["keys"][0]
         x = t["parameters"][key]
         order = np.argsort(x)
+        label, factor = key_axis(key)
+        x = x * factor
         fig = Figure(figsize=(6.4, 7.0 if has_amp else 4.2))
         axes = fig.subplots(2 if has_amp else 1, 1, squeeze=False)[:, 0]
         axes[0].plot(x[order][ok[order]], s_mm[order][ok[order]], "o-")
         if (~ok).any():
             axes[0].plot(x[~ok], np.zeros((~ok).sum()), "rx", label="did not complete")
             axes[0].legend()
-        axes[0].set_ylabel("final settlement (mm)")
+        axes[0].set_ylabel(SETTLEMENT_LABEL)
         if has_amp:
             axes[1].plot(x[order], 1e3 * t["max_settlement_amplitude"][order], "s-")
-            axes[1].set_ylabel("amplitude of maximum settlement (mm)")
-        axes[-1].set_xlabel(key)
+            axes[1].set_ylabel(column_label("amplitude of maximum settlement", "mm"))
+        for ax in axes:
+            ax.set_xlabel(label)
     elif kind == "map":
         kx, ky = [k for k in t["keys"] if _numeric(t["parameters"][k])]
         xs, ys = np.unique(t["parameters"][kx]), np.unique(t["parameters"][ky])
@@ -67,26 +87,29 @@ def plot_sweep(path, output=None):
         for (r, c), v in np.ndenumerate(grid):
             if np.isfinite(v):
                 ax.text(c + 0.5, r + 0.5, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
-        ax.set_xticks(np.arange(xs.size) + 0.5, [f"{v:g}" for v in xs], rotation=45)
-        ax.set_yticks(np.arange(ys.size) + 0.5, [f"{v:g}" for v in ys])
-        ax.set_xlabel(kx)
-        ax.set_ylabel(ky)
-        fig.colorbar(im, ax=ax, label="final settlement (mm)")
+        (x_label, x_factor), (y_label, y_factor) = key_axis(kx), key_axis(ky)
+        ax.set_xticks(np.arange(xs.size) + 0.5, [f"{v * x_factor:.4g}" for v in xs], rotation=45)
+        ax.set_yticks(np.arange(ys.size) + 0.5, [f"{v * y_factor:.4g}" for v in ys])
+        ax.set_xlabel(x_label)
+        ax.set_ylabel(y_label)
+        fig.colorbar(im, ax=ax, label=SETTLEMENT_LABEL)
     else:
-        key = t["keys"][0]
-        fig = Figure(figsize=(10.0, 4.2))
-        a1, a2 = fig.subplots(1, 2)
-        if _numeric(t["parameters"][key]):
-            a1.plot(t["parameters"][key][ok], s_mm[ok], "o", ms=3)
-            a1.set_xlabel(key)
-        a1.set_ylabel("final settlement (mm)")
+        keys = [k for k in t["keys"] if _numeric(t["parameters"][k])]
+        fig = Figure(figsize=(4.2 * (len(keys) + 1), 4.2))
+        *scatter, a2 = fig.subplots(1, len(keys) + 1, squeeze=False)[0]
+        for ax, key in zip(scatter, keys):  # every sampled key, each against the settlement
+            label, factor = key_axis(key)
+            ax.plot(t["parameters"][key][ok] * factor, s_mm[ok], "o", ms=3)
+            ax.set_xlabel(label)
+            ax.set_ylabel(SETTLEMENT_LABEL)
         if ok.any():
             lo, med, hi = np.percentile(s_mm[ok], [5, 50, 95])
             a2.hist(s_mm[ok], bins=min(30, max(5, int(ok.sum() ** 0.5))))
             for v, style in ((lo, ":"), (med, "-"), (hi, ":")):
                 a2.axvline(v, color="k", ls=style)
             a2.set_title(f"median {med:.3g} mm, 5-95 %: {lo:.3g}-{hi:.3g} mm", fontsize=9)
-        a2.set_xlabel("final settlement (mm)")
+        a2.set_xlabel(SETTLEMENT_LABEL)
+        a2.set_ylabel("points (count)")
     fig.suptitle(f"{t['attrs'].get('source', '')}: {int(ok.sum())} of {len(ok)} points", fontsize=9)
     fig.tight_layout()
     return fig, kind

@@ -75,6 +75,41 @@ def _every(f_drive, dt, per_period):
     return max(1, int(1.0 / (per_period * f_drive * dt))) if f_drive > 0 else 1
 
 
+#: largest static compression of a spring, in thicknesses of its layer, of a chain in its physical
+#: range (:func:`check_static_compression`): at 1 the overburden would squeeze a layer to nothing;
+#: the shipped scenes reach 0.2-0.5 (hao-bin, 300 layers of 5 mm under 1.5 m of grain: 2.6)
+STATIC_STRAIN_MAX = 10.0
+
+
+def check_static_compression(scene, chain):
+    """SceneError naming the stiffness key when the overburden would compress a spring far beyond its layer.
+
+    The chain vibrates about its static state, in which each spring carries its preload P
+    with a compression P / s. A stiffness for which that compression exceeds
+    :data:`STATIC_STRAIN_MAX` layer thicknesses is outside any physical range (the
+    layers would pass through each other many times over), and the round-off of the
+    preloaded springs would then swamp any drive (``check_resolution``, which would
+    blame the amplitude): k_A = 1e-30 compresses the model bin's bottom spring by 1e33 m.
+    Raw [chain] scenes have no layer thickness and are not checked.
+    """
+    if chain.thickness is None or not np.any(chain.preload > 0.0):
+        return
+    strain = chain.preload / (chain.stiffness * chain.thickness)
+    i = int(np.argmax(strain))
+    if strain[i] <= STATIC_STRAIN_MAX:
+        return
+    k_a = scene.get("material.unit_area_rigidity")
+    key = "material.unit_area_rigidity" if k_a is not None else "dem.young"
+    given = f"{k_a:g} N/m per m^2" if k_a is not None else f"{scene.get('dem.young'):g} Pa"
+    need = (f"; give at least {k_a * strain[i] / STATIC_STRAIN_MAX:.2g} N/m per m^2 (wheat: 6.63e5)"
+            if k_a is not None else "")
+    raise SceneError(f"`{key}` = {given} is outside its physical range: the overburden ({chain.preload[i]:.4g} "
+                     f"{chain.force_unit}) would compress the spring below layer {i} (top = 0) by "
+                     f"{chain.preload[i] / chain.stiffness[i]:.3g} m, {strain[i]:.3g} times its layer's thickness "
+                     f"({chain.thickness[i]:.3g} m), where at most {STATIC_STRAIN_MAX:g} is meaningful{need}",
+                     key=key, source=scene.source)
+
+
 #: largest relative error of the response that the round-off of the spring forces may cause
 #: (:func:`check_resolution`)
 RESOLUTION_RTOL = 1e-2
@@ -114,6 +149,7 @@ def check_resolution(scene, chain, excitation):
 
 def assemble(scene, chain, damping, excitation, dt, rec_every):
     """The kernel's variant and bundles for a scene (see the module doc)."""
+    check_static_compression(scene, chain)
     check_resolution(scene, chain, excitation)
     m = scene.section("model")
     n = chain.n

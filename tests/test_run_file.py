@@ -158,7 +158,8 @@ def test_first_compile_is_announced_and_an_interrupt_leaves_no_file(tmp_path):
     cached = _fresh_cache_run([*FIRST_COMPILE, "-o", str(tmp_path / "cc2.h5"), "--json"], cache)
     stdout, stderr = cached.communicate(timeout=600)
     assert cached.returncode == 0, stderr
-    assert json.loads(stdout)["complete"] is True and "the time-stepping kernel" not in stderr  # cached: nothing to announce
+    # cached: nothing to announce
+    assert json.loads(stdout)["complete"] is True and "the time-stepping kernel" not in stderr
 
 
 def test_compile_notice_stays_off_quiet_and_json(tmp_path, capsys, monkeypatch):

@@ -6,6 +6,8 @@ not fit in memory or on disk, silent changes of the record interval).
 """
 
 import json
+import math
+import re
 import os
 import signal
 import subprocess
@@ -17,6 +19,7 @@ import pytest
 from conftest import wait_for_records
 from sim.cli.main import main
 from sim.cli import finite_json
+from sim.errors import SceneError
 from sim.integrate import GAMMA_WARN, Simulation
 from sim.runner import run_to_file
 from sim.scene import load_scene
@@ -235,7 +238,7 @@ def test_the_wall_time_limit_is_a_scene_key(tmp_path, capsys, monkeypatch):
     line = _one_error_line(capsys.readouterr().err)
     assert "about 3 min of wall time" in line and "above `run.wall_time_limit` = 100 s (0.0278 h)" in line
     assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=1", "--set", "run.wall_time_limit=200"]) == 0
-    with pytest.raises(Exception, match=r"`run.wall_time_limit` must be in \(0, inf\] s, got 0"):
+    with pytest.raises(SceneError, match=r"`run.wall_time_limit` must be in \(0, inf\] s, got 0"):
         load_scene("wheat-model-bin", ["run.wall_time_limit=0"])
 
 
@@ -297,3 +300,28 @@ def test_a_folder_without_write_permission_is_said(tmp_path, capsys):
     folder.mkdir(mode=0o555)
     assert main(["run", "-o", str(folder / "a.h5"), *QUICK]) == 2
     assert f"the folder {folder} cannot be written" in _one_error_line(capsys.readouterr().err)
+
+
+def exact_bottom_compression(k_a, rho=798.0, height=0.292, theta_deg=56.11, g=9.81):
+    """Static compression (m) of the model bin's bottom spring: overburden rho g H over 2 k_A sin^2(theta)."""
+    return rho * g * height / (2.0 * k_a * math.sin(math.radians(theta_deg)) ** 2)
+
+
+def test_a_stiffness_outside_its_physical_range_is_blamed(tmp_path, capsys):
+    """k_A = 1e-30 names `material.unit_area_rigidity`, not the amplitude (issue 19.7)."""
+    assert main(["run", "-o", str(tmp_path / "a.h5"), "--set", "material.unit_area_rigidity=1e-30"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "`material.unit_area_rigidity` = 1e-30 N/m per m^2 is outside its physical range" in line
+    assert "excitation.amplitude" not in line
+    assert f"by {exact_bottom_compression(1e-30):.3g} m" in line
+    assert not os.listdir(tmp_path)
+
+
+def test_the_stiffness_range_ends_at_ten_layer_thicknesses_of_compression():
+    """The bound: a bottom spring compressed by 10 layer thicknesses (4.87 mm each) is the softest accepted."""
+    layer = 0.292 / 60
+    k_min = 6.63e5 * exact_bottom_compression(6.63e5) / (10 * layer)
+    Simulation(load_scene("wheat-model-bin", [f"material.unit_area_rigidity={1.01 * k_min}"]))
+    with pytest.raises(SceneError, match=r"`material.unit_area_rigidity` = .* at most 10 is meaningful; give at "
+                                        + re.escape(f"least {k_min:.2g} N/m per m^2")):
+        Simulation(load_scene("wheat-model-bin", [f"material.unit_area_rigidity={0.99 * k_min}"]))

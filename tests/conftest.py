@@ -4,6 +4,7 @@
   then ``code, out, err = run_cli(capsys, path, "--json")``.
 * :func:`one_error_line` asserts that stderr holds exactly one line and no traceback.
 * :func:`wait_for_records` waits for a running ``sim run`` to flush.
+* the fixture ``h5_modes`` records the mode of every ``h5py.File`` open (a read must be "r").
 * :func:`validation_script` imports a script of ``validation/`` as a module (the reports).
 * :func:`make_history` writes a real history with ``sim run``; the session fixtures
   ``short_history``, ``layered`` (per-layer records) and ``protocol`` (amplitude steps)
@@ -92,3 +93,22 @@ def protocol(tmp_path_factory):
     """A two-step protocol (0.1 and 0.2 mm, 0.1 s ramp + 0.1 s hold each): /protocol has two rows."""
     return make_history(tmp_path_factory.mktemp("protocol") / "p.h5", "wheat-protocol-30hz",
                         "excitation.amplitudes=[1e-4, 2e-4]", "excitation.hold=0.1", "run.duration=0.4")
+
+
+@pytest.fixture
+def h5_modes(monkeypatch):
+    """The modes in which h5py.File opens each file during the test: real path -> list of modes.
+
+    Reading a history must never open it for writing; running as root, mode 0444 alone
+    would not show a write.
+    """
+    opened = {}
+    original = h5py.File.__init__
+
+    def spy(self, name, mode="r", *args, **kwargs):
+        if isinstance(name, (str, os.PathLike)):
+            opened.setdefault(os.path.realpath(name), []).append(mode)
+        original(self, name, mode, *args, **kwargs)
+
+    monkeypatch.setattr(h5py.File, "__init__", spy)
+    return opened

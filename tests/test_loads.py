@@ -134,23 +134,6 @@ def md5(path):
     return hashlib.md5(path.read_bytes()).hexdigest()
 
 
-@pytest.fixture
-def h5_modes(monkeypatch):
-    """The modes in which h5py.File opens each file during the test: path -> list of modes."""
-    import os
-
-    opened = {}
-    original = h5py.File.__init__
-
-    def spy(self, name, mode="r", *args, **kwargs):
-        if isinstance(name, (str, os.PathLike)):
-            opened.setdefault(os.path.realpath(name), []).append(mode)
-        original(self, name, mode, *args, **kwargs)
-
-    monkeypatch.setattr(h5py.File, "__init__", spy)
-    return opened
-
-
 @pytest.mark.parametrize("argv", [[], ["--json"], ["--set", 'loads.k_method="en1991-4"', "--json"]])
 def test_sim_pressure_never_writes_the_history(capsys, consolidated, h5_modes, argv):
     """The history is read-only (mode 0444, and opened only with mode "r"): its bytes do not change."""

@@ -8,7 +8,6 @@ after, and every HDF5 open of it is in mode "r" (the tests may run as root, for 
 import hashlib
 import os
 
-import h5py
 import pytest
 
 from conftest import make_history
@@ -23,21 +22,6 @@ def history(tmp_path_factory):
                         'run.record=["consolidation"]')
     path.chmod(0o444)
     return path
-
-
-@pytest.fixture
-def h5_modes(monkeypatch):
-    """The modes in which h5py.File opens each file during the test: real path -> list of modes."""
-    opened = {}
-    original = h5py.File.__init__
-
-    def spy(self, name, mode="r", *args, **kwargs):
-        if isinstance(name, (str, os.PathLike)):
-            opened.setdefault(os.path.realpath(name), []).append(mode)
-        original(self, name, mode, *args, **kwargs)
-
-    monkeypatch.setattr(h5py.File, "__init__", spy)
-    return opened
 
 
 COMMANDS = {

@@ -35,6 +35,7 @@ from sim.core.state import (ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SC
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.excitation import build_excitation
 from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces
+from sim.model.compaction import twin_fill_notes
 from sim.model.damping import build_damping
 from sim.model.drive import floor_for_top
 
@@ -57,6 +58,38 @@ BACKENDS = {"numba": _kernel_backend, "numpy": _numpy_backend}
 #: floor acceleration (in g) above which a run is warned about: vibrating tables and bin
 #: vibrators reach a few g, compaction studies rarely go beyond 10 g
 GAMMA_WARN = 20.0
+#: fraction of a drive period that the records may leave unsampled over a run before the run
+#: is warned about: records on 4 or fewer phases of the drive (an interval of a near-whole
+#: number of half or quarter periods) draw the floor motion as a flat or square line
+PHASE_GAP_WARN = 0.2
+
+
+def record_phase_gap(frequency, interval, count):
+    """Largest part of a drive period (0..1) that no record falls in: ``count`` records ``interval`` s
+    apart of a drive of ``frequency`` Hz (the first 1e5 records; phases taken modulo one period)."""
+    k = np.arange(min(int(count), 100_000))
+    phase = np.sort(np.mod(frequency * interval * k, 1.0))
+    return float(np.max(np.diff(np.append(phase, phase[0] + 1.0))))
+
+
+def record_phase_warning(excitation, interval, duration):
+    """The warning of records in phase with a sine or steps drive (:data:`PHASE_GAP_WARN`), or None.
+
+    A run shorter than one drive period is never warned (its records cannot cover the period).
+    """
+    if excitation.kind not in ("sine", "steps") or excitation.frequency * duration < 1.0:
+        return None
+    f = excitation.frequency
+    count = int(duration / interval) + 1
+    gap = record_phase_gap(f, interval, count)
+    if gap <= PHASE_GAP_WARN:
+        return None
+    period = 1.0 / f
+    return (f"`run.record_interval` = {interval:.6g} s is {f * interval:.6g} periods of the {f:g} Hz drive: "
+            f"the records leave {100 * gap:.0f} % of the period unsampled (they fall on a few phases only), so "
+            "floor_displacement and top_displacement show a stroboscopic view, not the vibration (a flat line "
+            f"when every record has the same phase); to see it record at most every {period / 8:.3g} s, or take "
+            "an interval that is not a near-whole number of half periods")
 
 
 def stability_limit(chain, damping=None, scheme=None):
@@ -348,7 +381,7 @@ class Simulation:
         return self._kernel
 
     def _warnings(self, run):
-        out = []
+        out = twin_fill_notes(self.scene.data)
         ri = run["record_interval"]
         if run["dt"] == "auto":
             needed = needed_dt(self.chain, self.excitation, run, self.unilateral, self.dt_limit)
@@ -358,6 +391,11 @@ class Simulation:
         elif abs(self.rec_every * self.dt - ri) > 1e-9 * ri:
             out.append(f"`run.record_interval` = {ri:g} s is not a whole number of steps of `run.dt` = "
                        f"{self.dt:g} s: records are taken every {self.rec_every * self.dt:.6g} s")
+        #: the record-phase warning alone (also in ``warnings``), stored apart in a history's /run
+        self.record_phase_warning = record_phase_warning(self.excitation, self.rec_every * self.dt,
+                                                         self.n_steps * self.dt)
+        if self.record_phase_warning:
+            out.append(self.record_phase_warning)
         gamma = a_max(self.excitation) * (2 * math.pi * self.excitation.max_frequency) ** 2 / 9.81
         if gamma > GAMMA_WARN:
             out.append(f"the floor acceleration reaches {gamma:.3g} g (Gamma = A w^2 / g): far beyond shaker "

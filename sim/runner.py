@@ -408,6 +408,8 @@ def _statistics(summary, sim, message):
     stats.update(record_interval=sim.rec_every * sim.dt, n_layers=sim.chain.n, integrator=sim.integrator.name)
     if sim.warnings:
         stats["warnings"] = "; ".join(sim.warnings)
+    if sim.record_phase_warning:  # apart, for `sim plot` to repeat beside the floor motion
+        stats["record_phase_warning"] = sim.record_phase_warning
     if message:
         stats["message"] = message
     return stats

@@ -14,6 +14,7 @@ import subprocess
 import sys
 
 import h5py
+import numpy as np
 import pytest
 
 from conftest import wait_for_records
@@ -325,3 +326,39 @@ def test_the_stiffness_range_ends_at_ten_layer_thicknesses_of_compression():
     with pytest.raises(SceneError, match=r"`material.unit_area_rigidity` = .* at most 10 is meaningful; give at "
                                         + re.escape(f"least {k_min:.2g} N/m per m^2")):
         Simulation(load_scene("wheat-model-bin", [f"material.unit_area_rigidity={0.99 * k_min}"]))
+
+
+@pytest.mark.parametrize("interval, gap", [(0.1, 1.0), (0.05, 0.5), (1 / 120, 0.25), (0.01, 0.1), (1e-3, 0.01)])
+def test_record_phase_gap(interval, gap):
+    """Records every 3, 1.5, 0.25, 0.3 and 0.03 periods of 30 Hz leave 1, 1/2, 1/4, 1/10 and 1/100 of the period."""
+    from sim.integrate import record_phase_gap
+
+    assert record_phase_gap(30.0, interval, 1000) == pytest.approx(gap, abs=1e-6)
+
+
+def test_records_in_phase_with_the_drive_are_warned_and_plotted_with_a_note(tmp_path, capsys):
+    """A record interval of 3 periods draws the floor motion flat: the run warns, the history keeps the
+    warning and `sim plot` repeats it (issue 19.5); 0.3 periods sample the vibration, silently."""
+    out = tmp_path / "a.h5"
+    assert main(["run", "-o", str(out), "--set", "run.duration=2", "--set", "run.record_interval=0.1"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: `run.record_interval` = 0.1 s is 3 periods of the 30 Hz drive" in err
+    with h5py.File(out, "r") as f:
+        t = f["observables/floor_displacement/time"][...]
+        z = f["observables/floor_displacement/value"][...]
+        note = f["run"].attrs["record_phase_warning"]
+    assert abs(z[t > 0.1]).max() < 1e-9 * 0.44e-3  # sin(2 pi 30 t) = 0 at every record: the flat line
+    assert main(["plot", str(out), "-o", str(tmp_path / "p.png"), "--json"]) == 0
+    assert f"{out}: {note}" in json.loads(capsys.readouterr().out)["notes"]
+    fine = tmp_path / "b.h5"
+    assert main(["run", "-o", str(fine), "--set", "run.duration=2", "--set", "run.record_interval=0.01"]) == 0
+    assert "record_interval" not in capsys.readouterr().err
+    with h5py.File(fine, "r") as f:
+        z = f["observables/floor_displacement/value"][...]
+        assert "record_phase_warning" not in f["run"].attrs
+    assert np.ptp(z) > 1.8 * 0.44e-3  # the records see the stroke
+
+
+def test_a_run_shorter_than_a_period_is_not_warned():
+    sim = Simulation(load_scene("wheat-model-bin", ["run.duration=0.02", "run.record_interval=0.01"]))
+    assert sim.record_phase_warning is None and not sim.warnings

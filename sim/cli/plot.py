@@ -107,6 +107,8 @@ def run(args):
     with contextlib.ExitStack() as stack:
         histories = [stack.enter_context(open_history(p)) for p in paths]
         panels, notes = plan_panels(histories, specs, profiles=args.profiles)
+        notes += [f"{h.path}: {h.run_stats['record_phase_warning']}" for h in histories  # records in phase
+                  if "record_phase_warning" in h.run_stats]
         fig = draw_panels(histories, panels, times=args.times)
     output = save_figure(fig, args.output, force=args.force)
     if args.json:

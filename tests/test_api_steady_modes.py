@@ -116,9 +116,10 @@ def test_steady_ratio_warning(freq, warned):
     """The recurrence asks 64x the top at 100 Hz (no warning) and 455x at 150 Hz (warning, > 100x), for a 0.1 mm top."""
     res = sim.steady(THESIS_30, frequency=freq, amplitude=1e-4)
     assert res["method"] == "thesis"
-    assert bool(res["warnings"]) == warned
+    ratio = [w for w in res["warnings"] if "times the prescribed top" in w]  # besides the validity warnings
+    assert bool(ratio) == warned
     if warned:
-        (w,) = res["warnings"]
+        (w,) = ratio
         assert w.startswith("150 Hz: the floor moves up to 455 times the prescribed top (1 of 1 solutions")
 
 

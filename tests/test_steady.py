@@ -15,6 +15,7 @@ from sim.model.damping import build_damping
 from sim.scene import load_scene
 from sim.steady import (column_limit, floor_driven, floor_for_top, max_settlement_amplitude, pair_closures,
                         recurrence, settlement, solve)
+from sim.steady.api import steady, validity
 
 SINE = ['excitation.type="sine"', "excitation.frequency=30.0", "excitation.amplitude=0.44e-3"]
 RHO_MAX_30MM = 797.57 * 0.292 / (0.292 - 0.030)
@@ -230,11 +231,17 @@ def test_cli_json_is_strict(capsys):
 
 
 def test_cli_default_method_follows_appendix_a_scene(capsys):
-    """Appendix A friction with the top prescribed is the recurrence's model: the default method."""
+    """Appendix A friction with the top prescribed is the recurrence's model: the default method.
+
+    The two largest protocol steps (1.52 and 2.22 mm at the top, 16 and 23 mm at the floor)
+    move two adjacent layers more than their spacing against each other: warned (validity).
+    """
     code, out, err = _cli(capsys, THESIS_30, "--max-settlement-amplitude", "--json")
-    assert code == 0 and err == ""
+    assert code == 0
     res = json.loads(out)
-    assert res["method"] == "thesis" and res["warnings"] == []
+    (w,) = res["warnings"]
+    assert res["method"] == "thesis" and w.startswith("30 Hz: two adjacent layers move") and "2 of 15 solutions" in w
+    assert err == f"sim steady: warning: {w}\n"
     (best,) = res["max_settlement_amplitude"]
     assert best["amplitude"] == pytest.approx(PORT_4_2[30], rel=2e-3)
     assert best["floor_amplitude"] == pytest.approx(4.945e-3, rel=1e-3)  # 10.9 x the top: no warning
@@ -294,3 +301,62 @@ def test_a_steps_scene_overridden_to_a_sine_takes_the_sines_amplitude():
     assert [r["amplitude"] for r in out["results"]] == [3e-4]
     steps = steady(load_scene("wheat-protocol-30hz"))
     assert len(steps["results"]) == len(load_scene("wheat-protocol-30hz").get("excitation.amplitudes"))
+
+
+# ---------------------------------------------------------------------------------------
+# validity of a steady solution (issue 19.4)
+
+UNDAMPED_2HZ = ['model.damping="none"']
+
+
+def exact_validity(ch, x, z):
+    """(relative amplitude over the spacing, dynamic force over the preload) of each spring, top first."""
+    rel = np.abs(np.append(x[1:], z) - x)
+    return rel / ch.thickness, ch.stiffness * rel / ch.preload
+
+
+def test_an_impossible_steady_solution_is_warned(capsys):
+    """wheat-model-bin undamped at 2 Hz, 1 mm floor: a 296 mm top in a 292 mm column, layers passing
+    through each other and every unilateral spring pulling: two warnings, on stderr too."""
+    ch, _ = model("wheat-model-bin", UNDAMPED_2HZ)
+    x, z = dense_response(ch, np.zeros(ch.n), 2 * math.pi * 2.0, 1e-3, top=False)
+    cross, pull = exact_validity(ch, x, z)
+    assert abs(x[0]) > 0.292 and cross.max() > 1 and np.all(pull > 1)
+    res = steady(load_scene("wheat-model-bin", UNDAMPED_2HZ), frequency=2.0, amplitude=1e-3)
+    crossing, separation = res["warnings"]
+    assert crossing.startswith(f"2 Hz: two adjacent layers move {cross.max():.3g} times their spacing against each "
+                               f"other (layer {int(np.argmax(cross))}, top = 0, against the floor")
+    assert f"the top moves {abs(x[0]):.3g} m in a 0.292 m column" in crossing
+    assert separation.startswith("2 Hz: with unilateral contact the steady solution pulls on the springs: the "
+                                 f"dynamic force exceeds the static preload in 60 of 60 springs, up to "
+                                 f"{pull.max():.3g} times it (below layer {int(np.argmax(pull))}, top = 0")
+    code, out, err = _cli(capsys, "wheat-model-bin", "--frequency", "2", "--amplitude", "1e-3", "--set",
+                          'model.damping="none"')
+    assert code == 0 and err.count("sim steady: warning: 2 Hz:") == 2
+
+
+def test_linear_contact_may_pull_but_not_cross():
+    """Linear springs pull (no separation warning); 0.1 mm at 2 Hz keeps the layers apart (no warning at all)."""
+    sc = load_scene("wheat-model-bin", UNDAMPED_2HZ + ['model.contact="linear"'])
+    (w,) = steady(sc, frequency=2.0, amplitude=1e-3)["warnings"]
+    assert "spacing" in w and "unilateral" not in w
+    ch, _ = model("wheat-model-bin", UNDAMPED_2HZ)
+    x, z = dense_response(ch, np.zeros(ch.n), 2 * math.pi * 2.0, 1e-4, top=False)
+    cross, pull = exact_validity(ch, x, z)
+    assert cross.max() < 1 and pull.max() < 1
+    assert steady(load_scene("wheat-model-bin", UNDAMPED_2HZ), frequency=2.0, amplitude=1e-4)["warnings"] == []
+
+
+@pytest.mark.parametrize("unilateral", [True, False])
+def test_validity_measures(unilateral):
+    """validity() against exact_validity on a response of the dense solve."""
+    ch, _ = model("wheat-model-bin", UNDAMPED_2HZ)
+    x, z = dense_response(ch, np.zeros(ch.n), 2 * math.pi * 3.0, 2e-4, top=False)
+    cross, pull = exact_validity(ch, x, z)
+    v = validity(ch, x, z, unilateral)
+    assert v["crossing"] == pytest.approx(cross.max(), rel=1e-12) and v["crossing_at"] == int(np.argmax(cross))
+    if unilateral:
+        assert v["separation"] == pytest.approx(pull.max(), rel=1e-12)
+        assert v["separated"] == int(np.sum(pull > 1))
+    else:
+        assert v["separation"] is None and v["separated"] == 0

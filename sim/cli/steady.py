@@ -2,7 +2,9 @@
 
 ``--json`` prints one object: ``scene``, ``method``, ``applied_at``, ``cap``,
 ``limit`` (m, the column's densest-packing settlement or null), ``warnings`` (list
-of strings, also printed on stderr) and ``results``, a list of {``frequency`` (Hz),
+of strings, also printed on stderr: a method that is not the scene's model, a floor
+far above the prescribed top, solutions outside the model's validity: layers passing
+through each other, unilateral springs that would pull) and ``results``, a list of {``frequency`` (Hz),
 ``amplitude`` (m, prescribed), ``settlement`` (m, capped),
 ``settlement_uncapped``, ``top_amplitude``, ``floor_amplitude`` (m),
 ``floor_phase`` (rad, relative to the top layer), ``iterations``, ``converged``,

@@ -49,6 +49,17 @@ already checked, where the floor is):
   order of magnitude past it and catches a top that barely responds to the floor
   (a damper locking the column, a zero of the floor-to-top transfer): 2750 times
   for the banded solve of wheat-protocol-30hz-thesis.
+
+Validity of a result (:func:`validity`), a warning per frequency, the result kept: the
+steady solution is linear about the static state, so it is outside the model when
+
+* the layers would pass through each other: the relative motion of two adjacent layers
+  (or of the bottom layer and the floor) exceeds their spacing, the layer thickness
+  (wheat-model-bin undamped at 2 Hz, 1 mm floor: 1.6 times the spacing, a top amplitude
+  of 296 mm in a 292 mm column);
+* with unilateral contact, a spring would pull: its dynamic force exceeds its static
+  preload, so the layers separate and land again, which only ``sim run`` simulates
+  (the same case: 4.8 times the preload of the top spring, in every spring).
 """
 
 import math
@@ -73,6 +84,71 @@ MAX_AMPLITUDE = SCHEMA["excitation"]["amplitude"].hi
 ABSURD_RATIO = 1e6
 #: floor / top amplitude ratio that gets a warning (module doc)
 WARN_RATIO = 100.0
+
+
+def validity(chain, x, z, unilateral):
+    """How far a steady response is from the model's validity (module doc).
+
+    Parameters
+    ----------
+    chain : Chain  the layers (``thickness`` None for a raw [chain]: no spacing to compare)
+    x : ndarray, shape (n,)  complex layer amplitudes, top first; z : complex  floor amplitude
+    unilateral : bool  the scene's contact cannot pull
+
+    Returns
+    -------
+    dict  ``crossing`` (largest relative amplitude of adjacent layers over their spacing, or
+    None), ``crossing_at`` (its spring: below layer i, top = 0), ``separation`` (largest
+    dynamic spring force over its preload with unilateral contact, else None; inf without a
+    preload), ``separation_at``, ``separated`` (springs whose ratio exceeds 1)
+    """
+    rel = np.abs(np.append(x[1:], z) - x)  # relative motion across each spring (below - above)
+    out = {"crossing": None, "crossing_at": None, "separation": None, "separation_at": None, "separated": 0}
+    if chain.thickness is not None:
+        ratio = rel / chain.thickness
+        out["crossing_at"] = int(np.argmax(ratio))
+        out["crossing"] = float(ratio[out["crossing_at"]])
+    if unilateral:
+        force = chain.stiffness * rel
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(force > 0.0, force / chain.preload, 0.0)
+        out["separation_at"] = int(np.argmax(ratio))
+        out["separation"] = float(ratio[out["separation_at"]])
+        out["separated"] = int(np.sum(ratio > 1.0))
+    return out
+
+
+def _validity_warnings(chain, checks):
+    """Warnings per frequency of the results outside the model's validity (``checks``: f -> [(a, validity)])."""
+    out = []
+    height = float(np.sum(chain.thickness)) if chain.thickness is not None else None
+    for f, rows in checks.items():
+        cross = [(a, v) for a, v in rows if v["crossing"] is not None and v["crossing"] > 1.0]
+        if cross:
+            a, v = max(cross, key=lambda row: row[1]["crossing"])
+            i = v["crossing_at"]
+            below = "the floor" if i == chain.n - 1 else f"layer {i + 1}"
+            out.append(f"{f:g} Hz: two adjacent layers move {v['crossing']:.3g} times their spacing against each "
+                       f"other (layer {i}, top = 0, against {below}: {v['crossing'] * chain.thickness[i]:.3g} m "
+                       f"against a spacing of {chain.thickness[i]:.3g} m, at amplitude {a:g} m; {len(cross)} of "
+                       f"{len(rows)} solutions{_top_note(v, height)}): the layers would pass through each other, "
+                       "outside the model's validity; the settlement of such a drive is not a prediction")
+        sep = [(a, v) for a, v in rows if v["separation"] is not None and v["separation"] > 1.0]
+        if sep:
+            a, v = max(sep, key=lambda row: row[1]["separation"])
+            out.append(f"{f:g} Hz: with unilateral contact the steady solution pulls on the springs: the dynamic "
+                       f"force exceeds the static preload in {v['separated']} of {chain.n} springs, up to "
+                       f"{v['separation']:.3g} times it (below layer {v['separation_at']}, top = 0; amplitude {a:g} "
+                       f"m; {len(sep)} of {len(rows)} solutions): the layers separate and land again, which the "
+                       "linear steady model does not describe; `sim run` simulates the contact")
+    return out
+
+
+def _top_note(v, height):
+    top = v.get("top")
+    if height is None or top is None or top <= height:
+        return ""
+    return f"; the top moves {top:.3g} m in a {height:.3g} m column"
 
 
 def default_method(damping, applied_at):
@@ -219,7 +295,8 @@ def steady(scene, frequency=None, amplitude=None, method=None, cap=None, tol=1e-
     method = default_method(damping, applied_at) if method is None else method
     warnings = _method_warnings(damping, method, applied_at)
     tol, max_iter, relaxation = banded.check_options(tol, max_iter, relaxation)
-    solver = _Solver(chain, damping, method, applied_at, {"tol": tol, "max_iter": max_iter, "relaxation": relaxation})
+    solver = _Solver(chain, damping, method, applied_at, {"tol": tol, "max_iter": max_iter, "relaxation": relaxation},
+                     scene.get("model.contact") == "unilateral")
     freqs = _values(frequency, ex.get("frequency"), "frequency", SCHEMA["excitation"]["frequency"])
     # a steps scene contributes its amplitude steps (the protocol), a sine its amplitude
     # (by the type: a steps scene overridden to a sine keeps its list, which no longer applies)
@@ -235,6 +312,7 @@ def steady(scene, frequency=None, amplitude=None, method=None, cap=None, tol=1e-
         out["max_settlement_amplitude"] = [solver.max_settlement(f, out["limit"]) for f in freqs]
     if applied_at == "top":
         warnings.extend(_ratio_warnings(solver.ratios))
+    warnings.extend(_validity_warnings(chain, solver.checks))
     return out
 
 
@@ -258,10 +336,12 @@ def _method_warnings(damping, method, applied_at):
 class _Solver:
     """One scene's steady responses: each result checked, floor/top ratios kept for the warnings."""
 
-    def __init__(self, chain, damping, method, applied_at, options):
+    def __init__(self, chain, damping, method, applied_at, options, unilateral=False):
         self.chain, self.damping, self.method = chain, damping, method
-        self.applied_at, self.options = applied_at, options
+        self.applied_at, self.options, self.unilateral = applied_at, options, unilateral
         self.ratios = {}
+        #: frequency -> [(amplitude, :func:`validity`)] of every result
+        self.checks = {}
 
     def respond(self, f, a, bounds=True):
         x, z, its, ok = _respond(self.chain, self.damping, self.method, 2.0 * math.pi * f, a, self.applied_at,
@@ -273,6 +353,9 @@ class _Solver:
 
     def result(self, f, a, cap):
         x, z, its, ok = self.respond(f, a)
+        check = validity(self.chain, x, z, self.unilateral)
+        check["top"] = float(abs(x[0]))
+        self.checks.setdefault(f, []).append((a, check))
         st = settlement(self.chain, x, cap)
         return {"frequency": f, "amplitude": a, "settlement": st.total, "settlement_uncapped": st.uncapped,
                 "top_amplitude": float(abs(x[0])), "floor_amplitude": float(abs(z)),

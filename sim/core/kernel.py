@@ -41,7 +41,8 @@ impacts) beats against phi and is averaged out. It is sampled every
 exact at every instant, so sparse sampling loses nothing in steady state.
 
 Structure. :func:`kernel_for` compiles one kernel per :class:`~sim.core.state.Variant`
-(cached on disk by numba, keyed on the variant): the components a scene does not
+(cached on disk by numba, keyed on the variant and on every compiled source,
+:mod:`sim.core.jit`): the components a scene does not
 use are constants of the compiled code and drop out, so they cost nothing. A step
 is a few phases, each a small inlined function: the springs and the velocity
 update (:func:`diagonal_pass` fuses the springs, the diagonal damper, the energy

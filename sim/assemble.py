@@ -67,7 +67,13 @@ def compaction_strain(scene):
     rho_max = scene.get("material.max_bulk_density")
     if rho_max is not None:
         return 1.0 - scene.get("material.bulk_density") / rho_max
-    return CALIBRATION["max_strain"]
+    phi0 = scene.get("material.bulk_density") / scene.get("material.particle_density")
+    strain = 1.0 - phi0 / comp["densest_fraction"]
+    if strain <= 0.0:
+        raise SceneError(f"`compaction.densest_fraction` must exceed the bed's initial solid fraction {phi0:.4g} "
+                         f"(bulk_density / particle_density), got {comp['densest_fraction']:g}",
+                         key="compaction.densest_fraction", source=scene.source)
+    return strain
 
 
 def _every(f_drive, dt, per_period):

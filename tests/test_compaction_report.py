@@ -18,18 +18,54 @@ def report():
 
 
 @pytest.fixture(scope="module")
-def rows(report):
-    return report.case_rows(report.dem_runs())
+def runs(report):
+    return report.dem_runs()
 
 
-def test_held_out_dem_runs_within_the_acceptance(rows):
-    held = [abs(r["rel_error"]) for r in rows if r["held_out"]]
-    fitted = [r for r in rows if not r["held_out"]]
-    assert len(held) >= 8 and len(fitted) == 10
-    assert np.mean(held) <= 0.20
-    assert np.max(held) <= 0.35
-    # the fitted subset is the r27 bin at 15 and 60 Hz only: 30 Hz and the other bins are predictions
-    assert all(r["frequency"] in (15.0, 60.0) and r["name"].startswith("r27_") for r in fitted)
+@pytest.fixture(scope="module")
+def cv(report, runs):
+    return report.cross_validation(runs)
+
+
+@pytest.fixture(scope="module")
+def rows(report, runs, cv):
+    return report.case_rows(runs, cv=cv)
+
+
+def test_cross_validated_dem_runs_within_the_pages_check(report, cv):
+    """Every case predicted with its material, frequency band, bin (and long holds) left out of the fit."""
+    preds = [abs(e["final_error"]) for f in cv["folds"] for e in f["cases"]]
+    kinds = {f["kind"] for f in cv["folds"]}
+    assert {"material", "frequency", "bin"} <= kinds and len(preds) >= 2 * 26
+    assert np.mean(preds) <= report.HELD_OUT_MEAN_TOL
+    assert np.max(preds) <= report.HELD_OUT_WORST_TOL
+
+
+def test_a_fold_never_sees_its_own_cases(cv, runs):
+    """A fold's predictions come from a fit on the other groups: leaving a bin out changes its densest state."""
+    for fold in cv["folds"]:
+        names = {e["name"] for e in fold["cases"]}
+        assert all(runs[n]["groups"].get(fold["kind"]) == fold["group"] for n in names)
+    changed = [f for f in cv["folds"] if f["densest"][0] != pytest.approx(cv["densest"]["fraction"], rel=1e-6)]
+    assert changed
+
+
+def test_the_shipped_calibration_is_the_fit_on_every_case(report, cv):
+    assert not cv["missing"], "cases missing from validation/data/compaction_grid.npz: run compaction_fit.py --grid"
+    assert report.shipped_matches(cv)
+
+
+def test_the_room_scales_a_twin_run_in_proportion(report, runs):
+    """The separation compaction_fit relies on: the settlement in proportion to the room, from its
+    reference room to the cases' own range (0.12-0.22), to 2.5 %."""
+    import compaction_fit
+
+    ref = compaction_fit.REF_STRAIN
+    for name in ("r27_30hz_gamma1", "tall_30hz_gamma2"):
+        s = {m: report.model_run(runs[name], [f"compaction.max_strain={m!r}"])[1]["settlement"][-1]
+             for m in (0.12, ref, 0.22)}
+        for m in (0.12, 0.22):
+            assert s[m] / s[ref] == pytest.approx(m / ref, rel=0.025)
 
 
 def test_the_law_beats_the_wedge_in_rule_on_the_same_twins(rows):
@@ -42,9 +78,9 @@ def test_templates_type_no_number(report):
     assert report.TEMPLATES.typed() == []
 
 
-def test_page_numbers_all_come_from_the_analysis(report, rows):
+def test_page_numbers_all_come_from_the_analysis(report, rows, cv):
     proto = report.protocol(quick=True, hold=2.0)
-    numbers = report.numbers(rows, None, [], proto, quick=True)
+    numbers = report.numbers(rows, cv, [], proto, quick=True)
     assert report.TEMPLATES.unused(numbers) == set()
     assert report.TEMPLATES.untyped_digits(numbers) == []
     text = report.TEMPLATES.render(numbers)
@@ -59,9 +95,10 @@ def test_json_summary_keys(report, rows):
                                   "dem_t_half", "layered_t_half"}
 
 
-def test_a_twin_outside_the_campaign_predicts_its_dem_run(tmp_path, capsys):
-    # the check bin (R 22.5 mm, 4 mm spheres, 40 Hz) is in no fit: its scene file with only
-    # consolidation = "compaction" added, run by `sim run --json`, against its stored DEM run
+def test_a_twin_from_its_scene_file_alone_predicts_its_dem_run(tmp_path, capsys):
+    # what a user runs: the check bin's scene file (R 22.5 mm, 4 mm spheres, 40 Hz) with only
+    # consolidation = "compaction" added (the packing rule's fill, not the DEM's measured one),
+    # by `sim run --json`, against its stored DEM run
     import glob
 
     import h5py

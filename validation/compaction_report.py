@@ -1,23 +1,24 @@
 """The compaction law against the stored DEM runs and against the thesis' measurements.
 
-    python3 validation/compaction_report.py            # refits, all cases, full 15-minute protocol
-    python3 validation/compaction_report.py --quick    # shipped calibration only, 30 s protocol holds
+    python3 validation/compaction_report.py            # all cases, full 15-minute protocol
+    python3 validation/compaction_report.py --quick    # 30 s protocol holds
     python3 validation/compaction_report.py --json     # also print the cases as one JSON object
 
 Writes validation/report/compaction.md and its figures validation/report/figures/compaction_*.png.
 
 What is compared:
 
-* every stored YADE run (validation/data/yade/*.h5 and campaign/*.h5; a 3 s campaign
-  run supersedes the 1.5 s run of the same bin, frequency and Gamma, whose first 1.5 s
-  it repeats exactly) against the layered model's DEM twin: the run's own scene (the
-  YADE scene file it was made from, stored in the history) with ``[model]
-  consolidation = "compaction"`` only, i.e. the shipped calibration
-  (``sim.model.compaction.CALIBRATION``) and the model options it implies;
-* the calibration: the cases it was fitted on (the r27 bin at 15 and 60 Hz, seed 1)
-  are marked; every other case (30 Hz, the r20 bin, the tall bed, other seeds, the
-  check bin outside the campaign) is held out. The full run refits the law on the
-  fitted subset from a neutral start and states the result beside the shipped values;
+* every stored YADE run (validation/data/yade/*.h5, campaign/*.h5 and general/*.h5; a
+  3 s campaign run supersedes the 1.5 s run of the same bin, frequency and Gamma, whose
+  first 1.5 s it repeats exactly) against the layered model's DEM twin: the run's own
+  scene (the YADE scene file it was made from, stored in the history) with ``[model]
+  consolidation = "compaction"`` only, and the DEM's sphere count and measured fill,
+  i.e. the shipped calibration (``sim.model.compaction.CALIBRATION`` and ``DENSEST``)
+  and the model options it implies;
+* the calibration and its leave-one-group-out cross-validation (each material, each
+  frequency band, each bin and depth, the long holds left out in turn, refitted on the
+  rest, predicted): validation/compaction_fit.py, from its cache of twin runs on a grid
+  of the kinetics (validation/data/compaction_grid.npz);
 * the DEM's own scatter (three packings of one case) beside the errors;
 * the time to half the final settlement (DEM: from the per-cycle maximum of its
   settlement, the bed resting on the floor; the surface rises while the bed flies);
@@ -57,10 +58,14 @@ from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pi
 ROOT = os.path.dirname(HERE)
 DATA = os.path.join(HERE, "data", "yade")
 PAGE = report_path("compaction.md")
-#: the held-out DEM runs' acceptance: mean and worst |relative error| of the final settlement
+#: the page's check: mean and worst |relative error| of the final settlement over every prediction
+#: of the leave-one-group-out cross-validation (the former held-out acceptance)
 HELD_OUT_MEAN_TOL, HELD_OUT_WORST_TOL = 0.20, 0.35
+#: the cross-validation's acceptance (reported, met or not): final settlement mean and worst, the
+#: settlement curve's RMS over the DEM's final, the long holds at 25 / 50 / 100 % of their duration,
+#: the depth profile per band (strain)
+CV_MEAN_TOL, CV_WORST_TOL, CURVE_TOL, HOLD_TOL, PROFILE_TOL = 0.10, 0.20, 0.20, 0.20, 0.02
 FIGURES = report_path("figures")
-FIT_NOTE = "r27 bin at 15 and 60 Hz, seed 1"
 #: measured (Table 4-2; floor amplitudes, Sec. 4.4) and the thesis' maximum settlement (Sec. 4.5)
 MEASURED_AMPLITUDE = {23: 0.78e-3, 30: 0.44e-3, 48: 0.39e-3}
 MEASURED_MAX = 30e-3
@@ -68,20 +73,24 @@ MEASURED_MAX = 30e-3
 MEASURED_WHEAT_F1 = 3.5
 #: the fraction of its final value at which a protocol's settlement counts as "at its maximum"
 AT_MAXIMUM = 0.95
-FIT_KEYS = ("tau0", "x0", "shape", "max_strain", "x1")
+FIT_KEYS = ("x0", "shape", "x1")
+#: where the long holds are compared, as percentages of their duration
+HOLD_POINTS = Seq([25, 50, 100], sep=" / ")
+#: the kinds of groups the cross-validation leaves out, in the table's order
+CV_KINDS = ("material", "frequency", "bin", "hold")
 
 
 # ----------------------------------------------------------------------------- DEM runs
-def is_fitted(name):
-    return name.startswith("r27_") and ("_15hz_" in name or "_60hz_" in name) and "seed" not in name
-
-
 def dem_runs():
     """name -> run dict of every stored shaken DEM run (see the module doc for duplicates)."""
     import h5py
 
+    from compaction_fit import groups_of
+
     found = {}
-    for path in sorted(glob.glob(os.path.join(DATA, "*.h5")) + glob.glob(os.path.join(DATA, "campaign", "*.h5"))):
+    paths = (glob.glob(os.path.join(DATA, "*.h5")) + glob.glob(os.path.join(DATA, "campaign", "*.h5"))
+             + glob.glob(os.path.join(DATA, "general", "*.h5")))
+    for path in sorted(paths):
         with h5py.File(path, "r") as f:
             y = f["yade"].attrs
             if "frequency" not in y or "settlement" not in f["observables"]:
@@ -89,14 +98,20 @@ def dem_runs():
             obs = f["observables/settlement"]
             run = {"name": os.path.basename(path)[:-3], "path": os.path.relpath(path, ROOT),
                    "toml": f["scene"].attrs["toml"], "frequency": float(y["frequency"]),
-                   "gamma": float(y["gammas"][0]), "duration": float(y["vibration_duration"]),
-                   "seed": int(y["seed"]), "time": obs["time"][:], "settlement": obs["value"][:],
+                   "gamma": float(y["gammas"][0]), "amplitude": float(y["amplitudes"][0]),
+                   "duration": float(y["vibration_duration"]), "seed": int(y["seed"]),
+                   "count": int(y["particle_count"]), "time": obs["time"][:], "settlement": obs["value"][:],
                    "final": float(y["settlement"]), "fill": float(y["surface_height_before"]),
                    "bin_diameter": float(y["bin_diameter"]), "particle_diameter": float(y["particle_diameter"]),
-                   "campaign": "campaign" in path}
+                   "campaign": os.path.basename(os.path.dirname(path)) in ("campaign", "general"),
+                   "wall_time": float(y.get("wall_time", 0.0))}
             if "solid_fraction_bands" in f["yade"]:
                 b = f["yade/solid_fraction_bands"]
                 run["bands"] = (b["band_bottom"][:], b["band_top"][:], b["value"][:])
+        data = tomllib.loads(run["toml"])
+        run.update(friction=float(data["material"].get("friction_angle", 25.0)),
+                   en=float(data["dem"].get("en", 0.5)), young=float(data["dem"].get("young", 1e7)))
+        run["groups"] = groups_of(run)
         key = run["name"]
         if key in found and found[key]["campaign"] and not run["campaign"]:
             continue
@@ -126,6 +141,9 @@ def twin_scene(run, sets=()):
 
     data = tomllib.loads(run["toml"])
     data.setdefault("model", {})["consolidation"] = "compaction"
+    # the bed the DEM had: its sphere count and the fill it was measured at
+    data["dem"]["count"] = run["count"]
+    data["dem"]["measured_fill"] = run["fill"]
     data["run"]["duration"] = run["duration"]
     data["run"]["record_interval"] = min(0.25 / run["frequency"], data["run"].get("record_interval", 1.0))
     return scene_from_text(dump_toml(data), run["name"], list(sets))
@@ -139,40 +157,14 @@ def model_run(run, sets=(), record=()):
     return sim, out
 
 
-def param_sets(values):
-    return [f"compaction.{k}={float(v)!r}" for k, v in values.items()]
-
-
-def refit(runs):
-    """Least squares of the rate parameters on the fitted subset, from a neutral start."""
-    from scipy.optimize import least_squares
-
-    fitset = [r for r in runs.values() if is_fitted(r["name"])]
-    start = {"tau0": 1.0, "x0": 1.5, "shape": 0.5, "max_strain": 0.13, "x1": 0.5}
-
-    def residuals(logp):
-        values = dict(zip(FIT_KEYS, np.exp(logp)))
-        res = []
-        for r in fitset:
-            _, out = model_run(r, param_sets(values))
-            res.append((out["settlement"][-1] - r["final"]) / r["final"])
-            cyc, dem = per_cycle_max(r)
-            for n in (3, 10, 30):
-                if n <= cyc[-1] and dem[n - 1] > 0:
-                    m = np.interp(n / r["frequency"], out["time"], out["settlement"])
-                    res.append(0.3 * (m - dem[n - 1]) / r["final"])
-        return np.array(res)
-
-    lo = np.log([1e-3, 1e-3, 0.01, 0.03, 0.01])
-    hi = np.log([1e4, 20.0, 20.0, 0.3, 20.0])
-    from sim.model.compaction import CALIBRATION
+def cross_validation(runs):
+    """The grid fit on every case and the leave-one-group-out folds (validation/compaction_fit.py)."""
+    import compaction_fit
 
     t0 = time.perf_counter()
-    sol = least_squares(residuals, np.log([start[k] for k in FIT_KEYS]), bounds=(lo, hi), diff_step=0.05,
-                        max_nfev=40)
-    shipped = 0.5 * float(np.sum(residuals(np.log([CALIBRATION[k] for k in FIT_KEYS])) ** 2))
-    return {"values": dict(zip(FIT_KEYS, np.exp(sol.x).tolist())), "start": start, "cost": float(sol.cost),
-            "nfev": int(sol.nfev), "wall": time.perf_counter() - t0, "cases": len(fitset), "shipped_cost": shipped}
+    res = compaction_fit.analyse(runs)
+    res["wall"] = time.perf_counter() - t0
+    return res
 
 
 def depth_profile(run, sim, out):
@@ -193,9 +185,19 @@ def depth_profile(run, sim, out):
     return rows or None
 
 
-def case_rows(runs, sets=()):
+def cv_errors(cv):
+    """case name -> {kind: relative error of the final settlement when its group of that kind was left out}."""
+    out = {}
+    for fold in cv["folds"]:
+        for e in fold["cases"]:
+            out.setdefault(e["name"], {})[fold["kind"]] = e
+    return out
+
+
+def case_rows(runs, sets=(), cv=None):
     rows = []
-    for name, r in sorted(runs.items(), key=lambda kv: (not is_fitted(kv[0]), kv[0])):
+    held = cv_errors(cv) if cv else {}
+    for name, r in sorted(runs.items()):
         t0 = time.perf_counter()
         sim, out = model_run(r, sets, record=("consolidation",))
         wall = time.perf_counter() - t0
@@ -205,7 +207,9 @@ def case_rows(runs, sets=()):
                                               'model.damping="viscous"', 'model.damping_reference="relative"',
                                               f"model.restitution={tomllib.loads(r['toml']).get('dem', {}).get('en', 0.5)!r}"])
         rows.append({
-            "name": name, "held_out": not is_fitted(name), "frequency": r["frequency"], "gamma": r["gamma"],
+            "name": name, "held_out": name in held, "cv": held.get(name, {}), "groups": r["groups"],
+            "frequency": r["frequency"], "gamma": r["gamma"], "amplitude": r["amplitude"],
+            "dem_wall": r["wall_time"],
             "duration": r["duration"], "seed": r["seed"], "dem_settlement": r["final"],
             "layered_settlement": model_final, "rel_error": (model_final - r["final"]) / r["final"],
             "wedge_settlement": float(wedge["settlement"][-1]),
@@ -306,23 +310,37 @@ REPORT = [
     "{wedge_span:.2f} times the DEM's "
     "(validation/report/yade.md: with the thesis' own options it settles far less than YADE in every run). "
     "`model.consolidation = \"compaction\"` (sim.model.compaction) replaces it by a rate law driven by each "
-    "layer's cyclic stress ratio, computed by the chain itself. One parameter set is shipped "
-    "(`sim.model.compaction.CALIBRATION`); it was fitted on the {fit_note} and is judged here on every other "
-    "stored run. Each DEM run is predicted by its twin: the run's own scene file with `consolidation = "
-    "\"compaction\"` and nothing else in `[model]`.",
-    "## Held-out DEM runs",
-    "Held-out cases: {n_held}; mean |relative error| of the final settlement {mean_held:.1%}, worst "
-    "{worst_held:.1%} ({worst_name}); on the fitted cases mean {mean_fit:.1%}, worst {worst_fit:.1%}. "
-    "The acceptance asks at most {accept_mean:.0%} and {accept_worst:.0%}: {accepted:met|not met}. "
-    "{seed_text}",
-    "| case | fit/held | f (Hz) | Gamma | shaken (s) | bin D (mm) | d (mm) | fill (mm) | layers | DEM (mm) | "
-    "layered (mm) | error | DEM t1/2 (s) | layered t1/2 (s) |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{case_table}",
+    "layer's cyclic stress ratio, computed by the chain itself, toward a densest solid fraction of the "
+    "material. Each DEM run is predicted by its twin: the run's own scene file with `consolidation = "
+    "\"compaction\"` and nothing else in `[model]`, and the bed the DEM had (its sphere count and its measured "
+    "fill, `dem.count` and `dem.measured_fill`). {n_cases:d} stored DEM runs: {n_materials:d} materials, "
+    "{n_freqs:d} frequency bands, {n_bins:d} bins and depths, {n_holds:d} long holds.",
+    "## Cross-validation by groups",
+    "Each case is predicted by the law refitted without its group: leaving out each material, each frequency "
+    "band, each bin and depth, and the long holds, in turn (validation/compaction_fit.py: the kinetics on a grid, "
+    "the densest state by least squares, the cache of twin runs in validation/data/compaction_grid.npz). Over "
+    "all {n_pred:d} predictions: final settlement mean |error| {cv_mean:.1%}, worst {cv_worst:.1%} "
+    "({cv_worst_name}, its {cv_worst_kind} left out); the settlement curve (RMS over the run over the DEM's "
+    "final) worst {curve_worst:.1%}, mean {curve_mean:.1%}. The acceptance asks {accept_cv_mean:.0%} and "
+    "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
+    "the final settlement, {curve_ok:met|not met} for the curve. {seed_text}{missing_text}",
+    "| left out | cases | mean error | worst error | worst curve RMS | kinetics node (x0, B, x1) | densest "
+    "fraction, friction slope, restitution slope |\n|---|---|---|---|---|---|---|\n{fold_table}",
+    "## Every case",
+    "DEM against the shipped calibration (fitted on every case) and against the cross-validation's predictions "
+    "(the error with the case's material, frequency band, bin left out).",
+    "| case | f (Hz) | Gamma | A (mm) | shaken (s) | bin D (mm) | d (mm) | fill (mm) | layers | DEM (mm) | "
+    "layered (mm) | error | material out | band out | bin out | DEM t1/2 (s) | layered t1/2 (s) |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{case_table}",
     "![settlement against time](figures/compaction_time.png)\n\n"
     "![final settlement, layered against DEM](figures/compaction_parity.png)",
+    "## Long holds",
+    "{hold_text}",
     "## Calibration",
     "{refit_text}",
-    "The shipped values: {shipped}. Kinetics {kinetics}, stress ratio against {reference}.",
+    "The shipped values: {shipped}; densest fraction {dens_fraction:.4f} {dens_friction:+.4f} (tan phi - tan {ref_angle:g} "
+    "deg) {dens_restitution:+.4f} (en - {ref_en:g}). Kinetics {kinetics}, tau0 {tau0:g} cycle, stress ratio against "
+    "{reference}.",
     "## Depth profile",
     "The DEM's solid fraction in fixed height bands (central region) before and after shaking, as a "
     "volumetric strain, against the chain's per-layer compaction strain in the same bands: "
@@ -358,8 +376,18 @@ REPORT = [
 
 ITEMS = dict(HEADER_ITEMS)
 ITEMS.update({
-    "case": "| {name} | {role} | {frequency:g} | {gamma:g} | {duration:.1f} | {bin_mm:.0f} | {d_mm:g} | "
-            "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {dem_th} | {lay_th} |",
+    "case": "| {name} | {frequency:g} | {gamma:.3g} | {amp_mm:.3f} | {duration:.1f} | {bin_mm:.0f} | {d_mm:g} | "
+            "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {cv_material} | "
+            "{cv_frequency} | {cv_bin} | {dem_th} | {lay_th} |",
+    "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {x0:g}, {shape:g}, "
+            "{x1:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
+    "hold": "{name} ({frequency:g} Hz, Gamma {gamma:g}, {duration:.0f} s, {cycles:d} cycles), predicted with the long "
+            "holds left out: at {points} % of the hold {e25:+.1%} / {e50:+.1%} / {e100:+.1%}; curve RMS "
+            "{rms:.1%}.",
+    "hold_summary": "Worst |error| at {points} % of the long holds: {hold_worst:.1%} (acceptance {hold_tol:.0%}: "
+                    "{hold_ok:met|not met}).",
+    "no_hold": "No long hold is stored yet (validation/make_yade_runs.py general-holds).",
+    "missing": " Not yet in the grid cache (run `python3 validation/compaction_fit.py --grid`): {names}.",
     "proto": "| {frequency:d} | {amp_mm:.3f} | {meas_mm:.2f} | {amp_diff:+.0%} | {gamma_at_max:.2f} | "
              "{max_mm:.1f} | {thesis_mm:.0f} | {wall:.1f} |",
     "stiff": "{name}: the affine estimate M = {m_affine:.3g} Pa; the twin's (corrected by "
@@ -371,11 +399,10 @@ ITEMS.update({
              "spring; the twin's correction is the mean ratio of the two bins.",
     "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
                 "the twin's affine moduli: {moduli}.",
-    "refit": "Refit from the neutral start {start} on {cases:d} cases: {values}; cost {cost:.3g} after "
-             "{nfev:d} evaluations ({wall:.0f} s). The shipped set, from the same fit begun elsewhere, has cost "
-             "{shipped_cost:.3g} on the same residuals: X0, X1 and beta trade off (several minima of nearly "
-             "equal cost), so the held-out errors, not the parameter values, are the result.",
-    "no_refit": "Quick run: no refit (the full run refits from a neutral start).",
+    "refit": "The fit on all {cases:d} cases picks the kinetics node x0 {x0:g}, B {shape:g}, x1 {x1:g} of the grid and "
+             "the densest fraction {fr:.4f} {fs:+.4f} (tan phi - tan {ref_angle:g} deg) {rs:+.4f} (en - {ref_en:g}); cost {cost:.3g} "
+             "(fit and folds from the cache in {wall:.1f} s). {ship_note:The shipped set is this fit.|The shipped set "
+             "differs from this fit (regenerate the cache and update sim.model.compaction).}",
     "seeds": "The DEM's own scatter over {n:d} packings of one case ({case}: {names}): {spread:.1%} (standard "
              "deviation over mean of the final settlement), beside the errors above.",
     "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
@@ -385,7 +412,7 @@ ITEMS.update({
                   "of {n:d}; maximum settlement within {max_tol:.0%} of the thesis' value: {max_ok:d} of {n:d}.",
 })
 
-NOT_NUMBERS = not_numbers(r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
+NOT_NUMBERS = not_numbers(r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
                           r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+")
 TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
 
@@ -394,26 +421,74 @@ def _fmt_th(v):
     return "-" if v is None else f"{v:.2f}"
 
 
-def numbers(rows, fit, stiff, proto, quick):
-    from sim.model.compaction import CALIBRATION
+def _refs():
+    """The reference friction angle (deg) and restitution of the densest-state terms."""
+    from sim.model.compaction import DENSEST
 
-    held = [r for r in rows if r["held_out"]]
-    fitted = [r for r in rows if not r["held_out"]]
-    err_h = [abs(r["rel_error"]) for r in held]
-    err_f = [abs(r["rel_error"]) for r in fitted]
-    worst = max(held, key=lambda r: abs(r["rel_error"]))
-    seeds = [r for r in rows if r["name"].startswith("r27_30hz_gamma1.5")]
+    return {"ref_angle": round(math.degrees(math.atan(DENSEST["friction_ref"])), 6), "ref_en": DENSEST["restitution_ref"]}
+
+
+def _cv_cell(row, kind):
+    e = row["cv"].get(kind)
+    return "-" if e is None else f"{e['final_error']:+.1%}"
+
+
+def cv_numbers(rows, cv):
+    """The cross-validation's figures (module constants for the acceptance)."""
+    preds = [e for r in rows for e in r["cv"].values()]
+    worst = max(((r, k, e) for r in rows for k, e in r["cv"].items()), key=lambda t: abs(t[2]["final_error"]))
+    errs = [abs(e["final_error"]) for e in preds]
+    rms = [e["curve_rms"] for e in preds]
+    holds = [r for r in rows if "hold" in r["cv"]]
+    hold_rows = [{"name": r["name"], "frequency": r["frequency"], "gamma": r["gamma"], "duration": r["duration"],
+                  "cycles": int(round(r["duration"] * r["frequency"])), "e25": r["cv"]["hold"]["at"][0.25],
+                  "e50": r["cv"]["hold"]["at"][0.5], "e100": r["cv"]["hold"]["at"][1.0],
+                  "rms": r["cv"]["hold"]["curve_rms"], "points": HOLD_POINTS} for r in holds]
+    hold_worst = max((abs(h[k]) for h in hold_rows for k in ("e25", "e50", "e100")), default=float("nan"))
+    if hold_rows:
+        hold_text = each(hold_rows, "hold") + "\n\n" + each(
+            [{"hold_worst": hold_worst, "hold_tol": HOLD_TOL, "hold_ok": Pick(hold_worst <= HOLD_TOL),
+              "points": HOLD_POINTS}], "hold_summary")
+    else:
+        hold_text = each([{}], "no_hold")
+    folds = [dict(f, n=len(f["cases"]), fr=f["densest"][0], fs=f["densest"][1], rs=f["densest"][2], **f["node"])
+             for f in sorted(cv["folds"], key=lambda f: (CV_KINDS.index(f["kind"]), f["group"]))]
+    node, dens = cv["node"], cv["densest"]
+    return {
+        "n_pred": len(preds), "cv_mean": float(np.mean(errs)), "cv_worst": float(np.max(errs)),
+        "cv_worst_name": worst[0]["name"], "cv_worst_kind": worst[1], "curve_worst": float(np.max(rms)),
+        "curve_mean": float(np.mean(rms)), "accept_cv_mean": CV_MEAN_TOL, "accept_cv_worst": CV_WORST_TOL,
+        "accept_curve": CURVE_TOL, "cv_ok": Pick(np.mean(errs) <= CV_MEAN_TOL and np.max(errs) <= CV_WORST_TOL),
+        "curve_ok": Pick(np.max(rms) <= CURVE_TOL), "fold_table": each(folds, "fold"), "hold_text": hold_text,
+        "missing_text": each([{"names": Seq(cv["missing"])}], "missing") if cv["missing"] else "",
+        "refit_text": each([dict(node, cases=cv["n_cases"], fr=dens["fraction"], fs=dens["friction_slope"],
+                                 rs=dens["restitution_slope"], cost=cv["cost"], wall=cv["wall"], **_refs(),
+                                 ship_note=Pick(shipped_matches(cv)))], "refit"),
+        "n_materials": len({r["groups"]["material"] for r in rows}),
+        "n_freqs": len({r["groups"]["frequency"] for r in rows}), "n_bins": len({r["groups"]["bin"] for r in rows}),
+        "n_holds": sum("hold" in r["groups"] for r in rows),
+    }
+
+
+def shipped_matches(cv, rtol=1e-3):
+    """Whether sim.model.compaction ships the fit of ``cv`` (node and densest state)."""
+    from sim.model.compaction import CALIBRATION, DENSEST
+
+    same = all(abs(CALIBRATION[k] - v) <= rtol * abs(v) for k, v in cv["node"].items())
+    return same and all(abs(DENSEST[k] - v) <= rtol * max(abs(v), 1e-2) for k, v in cv["densest"].items())
+
+
+def numbers(rows, cv, stiff, proto, quick):
+    from sim.model.compaction import CALIBRATION, DENSEST
+
+    seeds = [r for r in rows if r["name"].startswith("r27_30hz_gamma1.5") and r["duration"] < 10]
     vals = [r["dem_settlement"] for r in seeds]
-    case_table = each([dict(r, role="held" if r["held_out"] else "fit", bin_mm=1e3 * r["bin_diameter"],
+    case_table = each([dict(r, bin_mm=1e3 * r["bin_diameter"], amp_mm=1e3 * r["amplitude"],
                             d_mm=1e3 * r["particle_diameter"], fill_mm=1e3 * r["fill"],
                             dem_mm=1e3 * r["dem_settlement"], lay_mm=1e3 * r["layered_settlement"],
-                            dem_th=_fmt_th(r["dem_t_half"]), lay_th=_fmt_th(r["layered_t_half"])) for r in rows],
-                      "case")
-    if fit:
-        refit_text = each([dict(fit, start=Seq(f"{k} {v:g}" for k, v in fit["start"].items()),
-                                values=Seq(f"{k} {v:.4g}" for k, v in fit["values"].items()))], "refit")
-    else:
-        refit_text = each([{}], "no_refit")
+                            cv_material=_cv_cell(r, "material"), cv_frequency=_cv_cell(r, "frequency"),
+                            cv_bin=_cv_cell(r, "bin"), dem_th=_fmt_th(r["dem_t_half"]),
+                            lay_th=_fmt_th(r["layered_t_half"])) for r in rows], "case")
     if stiff:
         stiffness_text = each([dict(s, ratio=s["m_affine"] / s["m_dem"], twin_ratio=s["m_twin"] / s["m_dem"])
                                for s in stiff], "stiff")
@@ -436,22 +511,19 @@ def numbers(rows, fit, stiff, proto, quick):
     wheat_layers = wsc.get("layers.count")
     protocol_text = each([{"amp_ok": sum(e <= 0.25 for e in amp_err), "max_ok": sum(e <= 0.10 for e in max_err),
                            "n": len(amp_err), "at_max": AT_MAXIMUM, "amp_tol": 0.25, "max_tol": 0.10}], "proto_text")
-    dem_hours = sum(_dem_wall(r) for r in rows) / 3600.0
+    dem_hours = sum(r["dem_wall"] for r in rows) / 3600.0
     return {
         "header": TEMPLATES_HEADER.render(provenance("python3 validation/compaction_report.py"
                                                      + (" --quick" if quick else ""))).strip(),
         "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
-        "fit_note": FIT_NOTE, "n_held": len(held),
-        "mean_held": float(np.mean(err_h)), "worst_held": float(np.max(err_h)), "worst_name": worst["name"],
-        "mean_fit": float(np.mean(err_f)), "worst_fit": float(np.max(err_f)), "accept_mean": HELD_OUT_MEAN_TOL,
-        "accept_worst": HELD_OUT_WORST_TOL,
-        "accepted": Pick(np.mean(err_h) <= HELD_OUT_MEAN_TOL and np.max(err_h) <= HELD_OUT_WORST_TOL),
         "seed_text": each([{"n": len(seeds), "case": "r27, 30 Hz, Gamma 1.5", "names": Seq(r["name"] for r in seeds),
                             "spread": float(np.std(vals) / np.mean(vals)) if len(vals) > 1 else 0.0}],
                           "seeds" if len(seeds) > 1 else "no_seeds"),
-        "case_table": case_table, "refit_text": refit_text,
-        "shipped": Seq(f"{k} {v:g}" for k, v in CALIBRATION.items() if k in FIT_KEYS),
+        "case_table": case_table, **cv_numbers(rows, cv),
+        "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
+        "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
+        "tau0": CALIBRATION["tau0"], **_refs(),
         "kinetics": CALIBRATION["kinetics"], "reference": "Janssen's static stress" if CALIBRATION["janssen"]
         else "the overburden", "profile_text": profile_text, "stiffness_text": stiffness_text,
         "wheat_strain": wheat_strain, "wheat_layers": wheat_layers, "hold": proto[0]["hold"] if proto else float("nan"), "quick": Pick(quick),
@@ -465,16 +537,6 @@ def numbers(rows, fit, stiff, proto, quick):
 
 
 TEMPLATES_HEADER = Templates([HEADER], HEADER_ITEMS)
-
-
-def _dem_wall(row):
-    import h5py
-
-    path = os.path.join(DATA, "campaign", row["name"] + ".h5")
-    if not os.path.exists(path):
-        path = os.path.join(DATA, row["name"] + ".h5")
-    with h5py.File(path, "r") as f:
-        return float(f["yade"].attrs.get("wall_time", 0.0))
 
 
 def wheat_f1():
@@ -501,7 +563,7 @@ def figures(rows, proto):
     for ax, r in zip(axes.flat, rows):
         ax.plot(r["dem_curve"][0], 1e3 * r["dem_curve"][1], "k-", lw=1, label="DEM (per-cycle max)")
         ax.plot(r["model_curve"][0], 1e3 * r["model_curve"][1], "C0-", lw=1.2, label="layered")
-        ax.set_title(f"{r['name']} ({'held' if r['held_out'] else 'fit'})", fontsize=8)
+        ax.set_title(r["name"], fontsize=8)
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
@@ -513,10 +575,12 @@ def figures(rows, proto):
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(4.5, 4.5))
-    for held, mk in ((False, "o"), (True, "s")):
-        sel = [r for r in rows if r["held_out"] == held]
-        ax.plot([1e3 * r["dem_settlement"] for r in sel], [1e3 * r["layered_settlement"] for r in sel], mk,
-                mfc="none", label="held out" if held else "fitted")
+    ax.plot([1e3 * r["dem_settlement"] for r in rows], [1e3 * r["layered_settlement"] for r in rows], "o",
+            mfc="none", label="shipped calibration (fitted on all)")
+    for kind, mk in (("bin", "s"), ("material", "^"), ("frequency", "v")):
+        sel = [r for r in rows if kind in r["cv"]]
+        ax.plot([1e3 * r["dem_settlement"] for r in sel], [1e3 * r["cv"][kind]["model"] for r in sel], mk,
+                ms=4, label=f"predicted, its {kind} left out")
     top = 1.1e3 * max(max(r["dem_settlement"], r["layered_settlement"]) for r in rows)
     ax.plot([0, top], [0, top], "k-", lw=0.8)
     ax.fill_between([0, top], [0, 0.8 * top], [0, 1.2 * top], color="0.9")
@@ -557,15 +621,17 @@ def figures(rows, proto):
 
 def analyse(quick=False, with_protocol=True):
     runs = dem_runs()
-    fit = None if quick else refit(runs)
-    rows = case_rows(runs)
+    cv = cross_validation(runs)
+    rows = case_rows(runs, cv=cv)
     stiff = stiffness_checks()
     proto = protocol(quick) if with_protocol else []
-    return rows, fit, stiff, proto
+    return rows, cv, stiff, proto
 
 
 def summary_json(rows):
-    held = [abs(r["rel_error"]) for r in rows if r["held_out"]]
+    """The cases and the cross-validation's figures; ``rel_error`` of a case is the shipped calibration's,
+    the held-out figures are over every prediction of the leave-one-group-out folds."""
+    held = [abs(e["final_error"]) for r in rows for e in r["cv"].values()]
     keys = ("name", "held_out", "dem_settlement", "layered_settlement", "rel_error", "dem_t_half", "layered_t_half")
     return {"cases": [{k: r[k] for k in keys} for r in rows],
             "mean_abs_rel_error_held_out": float(np.mean(held)), "worst_abs_rel_error_held_out": float(np.max(held))}
@@ -573,22 +639,23 @@ def summary_json(rows):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="no refit, 30 s protocol holds")
+    ap.add_argument("--quick", action="store_true", help="30 s protocol holds")
     ap.add_argument("--json", action="store_true", help="print the cases as one JSON object")
     ap.add_argument("--no-protocol", action="store_true", help="leave out the Sec. 4.4 protocol runs")
     args = ap.parse_args(argv)
-    rows, fit, stiff, proto = analyse(args.quick, not args.no_protocol)
-    text = TEMPLATES.render(numbers(rows, fit, stiff, proto, args.quick))
+    rows, cv, stiff, proto = analyse(args.quick, not args.no_protocol)
+    text = TEMPLATES.render(numbers(rows, cv, stiff, proto, args.quick))
     write_page(PAGE, text)
     figures(rows, proto)
     s = summary_json(rows)
     print(f"compaction.md: held-out mean |error| {s['mean_abs_rel_error_held_out']:.1%}, worst "
-          f"{s['worst_abs_rel_error_held_out']:.1%} over {sum(r['held_out'] for r in rows)} cases", file=sys.stderr)
+          f"{s['worst_abs_rel_error_held_out']:.1%} over {sum(len(r['cv']) for r in rows)} predictions",
+          file=sys.stderr)
     if args.json:
         print(json.dumps(s))
     mean, worst = s["mean_abs_rel_error_held_out"], s["worst_abs_rel_error_held_out"]
     ok = mean <= HELD_OUT_MEAN_TOL and worst <= HELD_OUT_WORST_TOL
-    print(summary_line("compaction.md", f"held-out DEM runs: mean |error| {mean:.1%}, worst {worst:.1%} (tolerance "
+    print(summary_line("compaction.md", f"cross-validated DEM runs: mean |error| {mean:.1%}, worst {worst:.1%} (tolerance "
                        f"{HELD_OUT_MEAN_TOL:.0%} and {HELD_OUT_WORST_TOL:.0%})", ok))
     return 0 if ok else 1
 

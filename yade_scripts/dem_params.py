@@ -121,7 +121,7 @@ SCHEMA = {
 
 # keys of the project's layered-model scenes that the DEM does not use (ignored)
 FOREIGN_SECTIONS = ("layers", "model", "compaction", "loads", "arch", "description")
-FOREIGN_KEYS = ("material.bulk_density", "material.unit_area_rigidity",
+FOREIGN_KEYS = ("dem.measured_fill", "material.bulk_density", "material.unit_area_rigidity",
                 "material.structure_angle", "material.max_bulk_density", "material.wall_friction",
                 "material.solid_fraction", "material.coordination_number", "excitation.type",
                 "excitation.applied_at", "excitation.ramp_time", "run.dt", "run.dt_safety", "run.record",

@@ -29,8 +29,15 @@ layer (spring i), its closure q_i (m; the settlement is the sum) by
   Under a changing drive the reduced age is recovered from q and advanced by
   dN / tau(X) each cycle: exact at constant drive, monotone, never beyond q_max.
 * the densest state ``q_max = h (1 - rho_0 / rho_max)`` of each layer (thickness h),
-  from ``material.max_bulk_density`` (wheat: measured 890.6 kg/m^3) or, for a DEM twin,
-  ``compaction.max_strain``.
+  from ``material.max_bulk_density`` (wheat: measured 890.6 kg/m^3); without it, from
+  the densest solid fraction the bed can reach, ``q_max = h (1 - phi_0 / phi_inf)`` with
+  phi_0 = bulk_density / particle_density the bed's own initial fraction and phi_inf =
+  ``compaction.densest_fraction`` (default :func:`densest_fraction` of the material).
+  The DEM decides for a densest fraction over a fixed strain: a narrow bin's poured bed
+  is looser (its wall layer), and it settles more, in proportion (r20 against r27 at the
+  same drive: 1.38 times the relative settlement; the room 1 - phi_0 / phi_inf: 1.3-1.4
+  times); a tall bed, denser as poured, settles less in proportion. ``compaction.
+  max_strain`` still fixes q_max / h directly.
 
 X is an intensive, local quantity, so the settlement converges as the layers are
 refined (tests/test_compaction.py); the DEM twins still use one layer per particle
@@ -57,6 +64,17 @@ from sim.loads.pressure import janssen, lateral_ratio
 
 #: kinetics names -> kernel code (``Params.comp_kinetics``)
 KINETICS = {"knight": 0, "stretched": 1}
+
+
+def densest_fraction(friction_angle, restitution):
+    """phi_inf: the densest overall solid fraction of a vibrated bed of this material (calibrated).
+
+    ``friction_angle`` (deg, internal = wall) and ``restitution`` (normal, en) of the
+    grains. See :data:`DENSEST` for the form and the runs that fixed it.
+    """
+    d = DENSEST
+    return (d["fraction"] + d["friction_slope"] * (math.tan(math.radians(friction_angle)) - d["friction_ref"])
+            + d["restitution_slope"] * (restitution - d["restitution_ref"]))
 
 
 def closed_form(kinetics, shape, qmax, reduced_age):
@@ -105,25 +123,41 @@ def twin_rigidity(dem, solid_fraction, coordination, thickness, theta_deg):
 
 
 #: overall solid fraction of a poured DEM bed up to its measured surface (mean top of the central
-#: spheres, as the YADE scripts measure settlement), relative to its bulk fraction phi:
-#: phi_o = phi (1 - A d/D)(1 - B d/H), the looser layers at the wall and under the surface.
-#: A, B from the project's three stored deposits (r27, r20, tall: phi_o / 0.58 = 0.8747, 0.8310,
-#: 0.8864 measured; this form gives 0.8747, 0.8301, 0.8864)
-WALL_LOSS, SURFACE_LOSS = 1.145, 0.458
+#: spheres, as the YADE scripts measure settlement): the packing rule
+#: phi_o = phi(friction) (1 - A d/D)(1 - B d/H), the looser layers at the wall and under the surface,
+#: phi(friction) = RULE_FRACTION + RULE_FRICTION_SLOPE (tan(friction) - tan 25 deg).
+#: Least squares over the 15 deposits of validation/data/yade (bins D/d 8-16, fills 62-294 mm,
+#: friction 15-35 deg, restitution 0.3-0.8, E 1e7 and 5e7 Pa, seeds 1-3): rms 0.9 %, worst -2.5 %
+#: (restitution 0.8, which pours denser: one deposit, so no restitution term); the former rule
+#: (phi 0.58, A 1.145, B 0.458, from three deposits) is off by 1.6 % rms, 3.9 % worst, on them
+WALL_LOSS, SURFACE_LOSS = 0.7598, 0.6285
+RULE_FRACTION, RULE_FRICTION_SLOPE = 0.5612, -0.0647
 #: yade_scripts' sphere count for a target fill h: 0.57 pi R^2 h / <V> (dem_params.particle_count)
 DEPOSIT_FRACTION = 0.57
 
 
 def twin_fill(data):
-    """(fill height H in m, overall solid fraction phi_o) that the DEM deposit of a twin reaches.
+    """(fill height H in m, overall solid fraction phi_o) of a twin's DEM bed.
 
     ``data``: the scene as nested dicts (``scene.data``), with [dem] and [bin].
     The YADE scripts pour ``dem.count`` spheres, or as many as fill ``dem.fill_height``
-    (else ``bin.height``) at a solid fraction of 0.57; the poured bed is looser at the
-    wall and under the surface, so it stands higher: H = N <V> / (phi_o pi R^2) with
-    phi_o = phi (1 - A d / D)(1 - B d / H), which is linear in H.
+    (else ``bin.height``) at a solid fraction of 0.57. When the scene gives the fill the
+    DEM bed was measured at, ``dem.measured_fill`` (its surface height at rest before
+    shaking), the twin stands that high and phi_o follows from the count. Otherwise the
+    packing rule: the poured bed is looser at the wall and under the surface, so it
+    stands higher, H = N <V> / (phi_o pi R^2) with phi_o = phi (1 - A d / D)(1 - B d / H),
+    which is linear in H (:func:`rule_fill`).
     """
-    dem, mat = data["dem"], data.get("material", {})
+    count, mean_vol, radius = _twin_count(data)
+    solid_height = count * mean_vol / (math.pi * radius**2)
+    measured = data["dem"].get("measured_fill")
+    fill = measured if measured is not None else rule_fill(data, solid_height)
+    return fill, solid_height / fill
+
+
+def _twin_count(data):
+    """(sphere count, mean sphere volume m^3, bin radius m) of a twin's DEM bed."""
+    dem = data["dem"]
     d, spread = dem.get("particle_diameter", DEM_DEFAULTS["particle_diameter"]), dem.get("size_spread", 0.07)
     radius = 0.5 * data["bin"]["diameter"]
     mean_vol = math.pi / 6.0 * d**3 * (1.0 + spread * spread)
@@ -131,11 +165,49 @@ def twin_fill(data):
     if count is None:
         target = dem.get("fill_height") or data["bin"]["height"]
         count = max(10, round(DEPOSIT_FRACTION * math.pi * radius**2 * target / mean_vol))
-    phi = mat.get("solid_fraction", TWIN_SOLID_FRACTION)
-    solid_height = count * mean_vol / (math.pi * radius**2)
+    return count, mean_vol, radius
+
+
+def twin_count(data):
+    """Sphere count of a twin's DEM bed: ``dem.count``, else what the YADE scripts pour."""
+    return _twin_count(data)[0]
+
+
+def rule_fill(data, solid_height=None):
+    """The packing rule's fill height (m) of a twin's bed: H phi_o = solid height (module constants)."""
+    if solid_height is None:
+        count, mean_vol, radius = _twin_count(data)
+        solid_height = count * mean_vol / (math.pi * radius**2)
+    d = data["dem"].get("particle_diameter", DEM_DEFAULTS["particle_diameter"])
+    mat = data.get("material", {})
+    phi = mat.get("solid_fraction")
+    if phi is None:
+        friction = mat.get("friction_angle", YADE_DEFAULTS["material.friction_angle"])
+        phi = RULE_FRACTION + RULE_FRICTION_SLOPE * (math.tan(math.radians(friction)) - math.tan(math.radians(25.0)))
     # H phi_o = solid height with phi_o = phi (1 - A d/D)(1 - B d/H): H = solid / (phi (1 - A d/D)) + B d
-    fill = solid_height / (phi * (1.0 - WALL_LOSS * d / (2.0 * radius))) + SURFACE_LOSS * d
-    return fill, solid_height / fill
+    return solid_height / (phi * (1.0 - WALL_LOSS * d / data["bin"]["diameter"])) + SURFACE_LOSS * d
+
+
+#: a measured fill whose overall solid fraction (count over fill) is outside this range
+#: contradicts the count: no poured or vibrated bed of spheres is that loose or that dense
+MEASURED_FRACTION_RANGE = (0.40, 0.66)
+#: a measured fill this far from the packing rule's is reported (the twin uses the measured one)
+MEASURED_FILL_NOTE = 0.03
+
+
+def twin_fill_notes(data):
+    """Warnings about a twin whose measured fill departs from the packing rule (empty when none)."""
+    dem = data.get("dem", {})
+    if "measured_fill" not in dem or "diameter" not in data.get("bin", {}):
+        return []
+    rule = rule_fill(data)
+    measured = dem["measured_fill"]
+    if abs(measured - rule) <= MEASURED_FILL_NOTE * rule:
+        return []
+    count = twin_count(data)
+    return [f"the DEM twin stands at the measured fill `dem.measured_fill` = {measured * 1e3:.1f} mm (overall solid "
+            f"fraction {twin_fill(data)[1]:.3f}), not at the packing rule's {rule * 1e3:.1f} mm for {count} spheres "
+            f"({(measured / rule - 1) * 100:+.1f} %)"]
 
 
 def reference_stress(scene, chain):
@@ -162,17 +234,23 @@ def reference_stress(scene, chain):
     return janssen(depth, chain.material["bulk_density"], scene.get("bin.diameter"), k, mu, g) / k
 
 
-#: the shipped calibration (``[compaction]`` defaults): fitted to the stated subset of the
-#: stored YADE runs by validation/compaction_report.py (see its page for the fit)
+#: the shipped calibration (``[compaction]`` defaults): the fit on every stored YADE run by
+#: validation/compaction_fit.py (the kinetics node of its grid; DENSEST the densest state), judged by
+#: leaving out each group of runs (validation/report/compaction.md)
 CALIBRATION = {
-    "kinetics": "stretched",
+    "kinetics": "knight",
     "tau0": 1.0,
-    "x0": 1.953,
-    "shape": 0.3796,
-    "x1": 0.9259,
-    "max_strain": 0.08794,
+    "x0": 1.4,
+    "shape": 0.3,
+    "x1": 0.8,
     "janssen": False,
 }
+
+#: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - friction_ref)
+#: + restitution_slope (en - restitution_ref), fitted with the rate parameters
+#: (validation/compaction_report.py)
+DENSEST = {"fraction": 0.6093, "friction_ref": math.tan(math.radians(25.0)), "friction_slope": 0.03557,
+           "restitution_ref": 0.5, "restitution_slope": 0.0}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

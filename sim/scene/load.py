@@ -265,8 +265,12 @@ def _implied(s, source):
             m["restitution"] = s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION)
         comp = s.setdefault("compaction", {})
         for key, value in cp.CALIBRATION.items():
-            if key != "max_strain":
-                comp.setdefault(key, value)
+            comp.setdefault(key, value)
+        if "max_strain" not in comp and "max_bulk_density" not in s.get("material", {}):
+            mat = s.get("material", {})
+            comp.setdefault("densest_fraction", cp.densest_fraction(
+                mat.get("friction_angle", cp.YADE_DEFAULTS["material.friction_angle"]),
+                s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION)))
     if "dem" in s and "chain" not in s:
         dem = s["dem"]
         for key, value in cp.DEM_DEFAULTS.items():
@@ -281,8 +285,25 @@ def _implied(s, source):
             s["layers"] = {"thickness": dem["particle_diameter"]}
 
 
+def _check_measured_fill(s, source):
+    """A twin's measured fill must agree with its sphere count (sim.model.compaction.twin_fill)."""
+    from sim.model import compaction as cp
+
+    dem = s.get("dem", {})
+    if "measured_fill" not in dem or "diameter" not in s.get("bin", {}):
+        return
+    lo, hi = cp.MEASURED_FRACTION_RANGE
+    fill, phi = cp.twin_fill(s)
+    if not lo <= phi <= hi:
+        solid = phi * fill
+        raise SceneError(f"`dem.measured_fill` must be in [{solid / hi * 1e3:.4g}, {solid / lo * 1e3:.4g}] mm for "
+                         f"{cp.twin_count(s)} spheres in this bin (an overall solid fraction of {lo:g}-{hi:g}), got "
+                         f"{fill * 1e3:.4g} mm (fraction {phi:.3f})", key="dem.measured_fill", source=source)
+
+
 def _cross_checks(s, source):
     """Constraints between keys."""
+    _check_measured_fill(s, source)
     if "chain" in s and ("material" in s or "layers" in s):
         raise SceneError("a scene has either [chain] (raw masses and stiffnesses) or [material]/[layers], not both",
                          key="chain", source=source)

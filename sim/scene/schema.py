@@ -250,8 +250,13 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "x1": Key("float", "", "saturation stress ratio X1: a drive X compacts at most to q_max (1 - exp(-X / X1)) "
                   "(0: to q_max at any drive)", lo=0, hi=1e3),
         "max_strain": Key("float", "", "densest state as the largest volumetric strain of a layer, q_max / h (default: "
-                          "1 - bulk_density / max_bulk_density when max_bulk_density is given, else the DEM "
-                          "calibration's value)", lo=0, lo_open=True, hi=0.5),
+                          "1 - bulk_density / max_bulk_density when max_bulk_density is given, else "
+                          "1 - phi_0 / densest_fraction)", lo=0, lo_open=True, hi=0.5),
+        "densest_fraction": Key("float", "", "densest overall solid fraction phi_inf the bed reaches, used when neither "
+                                "`max_strain` nor `material.max_bulk_density` is given: q_max / h = 1 - phi_0 / phi_inf, "
+                                "phi_0 = bulk_density / particle_density (default: the DEM calibration for the "
+                                "material's friction angle and restitution, sim.model.compaction.densest_fraction)",
+                                lo=0.3, hi=0.74),
         "janssen": Key("bool", "", "take the stress ratio against Janssen's static vertical stress (bin diameter, "
                        "wall friction) instead of the overburden"),
     },
@@ -260,6 +265,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "size_spread": Key("float", "", "relative radius spread (uniform, +-)", lo=0, hi=0.5),
         "count": Key("int", "", "YADE: number of spheres", lo=10, hi=500000),
         "fill_height": Key("float", "m", "YADE: target fill height (sets the count)", lo=0.002, hi=5.0),
+        "measured_fill": Key("float", "m", "the DEM bed's measured fill: its surface height at rest before shaking; the "
+                             "twin stands this high and carries `dem.count` spheres (its solid fraction follows); "
+                             "without it, the packing rule of sim.model.compaction.twin_fill", lo=0.002, hi=5.0),
         "young": Key("float", "Pa", "Young's modulus of the spheres (contact k_n = E r)", lo=1e4, hi=1e12),
         "poisson": Key("float", "", "tangential to normal contact stiffness ratio (YADE ViscElMat)", lo=0, hi=0.5,
                        lo_open=True),

@@ -1,0 +1,302 @@
+"""Fit and cross-validate the compaction law on the stored DEM runs, by groups.
+
+    python3 validation/compaction_fit.py --grid      # (re)make the grid cache, about 30-60 min on 2 cores
+    python3 validation/compaction_fit.py             # the fit and the cross-validation from the cache
+
+``validation/compaction_report.py`` renders what :func:`analyse` returns.
+
+Method. The law (``sim.model.compaction``) has two parts that separate:
+
+* the kinetics, ``x0``, ``shape`` (B of the inverse-logarithmic law) and ``x1``
+  (``tau0`` = 1 cycle): how the reduced age grows with the drive, which the chain's
+  dynamics set, so each twin must be run;
+* the densest state, ``q_max / h = 1 - phi_0 / phi_inf`` with
+  ``phi_inf = fraction + friction_slope (tan phi - tan 25 deg) + restitution_slope (en - 0.5)``
+  (:func:`sim.model.compaction.densest_fraction`), which scales every closure of a run:
+  at a fixed drive the kinetics moves q / q_max, so a twin run with a reference room
+  ``REF_STRAIN`` gives the run at any room by proportion (checked here on every case at
+  two rooms: :func:`separability`; the closures feed back on the dynamics only through
+  the layers' thickness).
+
+So the twins run once per node of a grid of the kinetics (:data:`GRID`), with
+``compaction.max_strain = REF_STRAIN``; per node the densest-state parameters are a small
+least-squares problem on the scaled curves, and the best node is the fit. The same cache
+serves every fold of the leave-one-group-out cross-validation (:data:`GROUPS`): each fold
+picks its node and densest state on the other cases and predicts its own. The grid's
+spacing bounds how well the kinetics is resolved (the report states the node chosen).
+
+Residuals of a case: the final settlement over the DEM's final, and the settlement curve
+(the DEM's per-cycle maximum, the bed resting on the floor) at :data:`CURVE_POINTS`
+fractions of the run, over the DEM's final, weighted :data:`CURVE_WEIGHT`.
+"""
+
+import argparse
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+
+DATA = os.path.join(HERE, "data", "yade")
+CACHE = os.path.join(HERE, "data", "compaction_grid.npz")
+#: the room (q_max / h) the grid's twins run with: near the cases' own (0.12-0.22 with the fitted
+#: densest state), where the proportion holds to 2.1 % (r27, 30 Hz, Gamma 1 at 0.12) or better
+REF_STRAIN = 0.17
+#: the kinetics nodes: x0, shape (B), x1; tau0 = 1 cycle, kinetics "knight"
+GRID = {"x0": (0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.2, 0.3, 0.4, 0.55), "x1": (0.5, 0.8, 1.2, 2.0)}
+#: fractions of a run's shaking at which its curve is compared (the last is the end of shaking)
+CURVE_POINTS = np.linspace(0.025, 1.0, 40)
+CURVE_WEIGHT = 0.5
+DENSEST_KEYS = ("fraction", "friction_slope", "restitution_slope")
+DENSEST_START = (0.6, 0.0, 0.0)
+DENSEST_BOUNDS = ((0.5, -0.5, -0.5), (0.74, 0.5, 0.5))
+
+
+# ----------------------------------------------------------------------------- cases
+def campaign_runs():
+    """name -> run dict of every stored shaken DEM run, with its material and groups."""
+    from compaction_report import dem_runs
+
+    return dem_runs()
+
+
+def groups_of(run):
+    """The groups a case belongs to: its material, its frequency band, its bin and depth, a long hold."""
+    name = run["name"]
+    mat = "base"
+    if run["friction"] != 25.0:
+        mat = f"friction {run['friction']:g} deg"
+    elif run["en"] != 0.5:
+        mat = f"restitution {run['en']:g}"
+    elif run["young"] != 1e7:
+        mat = f"E {run['young']:g} Pa"
+    f = run["frequency"]
+    band = "15-20 Hz" if f <= 20 else "25-30 Hz" if f <= 30 else "40-45 Hz" if f <= 45 else "60-80 Hz"
+    bin_ = name.split("_")[0]
+    for prefix in ("r20f", "r20e", "r20y"):
+        if bin_.startswith(prefix):
+            bin_ = "r20"
+    out = {"material": mat, "frequency": band, "bin": bin_}
+    if run["duration"] >= 10.0:
+        out["hold"] = "long hold"
+    return out
+
+
+def dem_curve(run):
+    """The DEM's settlement at :data:`CURVE_POINTS` of its shaking: the per-cycle maximum (bed on the floor)."""
+    from compaction_report import per_cycle_max
+
+    cyc, s = per_cycle_max(run)
+    return np.interp(CURVE_POINTS * run["duration"], cyc / run["frequency"], s)
+
+
+# ----------------------------------------------------------------------------- grid runs
+def nodes():
+    return [dict(zip(GRID, v)) for v in itertools.product(*GRID.values())]
+
+
+def _twin_curve(args):
+    """(case, node index, model curve at CURVE_POINTS, final) of one twin run at the reference room."""
+    name, i, node, run = args
+    from compaction_report import model_run
+
+    sets = [f"compaction.{k}={float(v)!r}" for k, v in node.items()]
+    sets += ['compaction.kinetics="knight"', "compaction.tau0=1.0", f"compaction.max_strain={REF_STRAIN!r}"]
+    _, out = model_run(run, sets)
+    curve = np.interp(CURVE_POINTS * run["duration"], out["time"], out["settlement"])
+    return name, i, curve, float(out["settlement"][-1])
+
+
+def make_grid(runs, workers=2, cache=CACHE):
+    """Run every case's twin at every node (missing ones only) and store the cache."""
+    have = load_cache(cache)
+    todo = []
+    for name, run in runs.items():
+        if name in have["cases"]:
+            continue
+        slim = {k: v for k, v in run.items() if k not in ("bands",)}
+        todo += [(name, i, node, slim) for i, node in enumerate(nodes())]
+    t0 = time.perf_counter()
+    curves = {name: np.full((len(nodes()), len(CURVE_POINTS)), np.nan) for name in {t[0] for t in todo}}
+    finals = {name: np.full(len(nodes()), np.nan) for name in curves}
+    with ProcessPoolExecutor(workers) as pool:
+        for k, (name, i, curve, final) in enumerate(pool.map(_twin_curve, todo, chunksize=4)):
+            curves[name][i], finals[name][i] = curve, final
+            if k % 200 == 0:
+                print(f"grid: {k} of {len(todo)} twin runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    for name in curves:
+        have["cases"][name] = {"curve": curves[name], "final": finals[name]}
+    save_cache(have, cache)
+    return have
+
+
+def load_cache(cache=CACHE):
+    out = {"cases": {}, "grid": GRID, "ref_strain": REF_STRAIN, "points": CURVE_POINTS}
+    if not os.path.exists(cache):
+        return out
+    z = np.load(cache, allow_pickle=False)
+    meta = json.loads(str(z["meta"]))
+    if meta["grid"] != {k: list(v) for k, v in GRID.items()} or meta["ref_strain"] != REF_STRAIN:
+        return out  # another grid: start again
+    for name in meta["cases"]:
+        out["cases"][name] = {"curve": z[name + "/curve"], "final": z[name + "/final"]}
+    return out
+
+
+def save_cache(have, cache=CACHE):
+    meta = {"grid": {k: list(v) for k, v in GRID.items()}, "ref_strain": REF_STRAIN,
+            "cases": sorted(have["cases"]), "kinetics": "knight", "tau0": 1.0}
+    arrays = {"meta": np.array(json.dumps(meta))}
+    for name, c in have["cases"].items():
+        arrays[name + "/curve"] = c["curve"]
+        arrays[name + "/final"] = c["final"]
+    np.savez_compressed(cache, **arrays)
+
+
+# ----------------------------------------------------------------------------- the fit
+class Cases:
+    """The cases of one fit or fold as arrays: DEM curves and finals, reference model curves, materials."""
+
+    def __init__(self, prepared):
+        self.items = list(prepared)
+        self.names = [c["run"]["name"] for c in self.items]
+        self.dem = np.array([c["dem"] for c in self.items])                      # (cases, points) m
+        self.dem_final = np.array([c["dem_final"] for c in self.items])          # (cases,) m
+        self.curve = np.array([c["curve"] for c in self.items])                  # (cases, nodes, points) m
+        self.final = np.array([c["final"] for c in self.items])                  # (cases, nodes) m
+        self.phi0 = np.array([c["phi0"] for c in self.items])
+        self.tan = np.array([math.tan(math.radians(c["run"]["friction"])) - math.tan(math.radians(25.0))
+                             for c in self.items])
+        self.en = np.array([c["run"]["en"] - 0.5 for c in self.items])
+
+    def scale(self, densest):
+        fr, fs, rs = densest
+        return (1.0 - self.phi0 / (fr + fs * self.tan + rs * self.en)) / REF_STRAIN
+
+    def residuals(self, node, densest):
+        k = self.scale(densest)
+        r_final = k * self.final[:, node] / self.dem_final - 1.0
+        r_curve = (CURVE_WEIGHT / math.sqrt(len(CURVE_POINTS))) * (
+            k[:, None] * self.curve[:, node, :] - self.dem) / self.dem_final[:, None]
+        return np.concatenate([r_final, r_curve.ravel()])
+
+    def subset(self, keep):
+        out = object.__new__(Cases)
+        for key, value in vars(self).items():
+            out.__dict__[key] = [v for v, k in zip(value, keep) if k] if isinstance(value, list) else value[keep]
+        return out
+
+
+def _prepared(runs, have):
+    """Per case: DEM curve and final, the model's reference curves (nodes x points), phi_0."""
+    from sim.model.compaction import twin_fill
+
+    out = []
+    for name, run in runs.items():
+        if name not in have["cases"]:
+            continue
+        data = tomllib.loads(run["toml"])
+        data["dem"]["count"], data["dem"]["measured_fill"] = run["count"], run["fill"]
+        out.append({"run": run, "dem": dem_curve(run), "dem_final": run["final"], "phi0": twin_fill(data)[1],
+                    "curve": have["cases"][name]["curve"], "final": have["cases"][name]["final"]})
+    return Cases(out)
+
+
+def fit(cases):
+    """(node index, densest parameters, cost) minimising the residuals over the grid."""
+    from scipy.optimize import least_squares
+
+    # a material term only where the cases hold more than one value of it
+    free = np.array([True, np.ptp(cases.tan) > 0, np.ptp(cases.en) > 0])
+    start = np.array(DENSEST_START)
+    lo, hi = np.array(DENSEST_BOUNDS[0])[free], np.array(DENSEST_BOUNDS[1])[free]
+
+    def full(p):
+        x = start.copy()
+        x[free] = p
+        return x
+
+    best = None
+    for i in range(len(nodes())):
+        if not np.all(np.isfinite(cases.final[:, i])):
+            continue
+        sol = least_squares(lambda p: cases.residuals(i, full(p)), start[free], bounds=(lo, hi))
+        if best is None or sol.cost < best[2]:
+            best = (i, tuple(float(v) for v in full(sol.x)), float(sol.cost))
+    return best
+
+
+def case_errors(cases, node, densest):
+    """Per case: final error, curve RMS over the DEM's final, errors at 25 / 50 / 100 % of the run."""
+    k = cases.scale(densest)
+    out = []
+    for j, name in enumerate(cases.names):
+        curve, dem, d = k[j] * cases.curve[j, node], cases.dem[j], cases.dem_final[j]
+        at = {f: float(np.interp(f, CURVE_POINTS, curve) / np.interp(f, CURVE_POINTS, dem) - 1.0)
+              for f in (0.25, 0.5, 1.0)}
+        out.append({"name": name, "final_error": float(k[j] * cases.final[j, node] / d - 1.0),
+                    "curve_rms": float(np.sqrt(np.mean((curve - dem) ** 2)) / d), "at": at, "dem": float(d),
+                    "model": float(k[j] * cases.final[j, node]), "groups": cases.items[j]["run"]["groups"]})
+    return out
+
+
+def cross_validate(cases):
+    """Leave out each group of each kind, refit on the rest, predict the group."""
+    folds = []
+    groups = [c["run"]["groups"] for c in cases.items]
+    for kind in sorted({k for g in groups for k in g}):
+        labels = sorted({g[kind] for g in groups if kind in g})
+        if len(labels) < 2 and kind != "hold":
+            continue
+        for label in labels:
+            if kind == "material" and label == "base":
+                continue  # the reference material: without it only the other materials' r20 runs at 30 Hz remain
+            test = np.array([g.get(kind) == label for g in groups])
+            if test.all():
+                continue
+            node, densest, _ = fit(cases.subset(~test))
+            errs = case_errors(cases.subset(test), node, densest)
+            folds.append({"kind": kind, "group": label, "node": nodes()[node], "densest": densest, "cases": errs,
+                          "mean": float(np.mean([abs(e["final_error"]) for e in errs])),
+                          "worst": float(np.max([abs(e["final_error"]) for e in errs])),
+                          "curve_rms_worst": float(np.max([e["curve_rms"] for e in errs]))})
+    return folds
+
+
+def analyse(runs=None):
+    runs = runs if runs is not None else campaign_runs()
+    cases = _prepared(runs, load_cache())
+    node, densest, cost = fit(cases)
+    return {"node": nodes()[node], "densest": dict(zip(DENSEST_KEYS, densest)), "cost": cost,
+            "cases": case_errors(cases, node, densest), "folds": cross_validate(cases),
+            "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--grid", action="store_true", help="run the twins of the cases missing from the cache")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    runs = campaign_runs()
+    if args.grid:
+        make_grid(runs, args.workers)
+    res = analyse(runs)
+    print(json.dumps({k: res[k] for k in ("node", "densest", "cost", "n_cases", "missing")}, indent=1))
+    for f in res["folds"]:
+        print(f"{f['kind']:10s} {f['group']:22s} n={len(f['cases']):2d} mean {f['mean']:.3f} worst {f['worst']:.3f} "
+              f"curve rms worst {f['curve_rms_worst']:.3f}  node {f['node']} densest "
+              + " ".join(f"{v:.4f}" for v in f["densest"]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

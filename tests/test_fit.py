@@ -73,6 +73,10 @@ def test_recovers_two_parameters_from_histories_of_their_own_conditions(historie
     assert r["residual"]["rms"] < 1e-4 and r["residual"]["points"] == 2 * 101
     corr = np.array(r["correlation"])
     assert corr.shape == (2, 2) and np.allclose(np.diag(corr), 1) and np.allclose(corr, corr.T)
+    # the covariance in the keys' units: its root diagonal is the standard errors, normalised the correlation
+    cov = np.array(r["covariance"])
+    err = np.array([r["parameters"][k]["stderr"] for k in KEYS.split(",")])
+    assert np.allclose(np.sqrt(np.diag(cov)), err, rtol=1e-12) and np.allclose(cov / np.outer(err, err), corr)
     # b's conditions came from its stored scene (the fit's scene drives at 30 Hz, 0.44 mm)
     cond = r["histories"][1]["conditions"]
     assert cond["excitation.frequency"] == 25.0 and cond["excitation.amplitude"] == 3e-4

@@ -25,6 +25,10 @@ serves every fold of the leave-one-group-out cross-validation (:data:`GROUPS`): 
 picks its node and densest state on the other cases and predicts its own. The grid's
 spacing bounds how well the kinetics is resolved (the report states the node chosen).
 
+Prediction band: each fold's prediction carries +-BAND_Z x the RMS relative error of the
+final settlement on the cases the fold was fitted on; the report counts how often the
+held-out DEM runs fall inside.
+
 Residuals of a case: the final settlement over the DEM's final, and the settlement curve
 (the DEM's per-cycle maximum, the bed resting on the floor) at :data:`CURVE_POINTS`
 fractions of the run, over the DEM's final, weighted :data:`CURVE_WEIGHT`.
@@ -57,6 +61,8 @@ GRID = {"x0": (0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.2, 0.3, 0.4, 0.55), "x1": (
 CURVE_POINTS = np.linspace(0.025, 1.0, 40)
 CURVE_WEIGHT = 0.5
 DENSEST_KEYS = ("fraction", "friction_slope", "restitution_slope")
+#: half-width of a fold's prediction band, in RMS relative errors of the cases it was fitted on
+BAND_Z = 2.0
 DENSEST_START = (0.6, 0.0, 0.0)
 DENSEST_BOUNDS = ((0.5, -0.5, -0.5), (0.74, 0.5, 0.5))
 
@@ -263,8 +269,14 @@ def cross_validate(cases):
             test = np.array([g.get(kind) == label for g in groups])
             if test.all():
                 continue
-            node, densest, _ = fit(cases.subset(~test))
+            train = cases.subset(~test)
+            node, densest, _ = fit(train)
             errs = case_errors(cases.subset(test), node, densest)
+            # the prediction band: BAND_Z times the RMS relative error of the fold's own fitted cases
+            half = BAND_Z * float(np.sqrt(np.mean([e["final_error"] ** 2 for e in case_errors(train, node, densest)])))
+            for e in errs:
+                e["band"] = half
+                e["inside"] = abs(e["final_error"]) <= half
             folds.append({"kind": kind, "group": label, "node": nodes()[node], "densest": densest, "cases": errs,
                           "mean": float(np.mean([abs(e["final_error"]) for e in errs])),
                           "worst": float(np.max([abs(e["final_error"]) for e in errs])),

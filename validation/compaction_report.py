@@ -321,7 +321,9 @@ REPORT = [
     "the densest state by least squares, the cache of twin runs in validation/data/compaction_grid.npz). Over "
     "all {n_pred:d} predictions: final settlement mean |error| {cv_mean:.1%}, worst {cv_worst:.1%} "
     "({cv_worst_name}, its {cv_worst_kind} left out); the settlement curve (RMS over the run over the DEM's "
-    "final) worst {curve_worst:.1%}, mean {curve_mean:.1%}. The acceptance asks {accept_cv_mean:.0%} and "
+    "final) worst {curve_worst:.1%}, mean {curve_mean:.1%}. Each prediction carries a band of {band_z:g} times the "
+    "RMS error of the cases its fold was fitted on (half-width {band_lo:.1%}-{band_hi:.1%}): {inside:d} of "
+    "{n_pred:d} held-out DEM runs fall inside it. The acceptance asks {accept_cv_mean:.0%} and "
     "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
     "the final settlement, {curve_ok:met|not met} for the curve. {seed_text}{missing_text}",
     "| left out | cases | mean error | worst error | worst curve RMS | kinetics node (x0, B, x1) | densest "
@@ -435,6 +437,8 @@ def _cv_cell(row, kind):
 
 def cv_numbers(rows, cv):
     """The cross-validation's figures (module constants for the acceptance)."""
+    import compaction_fit
+
     preds = [e for r in rows for e in r["cv"].values()]
     worst = max(((r, k, e) for r in rows for k, e in r["cv"].items()), key=lambda t: abs(t[2]["final_error"]))
     errs = [abs(e["final_error"]) for e in preds]
@@ -455,7 +459,9 @@ def cv_numbers(rows, cv):
              for f in sorted(cv["folds"], key=lambda f: (CV_KINDS.index(f["kind"]), f["group"]))]
     node, dens = cv["node"], cv["densest"]
     return {
-        "n_pred": len(preds), "cv_mean": float(np.mean(errs)), "cv_worst": float(np.max(errs)),
+        "n_pred": len(preds), "band_z": compaction_fit.BAND_Z, "band_lo": min(e["band"] for e in preds),
+        "band_hi": max(e["band"] for e in preds), "inside": sum(e["inside"] for e in preds),
+        "cv_mean": float(np.mean(errs)), "cv_worst": float(np.max(errs)),
         "cv_worst_name": worst[0]["name"], "cv_worst_kind": worst[1], "curve_worst": float(np.max(rms)),
         "curve_mean": float(np.mean(rms)), "accept_cv_mean": CV_MEAN_TOL, "accept_cv_worst": CV_WORST_TOL,
         "accept_curve": CURVE_TOL, "cv_ok": Pick(np.mean(errs) <= CV_MEAN_TOL and np.max(errs) <= CV_WORST_TOL),

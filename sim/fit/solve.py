@@ -236,8 +236,9 @@ class Problem:
             histories.append({"path": target.path, "kind": target.kind, "points": size,
                               "scale": target.scale, "conditions": dict(target.conditions),
                               "cost": 0.5 * float(part @ part), "rms": _rms(part)})
+        cov = None if stderr is None or corr is None else (corr * np.outer(stderr, stderr)).tolist()
         return {"scene": self.scene.name, "parameters": params,
-                "correlation": None if corr is None else corr.tolist(),
+                "correlation": None if corr is None else corr.tolist(), "covariance": cov,
                 "residual": {"cost": 0.5 * float(r @ r), "rms": _rms(r), "points": int(r.size)},
                 "runs": self.runs, "success": bool(success), "status": status, "message": message,
                 "histories": histories, "warnings": warnings}
@@ -382,7 +383,7 @@ def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, p
 
     Returns
     -------
-    dict  ``parameters`` {key: {value, stderr, start, lo, hi, unit, at_bound}}, ``correlation``,
+    dict  ``parameters`` {key: {value, stderr, start, lo, hi, unit, at_bound}}, ``correlation``, ``covariance``,
         ``residual`` {cost, rms, points}, ``runs``, ``success``, ``status``, ``message``,
         ``histories`` (per file: path, kind, points, scale m, conditions, cost, rms),
         ``warnings``, ``wall_time`` s

@@ -104,7 +104,10 @@ def dem_runs():
                    "final": float(y["settlement"]), "fill": float(y["surface_height_before"]),
                    "bin_diameter": float(y["bin_diameter"]), "particle_diameter": float(y["particle_diameter"]),
                    "campaign": os.path.basename(os.path.dirname(path)) in ("campaign", "general"),
-                   "wall_time": float(y.get("wall_time", 0.0))}
+                   "wall_time": float(y.get("wall_time", 0.0)),
+                   "solid_fraction": (float(y["solid_fraction_before"]), float(y["solid_fraction_after"])),
+                   "angles": {k: (float(y[f"structure_angle_{k}_before"]), float(y[f"structure_angle_{k}_after"]))
+                              for k in ("mean", "median", "load_weighted")}}
             if "solid_fraction_bands" in f["yade"]:
                 b = f["yade/solid_fraction_bands"]
                 run["bands"] = (b["band_bottom"][:], b["band_top"][:], b["value"][:])
@@ -219,6 +222,39 @@ def case_rows(runs, sets=(), cv=None):
             "layers": sim.chain.n, "wall": wall, "profile": depth_profile(r, sim, out),
             "dem_curve": (cyc / r["frequency"], dem_curve), "model_curve": (out["time"], out["settlement"])})
     return rows
+
+
+def structure_angles(runs):
+    """The DEM's contact angles before and after shaking against the twin's theta relations.
+
+    Per run (3 s or longer, seed 1): the central solid fraction before and after gives the
+    closure fraction q = 1 - phi_before / phi_after; ``density`` predicts the change of
+    Eq. (4-26)'s theta from the particle-to-bulk density ratio 1 / phi, ``contact``
+    tan(theta) = (1 - q) tan(theta0) (sim.model.consolidation.stiffness_table); the DEM's
+    change is that of its load-weighted contact-normal angle above the horizontal (the
+    angle of the contacts that carry the weight) and of the mean.
+    """
+    from sim.model.packing import RATIO_DENSEST, RATIO_LOOSEST, structure_angle_from_ratio
+
+    rows = []
+    for r in runs.values():
+        a, b = r["solid_fraction"]
+        if b <= a:
+            continue
+        q = 1.0 - a / b
+        th = [structure_angle_from_ratio(min(max(1.0 / phi, RATIO_DENSEST), RATIO_LOOSEST)) for phi in (a, b)]
+        lw = r["angles"]["load_weighted"]
+        contact = math.degrees(math.atan((1.0 - q) * math.tan(math.radians(lw[0]))))
+        rows.append({"name": r["name"], "q": q, "dem_lw": lw, "dem_mean": r["angles"]["mean"],
+                     "d_dem": lw[1] - lw[0], "d_dem_mean": r["angles"]["mean"][1] - r["angles"]["mean"][0],
+                     "d_density": th[1] - th[0], "d_contact": contact - lw[0], "theta_density": th})
+    d = np.array([x["d_dem"] for x in rows])
+    return {"rows": rows, "n": len(rows), "rising": int(np.sum(d > 0)),
+            "d_dem_mean": float(np.mean(d)), "d_density_mean": float(np.mean([x["d_density"] for x in rows])),
+            "d_contact_mean": float(np.mean([x["d_contact"] for x in rows])),
+            "d_dem_mean_angle": float(np.mean([x["d_dem_mean"] for x in rows])),
+            "lw_before": span([x["dem_lw"][0] for x in rows]), "lw_after": span([x["dem_lw"][1] for x in rows]),
+            "theta_density_before": span([x["theta_density"][0] for x in rows])}
 
 
 def twin_moduli():
@@ -348,6 +384,8 @@ REPORT = [
     "volumetric strain, against the chain's per-layer compaction strain in the same bands: "
     "{profile_text}",
     "![depth profile](figures/compaction_depth.png)",
+    "## Structure angle",
+    "{angle_text}",
     "## Stiffness of the twin",
     "{stiffness_text}",
     "## The Sec. 4.4 protocol with the calibrated law",
@@ -399,6 +437,15 @@ ITEMS.update({
              "unloading modulus {ratio:.2f}, twin / DEM {twin_ratio:.2f}. The floor took {floor_share:.0%} of the extra weight, the walls the "
              "rest: the DEM bed is braced by wall friction, which the per-area twin can only carry as a stiffer "
              "spring; the twin's correction is the mean ratio of the two bins.",
+    "angles": "Over {n:d} shaken DEM runs the load-weighted contact-normal angle (above the horizontal) goes from "
+              "{lw_before:.1f} deg before to {lw_after:.1f} deg after shaking; it rises in {rising:d} of {n:d}, by "
+              "{d_dem_mean:+.2f} deg on average (the mean angle of all contacts by {d_dem_mean_angle:+.2f} deg). For "
+              "the same densification (the central solid fraction before and after), `theta_relation = \"density\"` "
+              "(Eq. 4-26) predicts {d_density_mean:+.2f} deg and `\"contact\"` (Ch. 5, tan theta falls with the "
+              "layer spacing) {d_contact_mean:+.2f} deg. The DEM supports {supported:`density`, the default of the physical scenes|`contact`, "
+              "not the physical scenes' default `density`}. Eq. 4-26's own angle for the poured DEM beds is {theta_density_before:.1f} deg, above the "
+              "DEM's load-weighted angle: the relation's change, not its level, is what the chain uses "
+              "(stiffness_table adds the change to the scene's theta).",
     "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
                 "the twin's affine moduli: {moduli}.",
     "refit": "The fit on all {cases:d} cases picks the kinetics node x0 {x0:g}, B {shape:g}, x1 {x1:g} of the grid and "
@@ -538,6 +585,9 @@ def numbers(rows, cv, stiff, proto, quick):
         "f_hi": max(MEASURED_AMPLITUDE),
         "dem_f1": float(np.mean([x["f1_dem"] for x in stiff])) if stiff else float("nan"),
         "gamma_meas": float(np.mean([MEASURED_AMPLITUDE[f] * (2 * math.pi * f) ** 2 / 9.81 for f in sorted(MEASURED_AMPLITUDE)[:2]])),
+        "angle_text": each([dict(angles := structure_angles(dem_runs()), supported=Pick(abs(angles["d_dem_mean"] - angles["d_density_mean"])
+                                                        < abs(angles["d_dem_mean"] - angles["d_contact_mean"])))],
+                           "angles"),
         "twin_wall": sum(r["wall"] for r in rows), "n_cases": len(rows), "dem_hours": dem_hours,
     }
 

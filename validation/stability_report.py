@@ -343,9 +343,14 @@ def cases(quick):
         shipped = load_scene(SCENE)
         c = 2 * LAYER_ZETA * w * shipped.get("material.bulk_density") * shipped.get("bin.height") / n
         small = n <= RECORD_LAYERS_UP_TO
+        # k_A is per contact of one layer (docs/keys.md): thinner layers need a stiffer contact for the
+        # same column, else the overburden compresses the bottom springs by many layer thicknesses,
+        # which sim run refuses; scaled with the count, each spring's static strain stays the shipped one
+        k_a = shipped.get("material.unit_area_rigidity") * max(1.0, n / shipped.get("layers.count"))
         out.append(_case("layers", f"{sci(n)} layer{'s' if n > 1 else ''}", SCENE,
                          LINEAR + ['model.damping="viscous"', f"model.damping_coefficient={c!r}", f"layers.count={n}",
-                                   "excitation.amplitude=1e-4", "run.duration=0.4"]
+                                   f"material.unit_area_rigidity={k_a!r}", "excitation.amplitude=1e-4",
+                                   "run.duration=0.4"]
                          + (['run.record=["displacement"]'] if small else []),
                          "response" if small else "energy", RESPONSE_TOL if small else ROUND_OFF, periods=4))
     viscous = LINEAR + ['model.damping="viscous"', "model.damping_ratio=0.2", f"excitation.frequency={CUTOFF_F!r}",

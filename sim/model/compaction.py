@@ -247,10 +247,10 @@ CALIBRATION = {
 }
 
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - friction_ref)
-#: + restitution_slope (en - restitution_ref), fitted with the rate parameters
-#: (validation/compaction_report.py)
-DENSEST = {"fraction": 0.6093, "friction_ref": math.tan(math.radians(25.0)), "friction_slope": 0.03557,
-           "restitution_ref": 0.5, "restitution_slope": 0.0}
+#: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
+#: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
+DENSEST = {"fraction": 0.6085, "friction_ref": math.tan(math.radians(25.0)), "friction_slope": 0.03451,
+           "restitution_ref": 0.5, "restitution_slope": -0.01512}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

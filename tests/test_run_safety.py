@@ -141,8 +141,9 @@ def test_runs_beyond_a_limit_are_refused_before_writing(tmp_path, capsys, key, n
 
 def test_ten_million_layers_recorded_every_ms_do_not_fit_on_disk(tmp_path, capsys):
     out = tmp_path / "a.h5"
+    # a contact stiff enough for layers this thin (else the overburden check refuses the run first)
     code = main(["run", "-o", str(out), "--set", "layers.count=10000000", "--set", 'run.record=["displacement"]',
-                 "--set", f"run.disk_limit={100.0}"])
+                 "--set", "material.unit_area_rigidity=1e11", "--set", f"run.disk_limit={100.0}"])
     assert code == 2
     line = _one_error_line(capsys.readouterr().err)
     assert "GB on disk" in line and "run.disk_limit" in line
@@ -252,14 +253,17 @@ def _storage(group):
 
 
 def test_the_disk_estimate_holds_the_checkpoints(tmp_path, monkeypatch):
-    """2e5 layers for 1 ms: the file is mostly checkpoint state; the estimate bounds it (issue 19.8)."""
+    """2e5 layers for 0.1 ms: the file is mostly checkpoint state; the estimate bounds it (issue 19.8)."""
     import sim.runner
 
     seen = {}
     check = sim.runner.check_resources
     monkeypatch.setattr(sim.runner, "check_resources", lambda s, est, path: (seen.update(est), check(s, est, path)))
     out = tmp_path / "big.h5"
-    scene = load_scene("wheat-model-bin", ["layers.count=200000", "run.duration=1e-3", 'run.record=["displacement"]'])
+    # k_A stiff enough for layers this thin (the overburden check), a short run for the stiffer chain's steps
+    scene = load_scene("wheat-model-bin", ["layers.count=200000", "material.unit_area_rigidity=2.3e9", "run.duration=1e-4",
+                                           "run.record_interval=2e-5",
+                                           'run.record=["displacement"]'])
     assert run_to_file(scene, out, quiet=True)["complete"]
     with h5py.File(out, "r") as f:
         checkpoints = _storage(f["checkpoint"])

@@ -87,7 +87,7 @@ def test_power_law_recovers_a_known_exponent(report, p, c):
 def test_the_verdict_is_the_exponent_range_and_finite_positive_measurements(report, res):
     ok, p = report.verdict(res)
     assert p == report.fits(res)["layers"]
-    assert ok == (report.EXPONENT_RANGE[0] <= p <= report.EXPONENT_RANGE[1]
+    assert ok == ((res.get("quick", False) or report.EXPONENT_RANGE[0] <= p <= report.EXPONENT_RANGE[1])
                   and all(math.isfinite(v) and v > 0 for v in report.measurements(res)))
     broken = dict(res, protocol=dict(res["protocol"], whole=float("nan")))
     assert report.verdict(broken)[0] is False

@@ -55,12 +55,28 @@ def wall_time_asserts(source):
     return found
 
 
-def test_the_check_finds_what_it_should():
-    assert wall_time_asserts("import time\nt0 = time.perf_counter()\nassert time.perf_counter() - t0 < 30\n")
-    assert wall_time_asserts("def f(q):\n    _, wall = q\n    assert wall < 2 * 120\n")
-    assert wall_time_asserts("import time\nstart = time.monotonic()\nx = 1\nassert x and time.monotonic() - start < 5\n")
-    assert not wall_time_asserts("import time\ndeadline = time.time() + 900\nwhile time.time() < deadline:\n    pass\n")
-    assert not wall_time_asserts("assert r['wall_time'] == 3.2\n".replace("'wall_time'", "'x'"))
+#: the checker's own examples, as source text of a test module. The keyword comes from KW so that
+#: no line of this file is itself a timed assertion to a reader (or to grep).
+KW = "assert"
+TIMED = (
+    f"import time\nt0 = time.perf_counter()\n{KW} time.perf_counter() - t0 < 30\n",
+    f"def f(q):\n    _, wall = q\n    {KW} wall < 2 * 120\n",
+    f"import time\nstart = time.monotonic()\nx = 1\n{KW} x and time.monotonic() - start < 5\n",
+)
+UNTIMED = (
+    "import time\ndeadline = time.time() + 900\nwhile time.time() < deadline:\n    pass\n",  # a failsafe
+    f"{KW} rows[1]['scipy_wall'] == 3.2\n",  # a stored figure compared, no clock read
+)
+
+
+@pytest.mark.parametrize("source", TIMED)
+def test_the_check_finds_a_timed_assertion(source):
+    assert wall_time_asserts(source)
+
+
+@pytest.mark.parametrize("source", UNTIMED)
+def test_the_check_passes_failsafes_and_stored_figures(source):
+    assert wall_time_asserts(source) == []
 
 
 @pytest.mark.parametrize("name", sorted(n for n in os.listdir(TESTS) if n.startswith("test_") and n.endswith(".py")))

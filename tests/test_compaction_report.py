@@ -41,13 +41,18 @@ def test_cross_validated_dem_runs_within_the_pages_check(report, cv):
     assert np.max(preds) <= report.HELD_OUT_WORST_TOL
 
 
-def test_a_fold_never_sees_its_own_cases(cv, runs):
-    """A fold's predictions come from a fit on the other groups: leaving a bin out changes its densest state."""
+def test_a_fold_is_fitted_without_its_group_and_predicts_only_it(cv, runs):
+    """Each fold's fit is the fit on exactly the cases outside its group (rebuilt here by name)."""
+    import compaction_fit
+
+    cases = compaction_fit._prepared(runs, compaction_fit.load_cache())
     for fold in cv["folds"]:
-        names = {e["name"] for e in fold["cases"]}
-        assert all(runs[n]["groups"].get(fold["kind"]) == fold["group"] for n in names)
-    changed = [f for f in cv["folds"] if f["densest"][0] != pytest.approx(cv["densest"]["fraction"], rel=1e-6)]
-    assert changed
+        held = {e["name"] for e in fold["cases"]}
+        assert held == {n for n in cases.names if runs[n]["groups"].get(fold["kind"]) == fold["group"]}
+        node, densest, _ = compaction_fit.fit(cases.subset(np.array([n not in held for n in cases.names])))
+        assert compaction_fit.nodes()[node] == fold["node"] and densest == pytest.approx(fold["densest"], abs=1e-9)
+    # and leaving a group out changes the fit somewhere (the folds are not the full fit again)
+    assert any(f["densest"][0] != pytest.approx(cv["densest"]["fraction"], rel=1e-6) for f in cv["folds"])
 
 
 def test_the_shipped_calibration_is_the_fit_on_every_case(report, cv):

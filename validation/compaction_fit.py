@@ -180,13 +180,15 @@ class Cases:
         self.curve = np.array([c["curve"] for c in self.items])                  # (cases, nodes, points) m
         self.final = np.array([c["final"] for c in self.items])                  # (cases, nodes) m
         self.phi0 = np.array([c["phi0"] for c in self.items])
-        self.tan = np.array([math.tan(math.radians(c["run"]["friction"])) - math.tan(math.radians(25.0))
-                             for c in self.items])
-        self.en = np.array([c["run"]["en"] - 0.5 for c in self.items])
+        self.friction = np.array([c["run"]["friction"] for c in self.items])  # deg
+        self.en = np.array([c["run"]["en"] for c in self.items])
 
     def scale(self, densest):
-        fr, fs, rs = densest
-        return (1.0 - self.phi0 / (fr + fs * self.tan + rs * self.en)) / REF_STRAIN
+        """Each case's room (sim.model.compaction.densest_fraction with these parameters) over REF_STRAIN."""
+        from sim.model.compaction import densest_fraction
+
+        phi_inf = densest_fraction(self.friction, self.en, dict(zip(DENSEST_KEYS, densest)))
+        return (1.0 - self.phi0 / phi_inf) / REF_STRAIN
 
     def residuals(self, node, densest):
         k = self.scale(densest)
@@ -222,7 +224,7 @@ def fit(cases):
     from scipy.optimize import least_squares
 
     # a material term only where the cases hold more than one value of it
-    free = np.array([True, np.ptp(cases.tan) > 0, np.ptp(cases.en) > 0])
+    free = np.array([True, np.ptp(cases.friction) > 0, np.ptp(cases.en) > 0])
     start = np.array(DENSEST_START)
     lo, hi = np.array(DENSEST_BOUNDS[0])[free], np.array(DENSEST_BOUNDS[1])[free]
 

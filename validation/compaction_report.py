@@ -472,9 +472,9 @@ def _fmt_th(v):
 
 def _refs():
     """The reference friction angle (deg) and restitution of the densest-state terms."""
-    from sim.model.compaction import DENSEST
+    from sim.model.compaction import DENSEST, FRICTION_REF
 
-    return {"ref_angle": round(math.degrees(math.atan(DENSEST["friction_ref"])), 6), "ref_en": DENSEST["restitution_ref"]}
+    return {"ref_angle": round(math.degrees(math.atan(FRICTION_REF)), 6), "ref_en": DENSEST["restitution_ref"]}
 
 
 def _cv_cell(row, kind):

@@ -66,15 +66,22 @@ from sim.loads.pressure import janssen, lateral_ratio
 KINETICS = {"knight": 0, "stretched": 1}
 
 
-def densest_fraction(friction_angle, restitution):
+def densest_fraction(friction_angle, restitution, params=None):
     """phi_inf: the densest overall solid fraction of a vibrated bed of this material (calibrated).
 
     ``friction_angle`` (deg, internal = wall) and ``restitution`` (normal, en) of the
-    grains. See :data:`DENSEST` for the form and the runs that fixed it.
+    grains, scalars or arrays. ``params``: ``fraction``, ``friction_slope`` and
+    ``restitution_slope`` in place of :data:`DENSEST`'s (a fit tries its own). See
+    :data:`DENSEST` for the form and the runs that fixed it.
     """
-    d = DENSEST
-    return (d["fraction"] + d["friction_slope"] * (math.tan(math.radians(friction_angle)) - d["friction_ref"])
-            + d["restitution_slope"] * (restitution - d["restitution_ref"]))
+    d = dict(DENSEST, **(params or {}))
+    return (d["fraction"] + d["friction_slope"] * friction_term(friction_angle)
+            + d["restitution_slope"] * (np.asarray(restitution) - d["restitution_ref"]))
+
+
+def friction_term(friction_angle):
+    """tan(friction) - tan(25 deg): how the densest state and the packing rule take the friction angle."""
+    return np.tan(np.radians(friction_angle)) - FRICTION_REF
 
 
 def closed_form(kinetics, shape, qmax, reduced_age):
@@ -148,44 +155,41 @@ def twin_fill(data):
     stands higher, H = N <V> / (phi_o pi R^2) with phi_o = phi (1 - A d / D)(1 - B d / H),
     which is linear in H (:func:`rule_fill`).
     """
-    count, mean_vol, radius = _twin_count(data)
-    solid_height = count * mean_vol / (math.pi * radius**2)
     measured = data["dem"].get("measured_fill")
-    fill = measured if measured is not None else rule_fill(data, solid_height)
-    return fill, solid_height / fill
-
-
-def _twin_count(data):
-    """(sphere count, mean sphere volume m^3, bin radius m) of a twin's DEM bed."""
-    dem = data["dem"]
-    d, spread = dem.get("particle_diameter", DEM_DEFAULTS["particle_diameter"]), dem.get("size_spread", 0.07)
-    radius = 0.5 * data["bin"]["diameter"]
-    mean_vol = math.pi / 6.0 * d**3 * (1.0 + spread * spread)
-    count = dem.get("count")
-    if count is None:
-        target = dem.get("fill_height") or data["bin"]["height"]
-        count = max(10, round(DEPOSIT_FRACTION * math.pi * radius**2 * target / mean_vol))
-    return count, mean_vol, radius
+    fill = measured if measured is not None else rule_fill(data)
+    return fill, _solid_height(data) / fill
 
 
 def twin_count(data):
     """Sphere count of a twin's DEM bed: ``dem.count``, else what the YADE scripts pour."""
-    return _twin_count(data)[0]
+    dem = data["dem"]
+    if dem.get("count") is not None:
+        return dem["count"]
+    target = dem.get("fill_height") or data["bin"]["height"]
+    return max(10, round(DEPOSIT_FRACTION * math.pi * (0.5 * data["bin"]["diameter"]) ** 2 * target
+                         / _mean_volume(dem)))
 
 
-def rule_fill(data, solid_height=None):
+def _mean_volume(dem):
+    d, spread = dem.get("particle_diameter", DEM_DEFAULTS["particle_diameter"]), dem.get("size_spread", 0.07)
+    return math.pi / 6.0 * d**3 * (1.0 + spread * spread)
+
+
+def _solid_height(data):
+    """Height (m) the twin's spheres would fill at a solid fraction of 1."""
+    return twin_count(data) * _mean_volume(data["dem"]) / (math.pi * (0.5 * data["bin"]["diameter"]) ** 2)
+
+
+def rule_fill(data):
     """The packing rule's fill height (m) of a twin's bed: H phi_o = solid height (module constants)."""
-    if solid_height is None:
-        count, mean_vol, radius = _twin_count(data)
-        solid_height = count * mean_vol / (math.pi * radius**2)
     d = data["dem"].get("particle_diameter", DEM_DEFAULTS["particle_diameter"])
     mat = data.get("material", {})
     phi = mat.get("solid_fraction")
     if phi is None:
-        friction = mat.get("friction_angle", YADE_DEFAULTS["material.friction_angle"])
-        phi = RULE_FRACTION + RULE_FRICTION_SLOPE * (math.tan(math.radians(friction)) - math.tan(math.radians(25.0)))
+        phi = RULE_FRACTION + RULE_FRICTION_SLOPE * float(
+            friction_term(mat.get("friction_angle", YADE_DEFAULTS["material.friction_angle"])))
     # H phi_o = solid height with phi_o = phi (1 - A d/D)(1 - B d/H): H = solid / (phi (1 - A d/D)) + B d
-    return solid_height / (phi * (1.0 - WALL_LOSS * d / data["bin"]["diameter"])) + SURFACE_LOSS * d
+    return _solid_height(data) / (phi * (1.0 - WALL_LOSS * d / data["bin"]["diameter"])) + SURFACE_LOSS * d
 
 
 #: a measured fill whose overall solid fraction (count over fill) is outside this range
@@ -246,10 +250,12 @@ CALIBRATION = {
     "janssen": False,
 }
 
-#: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - friction_ref)
+#: the friction angle's reference, tan 25 deg (the campaign's base material; :func:`friction_term`)
+FRICTION_REF = math.tan(math.radians(25.0))
+#: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.6085, "friction_ref": math.tan(math.radians(25.0)), "friction_slope": 0.03451,
+DENSEST = {"fraction": 0.6085, "friction_slope": 0.03451,
            "restitution_ref": 0.5, "restitution_slope": -0.01512}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the

@@ -268,9 +268,9 @@ def _implied(s, source):
             comp.setdefault(key, value)
         if "max_strain" not in comp and "max_bulk_density" not in s.get("material", {}):
             mat = s.get("material", {})
-            comp.setdefault("densest_fraction", cp.densest_fraction(
+            comp.setdefault("densest_fraction", float(cp.densest_fraction(
                 mat.get("friction_angle", cp.YADE_DEFAULTS["material.friction_angle"]),
-                s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION)))
+                s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION))))
     if "dem" in s and "chain" not in s:
         dem = s["dem"]
         for key, value in cp.DEM_DEFAULTS.items():

@@ -11,6 +11,10 @@ and keeping the best of ``--rounds`` each, and the speed-up after/before is prin
 Goals: the default scene (friction + wedge-in) >= 1.5x the kernel before the redesign
 of the kernel state, the linear undamped chain >= 3e8 layer-steps/s.
 
+``--law-cost`` does the same for the default compaction scene (``--set
+model.consolidation="compaction"``): the calibrated law's share of its time, and wedge-in's
+in its place.
+
 ``--breakdown`` measures where the default scene's time goes: in one process, the
 default scene and the same scene with one piece of work left out are timed in turn
 (``--rounds`` x 4 alternations, best of each), and the share of the time that piece
@@ -61,9 +65,15 @@ BREAKDOWN = [
     ("wedge-in closure (every 1/8 period)", ['model.consolidation="none"']),
     ("friction update (viscous dampers instead)", ['model.damping="viscous"', "model.damping_ratio=0.05"]),
 ]
+#: the default compaction scene (the calibrated law, sim.model.compaction), and the law left out: the
+#: same chain (contact and dampers as the compaction scene resolves them) without consolidation
+COMPACTION = ['model.consolidation="compaction"']
+COMPACTION_BREAKDOWN = [("the compaction law (consolidation none)", ['model.consolidation="none"']),
+                        ("wedge-in instead of the law", ['model.consolidation="wedge-in"'])]
 
 
-def _breakdown(rounds, steps):
+def _breakdown(rounds, steps, base=(), pieces=BREAKDOWN, title="left out of the default scene"):
+    """Per piece: the scene (``base`` on the default scene) with and without it, and the piece's share."""
     import time
 
     import numpy as np
@@ -73,7 +83,7 @@ def _breakdown(rounds, steps):
     from sim.scene import load_scene
 
     def prepared(sets):
-        sim = Simulation(load_scene("wheat-model-bin", sets))
+        sim = Simulation(load_scene("wheat-model-bin", list(base) + list(sets)))
         sim.set_initial()
         z, zd, om, ph = sim.excitation.sample(np.arange(steps + 1) * sim.dt)
         rec = sim.make_recorder(capacity=steps // sim.rec_every + 2)
@@ -87,8 +97,8 @@ def _breakdown(rounds, steps):
         sim.kernel(steps, 0, 0, bundles, drive)
         return time.perf_counter() - t0
 
-    print(f"{'left out of the default scene':40s} {'with':>10s} {'without':>10s} {'share':>6s}")
-    for label, sets in BREAKDOWN:
+    print(f"{title:40s} {'with':>10s} {'without':>10s} {'share':>6s}")
+    for label, sets in pieces:
         runs = (prepared([]), prepared(sets))
         best = [min(timed(r) for _ in range(2)) for r in runs]  # compiles and warms both
         for _ in range(4 * rounds):
@@ -98,15 +108,29 @@ def _breakdown(rounds, steps):
               flush=True)
 
 
+def _law_cost(rounds, steps):
+    """The compaction law's cost on the default compaction scene: with it, without it, wedge-in instead."""
+    from sim.scene import load_scene
+
+    scene = load_scene("wheat-model-bin", COMPACTION)
+    # the chain the law runs on, said explicitly, so that leaving the law out changes nothing else
+    same = [f'model.{k}="{scene.get("model." + k)}"' for k in ("contact", "damping", "damping_reference")]
+    _breakdown(rounds, steps, COMPACTION + same, COMPACTION_BREAKDOWN, "left out of the compaction scene")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--before", help="git revision to time as well (same run, same machine)")
     p.add_argument("--rounds", type=int, default=2, help="alternating timings per side (default 2)")
     p.add_argument("--steps", type=int, default=200_000, help="kernel steps per timing (default 200000)")
     p.add_argument("--breakdown", action="store_true", help="only the cost breakdown of the default scene")
+    p.add_argument("--law-cost", action="store_true",
+                   help="only the compaction law's share of the default compaction scene's time")
     args = p.parse_args(argv)
     if args.breakdown:
         return _breakdown(args.rounds, args.steps // 2)
+    if args.law_cost:
+        return _law_cost(args.rounds, args.steps // 2)
     tree = None
     if args.before:
         tree = os.path.join(tempfile.mkdtemp(prefix="bench-before-"), "tree")

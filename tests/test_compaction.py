@@ -45,6 +45,27 @@ def test_rate_law_steps_follow_the_closed_form(kinetics, shape):
     assert q < qmax
 
 
+def test_knight_rate_at_constant_drive_is_knight_with_the_activated_rate():
+    """knight-rate at a constant X (rigid bed, Gamma 0.5): from the closures at t1 the closed form of
+    knight with B exp(-X0 / X) and tau = tau0 predicts those at t2; with knight's activation of
+    tau instead the same closures are far off (the two forms differ)."""
+    x0, shape, tau0, gamma = 0.8, 0.4, 1.5, 0.5
+    sc = twin(excitation__gamma=gamma, run__duration=2.0, dem__young=1e9, compaction__janssen=False,
+              compaction__tau0=tau0, compaction__x0=x0, compaction__shape=shape, compaction__max_strain=0.1,
+              compaction__kinetics="knight-rate", compaction__x1=0.0, run__record=["consolidation"])
+    sim, out = simulate(sc)
+    t, q = out["time"], out["consolidation"]
+    i1, i2 = np.searchsorted(t, [0.5 - 1e-9, 1.9 - 1e-9])
+    qmax = 0.1 * sim.chain.thickness
+    b = shape * np.exp(-x0 / gamma)
+    age1 = np.expm1(q[i1] / (b * (qmax - q[i1])))
+    age2 = age1 + (t[i2] - t[i1]) * 30.0 / tau0
+    predicted = closed_form("knight", b, qmax, age2)
+    np.testing.assert_allclose(q[i2], predicted, rtol=0.02)
+    slow = closed_form("knight", shape, qmax, age1 + (t[i2] - t[i1]) * 30.0 / (tau0 * np.exp(x0 / gamma)))
+    assert np.min(np.abs(slow / q[i2] - 1.0)) > 0.1
+
+
 def test_rate_law_at_constant_drive_in_the_kernel_matches_its_closed_form():
     # a very stiff twin (f1 about 1.4 kHz) on a floor at Gamma 0.5: after the ramp every
     # spring cycles with X = Gamma (rigid bed; overburden reference, so X is exactly the
@@ -173,9 +194,12 @@ def test_container_damper_matches_the_base_excited_oscillator():
     {"consolidation": "compaction", "damping": "friction", "damping_reference": "container"},
     {"consolidation": "compaction", "contact": "linear", "damping": "none"},
     {"consolidation": "none", "damping": "viscous", "damping_ratio": 0.1, "damping_reference": "container"},
+    {"consolidation": "compaction", "kinetics": "knight-rate"},
 ])
 def test_kernel_matches_numpy_reference(model):
-    sc = twin(excitation__gamma=1.5, run__duration=0.3, run__record_interval=1e-3,
+    model = dict(model)
+    comp = {"compaction__kinetics": model.pop("kinetics")} if "kinetics" in model else {}
+    sc = twin(excitation__gamma=1.5, run__duration=0.3, run__record_interval=1e-3, **comp,
               run__record=["displacement", "contact_force"] + (["consolidation"] if model["consolidation"] !=
                                                                "none" else []),
               **{f"model__{k}": v for k, v in model.items()})

@@ -597,7 +597,8 @@ def compaction_phase(b, cycles):
     """The compaction rate law over the last ``cycles`` drive cycles (sim.model.compaction).
 
     Each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref) over the
-    interval sets the time scale tau = tau0 exp(X0 / X) (cycles) and the densest state
+    interval sets the time scale tau = tau0 exp(X0 / X) (cycles; ``knight-rate``: tau = tau0
+    and the rate B exp(-X0 / X) of the logarithm instead) and the densest state
     it can reach, q_inf = q_max (1 - exp(-X / X1)) (X1 = 0: q_max); the kinetics moves
     the closure by cycles / tau of reduced age (:func:`compacted`). That increment is
     not applied at once (a step of closure would shock a stiff bed into ringing) but
@@ -620,7 +621,10 @@ def compaction_phase(b, cycles):
             qmax *= -math.expm1(-ratio / p.comp_x1)
         if expo > 700.0 or q >= qmax:
             continue
-        new = compacted(p.comp_kinetics, p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
+        if p.comp_kinetics == 2:  # knight-rate: the activation acts on the rate B of the logarithm
+            new = compacted(0, p.comp_shape * math.exp(-expo), q, qmax, cycles / p.comp_tau)
+        else:
+            new = compacted(p.comp_kinetics, p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
         if new > q:
             s.crate[i] = new - q
 

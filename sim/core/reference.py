@@ -208,10 +208,14 @@ def _compaction(b, cycles):
     live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < qlim))[0]
     q, qmax = s.closure[live], qlim[live]
     da = cycles / (p.comp_tau * np.exp(expo[live]))
-    if p.comp_kinetics == 0:
-        el = q / (p.comp_shape * (qmax - q))
+    shape = p.comp_shape
+    if p.comp_kinetics == 2:  # knight-rate: tau = tau0, the activation on B
+        da = np.full(live.size, cycles / p.comp_tau)
+        shape = p.comp_shape * np.exp(-expo[live])
+    if p.comp_kinetics in (0, 2):
+        el = q / (shape * (qmax - q))
         el = el + np.log1p(da * np.exp(-el))
-        new = qmax * (1.0 - 1.0 / (1.0 + p.comp_shape * el))
+        new = qmax * (1.0 - 1.0 / (1.0 + shape * el))
     else:
         a = (-np.log1p(-q / qmax)) ** (1.0 / p.comp_shape) + da
         new = -qmax * np.expm1(-(a ** p.comp_shape))

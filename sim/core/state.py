@@ -94,7 +94,7 @@ Params = namedtuple("Params", [
     "comp_x0",        # compaction: activation stress ratio X0 (tau = tau0 exp(X0 / X))
     "comp_x1",        # compaction: saturation stress ratio X1 of the reachable densest state (0: none)
     "comp_shape",     # compaction: B (knight) or beta (stretched)
-    "comp_kinetics",  # int, compaction kinetics: 0 knight (inverse logarithmic), 1 stretched exponential
+    "comp_kinetics",  # int, compaction kinetics: 0 knight (inverse logarithmic), 1 stretched exponential, 2 knight-rate
 ])
 
 Tables = namedtuple("Tables", [

@@ -25,7 +25,12 @@ layer (spring i), its closure q_i (m; the settlement is the sum) by
   Boutreux & de Gennes 1997 in rate form)
   ``q = q_max (1 - 1 / (1 + B ln(1 + a)))``, i.e.
   ``dq/dN = (B / tau) (q_max - q)^2 / q_max exp(-q / (B (q_max - q)))``;
-  or ``stretched`` (Philippe & Bideau 2002) ``q = q_max (1 - exp(-a^beta))``.
+  or ``stretched`` (Philippe & Bideau 2002) ``q = q_max (1 - exp(-a^beta))``;
+  or ``knight-rate``: knight's form with the drive acting on the rate of the logarithm,
+  ``B exp(-X0 / X)`` in place of B, and tau = tau0: a slow drive then creeps
+  logarithmically from the first cycle (as the DEM beds do at Gamma 0.5: a third of
+  their 3 s settlement within the first 5 cycles) instead of waiting tau0 exp(X0 / X)
+  cycles, and a strong one saturates within tens of cycles.
   Under a changing drive the reduced age is recovered from q and advanced by
   dN / tau(X) each cycle: exact at constant drive, monotone, never beyond q_max.
 * the densest state ``q_max = h (1 - rho_0 / rho_max)`` of each layer (thickness h),
@@ -63,7 +68,7 @@ import numpy as np
 from sim.loads.pressure import janssen, lateral_ratio
 
 #: kinetics names -> kernel code (``Params.comp_kinetics``)
-KINETICS = {"knight": 0, "stretched": 1}
+KINETICS = {"knight": 0, "stretched": 1, "knight-rate": 2}
 
 
 def densest_fraction(friction_angle, restitution, params=None):

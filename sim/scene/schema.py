@@ -241,11 +241,14 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     },
     "compaction": {
         "kinetics": Key("str", "", "knight: q = q_max (1 - 1 / (1 + B ln(1 + a))), inverse logarithmic (Knight et al. "
-                        "1995); stretched: q = q_max (1 - exp(-a^beta)) (Philippe & Bideau 2002); a = cycles / tau",
-                        choices=("knight", "stretched")),
+                        "1995); stretched: q = q_max (1 - exp(-a^beta)) (Philippe & Bideau 2002); a = cycles / tau; "
+                        "knight-rate: knight with tau = tau0 and the drive acting on the rate of the logarithm, "
+                        "B exp(-X0 / X) in place of B (a slow drive creeps logarithmically from the first cycle)",
+                        choices=("knight", "stretched", "knight-rate")),
         "tau0": Key("float", "cycles", "time scale tau0 of tau = tau0 exp(X0 / X) at a large stress ratio X",
                     lo=0, lo_open=True, hi=1e12),
-        "x0": Key("float", "", "activation stress ratio X0 of tau = tau0 exp(X0 / X)", lo=0, hi=1e3),
+        "x0": Key("float", "", "activation stress ratio X0 of tau = tau0 exp(X0 / X) (knight-rate: of B exp(-X0 / X))",
+                  lo=0, hi=1e3),
         "shape": Key("float", "", "B (knight) or beta (stretched) of the kinetics", lo=0, lo_open=True, hi=100),
         "x1": Key("float", "", "saturation stress ratio X1: a drive X compacts at most to q_max (1 - exp(-X / X1)) "
                   "(0: to q_max at any drive)", lo=0, hi=1e3),

@@ -8,7 +8,10 @@
 * :func:`validation_script` imports a script of ``validation/`` as a module (the reports).
 * :func:`make_history` writes a real history with ``sim run``; the session fixtures
   ``short_history``, ``layered`` (per-layer records) and ``protocol`` (amplitude steps)
-  are made once per test session (treat them as read-only).
+  are made once per test session (per worker under pytest-xdist; treat them as read-only).
+* under pytest-xdist (``--dist loadgroup``) the tests of a module that share a module-scoped
+  fixture run on one worker, so that its fixture (a report's analysis, a run) is made once
+  (:func:`pytest_collection_modifyitems`); every other test goes to whichever worker is free.
 """
 
 import importlib.util
@@ -112,3 +115,11 @@ def h5_modes(monkeypatch):
 
     monkeypatch.setattr(h5py.File, "__init__", spy)
     return opened
+
+
+def pytest_collection_modifyitems(config, items):
+    """Group each module whose tests share a module-scoped fixture onto one xdist worker."""
+    for item in items:
+        defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
+        if any(d.scope in ("module", "class", "package") for fixdefs in defs.values() for d in fixdefs):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))

@@ -16,6 +16,7 @@
 
 import importlib.util
 import os
+import re
 import time
 
 import h5py
@@ -47,9 +48,14 @@ def cli_runner(command):
     return run
 
 
+#: progress lines a long command prints every few seconds of wall time (sim fit): how many appear
+#: depends on the machine's load, so the one-line checks leave them out
+PROGRESS_LINE = re.compile(r"^sim fit: \d+ model runs, \d+ s: cost ")
+
+
 def one_error_line(err):
-    """The only line of ``err``; fails if there are more, none, or a traceback."""
-    lines = [line for line in err.strip().splitlines() if line]
+    """The only line of ``err`` besides progress lines; fails if there are more, none, or a traceback."""
+    lines = [line for line in err.strip().splitlines() if line and not PROGRESS_LINE.match(line)]
     assert len(lines) == 1 and "Traceback" not in err, err
     return lines[0]
 

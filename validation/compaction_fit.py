@@ -2,6 +2,7 @@
 
     python3 validation/compaction_fit.py --grid      # (re)make the grid cache, about 30-60 min on 2 cores
     python3 validation/compaction_fit.py             # the fit and the cross-validation from the cache
+    python3 validation/compaction_fit.py --ship      # and write the fit into sim/model/compaction.py
 
 ``validation/compaction_report.py`` renders what :func:`analyse` returns.
 
@@ -18,7 +19,7 @@ Method. The law (``sim.model.compaction``) has two parts that separate:
   two rooms: :func:`separability`; the closures feed back on the dynamics only through
   the layers' thickness).
 
-So the twins run once per node of a grid of the kinetics (:data:`GRID`), with
+So the twins run once per node of a grid of the kinetics (:data:`GRIDS`), with
 ``compaction.max_strain = REF_STRAIN``; per node the densest-state parameters are a small
 least-squares problem on the scaled curves, and the best node is the fit. The same cache
 serves every fold of the leave-one-group-out cross-validation (:data:`GROUPS`): each fold
@@ -55,8 +56,19 @@ CACHE = os.path.join(HERE, "data", "compaction_grid.npz")
 #: the room (q_max / h) the grid's twins run with: near the cases' own (0.12-0.22 with the fitted
 #: densest state), where the proportion holds to 2.1 % (r27, 30 Hz, Gamma 1 at 0.12) or better
 REF_STRAIN = 0.17
-#: the kinetics nodes: x0, shape (B), x1; tau0 = 1 cycle, kinetics "knight"
-GRID = {"x0": (0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.2, 0.3, 0.4, 0.55), "x1": (0.5, 0.8, 1.2, 2.0)}
+#: the kinetics nodes of each kinetics (sim.model.compaction): x0, shape (B), x1; tau0 = 1 cycle.
+#: knight: the drive sets the time scale, tau0 exp(X0 / X); knight-rate: the rate of the logarithm,
+#: B exp(-X0 / X) (a slow drive creeps from the first cycle, as the DEM at Gamma 0.5 does)
+GRIDS = {"knight": {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0.2, 0.3, 0.4, 0.55),
+                    "x1": (0.5, 0.8, 1.2, 2.0)},
+         "knight-rate": {"x0": (0.2, 0.4, 0.8, 1.2, 1.8), "shape": (0.2, 0.3, 0.6, 1.0, 1.6), "x1": (0.5, 0.8, 1.2)}}
+#: a case new to the cache runs only the nodes whose cost, fitted on the cases the cache holds at
+#: every node, is within PRUNE times the best (the others are far from any fit: on the first 35 runs
+#: 20 of 188 nodes were within 1.5 times the best, and every fold chose among them); a fit uses only
+#: the nodes every one of its cases has
+PRUNE = 1.5
+KINETICS_CODE = {"knight": 0.0, "knight-rate": 2.0}
+NODE_KEYS = ("x0", "shape", "x1")
 #: fractions of a run's shaking at which its curve is compared (the last is the end of shaking)
 CURVE_POINTS = np.linspace(0.025, 1.0, 40)
 CURVE_WEIGHT = 0.5
@@ -64,6 +76,11 @@ DENSEST_KEYS = ("fraction", "friction_slope", "restitution_slope")
 #: half-width of a fold's prediction band, in RMS relative errors of the cases it was fitted on
 BAND_Z = 2.0
 DENSEST_START = (0.6, 0.0, 0.0)
+#: the fit is robust (Cauchy loss: quadratic below this relative residual, logarithmic above), so that a
+#: case the law cannot follow does not set the parameters of every other: the DEM at E 5e7 Pa and
+#: Gamma 1 settles a quarter of the E 1e7 Pa bed's, which a law driven by the stress ratio alone
+#: cannot see (validation/report/compaction.md, "Where the law fails")
+ROBUST_SCALE = 0.2
 DENSEST_BOUNDS = ((0.5, -0.5, -0.5), (0.74, 0.5, 0.5))
 
 
@@ -107,7 +124,13 @@ def dem_curve(run):
 
 # ----------------------------------------------------------------------------- grid runs
 def nodes():
-    return [dict(zip(GRID, v)) for v in itertools.product(*GRID.values())]
+    """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1."""
+    return [dict(kinetics=kin, **dict(zip(NODE_KEYS, v)))
+            for kin, grid in GRIDS.items() for v in itertools.product(*(grid[k] for k in NODE_KEYS))]
+
+
+def _node_key(node):
+    return (KINETICS_CODE[node["kinetics"]],) + tuple(float(node[k]) for k in NODE_KEYS)
 
 
 def _twin_curve(args):
@@ -115,57 +138,88 @@ def _twin_curve(args):
     name, i, node, run = args
     from compaction_report import model_run
 
-    sets = [f"compaction.{k}={float(v)!r}" for k, v in node.items()]
-    sets += ['compaction.kinetics="knight"', "compaction.tau0=1.0", f"compaction.max_strain={REF_STRAIN!r}"]
+    sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
+    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0", f"compaction.max_strain={REF_STRAIN!r}"]
     _, out = model_run(run, sets)
     curve = np.interp(CURVE_POINTS * run["duration"], out["time"], out["settlement"])
     return name, i, curve, float(out["settlement"][-1])
 
 
 def make_grid(runs, workers=2, cache=CACHE):
-    """Run every case's twin at every node (missing ones only) and store the cache."""
+    """Run the twins the cache lacks and store it: first the nodes missing from the cases it holds,
+    then the cases new to it, at the nodes :func:`promising` ranks on the cases that hold every node."""
     have = load_cache(cache)
-    todo = []
-    for name, run in runs.items():
-        if name in have["cases"]:
-            continue
-        slim = {k: v for k, v in run.items() if k not in ("bands",)}
-        todo += [(name, i, node, slim) for i, node in enumerate(nodes())]
-    t0 = time.perf_counter()
-    curves = {name: np.full((len(nodes()), len(CURVE_POINTS)), np.nan) for name in {t[0] for t in todo}}
-    finals = {name: np.full(len(nodes()), np.nan) for name in curves}
-    with ProcessPoolExecutor(workers) as pool:
-        for k, (name, i, curve, final) in enumerate(pool.map(_twin_curve, todo, chunksize=4)):
-            curves[name][i], finals[name][i] = curve, final
-            if k % 200 == 0:
-                print(f"grid: {k} of {len(todo)} twin runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-    for name in curves:
-        have["cases"][name] = {"curve": curves[name], "final": finals[name]}
+    old = [(name, i) for name, c in have["cases"].items() if name in runs
+           for i in np.nonzero(~np.isfinite(c["final"]))[0]]
+    _run_twins(have, runs, old, workers, cache)
+    new = [name for name in runs if name not in have["cases"]]
+    if new:
+        complete = {n for n, c in have["cases"].items() if n in runs and np.all(np.isfinite(c["final"]))}
+        wanted = promising(_prepared({n: runs[n] for n in complete}, have)) if complete else range(len(nodes()))
+        print(f"grid: {len(new)} new cases at {len(wanted)} of {len(nodes())} nodes", file=sys.stderr)
+        for name in new:
+            have["cases"][name] = {"curve": np.full((len(nodes()), len(CURVE_POINTS)), np.nan),
+                                   "final": np.full(len(nodes()), np.nan)}
+        _run_twins(have, runs, [(name, i) for name in new for i in wanted], workers, cache)
     save_cache(have, cache)
     return have
 
 
+def _run_twins(have, runs, pairs, workers, cache):
+    """Run the (case, node index) twins on a process pool into ``have``, saving every 200."""
+    if not pairs:
+        return
+    slim = {name: {k: v for k, v in runs[name].items() if k != "bands"} for name in {n for n, _ in pairs}}
+    todo = [(name, int(i), nodes()[i], slim[name]) for name, i in pairs]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(workers) as pool:
+        for k, (name, i, curve, final) in enumerate(pool.map(_twin_curve, todo, chunksize=4)):
+            have["cases"][name]["curve"][i], have["cases"][name]["final"][i] = curve, final
+            if k % 200 == 0:
+                print(f"grid: {k} of {len(todo)} twin runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+                if k:
+                    save_cache(have, cache)  # an interrupted grid keeps what it ran
+
+
+def promising(cases):
+    """Indices of the nodes whose fitted cost on ``cases`` is within :data:`PRUNE` times the best."""
+    costs = np.array([_fit_node(cases, i)[1] for i in range(len(nodes()))])
+    return [int(i) for i in np.nonzero(costs <= PRUNE * np.nanmin(costs))[0]]
+
+
 def load_cache(cache=CACHE):
-    out = {"cases": {}, "grid": GRID, "ref_strain": REF_STRAIN, "points": CURVE_POINTS}
+    """The cached twin curves, each case's arrays on :func:`nodes` (NaN where a node was not run)."""
+    out = {"cases": {}, "grid": GRIDS, "ref_strain": REF_STRAIN, "points": CURVE_POINTS}
     if not os.path.exists(cache):
         return out
     z = np.load(cache, allow_pickle=False)
     meta = json.loads(str(z["meta"]))
-    if meta["grid"] != {k: list(v) for k, v in GRID.items()} or meta["ref_strain"] != REF_STRAIN:
-        return out  # another grid: start again
+    if meta["ref_strain"] != REF_STRAIN or len(meta["points"]) != len(CURVE_POINTS):
+        return out  # another reference room or other curve points: start again
+    old = "kinetics" not in meta["keys"]  # a cache of knight alone
+    index = {tuple([0.0] * old + node): j for j, node in enumerate(meta["nodes"])}
+    where = [index.get(_node_key(node)) for node in nodes()]
     for name in meta["cases"]:
-        out["cases"][name] = {"curve": z[name + "/curve"], "final": z[name + "/final"]}
+        curve = np.full((len(where), len(CURVE_POINTS)), np.nan)
+        final = np.full(len(where), np.nan)
+        for i, j in enumerate(where):
+            if j is not None:
+                curve[i], final[i] = z[name + "/curve"][j], z[name + "/final"][j]
+        out["cases"][name] = {"curve": curve, "final": final}
     return out
 
 
 def save_cache(have, cache=CACHE):
-    meta = {"grid": {k: list(v) for k, v in GRID.items()}, "ref_strain": REF_STRAIN,
-            "cases": sorted(have["cases"]), "kinetics": "knight", "tau0": 1.0}
+    meta = {"nodes": [list(_node_key(node)) for node in nodes()], "keys": ["kinetics"] + list(NODE_KEYS),
+            "kinetics_codes": KINETICS_CODE, "ref_strain": REF_STRAIN, "points": [float(v) for v in CURVE_POINTS],
+            "cases": sorted(have["cases"]), "tau0": 1.0}
     arrays = {"meta": np.array(json.dumps(meta))}
     for name, c in have["cases"].items():
         arrays[name + "/curve"] = c["curve"]
         arrays[name + "/final"] = c["final"]
-    np.savez_compressed(cache, **arrays)
+    tmp = cache + ".part.npz"
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, cache)
 
 
 # ----------------------------------------------------------------------------- the fit
@@ -219,10 +273,12 @@ def _prepared(runs, have):
     return Cases(out)
 
 
-def fit(cases):
-    """(node index, densest parameters, cost) minimising the residuals over the grid."""
+def _fit_node(cases, i):
+    """(densest parameters, cost) of the least-squares fit at node ``i`` (cost NaN where a case lacks it)."""
     from scipy.optimize import least_squares
 
+    if not np.all(np.isfinite(cases.final[:, i])):
+        return None, float("nan")
     # a material term only where the cases hold more than one value of it
     free = np.array([True, np.ptp(cases.friction) > 0, np.ptp(cases.en) > 0])
     start = np.array(DENSEST_START)
@@ -233,13 +289,18 @@ def fit(cases):
         x[free] = p
         return x
 
+    sol = least_squares(lambda p: cases.residuals(i, full(p)), start[free], bounds=(lo, hi), loss="cauchy",
+                        f_scale=ROBUST_SCALE)
+    return tuple(float(v) for v in full(sol.x)), float(sol.cost)
+
+
+def fit(cases):
+    """(node index, densest parameters, cost) minimising the residuals over the grid (nodes every case has)."""
     best = None
     for i in range(len(nodes())):
-        if not np.all(np.isfinite(cases.final[:, i])):
-            continue
-        sol = least_squares(lambda p: cases.residuals(i, full(p)), start[free], bounds=(lo, hi))
-        if best is None or sol.cost < best[2]:
-            best = (i, tuple(float(v) for v in full(sol.x)), float(sol.cost))
+        densest, cost = _fit_node(cases, i)
+        if densest is not None and (best is None or cost < best[2]):
+            best = (i, densest, cost)
     return best
 
 
@@ -292,18 +353,42 @@ def analyse(runs=None):
     node, densest, cost = fit(cases)
     return {"node": nodes()[node], "densest": dict(zip(DENSEST_KEYS, densest)), "cost": cost,
             "cases": case_errors(cases, node, densest), "folds": cross_validate(cases),
-            "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names)}
+            "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names),
+            "n_promising": int(np.sum(np.all(np.isfinite(cases.final), axis=0)))}
+
+
+LAW = os.path.join(os.path.dirname(HERE), "sim", "model", "compaction.py")
+
+
+def ship(res, path=LAW):
+    """Write the fit on every case into the shipped CALIBRATION (kinetics node) and DENSEST of ``path``."""
+    import re
+
+    text = open(path, encoding="utf-8").read()
+    for key, value in list(res["node"].items()) + list(res["densest"].items()):
+        digits = 4 if key in DENSEST_KEYS else 3
+        pattern = rf'("{key}": )("[a-z-]+"|[-+0-9.e]+)'
+        if len(re.findall(pattern, text)) != 1:
+            raise SystemExit(f"compaction_fit: {path} has no single '\"{key}\": value' to replace")
+        new = f'"{value}"' if isinstance(value, str) else f"{round(value, digits + 1):g}"
+        text = re.sub(pattern, lambda m: m.group(1) + new, text)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(text)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid", action="store_true", help="run the twins of the cases missing from the cache")
+    ap.add_argument("--ship", action="store_true",
+                    help="write the fit on every case into sim/model/compaction.py (CALIBRATION, DENSEST)")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     runs = campaign_runs()
     if args.grid:
         make_grid(runs, args.workers)
     res = analyse(runs)
+    if args.ship:
+        ship(res)
     print(json.dumps({k: res[k] for k in ("node", "densest", "cost", "n_cases", "missing")}, indent=1))
     for f in res["folds"]:
         print(f"{f['kind']:10s} {f['group']:22s} n={len(f['cases']):2d} mean {f['mean']:.3f} worst {f['worst']:.3f} "

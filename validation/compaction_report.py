@@ -74,6 +74,8 @@ MEASURED_WHEAT_F1 = 3.5
 #: the fraction of its final value at which a protocol's settlement counts as "at its maximum"
 AT_MAXIMUM = 0.95
 FIT_KEYS = ("x0", "shape", "x1")
+#: how many long holds the acceptance asks for
+HOLDS_ASKED = 4
 #: where the long holds are compared, as percentages of their duration
 HOLD_POINTS = Seq([25, 50, 100], sep=" / ")
 #: the kinds of groups the cross-validation leaves out, in the table's order
@@ -362,7 +364,7 @@ REPORT = [
     "{n_pred:d} held-out DEM runs fall inside it. The acceptance asks {accept_cv_mean:.0%} and "
     "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
     "the final settlement, {curve_ok:met|not met} for the curve. {seed_text}{missing_text}",
-    "| left out | cases | mean error | worst error | worst curve RMS | kinetics node (x0, B, x1) | densest "
+    "| left out | cases | mean error | worst error | worst curve RMS | kinetics node (kinetics, x0, B, x1) | densest "
     "fraction, friction slope, restitution slope |\n|---|---|---|---|---|---|---|\n{fold_table}",
     "## Every case",
     "DEM against the shipped calibration (fitted on every case) and against the cross-validation's predictions "
@@ -372,8 +374,21 @@ REPORT = [
     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{case_table}",
     "![settlement against time](figures/compaction_time.png)\n\n"
     "![final settlement, layered against DEM](figures/compaction_parity.png)",
+    "## What drives it: cycles, time or stroke",
+    "At the same Gamma the r27 bin was shaken at {evidence_freqs} Hz. If compaction went with the number of "
+    "cycles, the three runs would agree after the same number of cycles; with time, at the same time; with the "
+    "floor's travel (4 A per cycle, A falling as 1 / f^2), after the same travel. The DEM's settlement (per-cycle "
+    "maximum) after {evidence_cycles:d} cycles, after {evidence_time:.2f} s and after the travel of {evidence_cycles:d} "
+    "cycles at {evidence_fhi:g} Hz, and the spread of the three (standard deviation over mean):",
+    "| Gamma | after the same cycles (mm) | spread | at the same time (mm) | spread | after the same travel (mm) | spread |",
+    "|---|---|---|---|---|---|---|",
+    "{evidence_table}",
+    "{evidence_text}",
     "## Long holds",
     "{hold_text}",
+    "{hold_summary}",
+    "## Where the law fails",
+    "{fails_text}",
     "## Calibration",
     "{refit_text}",
     "The shipped values: {shipped}; densest fraction {dens_fraction:.4f} {dens_friction:+.4f} (tan phi - tan {ref_angle:g} "
@@ -383,6 +398,7 @@ REPORT = [
     "The DEM's solid fraction in fixed height bands (central region) before and after shaking, as a "
     "volumetric strain, against the chain's per-layer compaction strain in the same bands: "
     "{profile_text}",
+    "{profile_summary}",
     "![depth profile](figures/compaction_depth.png)",
     "## Structure angle",
     "{angle_text}",
@@ -419,13 +435,13 @@ ITEMS.update({
     "case": "| {name} | {frequency:g} | {gamma:.3g} | {amp_mm:.3f} | {duration:.1f} | {bin_mm:.0f} | {d_mm:g} | "
             "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {cv_material} | "
             "{cv_frequency} | {cv_bin} | {dem_th} | {lay_th} |",
-    "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {x0:g}, {shape:g}, "
+    "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {kinetics}, {x0:g}, {shape:g}, "
             "{x1:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
     "hold": "{name} ({frequency:g} Hz, Gamma {gamma:g}, {duration:.0f} s, {cycles:d} cycles), predicted with the long "
             "holds left out: at {points} % of the hold {e25:+.1%} / {e50:+.1%} / {e100:+.1%}; curve RMS "
             "{rms:.1%}.",
-    "hold_summary": "Worst |error| at {points} % of the long holds: {hold_worst:.1%} (acceptance {hold_tol:.0%}: "
-                    "{hold_ok:met|not met}).",
+    "hold_summary": "Worst |error| at {points} % of the {n:d} long holds stored: {hold_worst:.1%} (acceptance "
+                    "{hold_tol:.0%} on at least {holds_asked:d} holds: {hold_ok:met|not met}).",
     "no_hold": "No long hold is stored yet (validation/make_yade_runs.py general-holds).",
     "missing": " Not yet in the grid cache (run `python3 validation/compaction_fit.py --grid`): {names}.",
     "proto": "| {frequency:d} | {amp_mm:.3f} | {meas_mm:.2f} | {amp_diff:+.0%} | {gamma_at_max:.2f} | "
@@ -448,7 +464,10 @@ ITEMS.update({
               "(stiffness_table adds the change to the scene's theta).",
     "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
                 "the twin's affine moduli: {moduli}.",
-    "refit": "The fit on all {cases:d} cases picks the kinetics node x0 {x0:g}, B {shape:g}, x1 {x1:g} of the grid and "
+    "refit": "The fit on all {cases:d} cases picks the kinetics node {kinetics}, x0 {x0:g}, B {shape:g}, x1 {x1:g} of "
+             "the grid ({n_nodes:d} nodes of two kinetics: the drive on the time scale, knight, or on the rate, "
+             "knight-rate; {n_best:d} of them run on every case: the later runs only at the nodes within {prune:g} "
+             "times the best cost on the runs before them) and "
              "the densest fraction {fr:.4f} {fs:+.4f} (tan phi - tan {ref_angle:g} deg) {rs:+.4f} (en - {ref_en:g}); cost {cost:.3g} "
              "(fit and folds from the cache in {wall:.1f} s). {ship_note:The shipped set is this fit.|The shipped set "
              "differs from this fit (regenerate the cache and update sim.model.compaction).}",
@@ -456,12 +475,42 @@ ITEMS.update({
              "deviation over mean of the final settlement), beside the errors above.",
     "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
     "profile": "{name}: bands at {heights} mm, DEM strain {dem}, layered {lay}.",
+    "fails": "{is_worst:The worst prediction of the shipped fit|A prediction the shipped fit misses} is {name} "
+             "({err:+.0%}; its material left out, {err_cv:+.0%}). "
+             "The DEM bed of Young's modulus {young:g} Pa at Gamma {gamma:g} settles {dem:.2f} mm, {ratio:.2f} times the "
+             "{young_base:g} Pa bed's {dem_base:.2f} mm at the same drive (both r20 at {f:g} Hz, the same packing), while at "
+             "Gamma {gamma2:g} the two settle {dem2:.2f} and {dem2_base:.2f} mm. The chain sees stiffer contacts only "
+             "through its dynamics, and at {f:g} Hz both beds move with the floor, so their stress ratio, and the law's "
+             "settlement ({lay:.2f} and {lay_base:.2f} mm), are nearly the same. Near Gamma {gamma:g}, where the bed no longer "
+             "lifts off, the DEM compacts with the cyclic strain (stress over stiffness: {stiff_ratio:g} times larger in the "
+             "softer bed), as the high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis) have "
+             "it through their strain amplitude; this law has no such term yet. The fit is robust (Cauchy loss, "
+             "scale {robust:.0%}) so that this case does not set the parameters of every other; it is kept in "
+             "every figure.",
+    "no_fails": "Every material the DEM campaign holds is within the stiffness the law was fitted on.",
+    "evidence": "| {gamma:g} | {cycles} | {sp_cycles:.0%} | {time} | {sp_time:.0%} | {travel} | {sp_travel:.0%} |",
+    "evidence_text": "The travel is refuted at every Gamma (spread {travel_lo:.0%}-{travel_hi:.0%}). Below Gamma "
+                     "{gamma_split:g} the cycles collapse the runs better than time ({cycles_lo_mean:.0%} against "
+                     "{time_lo_mean:.0%} on average); above it the runs near their plateau within tens of cycles, "
+                     "and a plateau reached early agrees on any clock: cycles {cycles_hi_mean:.0%}, time "
+                     "{time_hi_mean:.0%}. The law counts cycles (its time scale tau0 and its reduced age are in "
+                     "cycles), as the slow drives, where the kinetics shows, ask.",
+    "profile_summary": "Over all {n_bands:d} bands of {n_runs:d} runs (the shipped calibration), |layered - DEM| is "
+                       "{dev_mean:.3f} strain on average and {dev_worst:.3f} at worst; {within:d} of {n_bands:d} bands "
+                       "are within {tol:.2f} (acceptance: every band; {profile_ok:met|not met}). The DEM's own scatter "
+                       "per band over its seeds ({seed_cases}) is {seed_sd:.3f} strain (standard deviation, mean over "
+                       "bands; worst band {seed_sd_worst:.3f}): a band's tolerance is about {tol_in_sd:.1f} of the "
+                       "DEM's own standard deviations. The bands are the central region below the surface layer: "
+                       "their mean strain is {bias:+.3f} from the whole bed's (settlement over fill; mean over the "
+                       "runs), which is what the chain's layers share out, so part of the gap is that difference. The "
+                       "profile's shape (each run's bands about their own mean) differs by {shape_mean:.3f} on average "
+                       "and {shape_worst:.3f} at worst; {shape_within:d} of {n_bands:d} bands within {tol:.2f}.",
     "proto_text": "The amplitude at maximum is the first step at whose end the settlement reaches {at_max:.0%} "
                   "of the protocol's largest. Amplitudes within {amp_tol:.0%} of the measured ones: {amp_ok:d} "
                   "of {n:d}; maximum settlement within {max_tol:.0%} of the thesis' value: {max_ok:d} of {n:d}.",
 })
 
-NOT_NUMBERS = not_numbers(r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
+NOT_NUMBERS = not_numbers(r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
                           r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+")
 TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
 
@@ -496,10 +545,13 @@ def cv_numbers(rows, cv):
                   "e50": r["cv"]["hold"]["at"][0.5], "e100": r["cv"]["hold"]["at"][1.0],
                   "rms": r["cv"]["hold"]["curve_rms"], "points": HOLD_POINTS} for r in holds]
     hold_worst = max((abs(h[k]) for h in hold_rows for k in ("e25", "e50", "e100")), default=float("nan"))
+    hold_summary = ""
     if hold_rows:
-        hold_text = each(hold_rows, "hold") + "\n\n" + each(
-            [{"hold_worst": hold_worst, "hold_tol": HOLD_TOL, "hold_ok": Pick(hold_worst <= HOLD_TOL),
-              "points": HOLD_POINTS}], "hold_summary")
+        hold_text = each(hold_rows, "hold")
+        hold_summary = each([{"hold_worst": hold_worst, "hold_tol": HOLD_TOL, "n": len(hold_rows),
+                              "holds_asked": HOLDS_ASKED,
+                              "hold_ok": Pick(hold_worst <= HOLD_TOL and len(hold_rows) >= HOLDS_ASKED),
+                              "points": HOLD_POINTS}], "hold_summary")
     else:
         hold_text = each([{}], "no_hold")
     folds = [dict(f, n=len(f["cases"]), fr=f["densest"][0], fs=f["densest"][1], rs=f["densest"][2], **f["node"])
@@ -513,8 +565,11 @@ def cv_numbers(rows, cv):
         "curve_mean": float(np.mean(rms)), "accept_cv_mean": CV_MEAN_TOL, "accept_cv_worst": CV_WORST_TOL,
         "accept_curve": CURVE_TOL, "cv_ok": Pick(np.mean(errs) <= CV_MEAN_TOL and np.max(errs) <= CV_WORST_TOL),
         "curve_ok": Pick(np.max(rms) <= CURVE_TOL), "fold_table": each(folds, "fold"), "hold_text": hold_text,
+        "hold_summary": hold_summary,
         "missing_text": each([{"names": Seq(cv["missing"])}], "missing") if cv["missing"] else "",
         "refit_text": each([dict(node, cases=cv["n_cases"], fr=dens["fraction"], fs=dens["friction_slope"],
+                                 n_nodes=len(compaction_fit.nodes()), n_best=cv["n_promising"],
+                                 prune=compaction_fit.PRUNE,
                                  rs=dens["restitution_slope"], cost=cv["cost"], wall=cv["wall"], **_refs(),
                                  ship_note=Pick(shipped_matches(cv)))], "refit"),
         "n_materials": len({r["groups"]["material"] for r in rows}),
@@ -523,19 +578,134 @@ def cv_numbers(rows, cv):
     }
 
 
+#: the DEM cases run with several packings (seeds 2 and 3 beside the first)
+SEED_CASES = ("r27_30hz_gamma1.5", "r20_30hz_gamma1.5")
+
+
+def seed_sentences(rows):
+    """A sentence per case of :data:`SEED_CASES` with other packings stored: the DEM's scatter of the final settlement."""
+    out = []
+    for base in SEED_CASES:
+        seeds = [r for r in rows if r["name"] in (base, base + "_seed2", base + "_seed3")]
+        vals = [r["dem_settlement"] for r in seeds]
+        bin_, f, g = base.split("_")
+        if len(seeds) > 1:
+            out.append({"n": len(seeds), "case": f"{bin_}, {f[:-2]} Hz, Gamma {g[5:]}",
+                        "names": Seq(r["name"] for r in seeds), "spread": float(np.std(vals) / np.mean(vals))})
+    if not out:
+        return each([{"case": Seq(SEED_CASES), "names": Seq(r["name"] for r in rows if r["name"] in SEED_CASES)}],
+                    "no_seeds")
+    return each(out, "seeds", sep=" ")
+
+
+def profile_numbers(rows):
+    """The depth profile against the DEM over every band of every run, and the DEM's own band scatter."""
+    with_bands = [r for r in rows if r["profile"]]
+    dev = np.array([abs(p[2] - p[1]) for r in with_bands for p in r["profile"]])
+    # the profile's shape: each run's bands about their own mean, layered against DEM
+    shape = np.array([abs((p[2] - np.mean([q[2] for q in r["profile"]])) - (p[1] - np.mean([q[1] for q in r["profile"]])))
+                      for r in with_bands for p in r["profile"]])
+    by_name = {r["name"]: r for r in with_bands}
+    sds, cases = [], []
+    for base in SEED_CASES:
+        group = [by_name[n] for n in (base, base + "_seed2", base + "_seed3") if n in by_name]
+        if len(group) < 2:
+            continue
+        cases.append(f"{base} and {len(group) - 1} more")
+        nb = min(len(r["profile"]) for r in group)
+        strains = np.array([[p[1] for p in r["profile"][:nb]] for r in group])
+        sds += list(np.std(strains, axis=0, ddof=1))
+    bias = np.mean([np.mean([p[1] for p in r["profile"]]) - r["dem_settlement"] / r["fill"] for r in with_bands])
+    sd = float(np.mean(sds)) if sds else float("nan")
+    return {"n_bands": int(dev.size), "n_runs": len(with_bands), "dev_mean": float(np.mean(dev)),
+            "dev_worst": float(np.max(dev)), "within": int(np.sum(dev <= PROFILE_TOL)), "tol": PROFILE_TOL,
+            "profile_ok": Pick(bool(np.all(dev <= PROFILE_TOL))), "seed_cases": Seq(cases or ["none stored"]),
+            "seed_sd": sd, "seed_sd_worst": float(np.max(sds)) if sds else float("nan"),
+            "tol_in_sd": PROFILE_TOL / sd if sd > 0 else float("nan"), "bias": float(bias),
+            "shape_mean": float(np.mean(shape)), "shape_worst": float(np.max(shape)),
+            "shape_within": int(np.sum(shape <= PROFILE_TOL))}
+
+
 def shipped_matches(cv, rtol=1e-3):
     """Whether sim.model.compaction ships the fit of ``cv`` (node and densest state)."""
     from sim.model.compaction import CALIBRATION, DENSEST
 
-    same = all(abs(CALIBRATION[k] - v) <= rtol * abs(v) for k, v in cv["node"].items())
+    same = all(CALIBRATION[k] == v if isinstance(v, str) else abs(CALIBRATION[k] - v) <= rtol * abs(v)
+               for k, v in cv["node"].items())
     return same and all(abs(DENSEST[k] - v) <= rtol * max(abs(v), 1e-2) for k, v in cv["densest"].items())
+
+
+#: the r27 frequency triple at each Gamma, and the cycles at which the runs are compared (the 60 Hz run's)
+EVIDENCE_FREQS, EVIDENCE_GAMMAS, EVIDENCE_CYCLES, GAMMA_SPLIT = (15, 30, 60), ("0.5", "1", "1.5", "2", "3"), 20, 1.5
+
+
+def fails_numbers(rows):
+    """The stiffness pair at the two drives (the worst prediction), or the note that there is none."""
+    import compaction_fit
+
+    by = {r["name"]: r for r in rows}
+    stiff = [r for r in rows if r["name"].startswith("r20y") and r["name"].replace("r20y5e7", "r20") in by]
+    pairs = sorted(stiff, key=lambda r: r["gamma"])
+    if len(pairs) < 2:
+        return each([{}], "no_fails")
+    a, b = pairs[0], pairs[1]
+    base_a, base_b = by[a["name"].replace("r20y5e7", "r20")], by[b["name"].replace("r20y5e7", "r20")]
+    young = dem_runs()[a["name"]]["young"]
+    return each([{"name": a["name"], "err": a["rel_error"], "err_cv": a["cv"].get("material", {}).get(
+        "final_error", float("nan")), "young": young, "young_base": 1e7, "gamma": a["gamma"],
+        "dem": 1e3 * a["dem_settlement"], "dem_base": 1e3 * base_a["dem_settlement"],
+        "ratio": a["dem_settlement"] / base_a["dem_settlement"], "gamma2": b["gamma"],
+        "dem2": 1e3 * b["dem_settlement"], "dem2_base": 1e3 * base_b["dem_settlement"],
+        "lay": 1e3 * a["layered_settlement"], "lay_base": 1e3 * base_a["layered_settlement"], "f": a["frequency"], "stiff_ratio": young / 1e7,
+        "robust": compaction_fit.ROBUST_SCALE,
+        "is_worst": Pick(abs(a["rel_error"]) >= max(abs(r["rel_error"]) for r in rows))}], "fails")
+
+
+def law_evidence(runs):
+    """Per Gamma: the r27 runs at EVIDENCE_FREQS compared after the same cycles, time and floor travel."""
+    out = []
+    fhi = max(EVIDENCE_FREQS)
+    for g in EVIDENCE_GAMMAS:
+        group = [runs.get(f"r27_{f}hz_gamma{g}") for f in EVIDENCE_FREQS]
+        if any(r is None for r in group):
+            continue
+        ref = group[-1]
+        row = {"gamma": float(g)}
+        for key, axis, at in (("cycles", lambda r, c: c, EVIDENCE_CYCLES),
+                              ("time", lambda r, c: c / r["frequency"], EVIDENCE_CYCLES / fhi),
+                              ("travel", lambda r, c: 4.0 * r["amplitude"] * c, 4.0 * ref["amplitude"] * EVIDENCE_CYCLES)):
+            vals = []
+            for r in group:
+                c, s = per_cycle_max(r)
+                vals.append(float(np.interp(at, axis(r, c), s)))
+            row[key] = Seq(f"{1e3 * v:.2f}" for v in vals)
+            row["sp_" + key] = float(np.std(vals) / np.mean(vals))
+        out.append(row)
+    return out
+
+
+def evidence_numbers(runs):
+    rows = law_evidence(runs)
+    if not rows:
+        return {"evidence_table": "", "evidence_text": "", "evidence_freqs": Seq(EVIDENCE_FREQS, sep=" / "),
+                "evidence_cycles": EVIDENCE_CYCLES, "evidence_time": EVIDENCE_CYCLES / max(EVIDENCE_FREQS),
+                "evidence_fhi": max(EVIDENCE_FREQS)}
+    lo = [r for r in rows if r["gamma"] < GAMMA_SPLIT]
+    hi = [r for r in rows if r["gamma"] >= GAMMA_SPLIT]
+    text = each([{"travel_lo": min(r["sp_travel"] for r in rows), "travel_hi": max(r["sp_travel"] for r in rows),
+                  "gamma_split": GAMMA_SPLIT,
+                  "cycles_lo_mean": float(np.mean([r["sp_cycles"] for r in lo])),
+                  "time_lo_mean": float(np.mean([r["sp_time"] for r in lo])),
+                  "cycles_hi_mean": float(np.mean([r["sp_cycles"] for r in hi])),
+                  "time_hi_mean": float(np.mean([r["sp_time"] for r in hi]))}], "evidence_text")
+    return {"evidence_table": each(rows, "evidence"), "evidence_text": text,
+            "evidence_freqs": Seq(EVIDENCE_FREQS, sep=" / "), "evidence_cycles": EVIDENCE_CYCLES,
+            "evidence_time": EVIDENCE_CYCLES / max(EVIDENCE_FREQS), "evidence_fhi": max(EVIDENCE_FREQS)}
 
 
 def numbers(rows, cv, stiff, proto, quick):
     from sim.model.compaction import CALIBRATION, DENSEST
 
-    seeds = [r for r in rows if r["name"].startswith("r27_30hz_gamma1.5") and r["duration"] < 10]
-    vals = [r["dem_settlement"] for r in seeds]
     case_table = each([dict(r, bin_mm=1e3 * r["bin_diameter"], amp_mm=1e3 * r["amplitude"],
                             d_mm=1e3 * r["particle_diameter"], fill_mm=1e3 * r["fill"],
                             dem_mm=1e3 * r["dem_settlement"], lay_mm=1e3 * r["layered_settlement"],
@@ -549,6 +719,7 @@ def numbers(rows, cv, stiff, proto, quick):
         stiffness_text = each([{"moduli": Seq(f"{name} {m:.3g} Pa" for name, m in twin_moduli())}], "no_stiff")
     profiles = [r for r in rows if r["profile"] and r["name"] in ("r27_30hz_gamma1", "r27_30hz_gamma2",
                                                                   "tall_30hz_gamma1", "tall_30hz_gamma2")]
+    profile_summary = each([profile_numbers(rows)], "profile_summary")
     profile_text = each([{"name": r["name"], "heights": Seq(f"{1e3 * p[0]:.0f}" for p in r["profile"]),
                           "dem": Seq(f"{p[1]:.3f}" for p in r["profile"]),
                           "lay": Seq(f"{p[2]:.3f}" for p in r["profile"])} for r in profiles], "profile")
@@ -570,15 +741,15 @@ def numbers(rows, cv, stiff, proto, quick):
                                                      + (" --quick" if quick else ""))).strip(),
         "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
-        "seed_text": each([{"n": len(seeds), "case": "r27, 30 Hz, Gamma 1.5", "names": Seq(r["name"] for r in seeds),
-                            "spread": float(np.std(vals) / np.mean(vals)) if len(vals) > 1 else 0.0}],
-                          "seeds" if len(seeds) > 1 else "no_seeds"),
-        "case_table": case_table, **cv_numbers(rows, cv),
+        "seed_text": seed_sentences(rows),
+        "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(dem_runs()),
+        "fails_text": fails_numbers(rows),
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
         "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
         "tau0": CALIBRATION["tau0"], **_refs(),
         "kinetics": CALIBRATION["kinetics"], "reference": "Janssen's static stress" if CALIBRATION["janssen"]
-        else "the overburden", "profile_text": profile_text, "stiffness_text": stiffness_text,
+        else "the overburden", "profile_text": profile_text,
+        "profile_summary": profile_summary, "stiffness_text": stiffness_text,
         "wheat_strain": wheat_strain, "wheat_layers": wheat_layers, "hold": proto[0]["hold"] if proto else float("nan"), "quick": Pick(quick),
         "protocol_table": each(prot_rows, "proto"), "protocol_text": protocol_text,
         "wheat_f1": wheat_f1(), "wheat_f1_measured": MEASURED_WHEAT_F1, "f_lo": min(MEASURED_AMPLITUDE),

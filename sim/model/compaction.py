@@ -249,9 +249,9 @@ def reference_stress(scene, chain):
 CALIBRATION = {
     "kinetics": "knight",
     "tau0": 1.0,
-    "x0": 1.4,
-    "shape": 0.3,
-    "x1": 0.8,
+    "x0": 0.8,
+    "shape": 0.2,
+    "x1": 1.2,
     "janssen": False,
 }
 
@@ -260,8 +260,8 @@ FRICTION_REF = math.tan(math.radians(25.0))
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.6085, "friction_slope": 0.03451,
-           "restitution_ref": 0.5, "restitution_slope": -0.01512}
+DENSEST = {"fraction": 0.64061, "friction_slope": 0.05347,
+           "restitution_ref": 0.5, "restitution_slope": -0.01632}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

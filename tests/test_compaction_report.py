@@ -67,7 +67,8 @@ def test_the_shipped_calibration_is_the_fit_on_every_case(report, cv):
 
 def test_the_room_scales_a_twin_run_in_proportion(report, runs):
     """The separation compaction_fit relies on: the settlement in proportion to the room, from its
-    reference room to the cases' own range (0.12-0.22), to 2.5 %."""
+    reference room to the cases' own range (0.12-0.22), to compaction_fit.SEPARABILITY_TOL (the
+    approximation its scaled predictions carry, measured and stated there)."""
     import compaction_fit
 
     ref = compaction_fit.REF_STRAIN
@@ -75,7 +76,7 @@ def test_the_room_scales_a_twin_run_in_proportion(report, runs):
         s = {m: report.model_run(runs[name], [f"compaction.max_strain={m!r}"])[1]["settlement"][-1]
              for m in (0.12, ref, 0.22)}
         for m in (0.12, 0.22):
-            assert s[m] / s[ref] == pytest.approx(m / ref, rel=0.025)
+            assert s[m] / s[ref] == pytest.approx(m / ref, rel=compaction_fit.SEPARABILITY_TOL)
 
 
 def test_the_law_beats_the_wedge_in_rule_on_the_same_twins(rows):

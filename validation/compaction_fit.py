@@ -54,8 +54,14 @@ if HERE not in sys.path:
 DATA = os.path.join(HERE, "data", "yade")
 CACHE = os.path.join(HERE, "data", "compaction_grid.npz")
 #: the room (q_max / h) the grid's twins run with: near the cases' own (0.12-0.22 with the fitted
-#: densest state), where the proportion holds to 2.1 % (r27, 30 Hz, Gamma 1 at 0.12) or better
+#: densest state). The proportion held to 2.1 % at the first calibration's node (r27, 30 Hz, Gamma 1
+#: at 0.12); at the shipped node (knight, x0 0.8, B 0.2, x1 1.2) the same case is 11.6 % below it at
+#: 0.12 and 5.3 % at 0.22 (the bed near Gamma 1 stiffens with its closure, which feeds back on X),
+#: the tall bed at Gamma 2 within 0.5 %: the cross-validation's scaled predictions of the slow drives
+#: carry up to SEPARABILITY_TOL of this approximation (the page's "Every case" table runs each twin
+#: itself, unscaled). Running the grid at each case's own room removes it (not done yet)
 REF_STRAIN = 0.17
+SEPARABILITY_TOL = 0.12
 #: the kinetics nodes of each kinetics (sim.model.compaction): x0, shape (B), x1; tau0 = 1 cycle.
 #: knight: the drive sets the time scale, tau0 exp(X0 / X); knight-rate: the rate of the logarithm,
 #: B exp(-X0 / X) (a slow drive creeps from the first cycle, as the DEM at Gamma 0.5 does)

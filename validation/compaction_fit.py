@@ -73,7 +73,6 @@ GRIDS = {"knight": {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0.
 #: 20 of 188 nodes were within 1.5 times the best, and every fold chose among them); a fit uses only
 #: the nodes every one of its cases has
 PRUNE = 1.5
-KINETICS_CODE = {"knight": 0.0, "knight-rate": 2.0}
 NODE_KEYS = ("x0", "shape", "x1")
 #: fractions of a run's shaking at which its curve is compared (the last is the end of shaking)
 CURVE_POINTS = np.linspace(0.025, 1.0, 40)
@@ -136,7 +135,10 @@ def nodes():
 
 
 def _node_key(node):
-    return (KINETICS_CODE[node["kinetics"]],) + tuple(float(node[k]) for k in NODE_KEYS)
+    """The node as numbers (the kinetics by its kernel code, sim.model.compaction.KINETICS), as the cache keys it."""
+    from sim.model.compaction import KINETICS
+
+    return (float(KINETICS[node["kinetics"]]),) + tuple(float(node[k]) for k in NODE_KEYS)
 
 
 def _twin_curve(args):
@@ -202,8 +204,7 @@ def load_cache(cache=CACHE):
     meta = json.loads(str(z["meta"]))
     if meta["ref_strain"] != REF_STRAIN or len(meta["points"]) != len(CURVE_POINTS):
         return out  # another reference room or other curve points: start again
-    old = "kinetics" not in meta["keys"]  # a cache of knight alone
-    index = {tuple([0.0] * old + node): j for j, node in enumerate(meta["nodes"])}
+    index = {tuple(node): j for j, node in enumerate(meta["nodes"])}
     where = [index.get(_node_key(node)) for node in nodes()]
     for name in meta["cases"]:
         curve = np.full((len(where), len(CURVE_POINTS)), np.nan)
@@ -217,7 +218,7 @@ def load_cache(cache=CACHE):
 
 def save_cache(have, cache=CACHE):
     meta = {"nodes": [list(_node_key(node)) for node in nodes()], "keys": ["kinetics"] + list(NODE_KEYS),
-            "kinetics_codes": KINETICS_CODE, "ref_strain": REF_STRAIN, "points": [float(v) for v in CURVE_POINTS],
+            "ref_strain": REF_STRAIN, "points": [float(v) for v in CURVE_POINTS],
             "cases": sorted(have["cases"]), "tau0": 1.0}
     arrays = {"meta": np.array(json.dumps(meta))}
     for name, c in have["cases"].items():
@@ -360,7 +361,7 @@ def analyse(runs=None):
     return {"node": nodes()[node], "densest": dict(zip(DENSEST_KEYS, densest)), "cost": cost,
             "cases": case_errors(cases, node, densest), "folds": cross_validate(cases),
             "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names),
-            "n_promising": int(np.sum(np.all(np.isfinite(cases.final), axis=0)))}
+            "n_common_nodes": int(np.sum(np.all(np.isfinite(cases.final), axis=0)))}
 
 
 LAW = os.path.join(os.path.dirname(HERE), "sim", "model", "compaction.py")
@@ -372,11 +373,10 @@ def ship(res, path=LAW):
 
     text = open(path, encoding="utf-8").read()
     for key, value in list(res["node"].items()) + list(res["densest"].items()):
-        digits = 4 if key in DENSEST_KEYS else 3
         pattern = rf'("{key}": )("[a-z-]+"|[-+0-9.e]+)'
         if len(re.findall(pattern, text)) != 1:
             raise SystemExit(f"compaction_fit: {path} has no single '\"{key}\": value' to replace")
-        new = f'"{value}"' if isinstance(value, str) else f"{round(value, digits + 1):g}"
+        new = f'"{value}"' if isinstance(value, str) else f"{value:.5g}"
         text = re.sub(pattern, lambda m: m.group(1) + new, text)
     with open(path, "w", encoding="utf-8") as f:
         f.write(text)

@@ -217,7 +217,7 @@ def case_rows(runs, sets=(), cv=None):
                                               f"model.restitution={tomllib.loads(r['toml']).get('dem', {}).get('en', 0.5)!r}"])
         rows.append({
             "name": name, "held_out": name in held, "cv": held.get(name, {}), "groups": r["groups"],
-            "frequency": r["frequency"], "gamma": r["gamma"], "amplitude": r["amplitude"],
+            "frequency": r["frequency"], "gamma": r["gamma"], "amplitude": r["amplitude"], "young": r["young"],
             "dem_wall": r["wall_time"],
             "duration": r["duration"], "seed": r["seed"], "dem_settlement": r["final"],
             "layered_settlement": model_final, "rel_error": (model_final - r["final"]) / r["final"],
@@ -572,7 +572,7 @@ def cv_numbers(rows, cv):
         "hold_summary": hold_summary,
         "missing_text": each([{"names": Seq(cv["missing"])}], "missing") if cv["missing"] else "",
         "refit_text": each([dict(node, cases=cv["n_cases"], fr=dens["fraction"], fs=dens["friction_slope"],
-                                 n_nodes=len(compaction_fit.nodes()), n_best=cv["n_promising"],
+                                 n_nodes=len(compaction_fit.nodes()), n_best=cv["n_common_nodes"],
                                  prune=compaction_fit.PRUNE,
                                  rs=dens["restitution_slope"], cost=cv["cost"], wall=cv["wall"], **_refs(),
                                  ship_note=Pick(shipped_matches(cv)))], "refit"),
@@ -586,16 +586,25 @@ def cv_numbers(rows, cv):
 SEED_CASES = ("r27_30hz_gamma1.5", "r20_30hz_gamma1.5")
 
 
+def seed_groups(rows):
+    """The rows of each case of :data:`SEED_CASES` that has other packings stored (two rows or more)."""
+    groups = []
+    for base in SEED_CASES:
+        group = [r for r in rows if r["name"] in (base, base + "_seed2", base + "_seed3")]
+        if len(group) > 1:
+            groups.append(group)
+    return groups
+
+
 def seed_sentences(rows):
     """A sentence per case of :data:`SEED_CASES` with other packings stored: the DEM's scatter of the final settlement."""
     out = []
-    for base in SEED_CASES:
-        seeds = [r for r in rows if r["name"] in (base, base + "_seed2", base + "_seed3")]
+    for seeds in seed_groups(rows):
         vals = [r["dem_settlement"] for r in seeds]
-        bin_, f, g = base.split("_")
-        if len(seeds) > 1:
-            out.append({"n": len(seeds), "case": f"{bin_}, {f[:-2]} Hz, Gamma {g[5:]}",
-                        "names": Seq(r["name"] for r in seeds), "spread": float(np.std(vals) / np.mean(vals))})
+        first = seeds[0]
+        out.append({"n": len(seeds), "case": f"{first['name'].split('_')[0]}, {first['frequency']:g} Hz, Gamma "
+                                             f"{first['gamma']:g}",
+                    "names": Seq(r["name"] for r in seeds), "spread": float(np.std(vals) / np.mean(vals))})
     if not out:
         return each([{"case": Seq(SEED_CASES), "names": Seq(r["name"] for r in rows if r["name"] in SEED_CASES)}],
                     "no_seeds")
@@ -609,13 +618,9 @@ def profile_numbers(rows):
     # the profile's shape: each run's bands about their own mean, layered against DEM
     shape = np.array([abs((p[2] - np.mean([q[2] for q in r["profile"]])) - (p[1] - np.mean([q[1] for q in r["profile"]])))
                       for r in with_bands for p in r["profile"]])
-    by_name = {r["name"]: r for r in with_bands}
     sds, cases = [], []
-    for base in SEED_CASES:
-        group = [by_name[n] for n in (base, base + "_seed2", base + "_seed3") if n in by_name]
-        if len(group) < 2:
-            continue
-        cases.append(f"{base} and {len(group) - 1} more")
+    for group in seed_groups(with_bands):
+        cases.append(f"{group[0]['name']} and {len(group) - 1} more")
         nb = min(len(r["profile"]) for r in group)
         strains = np.array([[p[1] for p in r["profile"][:nb]] for r in group])
         sds += list(np.std(strains, axis=0, ddof=1))
@@ -643,24 +648,33 @@ def shipped_matches(cv, rtol=1e-3):
 EVIDENCE_FREQS, EVIDENCE_GAMMAS, EVIDENCE_CYCLES, GAMMA_SPLIT = (15, 30, 60), ("0.5", "1", "1.5", "2", "3"), 20, 1.5
 
 
+def _base_twin(row, rows):
+    """The base material's run at the same bin, frequency, Gamma, duration and seed as ``row``, or None."""
+    same = ("frequency", "gamma", "duration", "seed")
+    for r in rows:
+        if (r["groups"]["material"] == "base" and r["groups"]["bin"] == row["groups"]["bin"]
+                and all(math.isclose(r[k], row[k], rel_tol=1e-4) for k in same)):
+            return r
+    return None
+
+
 def fails_numbers(rows):
-    """The stiffness pair at the two drives (the worst prediction), or the note that there is none."""
+    """A stiffer material's runs at its two drives against the base material's (the known miss), or a note."""
     import compaction_fit
 
-    by = {r["name"]: r for r in rows}
-    stiff = [r for r in rows if r["name"].startswith("r20y") and r["name"].replace("r20y5e7", "r20") in by]
-    pairs = sorted(stiff, key=lambda r: r["gamma"])
-    if len(pairs) < 2:
+    stiff = sorted((r for r in rows if r["groups"]["material"].startswith("E ") and _base_twin(r, rows)),
+                   key=lambda r: r["gamma"])
+    if len(stiff) < 2:
         return each([{}], "no_fails")
-    a, b = pairs[0], pairs[1]
-    base_a, base_b = by[a["name"].replace("r20y5e7", "r20")], by[b["name"].replace("r20y5e7", "r20")]
-    young = dem_runs()[a["name"]]["young"]
+    a, b = stiff[0], stiff[1]
+    base_a, base_b = _base_twin(a, rows), _base_twin(b, rows)
+    young = a["young"]
     return each([{"name": a["name"], "err": a["rel_error"], "err_cv": a["cv"].get("material", {}).get(
-        "final_error", float("nan")), "young": young, "young_base": 1e7, "gamma": a["gamma"],
+        "final_error", float("nan")), "young": young, "young_base": base_a["young"], "gamma": a["gamma"],
         "dem": 1e3 * a["dem_settlement"], "dem_base": 1e3 * base_a["dem_settlement"],
         "ratio": a["dem_settlement"] / base_a["dem_settlement"], "gamma2": b["gamma"],
         "dem2": 1e3 * b["dem_settlement"], "dem2_base": 1e3 * base_b["dem_settlement"],
-        "lay": 1e3 * a["layered_settlement"], "lay_base": 1e3 * base_a["layered_settlement"], "f": a["frequency"], "stiff_ratio": young / 1e7,
+        "lay": 1e3 * a["layered_settlement"], "lay_base": 1e3 * base_a["layered_settlement"], "f": a["frequency"], "stiff_ratio": young / base_a["young"],
         "robust": compaction_fit.ROBUST_SCALE,
         "is_worst": Pick(abs(a["rel_error"]) >= max(abs(r["rel_error"]) for r in rows))}], "fails")
 
@@ -740,13 +754,14 @@ def numbers(rows, cv, stiff, proto, quick):
     protocol_text = each([{"amp_ok": sum(e <= 0.25 for e in amp_err), "max_ok": sum(e <= 0.10 for e in max_err),
                            "n": len(amp_err), "at_max": AT_MAXIMUM, "amp_tol": 0.25, "max_tol": 0.10}], "proto_text")
     dem_hours = sum(r["dem_wall"] for r in rows) / 3600.0
+    runs = dem_runs()
     return {
         "header": TEMPLATES_HEADER.render(provenance("python3 validation/compaction_report.py"
                                                      + (" --quick" if quick else ""))).strip(),
         "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
         "seed_text": seed_sentences(rows),
-        "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(dem_runs()),
+        "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows),
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
         "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
@@ -760,7 +775,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "f_hi": max(MEASURED_AMPLITUDE),
         "dem_f1": float(np.mean([x["f1_dem"] for x in stiff])) if stiff else float("nan"),
         "gamma_meas": float(np.mean([MEASURED_AMPLITUDE[f] * (2 * math.pi * f) ** 2 / 9.81 for f in sorted(MEASURED_AMPLITUDE)[:2]])),
-        "angle_text": each([dict(angles := structure_angles(dem_runs()), supported=Pick(abs(angles["d_dem_mean"] - angles["d_density_mean"])
+        "angle_text": each([dict(angles := structure_angles(runs), supported=Pick(abs(angles["d_dem_mean"] - angles["d_density_mean"])
                                                         < abs(angles["d_dem_mean"] - angles["d_contact_mean"])))],
                            "angles"),
         "twin_wall": sum(r["wall"] for r in rows), "n_cases": len(rows), "dem_hours": dem_hours,

@@ -621,9 +621,9 @@ def compaction_phase(b, cycles):
             qmax *= -math.expm1(-ratio / p.comp_x1)
         if expo > 700.0 or q >= qmax:
             continue
-        if p.comp_kinetics == 2:  # knight-rate: the activation acts on the rate B of the logarithm
+        if p.comp_kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
             new = compacted(0, p.comp_shape * math.exp(-expo), q, qmax, cycles / p.comp_tau)
-        else:
+        else:  # the activation on the time scale
             new = compacted(p.comp_kinetics, p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
         if new > q:
             s.crate[i] = new - q

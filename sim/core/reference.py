@@ -207,11 +207,10 @@ def _compaction(b, cycles):
             qlim = qlim * -np.expm1(-(0.5 * span / c.sref) / p.comp_x1)
     live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < qlim))[0]
     q, qmax = s.closure[live], qlim[live]
-    da = cycles / (p.comp_tau * np.exp(expo[live]))
-    shape = p.comp_shape
-    if p.comp_kinetics == 2:  # knight-rate: tau = tau0, the activation on B
-        da = np.full(live.size, cycles / p.comp_tau)
-        shape = p.comp_shape * np.exp(-expo[live])
+    if p.comp_kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
+        shape, da = p.comp_shape * np.exp(-expo[live]), cycles / p.comp_tau
+    else:  # the activation on the time scale
+        shape, da = p.comp_shape, cycles / (p.comp_tau * np.exp(expo[live]))
     if p.comp_kinetics in (0, 2):
         el = q / (shape * (qmax - q))
         el = el + np.log1p(da * np.exp(-el))

@@ -17,6 +17,9 @@
 import importlib.util
 import os
 import re
+import signal
+import subprocess
+import sys
 import time
 
 import h5py
@@ -58,6 +61,15 @@ def one_error_line(err):
     lines = [line for line in err.strip().splitlines() if line and not PROGRESS_LINE.match(line)]
     assert len(lines) == 1 and "Traceback" not in err, err
     return lines[0]
+
+
+def sim_process(args, env=None, **kwargs):
+    """``python -m sim.cli.main ARGS`` started in the background, pipes as text, taking Ctrl-C as a
+    terminal gives it: a process started from a non-interactive shell's background job, or from a
+    pytest-xdist worker, inherits SIGINT ignored (then Python never raises KeyboardInterrupt)."""
+    return subprocess.Popen([sys.executable, "-m", "sim.cli.main", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs)
 
 
 def wait_for_records(path, timeout=900):

@@ -3,14 +3,12 @@
 import json
 import os
 import signal
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
-from conftest import wait_for_records
+from conftest import sim_process, wait_for_records
 from sim.cli.main import main
 
 # about 3e8 layer-steps: several seconds, long enough to be killed mid-run
@@ -18,8 +16,7 @@ LONG = ["--set", "run.duration=100", "--set", "layers.count=1000", "--set", "run
 
 
 def _run(args):
-    return subprocess.Popen([sys.executable, "-m", "sim.cli.main", "run", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    return sim_process(["run", *args])
 
 
 def test_run_json_and_layout(tmp_path, capsys):
@@ -132,8 +129,7 @@ FIRST_COMPILE = ["wheat-model-bin", "--set", "run.energy=false", "--set", 'model
 def _fresh_cache_run(args, cache):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
     env.pop("NUMBA_DISABLE_JIT", None)
-    return subprocess.Popen([sys.executable, "-m", "sim.cli.main", "run", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env)
+    return sim_process(["run", *args], env=env)
 
 
 def test_first_compile_is_announced_and_an_interrupt_leaves_no_file(tmp_path):

@@ -10,14 +10,12 @@ import math
 import re
 import os
 import signal
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
-from conftest import wait_for_records
+from conftest import sim_process, wait_for_records
 from sim.cli.main import main
 from sim.cli import finite_json
 from sim.errors import SceneError
@@ -37,8 +35,7 @@ def _one_error_line(err):
 def _long_run(path):
     args = ["run", "wheat-model-bin", "--set", "run.duration=100", "--set", "layers.count=1000",
             "--set", "run.flush_interval=0.2", "--quiet", "-o", str(path)]
-    return subprocess.Popen([sys.executable, "-m", "sim.cli.main", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    return sim_process(args)
 
 
 def test_second_writer_leaves_a_running_history_alone(tmp_path, capsys):

@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from conftest import sim_process
 from sim.cli.main import main
 from sim.errors import InputError
 from sim.history.compare import compare
@@ -250,12 +251,10 @@ def test_ctrl_c_leaves_a_consistent_index_that_resumes(tmp_path):
     its finished rows complete; the same command then finishes the rest."""
     grid = "excitation.amplitude=1e-4,2e-4,3e-4,4e-4,5e-4,6e-4,7e-4,8e-4"
     out = tmp_path / "c.h5"
-    cmd = [sys.executable, "-m", "sim.cli.main", "sweep", "wheat-model-bin", "--grid", grid, "--set",
-           "run.duration=20", "-o", str(out), "--executor", "local", "--workers", "2", "-q"]
-    # a process started in the background of a non-interactive shell (as CI may be) ignores SIGINT,
-    # and so would its children: give the sweep the default handling, as a terminal does
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    # the default handling of Ctrl-C, as a terminal gives it (conftest.sim_process)
+    args = ["sweep", "wheat-model-bin", "--grid", grid, "--set", "run.duration=20", "-o", str(out),
+            "--executor", "local", "--workers", "2", "-q"]
+    p = sim_process(args, start_new_session=True)
     deadline = time.time() + 900
     while time.time() < deadline:
         time.sleep(0.2)
@@ -270,7 +269,7 @@ def test_ctrl_c_leaves_a_consistent_index_that_resumes(tmp_path):
     done = t["status"] == "complete"
     assert np.isfinite(t["settlement"][done]).all()
     assert set(t["status"]) <= {"complete", "pending"}
-    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    again = subprocess.run([sys.executable, "-m", "sim.cli.main", *args], capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     t2 = read_sweep(out)
     assert list(t2["status"]) == ["complete"] * 8 and t2["attrs"]["status"] == "complete"

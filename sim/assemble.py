@@ -218,7 +218,7 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
                     column_cap=m["closure_cap"] == "column", stiffening=m["theta_relation"] != "fixed",
                     record=tuple(name in scene.get("run.record", ()) for name in LAYER_OBSERVABLES),
                     comp_tau=float(comp["tau0"]), comp_x0=float(comp["x0"]), comp_x1=float(comp["x1"]), comp_shape=float(comp["shape"]),
-                    comp_kinetics=KINETICS[comp["kinetics"]])
+                    comp_kinetics=KINETICS[comp["kinetics"]], comp_strain_ref=float(comp["strain_ref"]))
     tables = Tables(np.ascontiguousarray(stiff_t), np.ascontiguousarray(theta_t), modal_a, modal_b, *quad)
     acc_block, acc = packed(Acc, 1)
     return Assembly(variant, const, state, state_block, acc, acc_block, params, tables, scratch(n), limit)

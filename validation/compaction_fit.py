@@ -62,18 +62,24 @@ CACHE = os.path.join(HERE, "data", "compaction_grid.npz")
 #: itself, unscaled). Running the grid at each case's own room removes it (not done yet)
 REF_STRAIN = 0.17
 SEPARABILITY_TOL = 0.12
-#: the kinetics nodes of each kinetics (sim.model.compaction): x0, shape (B), x1; tau0 = 1 cycle.
-#: knight: the drive sets the time scale, tau0 exp(X0 / X); knight-rate: the rate of the logarithm,
-#: B exp(-X0 / X) (a slow drive creeps from the first cycle, as the DEM at Gamma 0.5 does)
-GRIDS = {"knight": {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0.2, 0.3, 0.4, 0.55),
-                    "x1": (0.5, 0.8, 1.2, 2.0)},
-         "knight-rate": {"x0": (0.2, 0.4, 0.8, 1.2, 1.8), "shape": (0.2, 0.3, 0.6, 1.0, 1.6), "x1": (0.5, 0.8, 1.2)}}
+#: the kinetics nodes: per entry a kinetics (sim.model.compaction) and its x0, shape (B), x1, strain_ref
+#: (eps_ref of B's strain-amplitude factor, 0: off); tau0 = 1 cycle. knight: the drive sets the time
+#: scale, tau0 exp(X0 / X); knight-rate: the rate of the logarithm, B exp(-X0 / X) (a slow drive creeps
+#: from the first cycle, as the DEM at Gamma 0.5 does). The third entry adds the cyclic strain
+#: amplitude (the stiffer bed at Gamma 1 settles a quarter as much) around the knight nodes the
+#: stress ratio alone chose
+GRIDS = [("knight", {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0.2, 0.3, 0.4, 0.55),
+                     "x1": (0.5, 0.8, 1.2, 2.0), "strain_ref": (0.0,)}),
+         ("knight-rate", {"x0": (0.2, 0.4, 0.8, 1.2, 1.8), "shape": (0.2, 0.3, 0.6, 1.0, 1.6), "x1": (0.5, 0.8, 1.2),
+                          "strain_ref": (0.0,)}),
+         ("knight", {"x0": (0.4, 0.8, 1.1), "shape": (0.2, 0.3, 0.4), "x1": (0.8, 1.2, 2.0),
+                     "strain_ref": (1e-5, 1.5e-5, 2e-5, 3e-5)})]
 #: a case new to the cache runs only the nodes whose cost, fitted on the cases the cache holds at
 #: every node, is within PRUNE times the best (the others are far from any fit: on the first 35 runs
 #: 20 of 188 nodes were within 1.5 times the best, and every fold chose among them); a fit uses only
 #: the nodes every one of its cases has
 PRUNE = 1.5
-NODE_KEYS = ("x0", "shape", "x1")
+NODE_KEYS = ("x0", "shape", "x1", "strain_ref")
 #: fractions of a run's shaking at which its curve is compared (the last is the end of shaking)
 CURVE_POINTS = np.linspace(0.025, 1.0, 40)
 CURVE_WEIGHT = 0.5
@@ -131,7 +137,7 @@ def dem_curve(run):
 def nodes():
     """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1."""
     return [dict(kinetics=kin, **dict(zip(NODE_KEYS, v)))
-            for kin, grid in GRIDS.items() for v in itertools.product(*(grid[k] for k in NODE_KEYS))]
+            for kin, grid in GRIDS for v in itertools.product(*(grid[k] for k in NODE_KEYS))]
 
 
 def _node_key(node):
@@ -204,7 +210,8 @@ def load_cache(cache=CACHE):
     meta = json.loads(str(z["meta"]))
     if meta["ref_strain"] != REF_STRAIN or len(meta["points"]) != len(CURVE_POINTS):
         return out  # another reference room or other curve points: start again
-    index = {tuple(node): j for j, node in enumerate(meta["nodes"])}
+    # nodes stored before strain_ref was a key have it off
+    index = {tuple(node) + (0.0,) * (1 + len(NODE_KEYS) - len(node)): j for j, node in enumerate(meta["nodes"])}
     where = [index.get(_node_key(node)) for node in nodes()]
     for name in meta["cases"]:
         curve = np.full((len(where), len(CURVE_POINTS)), np.nan)

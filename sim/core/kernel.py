@@ -599,7 +599,9 @@ def compaction_phase(b, cycles):
     Each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref) over the
     interval sets the time scale tau = tau0 exp(X0 / X) (cycles; ``knight-rate``: tau = tau0
     and the rate B exp(-X0 / X) of the logarithm instead) and the densest state
-    it can reach, q_inf = q_max (1 - exp(-X / X1)) (X1 = 0: q_max); the kinetics moves
+    it can reach, q_inf = q_max (1 - exp(-X / X1)) (X1 = 0: q_max); with ``comp_strain_ref``
+    eps_ref > 0, the layer's cyclic strain amplitude eps = (f_max - f_min) / (2 s h) scales
+    B by min(1, (eps / eps_ref)^2) (stretched: the rate); the kinetics moves
     the closure by cycles / tau of reduced age (:func:`compacted`). That increment is
     not applied at once (a step of closure would shock a stiff bed into ringing) but
     becomes the rate ``crate`` (m per cycle) that the springs apply, smoothed, step
@@ -621,10 +623,15 @@ def compaction_phase(b, cycles):
             qmax *= -math.expm1(-ratio / p.comp_x1)
         if expo > 700.0 or q >= qmax:
             continue
+        amp = 1.0
+        if p.comp_strain_ref > 0.0:  # the layer's cyclic strain amplitude against the reference (HCA's f_ampl)
+            amp = min(1.0, (0.5 * span / (s.stiff[i] * c.thickness[i] * p.comp_strain_ref)) ** 2)
         if p.comp_kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
-            new = compacted(0, p.comp_shape * math.exp(-expo), q, qmax, cycles / p.comp_tau)
-        else:  # the activation on the time scale
-            new = compacted(p.comp_kinetics, p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
+            new = compacted(0, amp * p.comp_shape * math.exp(-expo), q, qmax, cycles / p.comp_tau)
+        elif p.comp_kinetics == 0:  # the activation on the time scale
+            new = compacted(0, amp * p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
+        else:  # stretched: the amplitude factor on the rate
+            new = compacted(1, p.comp_shape, q, qmax, amp * cycles / (p.comp_tau * math.exp(expo)))
         if new > q:
             s.crate[i] = new - q
 

@@ -207,10 +207,15 @@ def _compaction(b, cycles):
             qlim = qlim * -np.expm1(-(0.5 * span / c.sref) / p.comp_x1)
     live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < qlim))[0]
     q, qmax = s.closure[live], qlim[live]
+    amp = np.ones(live.size)
+    if p.comp_strain_ref > 0.0:  # cyclic strain amplitude against the reference, squared, at most 1
+        amp = np.minimum(1.0, (0.5 * span[live] / (s.stiff[live] * c.thickness[live] * p.comp_strain_ref)) ** 2)
     if p.comp_kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
-        shape, da = p.comp_shape * np.exp(-expo[live]), cycles / p.comp_tau
-    else:  # the activation on the time scale
-        shape, da = p.comp_shape, cycles / (p.comp_tau * np.exp(expo[live]))
+        shape, da = amp * p.comp_shape * np.exp(-expo[live]), cycles / p.comp_tau
+    elif p.comp_kinetics == 0:  # the activation on the time scale
+        shape, da = amp * p.comp_shape, cycles / (p.comp_tau * np.exp(expo[live]))
+    else:  # stretched: the amplitude factor on the rate
+        shape, da = p.comp_shape, amp * cycles / (p.comp_tau * np.exp(expo[live]))
     if p.comp_kinetics in (0, 2):
         el = q / (shape * (qmax - q))
         el = el + np.log1p(da * np.exp(-el))

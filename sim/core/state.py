@@ -95,6 +95,7 @@ Params = namedtuple("Params", [
     "comp_x1",        # compaction: saturation stress ratio X1 of the reachable densest state (0: none)
     "comp_shape",     # compaction: B (knight) or beta (stretched)
     "comp_kinetics",  # int, compaction kinetics: 0 knight (inverse logarithmic), 1 stretched exponential, 2 knight-rate
+    "comp_strain_ref",  # compaction: reference cyclic strain amplitude eps_ref of B's factor min(1, (eps / eps_ref)^2) (0: off)
 ])
 
 Tables = namedtuple("Tables", [

@@ -33,6 +33,17 @@ layer (spring i), its closure q_i (m; the settlement is the sum) by
   cycles, and a strong one saturates within tens of cycles.
   Under a changing drive the reduced age is recovered from q and advanced by
   dN / tau(X) each cycle: exact at constant drive, monotone, never beyond q_max.
+* the strain amplitude (``compaction.strain_ref`` eps_ref > 0; 0 turns it off): B is
+  scaled by ``min(1, (eps / eps_ref)^2)``, eps = (f_max - f_min) / (2 s h) the layer's
+  cyclic strain amplitude over the drive cycle (s the spring, h the layer), the amplitude
+  function of high-cycle accumulation models (Wichtmann, Niemunis & Triantafyllidis
+  2005: accumulated strain proportional to the squared strain amplitude). The stress
+  ratio X cannot see the grains' stiffness: the DEM bed of E 5e7 Pa at Gamma 1 settles a
+  quarter of the E 1e7 Pa bed's, its whole curve scaled down (the rate from the first
+  cycles, not a delay), while at Gamma 2, where the bed flies and lands, the two are
+  close; a chain strains 5 times less in the stiffer bed under the same load, but a
+  landing's strain falls only as the square root of the stiffness and stays above
+  eps_ref. (Stretched kinetics: the factor multiplies the rate.)
 * the densest state ``q_max = h (1 - rho_0 / rho_max)`` of each layer (thickness h),
   from ``material.max_bulk_density`` (wheat: measured 890.6 kg/m^3); without it, from
   the densest solid fraction the bed can reach, ``q_max = h (1 - phi_0 / phi_inf)`` with
@@ -252,6 +263,7 @@ CALIBRATION = {
     "x0": 0.8,
     "shape": 0.2,
     "x1": 1.2,
+    "strain_ref": 0.0,
     "janssen": False,
 }
 

@@ -189,3 +189,25 @@ def test_bad_status_and_names(tmp_path, params):
     h.close("interrupted")
     with sim.open_history(tmp_path / "y.h5") as r:
         assert r.status == "interrupted" and not r.complete
+
+
+def test_a_flags_amplitude_replaces_the_scenes_gamma_and_both_flags_are_refused():
+    """vibrate.py --scene S --amplitude A: the scene gives Gamma, the flag the amplitude; the flag wins
+    (the fixed-amplitude runs of the general campaign); both on one layer stay an error."""
+    scene = os.path.join(ROOT, "yade_scripts", "scenes", "wheat-bin-r20.toml")
+    assert dem_params.read_scene(scene)[0].get("excitation.gamma") is not None
+
+    def parsed(*argv):
+        ap = dem_params.OneLineParser("test")
+        ap.add("--amplitude", "excitation.amplitude")
+        ap.add("--gamma", "excitation.gamma")
+        return ap.parse(list(argv))[1]
+
+    over = parsed("--scene", scene, "--amplitude", "0.414e-3")
+    assert over["excitation.amplitude"] == [0.414e-3] and "excitation.gamma" not in over
+    p = dem_params.resolve(over)
+    assert p["excitation.amplitude"] == [0.414e-3] and p["excitation.gamma"] is None
+    over = parsed("--scene", scene, "--set", "excitation.gamma=[2.0]")
+    assert over["excitation.gamma"] == [2.0]
+    with pytest.raises(dem_params.UsageError, match="not both"):
+        dem_params.resolve(parsed("--amplitude", "0.4e-3", "--gamma", "1.5"))

@@ -316,6 +316,10 @@ def to_toml(p):
     return "\n".join(lines) + "\n"
 
 
+#: keys of which a scene gives one: a later layer (--set, a flag) that gives one drops the other
+EXCLUSIVE = {"excitation.amplitude": "excitation.gamma", "excitation.gamma": "excitation.amplitude"}
+
+
 class OneLineParser:
     """argparse wrapper whose errors are one line, exit status 2."""
 
@@ -357,16 +361,24 @@ class OneLineParser:
             for key, value in flat.items():
                 check_value(key, value, " (in %s)" % args.scene)
             over.update(flat)
+        layer = {key: 0 for key in over}  # 0 scene file, 1 --set, 2 flags
+
+        def put(key, value, level):
+            # a later layer's amplitude replaces an earlier layer's gamma, and the other way round
+            other = EXCLUSIVE.get(key)
+            if other in over and layer[other] < level:
+                del over[other]
+            over[key], layer[key] = value, level
+
         for s in args.set:
             key, value = parse_set(s)
             check_value(key, value, " (from --set)")
-            over[key] = value
+            put(key, value, 1)
         for key, flag in self.flags.items():
             raw = getattr(args, "k_" + key.replace(".", "_"))
             if raw is None:
                 continue
-            value = _parse_flag(flag, key, raw)
-            over[key] = value
+            put(key, _parse_flag(flag, key, raw), 2)
         if ignored:
             note("ignored keys of the layered model: " + ", ".join(ignored))
         return args, over

@@ -52,7 +52,8 @@ def test_knight_rate_at_constant_drive_is_knight_with_the_activated_rate():
     x0, shape, tau0, gamma = 0.8, 0.4, 1.5, 0.5
     sc = twin(excitation__gamma=gamma, run__duration=2.0, dem__young=1e9, compaction__janssen=False,
               compaction__tau0=tau0, compaction__x0=x0, compaction__shape=shape, compaction__max_strain=0.1,
-              compaction__kinetics="knight-rate", compaction__x1=0.0, run__record=["consolidation"])
+              compaction__kinetics="knight-rate", compaction__x1=0.0, compaction__strain_ref=0.0,
+              run__record=["consolidation"])
     sim, out = simulate(sc)
     t, q = out["time"], out["consolidation"]
     i1, i2 = np.searchsorted(t, [0.5 - 1e-9, 1.9 - 1e-9])
@@ -97,7 +98,8 @@ def test_rate_law_at_constant_drive_in_the_kernel_matches_its_closed_form():
     # acceleration ratio); from the closures at t1 the closed form predicts those at t2
     sc = twin(excitation__gamma=0.5, run__duration=2.0, dem__young=1e9, compaction__janssen=False,
               compaction__tau0=2.0, compaction__x0=1.5, compaction__shape=0.3, compaction__max_strain=0.1,
-              compaction__kinetics="knight", compaction__x1=0.0, run__record=["consolidation"])
+              compaction__kinetics="knight", compaction__x1=0.0, compaction__strain_ref=0.0,
+              run__record=["consolidation"])
     sim, out = simulate(sc)
     t, q = out["time"], out["consolidation"]
     i1, i2 = np.searchsorted(t, [0.5 - 1e-9, 1.9 - 1e-9])

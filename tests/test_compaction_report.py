@@ -37,9 +37,9 @@ def test_cross_validated_dem_runs_within_the_pages_check(report, cv):
     preds = [abs(e["final_error"]) for f in cv["folds"] for e in f["cases"]]
     kinds = {f["kind"] for f in cv["folds"]}
     assert {"material", "frequency", "bin"} <= kinds and len(preds) >= 2 * 26
-    assert np.mean(preds) <= report.HELD_OUT_MEAN_TOL
     followed = [abs(e["final_error"]) for f in cv["folds"] for e in f["cases"] if e["name"] not in report.KNOWN_MISSES]
-    assert np.max(followed) <= report.HELD_OUT_WORST_TOL
+    assert len(followed) >= 0.9 * len(preds)
+    assert np.mean(followed) <= report.HELD_OUT_MEAN_TOL and np.max(followed) <= report.HELD_OUT_WORST_TOL
     # a known miss is still missed (else it leaves the list)
     for name in report.KNOWN_MISSES:
         errs = [abs(e["final_error"]) for f in cv["folds"] for e in f["cases"] if e["name"] == name]

@@ -65,15 +65,23 @@ SEPARABILITY_TOL = 0.12
 #: the kinetics nodes: per entry a kinetics (sim.model.compaction) and its x0, shape (B), x1, strain_ref
 #: (eps_ref of B's strain-amplitude factor, 0: off); tau0 = 1 cycle. knight: the drive sets the time
 #: scale, tau0 exp(X0 / X); knight-rate: the rate of the logarithm, B exp(-X0 / X) (a slow drive creeps
-#: from the first cycle, as the DEM at Gamma 0.5 does). The third entry adds the cyclic strain
-#: amplitude (the stiffer bed at Gamma 1 settles a quarter as much) around the knight nodes the
-#: stress ratio alone chose
+#: from the first cycle, as the DEM at Gamma 0.5 does). The later entries add the cyclic strain
+#: amplitude (the stiffer bed at Gamma 1 settles a quarter as much) around the nodes the stress
+#: ratio alone chose (knight, and knight-rate, which the folds without the stiff bed chose) and
+#: beyond the first strain nodes' edge (low x0, high B)
 GRIDS = [("knight", {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0.2, 0.3, 0.4, 0.55),
                      "x1": (0.5, 0.8, 1.2, 2.0), "strain_ref": (0.0,)}),
          ("knight-rate", {"x0": (0.2, 0.4, 0.8, 1.2, 1.8), "shape": (0.2, 0.3, 0.6, 1.0, 1.6), "x1": (0.5, 0.8, 1.2),
                           "strain_ref": (0.0,)}),
-         ("knight", {"x0": (0.4, 0.8, 1.1), "shape": (0.2, 0.3, 0.4), "x1": (0.8, 1.2, 2.0),
-                     "strain_ref": (1e-5, 1.5e-5, 2e-5, 3e-5)})]
+         ("knight", {"x0": (0.4, 0.8, 1.1), "shape": (0.2, 0.3, 0.4), "x1": (1.2, 2.0),
+                     "strain_ref": (1.5e-5, 2e-5, 3e-5, 4e-5)}),
+         ("knight", {"x0": (0.0, 0.2), "shape": (0.4, 0.55, 0.7), "x1": (1.2,), "strain_ref": (2e-5, 3e-5, 4e-5)}),
+         ("knight", {"x0": (0.4,), "shape": (0.55, 0.7), "x1": (1.2,), "strain_ref": (2e-5, 3e-5, 4e-5)}),
+         ("knight-rate", {"x0": (0.2, 0.4, 0.8), "shape": (0.2, 0.3, 0.6), "x1": (0.8, 1.2),
+                          "strain_ref": (2e-5, 3e-5, 4e-5)}),
+         ("knight-rate", {"x0": (0.0, 0.1), "shape": (0.2, 0.3, 0.6), "x1": (0.5, 0.8),
+                          "strain_ref": (2e-5, 3e-5, 4e-5)}),
+         ("knight-rate", {"x0": (0.2,), "shape": (0.2, 0.3, 0.6), "x1": (0.5,), "strain_ref": (2e-5, 3e-5, 4e-5)})]
 #: a case new to the cache runs only the nodes whose cost, fitted on the cases the cache holds at
 #: every node, is within PRUNE times the best (the others are far from any fit: on the first 35 runs
 #: 20 of 188 nodes were within 1.5 times the best, and every fold chose among them); a fit uses only
@@ -163,8 +171,12 @@ def make_grid(runs, workers=2, cache=CACHE):
     """Run the twins the cache lacks and store it: first the nodes missing from the cases it holds,
     then the cases new to it, at the nodes :func:`promising` ranks on the cases that hold every node."""
     have = load_cache(cache)
+    # the nodes most cases lack (a grid grown since, its run perhaps interrupted); a case that was run only
+    # at the promising nodes keeps its gaps at the others
+    held = np.sum([np.isfinite(c["final"]) for c in have["cases"].values()], axis=0) if have["cases"] else 0
+    fresh = set(np.nonzero(held < 0.5 * len(have["cases"]))[0]) if have["cases"] else set()
     old = [(name, i) for name, c in have["cases"].items() if name in runs
-           for i in np.nonzero(~np.isfinite(c["final"]))[0]]
+           for i in np.nonzero(~np.isfinite(c["final"]))[0] if i in fresh]
     _run_twins(have, runs, old, workers, cache)
     new = [name for name in runs if name not in have["cases"]]
     if new:

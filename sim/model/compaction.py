@@ -258,12 +258,12 @@ def reference_stress(scene, chain):
 #: validation/compaction_fit.py (the kinetics node of its grid; DENSEST the densest state), judged by
 #: leaving out each group of runs (validation/report/compaction.md)
 CALIBRATION = {
-    "kinetics": "knight",
+    "kinetics": "knight-rate",
     "tau0": 1.0,
-    "x0": 0.8,
-    "shape": 0.2,
-    "x1": 1.2,
-    "strain_ref": 0.0,
+    "x0": 0.1,
+    "shape": 0.3,
+    "x1": 0.8,
+    "strain_ref": 3e-05,
     "janssen": False,
 }
 
@@ -272,8 +272,8 @@ FRICTION_REF = math.tan(math.radians(25.0))
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.64061, "friction_slope": 0.05347,
-           "restitution_ref": 0.5, "restitution_slope": -0.01632}
+DENSEST = {"fraction": 0.6033, "friction_slope": 0.031993,
+           "restitution_ref": 0.5, "restitution_slope": -0.031066}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

@@ -480,7 +480,7 @@ ITEMS.update({
     "refit": "The fit on all {cases:d} cases picks the kinetics node {kinetics}, x0 {x0:g}, B {shape:g}, x1 {x1:g}, "
              "eps_ref {strain_ref:g} (the strain amplitude's reference{strain_off:, off|}) of "
              "the grid ({n_nodes:d} nodes of two kinetics: the drive on the time scale, knight, or on the rate, "
-             "knight-rate; {n_strain:d} knight nodes with the strain-amplitude factor; {n_best:d} of them run on every case: the later runs only at the nodes within {prune:g} "
+             "knight-rate; {n_strain:d} of them with the strain-amplitude factor; {n_best:d} run on every case: the later runs only at the nodes within {prune:g} "
              "times the best cost on the runs before them) and "
              "the densest fraction {fr:.4f} {fs:+.4f} (tan phi - tan {ref_angle:g} deg) {rs:+.4f} (en - {ref_en:g}); cost {cost:.3g} "
              "(fit and folds from the cache in {wall:.1f} s). {ship_note:The shipped set is this fit.|The shipped set "

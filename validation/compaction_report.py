@@ -499,14 +499,15 @@ ITEMS.update({
              "DEM compacts with the cyclic strain (stress over stiffness: {stiff_ratio:g} times larger in the softer "
              "bed), as the high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis 2005) have it "
              "through their strain amplitude; a landing's strain falls only as the square root of the stiffness. "
-             "{has_term:The shipped law scales B by min(1, (eps / eps_ref)^2) with eps_ref {eps_ref:g}: it settles "
-             "{lay:.2f} and {lay_base:.2f} mm, and at Gamma {gamma2:g} {lay2:.2f} and {lay2_base:.2f} mm.|The "
-             "strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.} "
+             "{term_text} "
              "With its material left out, every run a fold is fitted on has the base stiffness, so none tells "
              "eps_ref: the held-out figure says that the term is learned from the stiff bed alone, and a third "
              "stiffness (or another drive of this one) is what would test it. "
              "The fit is robust (Cauchy loss, scale {robust:.0%}) so that a case it cannot follow does not set the "
              "parameters of every other; every case is kept in every figure.",
+    "fails_term": "The shipped law scales B by min(1, (eps / eps_ref)^2) with eps_ref {eps_ref:g}: it settles "
+                  "{lay:.2f} and {lay_base:.2f} mm, and at Gamma {gamma2:g} {lay2:.2f} and {lay2_base:.2f} mm.",
+    "fails_noterm": "The strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.",
     "fails_seed": " (from the packings of seed {seed}: {dem:.2f} against {dem_base:.2f} mm)",
     "collapse": "The slowest drive: {name} (Gamma {gamma:g}; {err:+.0%} with the shipped fit, {err_cv:+.0%} at worst "
                 "held out). The DEM bed settles {dem_early:.2f} mm in its first {cycles:d} cycles and then no more "
@@ -538,7 +539,7 @@ ITEMS.update({
                   "of {n:d}; maximum settlement within {max_tol:.0%} of the thesis' value: {max_ok:d} of {n:d}.",
 })
 
-NOT_NUMBERS = not_numbers(r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
+NOT_NUMBERS = not_numbers(r"min\(1, \(eps / eps_ref\)\^2\)", r"Triantafyllidis 2005", r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
                           r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+")
 TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
 
@@ -703,12 +704,12 @@ def fails_numbers(rows, runs):
         "dem": 1e3 * a["dem_settlement"], "dem_base": 1e3 * base_a["dem_settlement"],
         "ratio": a["dem_settlement"] / base_a["dem_settlement"], "gamma2": b["gamma"],
         "dem2": 1e3 * b["dem_settlement"], "dem2_base": 1e3 * base_b["dem_settlement"],
-        "lay": 1e3 * a["layered_settlement"], "lay_base": 1e3 * base_a["layered_settlement"],
-        "lay2": 1e3 * b["layered_settlement"], "lay2_base": 1e3 * base_b["layered_settlement"],
         "lay_off": 1e3 * _final_without_strain(runs[a["name"]]), "lay_off_base": 1e3 * _final_without_strain(runs[base_a["name"]]),
         "f": a["frequency"], "stiff_ratio": young / base_a["young"], "robust": compaction_fit.ROBUST_SCALE,
-        "has_term": Pick(CALIBRATION["strain_ref"] > 0), "eps_ref": CALIBRATION["strain_ref"], "seeds": seeds}],
-        "fails")
+        "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each([{
+            "eps_ref": CALIBRATION["strain_ref"], "lay": 1e3 * a["layered_settlement"],
+            "lay_base": 1e3 * base_a["layered_settlement"], "gamma2": b["gamma"], "lay2": 1e3 * b["layered_settlement"],
+            "lay2_base": 1e3 * base_b["layered_settlement"]}], "fails_term"), "seeds": seeds}], "fails")
 
 
 #: the slowest drive's run, the run at the next Gamma it is compared with, and the cycles of the collapse

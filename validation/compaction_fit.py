@@ -8,7 +8,7 @@
 
 Method. The law (``sim.model.compaction``) has two parts that separate:
 
-* the kinetics, ``x0``, ``shape`` (B of the inverse-logarithmic law) and ``x1``
+* the kinetics, ``x0``, ``shape`` (B of the inverse-logarithmic law), ``x1`` and ``strain_ref``
   (``tau0`` = 1 cycle): how the reduced age grows with the drive, which the chain's
   dynamics set, so each twin must be run;
 * the densest state, ``q_max / h = 1 - phi_0 / phi_inf`` with
@@ -143,7 +143,7 @@ def dem_curve(run):
 
 # ----------------------------------------------------------------------------- grid runs
 def nodes():
-    """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1."""
+    """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1, strain_ref."""
     return [dict(kinetics=kin, **dict(zip(NODE_KEYS, v)))
             for kin, grid in GRIDS for v in itertools.product(*(grid[k] for k in NODE_KEYS))]
 

@@ -73,12 +73,14 @@ def _general():
     - Gamma 0.3 and 4 at 30 Hz, r20; seeds 2 and 3 of r20 at 30 Hz Gamma 1.5; seed 2 of r20 and of
       its E 5e7 Pa bed at Gamma 1 (the stiffer bed's small settlement: stiffness or packing?);
     - bins: D/d 16 (r40: R 40 mm, fill about 65 mm) and a 0.3 m deep r20 bed, 30 Hz Gamma 1, 2;
-    - the stiff and bouncy materials at 60 Hz Gamma 1.5, friction 15 deg held 20 s.
+    - the stiff and bouncy materials at 60 Hz Gamma 1.5, friction 15 deg held 20 s;
+    - a third stiffness, E 1e8 Pa, at 30 Hz Gamma 1 and 2: with two stiff beds, leaving one
+      out still leaves the other to tell the strain-amplitude term's eps_ref.
     """
     g3 = ["--duration", CAMPAIGN_DURATION]
     hold = ["--duration", "20", "--record-interval", "0.01"]
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
-            "general-seeds": [], "general-bins": [], "general-more": []}
+            "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -108,13 +110,16 @@ def _general():
                                      ["--frequency", "60", "--gamma", "1.5"] + g3))
     runs["general-more"].append(("r20f15_30hz_gamma1.5_hold20s", "r20-f15", "1",
                                  ["--frequency", "30", "--gamma", "1.5"] + hold))
+    for g in ("1", "2"):
+        runs["general-stiffness"].append((f"r20y1e8_30hz_gamma{g}", "r20-y1e8", "1",
+                                          ["--frequency", "30", "--gamma", g] + g3))
     return runs
 
 
 GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
-                       "general-seeds", "general-bins", "general-more") for r in GENERAL_SUBSETS[k]]
+                       "general-seeds", "general-bins", "general-more", "general-stiffness") for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 
 

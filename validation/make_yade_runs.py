@@ -76,7 +76,9 @@ def _general():
     - bins: D/d 16 (r40: R 40 mm, fill about 65 mm) and a 0.3 m deep r20 bed, 30 Hz Gamma 1, 2;
     - the stiff and bouncy materials at 60 Hz Gamma 1.5, friction 15 deg held 20 s;
     - a third stiffness, E 1e8 Pa, at 30 Hz Gamma 1 and 2: with two stiff beds, leaving one
-      out still leaves the other to tell the strain-amplitude term's eps_ref.
+      out still leaves the other to tell the strain-amplitude term's eps_ref; and a stiff bed
+      (E 5e7 Pa) in the r27 bin at 30 Hz Gamma 1, so that leaving the r20 bin out (or 30 Hz,
+      with r20y5e7 at 60 Hz) still leaves a stiff bed in the fit.
     """
     g3 = ["--duration", CAMPAIGN_DURATION]
     hold = ["--duration", "20", "--record-interval", "0.01"]
@@ -116,6 +118,7 @@ def _general():
     for g in ("1", "2"):
         runs["general-stiffness"].append((f"r20y1e8_30hz_gamma{g}", "r20-y1e8", "1",
                                           ["--frequency", "30", "--gamma", g] + g3))
+    runs["general-stiffness"].append(("r27y5e7_30hz_gamma1", "r27-y5e7", "1", ["--frequency", "30", "--gamma", "1"] + g3))
     return runs
 
 

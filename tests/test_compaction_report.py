@@ -60,6 +60,27 @@ def test_a_fold_is_fitted_without_its_group_and_predicts_only_it(cv, runs):
     assert any(f["densest"][0] != pytest.approx(cv["densest"]["fraction"], rel=1e-6) for f in cv["folds"])
 
 
+def test_a_folds_prediction_is_the_cases_own_twin_run(report, cv, runs):
+    """The held-out predictions are each case's own twin run at the fold's node and densest state, at
+    its own room (not the grid's curve scaled from the reference room): rerun here from the scene keys."""
+    from sim.model.compaction import densest_fraction
+
+    import compaction_fit
+
+    fold = next(f for f in cv["folds"] if f["kind"] == "bin" and f["group"] == "tall")
+    assert fold["densest"][0] != pytest.approx(cv["densest"]["fraction"], rel=1e-6)  # a refit, not the full fit
+    for e in fold["cases"]:
+        run = runs[e["name"]]
+        phi = densest_fraction(run["friction"], run["en"], dict(zip(compaction_fit.DENSEST_KEYS, fold["densest"])))
+        node = fold["node"]
+        sets = [f"compaction.{k}={float(node[k])!r}" for k in ("x0", "shape", "x1", "strain_ref")]
+        sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0",
+                 f"compaction.densest_fraction={float(phi)!r}"]
+        _, out = report.model_run(run, sets)
+        assert e["model"] == pytest.approx(float(out["settlement"][-1]), rel=1e-9), e["name"]
+        assert e["final_error"] == pytest.approx(out["settlement"][-1] / run["final"] - 1.0, rel=1e-9)
+
+
 def test_the_shipped_calibration_is_the_fit_on_every_case(report, cv):
     assert not cv["missing"], "cases missing from validation/data/compaction_grid.npz: run compaction_fit.py --grid"
     assert report.shipped_matches(cv)

@@ -23,7 +23,9 @@ So the twins run once per node of a grid of the kinetics (:data:`GRIDS`), with
 ``compaction.max_strain = REF_STRAIN``; per node the densest-state parameters are a small
 least-squares problem on the scaled curves, and the best node is the fit. The same cache
 serves every fold of the leave-one-group-out cross-validation (:data:`GROUPS`): each fold
-picks its node and densest state on the other cases and predicts its own. The grid's
+picks its node and densest state on the other cases and predicts its own, each held-out case by
+its own twin run at that node and densest state at its own room (:func:`exact_errors`: the scaling
+from ``REF_STRAIN`` chooses, it does not predict; ``COMPACTION_FIT_WORKERS`` processes). The grid's
 spacing bounds how well the kinetics is resolved (the report states the node chosen).
 
 Prediction band: each fold's prediction carries +-BAND_Z x the RMS relative error of the
@@ -101,6 +103,8 @@ DENSEST_START = (0.6, 0.0, 0.0)
 #: cannot see (validation/report/compaction.md, "Where the law fails")
 ROBUST_SCALE = 0.2
 DENSEST_BOUNDS = ((0.5, -0.5, -0.5), (0.74, 0.5, 0.5))
+#: processes for the held-out twins (COMPACTION_FIT_WORKERS)
+WORKERS = int(os.environ.get("COMPACTION_FIT_WORKERS", "2"))
 
 
 # ----------------------------------------------------------------------------- cases
@@ -124,9 +128,9 @@ def groups_of(run):
     f = run["frequency"]
     band = "15-20 Hz" if f <= 20 else "25-30 Hz" if f <= 30 else "40-45 Hz" if f <= 45 else "60-80 Hz"
     bin_ = name.split("_")[0]
-    for prefix in ("r20f", "r20e", "r20y"):
+    for prefix in ("r20f", "r20e", "r20y", "r27y"):  # another material in a bin: that bin
         if bin_.startswith(prefix):
-            bin_ = "r20"
+            bin_ = prefix[:3]
     out = {"material": mat, "frequency": band, "bin": bin_}
     if run["duration"] >= 10.0:
         out["hold"] = "long hold"
@@ -344,8 +348,46 @@ def case_errors(cases, node, densest):
     return out
 
 
-def cross_validate(cases):
-    """Leave out each group of each kind, refit on the rest, predict the group."""
+def _exact_twin(args):
+    """(final m, curve at CURVE_POINTS m) of a case's own twin at a node and densest state, at its own room."""
+    run, node, densest = args
+    from compaction_report import model_run
+    from sim.model.compaction import densest_fraction
+
+    phi_inf = float(densest_fraction(run["friction"], run["en"], dict(zip(DENSEST_KEYS, densest))))
+    sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
+    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0",
+             f"compaction.densest_fraction={phi_inf!r}"]
+    _, out = model_run(run, sets)
+    return float(out["settlement"][-1]), np.interp(CURVE_POINTS * run["duration"], out["time"], out["settlement"])
+
+
+def exact_errors(cases, node, densest, workers=WORKERS):
+    """:func:`case_errors` from each case's own twin run at its own room (no scaling from REF_STRAIN)."""
+    slim = [{k: v for k, v in c["run"].items() if k != "bands"} for c in cases.items]
+    todo = [(run, nodes()[node], densest) for run in slim]
+    if workers > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(min(workers, len(todo))) as pool:
+            got = list(pool.map(_exact_twin, todo))
+    else:
+        got = [_exact_twin(t) for t in todo]
+    out = []
+    for j, (final, curve) in enumerate(got):
+        dem, d = cases.dem[j], cases.dem_final[j]
+        at = {f: float(np.interp(f, CURVE_POINTS, curve) / np.interp(f, CURVE_POINTS, dem) - 1.0)
+              for f in (0.25, 0.5, 1.0)}
+        out.append({"name": cases.names[j], "final_error": float(final / d - 1.0),
+                    "curve_rms": float(np.sqrt(np.mean((curve - dem) ** 2)) / d), "at": at, "dem": float(d),
+                    "model": final, "groups": cases.items[j]["run"]["groups"]})
+    return out
+
+
+def cross_validate(cases, exact=True, workers=WORKERS):
+    """Leave out each group of each kind, refit on the rest, predict the group.
+
+    Each fold chooses its node and densest state on the grid's scaled curves; with ``exact`` its
+    predictions are the held-out cases' own twins run at that node and densest state, at their own
+    room (the scaling from REF_STRAIN, good to SEPARABILITY_TOL, then only chooses, it does not predict)."""
     folds = []
     groups = [c["run"]["groups"] for c in cases.items]
     for kind in sorted({k for g in groups for k in g}):
@@ -360,7 +402,8 @@ def cross_validate(cases):
                 continue
             train = cases.subset(~test)
             node, densest, _ = fit(train)
-            errs = case_errors(cases.subset(test), node, densest)
+            errs = (exact_errors if exact else case_errors)(cases.subset(test), node, densest,
+                                                            *((workers,) if exact else ()))
             # the prediction band: BAND_Z times the RMS relative error of the fold's own fitted cases
             half = BAND_Z * float(np.sqrt(np.mean([e["final_error"] ** 2 for e in case_errors(train, node, densest)])))
             for e in errs:

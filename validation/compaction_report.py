@@ -500,14 +500,17 @@ ITEMS.update({
              "bed), as the high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis 2005) have it "
              "through their strain amplitude; a landing's strain falls only as the square root of the stiffness. "
              "{term_text} "
-             "With its material left out, every run a fold is fitted on has the base stiffness, so none tells "
-             "eps_ref: the held-out figure says that the term is learned from the stiff bed alone, and a third "
-             "stiffness (or another drive of this one) is what would test it. "
+             "{others_text} "
              "The fit is robust (Cauchy loss, scale {robust:.0%}) so that a case it cannot follow does not set the "
              "parameters of every other; every case is kept in every figure.",
     "fails_term": "The shipped law scales B by min(1, (eps / eps_ref)^2) with eps_ref {eps_ref:g}: it settles "
                   "{lay:.2f} and {lay_base:.2f} mm, and at Gamma {gamma2:g} {lay2:.2f} and {lay2_base:.2f} mm.",
     "fails_noterm": "The strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.",
+    "fails_alone": "With its material left out, every run a fold is fitted on has the base stiffness, so none tells "
+                   "eps_ref: the held-out figure says that the term is learned from the stiff bed alone, and a third "
+                   "stiffness (or another drive of this one) is what would test it.",
+    "fails_other": "With its material left out, the fold still holds the other stiff bed ({others} Pa), which tells "
+                   "eps_ref.",
     "fails_seed": " (from the packings of seed {seed}: {dem:.2f} against {dem_base:.2f} mm)",
     "collapse": "The slowest drive: {name} (Gamma {gamma:g}; {err:+.0%} with the shipped fit, {err_cv:+.0%} at worst "
                 "held out). The DEM bed settles {dem_early:.2f} mm in its first {cycles:d} cycles and then no more "
@@ -529,7 +532,8 @@ ITEMS.update({
                        "are within {tol:.2f} (acceptance: every band; {profile_ok:met|not met}). The DEM's own scatter "
                        "per band over its seeds ({seed_cases}) is {seed_sd:.3f} strain (standard deviation, mean over "
                        "bands; worst band {seed_sd_worst:.3f}): a band's tolerance is about {tol_in_sd:.1f} of the "
-                       "DEM's own standard deviations. The bands are the central region below the surface layer: "
+                       "DEM's own standard deviations, so that even an exact law would find about {noise_within:.0%} of the bands within "
+                       "it ({noise_bands:.0f} of {n_bands:d}, each band scattering as the seeds' bands do). The bands are the central region below the surface layer: "
                        "their mean strain is {bias:+.3f} from the whole bed's (settlement over fill; mean over the "
                        "runs), which is what the chain's layers share out, so part of the gap is that difference. The "
                        "profile's shape (each run's bands about their own mean) differs by {shape_mean:.3f} on average "
@@ -652,7 +656,10 @@ def profile_numbers(rows):
         sds += list(np.std(strains, axis=0, ddof=1))
     bias = np.mean([np.mean([p[1] for p in r["profile"]]) - r["dem_settlement"] / r["fill"] for r in with_bands])
     sd = float(np.mean(sds)) if sds else float("nan")
-    return {"n_bands": int(dev.size), "n_runs": len(with_bands), "dev_mean": float(np.mean(dev)),
+    # an exact law against a DEM band that scatters as its seeds do: the share within the tolerance
+    noise = float(np.mean([math.erf(PROFILE_TOL / (s * math.sqrt(2.0))) for s in sds])) if sds else float("nan")
+    return {"noise_within": noise, "noise_bands": noise * dev.size, "n_bands": int(dev.size),
+            "n_runs": len(with_bands), "dev_mean": float(np.mean(dev)),
             "dev_worst": float(np.max(dev)), "within": int(np.sum(dev <= PROFILE_TOL)), "tol": PROFILE_TOL,
             "profile_ok": Pick(bool(np.all(dev <= PROFILE_TOL))), "seed_cases": Seq(cases or ["none stored"]),
             "seed_sd": sd, "seed_sd_worst": float(np.max(sds)) if sds else float("nan"),
@@ -685,21 +692,30 @@ def _base_twin(row, rows):
 
 
 def fails_numbers(rows, runs):
-    """A stiffer material's runs at its two drives against the base material's, with and without the strain term."""
+    """Each stiffer material's runs at its two drives against the base material's, with and without the strain term."""
+    paragraphs = []
+    for young in sorted({r["young"] for r in rows if r["groups"]["material"].startswith("E ")}):
+        stiff = sorted((r for r in rows if r["young"] == young and _base_twin(r, rows)),
+                       key=lambda r: (r["gamma"], r["seed"]))
+        if len(stiff) >= 2 and stiff[0]["gamma"] != stiff[-1]["gamma"]:
+            paragraphs.append(_stiff_paragraph(stiff, rows, runs))
+    return each(paragraphs, "fails", sep=" ") if paragraphs else each([{}], "no_fails")
+
+
+def _stiff_paragraph(stiff, rows, runs):
+    """The "fails" row of one stiffer material's runs (sorted by Gamma, seed): its lowest and highest drive
+    against the base's."""
     import compaction_fit
     from sim.model.compaction import CALIBRATION
 
-    stiff = sorted((r for r in rows if r["groups"]["material"].startswith("E ") and _base_twin(r, rows)),
-                   key=lambda r: (r["gamma"], r["seed"]))
-    if len(stiff) < 2 or stiff[0]["gamma"] == stiff[-1]["gamma"]:
-        return each([{}], "no_fails")
     a, b = stiff[0], stiff[-1]
     again = [r for r in stiff[1:] if r["gamma"] == a["gamma"]]  # the same drive from other packings
     seeds = each([{"seed": r["seed"], "dem": 1e3 * r["dem_settlement"], "dem_base": 1e3 * _base_twin(r, rows)[
         "dem_settlement"]} for r in again], "fails_seed", sep="")
     base_a, base_b = _base_twin(a, rows), _base_twin(b, rows)
     young = a["young"]
-    return each([{"name": a["name"], "err": a["rel_error"], "err_cv": a["cv"].get("material", {}).get(
+    others = sorted({r["young"] for r in rows if r["groups"]["material"].startswith("E ") and r["young"] != young})
+    return {"name": a["name"], "err": a["rel_error"], "err_cv": a["cv"].get("material", {}).get(
         "final_error", float("nan")), "young": young, "young_base": base_a["young"], "gamma": a["gamma"],
         "dem": 1e3 * a["dem_settlement"], "dem_base": 1e3 * base_a["dem_settlement"],
         "ratio": a["dem_settlement"] / base_a["dem_settlement"], "gamma2": b["gamma"],
@@ -709,7 +725,9 @@ def fails_numbers(rows, runs):
         "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each([{
             "eps_ref": CALIBRATION["strain_ref"], "lay": 1e3 * a["layered_settlement"],
             "lay_base": 1e3 * base_a["layered_settlement"], "gamma2": b["gamma"], "lay2": 1e3 * b["layered_settlement"],
-            "lay2_base": 1e3 * base_b["layered_settlement"]}], "fails_term"), "seeds": seeds}], "fails")
+            "lay2_base": 1e3 * base_b["layered_settlement"]}], "fails_term"), "seeds": seeds,
+        "others_text": each([{"others": Seq(f"{y:g}" for y in others)}], "fails_other") if others else each(
+            [{}], "fails_alone")}
 
 
 #: the slowest drive's run, the run at the next Gamma it is compared with, and the cycles of the collapse

@@ -375,7 +375,7 @@ REPORT = [
     "RMS error of the cases its fold was fitted on (half-width {band_lo:.1%}-{band_hi:.1%}): {inside:d} of "
     "{n_pred:d} held-out DEM runs fall inside it. The acceptance asks {accept_cv_mean:.0%} and "
     "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
-    "the final settlement, {curve_ok:met|not met} for the curve. {seed_text}{missing_text}",
+    "the final settlement, {curve_ok:met|not met} for the curve. {seed_text} {sens_text}{missing_text}",
     "| left out | cases | mean error | worst error | worst curve RMS | kinetics node (kinetics, x0, B, x1, eps_ref) | densest "
     "fraction, friction slope, restitution slope |\n|---|---|---|---|---|---|---|\n{fold_table}",
     "## Every case",
@@ -485,6 +485,11 @@ ITEMS.update({
              "the densest fraction {fr:.4f} {fs:+.4f} (tan phi - tan {ref_angle:g} deg) {rs:+.4f} (en - {ref_en:g}); cost {cost:.3g} "
              "(fit and folds from the cache in {wall:.1f} s). {ship_note:The shipped set is this fit.|The shipped set "
              "differs from this fit (regenerate the cache and update sim.model.compaction).}",
+    "sens": "The twin's own sensitivity: moving the shipped densest fraction by +-{delta:.0e}, far below what the "
+            "fit resolves, moves a twin's final settlement by {sens_mean:.2%} on average (half the range over the "
+            "three) and by {sens_worst:.1%} at worst ({sens_name}, Gamma {sens_gamma:g}; {n_near:d} runs by more than "
+            "{sens_tol:.0%}: {moved}): the chain's bouncing (layers that lift off and land) is not smooth in its "
+            "parameters, but this scatter is small beside the errors above.",
     "seeds": "The DEM's own scatter over {n:d} packings of one case ({case}: {names}): {spread:.1%} (standard "
              "deviation over mean of the final settlement), beside the errors above.",
     "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
@@ -639,6 +644,46 @@ def seed_sentences(rows):
         return each([{"case": Seq(SEED_CASES), "names": Seq(r["name"] for r in rows if r["name"] in SEED_CASES)}],
                     "no_seeds")
     return each(out, "seeds", sep=" ")
+
+
+#: the densest fraction's step (absolute) of :func:`twin_sensitivity`; a twin moved by more than
+#: SENS_TOL is named on the page
+SENS_DELTA, SENS_TOL = 1e-5, 0.01
+
+
+def _sens_twin(args):
+    run, fraction = args
+    import compaction_fit
+    from sim.model.compaction import CALIBRATION, DENSEST
+
+    node = {k: CALIBRATION[k] for k in ("kinetics",) + compaction_fit.NODE_KEYS}
+    densest = [fraction] + [DENSEST[k] for k in compaction_fit.DENSEST_KEYS[1:]]
+    return compaction_fit._exact_twin((run, node, densest))[0]
+
+
+def twin_sensitivity(runs):
+    """Per run, half the range of the shipped twin's final settlement at the densest fraction -SENS_DELTA, 0,
+    +SENS_DELTA, over the middle one: the twin's own scatter under a change no fit resolves."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    import compaction_fit
+    from sim.model.compaction import DENSEST
+
+    names = sorted(runs)
+    slim = {n: {k: v for k, v in runs[n].items() if k != "bands"} for n in names}
+    todo = [(slim[n], DENSEST["fraction"] + d) for n in names for d in (-SENS_DELTA, 0.0, SENS_DELTA)]
+    with ProcessPoolExecutor(max(1, compaction_fit.WORKERS)) as pool:
+        got = np.array(list(pool.map(_sens_twin, todo, chunksize=3))).reshape(len(names), 3)
+    return {n: float(0.5 * (g.max() - g.min()) / g[1]) for n, g in zip(names, got)}
+
+
+def sens_numbers(runs):
+    sens = twin_sensitivity(runs)
+    worst = max(sens, key=sens.get)
+    moved = sorted((n for n, v in sens.items() if v > SENS_TOL), key=sens.get, reverse=True)
+    return each([{"delta": SENS_DELTA, "sens_mean": float(np.mean(list(sens.values()))), "sens_worst": sens[worst],
+                  "sens_name": worst, "sens_gamma": runs[worst]["gamma"], "sens_tol": SENS_TOL,
+                  "n_near": len(moved), "moved": Seq(moved)}], "sens")
 
 
 def profile_numbers(rows):
@@ -841,7 +886,7 @@ def numbers(rows, cv, stiff, proto, quick):
                                                      + (" --quick" if quick else ""))).strip(),
         "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
-        "seed_text": seed_sentences(rows),
+        "seed_text": seed_sentences(rows), "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],

@@ -78,7 +78,9 @@ def _general():
     - a third stiffness, E 1e8 Pa, at 30 Hz Gamma 1 and 2: with two stiff beds, leaving one
       out still leaves the other to tell the strain-amplitude term's eps_ref; and a stiff bed
       (E 5e7 Pa) in the r27 bin at 30 Hz Gamma 1, so that leaving the r20 bin out (or 30 Hz,
-      with r20y5e7 at 60 Hz) still leaves a stiff bed in the fit.
+      with r20y5e7 at 60 Hz) still leaves a stiff bed in the fit; and that bed at 60 Hz Gamma 1, a
+      stiff bed near lift-off outside the 25-30 Hz band (at Gamma 1.5 its landings strain it beyond
+      eps_ref, so the 60 Hz Gamma 1.5 run cannot tell the term).
     """
     g3 = ["--duration", CAMPAIGN_DURATION]
     hold = ["--duration", "20", "--record-interval", "0.01"]
@@ -119,6 +121,7 @@ def _general():
         runs["general-stiffness"].append((f"r20y1e8_30hz_gamma{g}", "r20-y1e8", "1",
                                           ["--frequency", "30", "--gamma", g] + g3))
     runs["general-stiffness"].append(("r27y5e7_30hz_gamma1", "r27-y5e7", "1", ["--frequency", "30", "--gamma", "1"] + g3))
+    runs["general-stiffness"].append(("r20y5e7_60hz_gamma1", "r20-y5e7", "1", ["--frequency", "60", "--gamma", "1"] + g3))
     return runs
 
 

@@ -72,7 +72,8 @@ def _general():
       fixed amplitude of 0.414 mm (15, 20, 45 Hz: Gamma 0.37, 0.67, 3.37), r20;
     - Gamma 0.3 and 4 at 30 Hz, r20; seeds 2 and 3 of r20 at 30 Hz Gamma 1.5; seed 2 of r20 and of
       its E 5e7 Pa bed at Gamma 1 (the stiffer bed's small settlement: stiffness or packing?), and
-      seed 2 at Gamma 0.3 (its one-time collapse: the packing's event or the drive's?);
+      seed 2 at Gamma 0.3 (its one-time collapse: the packing's event or the drive's?), and seed 2
+      of the E 1e8 Pa bed at Gamma 1 (it settles more than the E 5e7 Pa bed: packing or stiffness?);
     - bins: D/d 16 (r40: R 40 mm, fill about 65 mm) and a 0.3 m deep r20 bed, 30 Hz Gamma 1, 2;
     - the stiff and bouncy materials at 60 Hz Gamma 1.5, friction 15 deg held 20 s;
     - a third stiffness, E 1e8 Pa, at 30 Hz Gamma 1 and 2: with two stiff beds, leaving one
@@ -106,6 +107,8 @@ def _general():
     # the stiffer bed at Gamma 1 settles a quarter of the base bed's: is it the stiffness or the packing?
     runs["general-seeds"].append(("r20_30hz_gamma1_seed2", "r20", "2", ["--frequency", "30", "--gamma", "1"] + g3))
     runs["general-seeds"].append(("r20y5e7_30hz_gamma1_seed2", "r20-y5e7", "2", ["--frequency", "30", "--gamma", "1"] + g3))
+    # E 1e8 Pa at Gamma 1 settles more than E 5e7 Pa (3.96 against 1.42 mm): its packing, or the stiffness?
+    runs["general-seeds"].append(("r20y1e8_30hz_gamma1_seed2", "r20-y1e8", "2", ["--frequency", "30", "--gamma", "1"] + g3))
     # Gamma 0.3 collapses 2.3 mm within 10 cycles, then nothing: an event of the packing or of the drive?
     runs["general-seeds"].append(("r20_30hz_gamma0.3_seed2", "r20", "2", ["--frequency", "30", "--gamma", "0.3"] + g3))
     for b in ("r40", "r20-deep"):

@@ -494,36 +494,36 @@ ITEMS.update({
              "deviation over mean of the final settlement), beside the errors above.",
     "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
     "profile": "{name}: bands at {heights} mm, DEM strain {dem}, layered {lay}.",
-    "fails": "The stiffer bed: {name} ({err:+.0%} with the shipped fit; its material left out, {err_cv:+.0%}). "
-             "The DEM bed of Young's modulus {young:g} Pa at Gamma {gamma:g} settles {dem:.2f} mm, {ratio:.2f} times the "
-             "{young_base:g} Pa bed's {dem_base:.2f} mm at the same drive (both r20 at {f:g} Hz, each deposited with its own material from the same seed), its "
-             "whole curve scaled down from the first cycles{seeds}, while at Gamma {gamma2:g} the two settle {dem2:.2f} and "
-             "{dem2_base:.2f} mm. The chain sees stiffer contacts only through its dynamics, and at {f:g} Hz both beds "
-             "move with the floor, so their stress ratio is nearly the same: the law by the stress ratio alone settles "
-             "{lay_off:.2f} and {lay_off_base:.2f} mm. Near Gamma {gamma:g}, where the bed no longer lifts off, the "
-             "DEM compacts with the cyclic strain (stress over stiffness: {stiff_ratio:g} times larger in the softer "
-             "bed), as the high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis 2005) have it "
-             "through their strain amplitude; a landing's strain falls only as the square root of the stiffness. "
-             "{term_text} "
-             "{others_text} "
-             "The fit is robust (Cauchy loss, scale {robust:.0%}) so that a case it cannot follow does not set the "
-             "parameters of every other; every case is kept in every figure.",
-    "fails_term": "The shipped law scales B by min(1, (eps / eps_ref)^2) with eps_ref {eps_ref:g}: it settles "
-                  "{lay:.2f} and {lay_base:.2f} mm, and at Gamma {gamma2:g} {lay2:.2f} and {lay2_base:.2f} mm.",
+    "fails": "The stiffer beds. The chain sees stiffer contacts only through its dynamics, and at these drives "
+             "every bed moves with the floor (the DEM beds ring far above the drive), so the stress ratio alone "
+             "settles nearly the same whatever the stiffness. Near Gamma {liftoff:g}, where a bed no longer lifts off, the "
+             "high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis 2005) have compaction go with "
+             "the cyclic strain amplitude (stress over stiffness), which the law's factor min(1, (eps / eps_ref)^2) "
+             "on B carries (a landing's strain falls only as the square root of the stiffness). Each stiff run "
+             "against the base bed ({young_base:g} Pa) at the same bin, drive and seed, the law without the factor "
+             "(`strain_ref` off), the shipped law, and the law refitted with the run's material left out:\n\n"
+             "| run | E (Pa) | f (Hz) | Gamma | seed | DEM (mm) | base bed, DEM (mm) | law without the factor (mm) | "
+             "shipped law (mm) | error | material out |\n|---|---|---|---|---|---|---|---|---|---|---|\n{stiff_rows}\n\n"
+             "{mono_text} {term_text} The fit is robust (Cauchy loss, scale {robust:.0%}) so that a case it cannot "
+             "follow does not set the parameters of every other; every case is kept in every figure.",
+    "stiff_row": "| {name} | {young:g} | {frequency:g} | {gamma:g} | {seed:d} | {dem:.2f} | {dem_base} | {lay_off:.2f} | "
+                 "{lay:.2f} | {err:+.0%} | {err_cv} |",
+    "mono": "At {f:g} Hz, Gamma {gamma:g}, r20, the DEM settles {by_young} (mean over the packings stored): "
+            "{monotone:falling with the stiffness, as a factor of the strain amplitude has it|not monotone in the "
+            "stiffness, which no factor of the strain amplitude (monotone in the stiffness at one drive) can follow: "
+            "at Gamma {liftoff:g} a bed is at the edge of lift-off, where small differences decide whether its layers fly}.",
+    "fails_term": "The shipped law scales B by that factor with eps_ref {eps_ref:g}.",
     "fails_noterm": "The strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.",
-    "fails_alone": "With its material left out, every run a fold is fitted on has the base stiffness, so none tells "
-                   "eps_ref: the held-out figure says that the term is learned from the stiff bed alone, and a third "
-                   "stiffness (or another drive of this one) is what would test it.",
-    "fails_other": "With its material left out, the fold still holds the other stiff bed ({others} Pa), which tells "
-                   "eps_ref.",
-    "fails_seed": " (from the packings of seed {seed}: {dem:.2f} against {dem_base:.2f} mm)",
     "collapse": "The slowest drive: {name} (Gamma {gamma:g}; {err:+.0%} with the shipped fit, {err_cv:+.0%} at worst "
                 "held out). The DEM bed settles {dem_early:.2f} mm in its first {cycles:d} cycles and then no more "
                 "({dem:.2f} mm at the end of {duration:g} s), while the same bed at Gamma {gamma_b:g} settles "
-                "{dem_b_early:.2f} mm in those cycles and creeps on to {dem_b:.2f} mm. The first cycles of any drive "
+                "{dem_b_early:.2f} mm in those cycles and creeps on to {dem_b:.2f} mm.{other_seeds} The first cycles of any drive "
                 "collapse the loose poured structure, and at Gamma {gamma:g} nothing follows: a one-time collapse, "
                 "not a rate, which a law driven by the drive cannot give at so weak a drive (the law: "
                 "{lay_early:.2f} mm after those cycles, {lay:.2f} mm at the end).",
+    "collapse_seed": " From the packing of seed {seed:d} the same drive settles {early:.2f} mm in those cycles and "
+                     "{final:.2f} mm at the end ({err:+.0%} with the shipped fit): {again:the same collapse, so it is the "
+                     "drive's, not one packing's event|no such collapse, so it is one packing's event}.",
     "no_fails": "Every material the DEM campaign holds is within the stiffness the law was fitted on.",
     "evidence": "| {gamma:g} | {cycles} | {sp_cycles:.0%} | {time} | {sp_time:.0%} | {travel} | {sp_travel:.0%} |",
     "evidence_text": "The travel is refuted at every Gamma (spread {travel_lo:.0%}-{travel_hi:.0%}). Below Gamma "
@@ -651,29 +651,21 @@ def seed_sentences(rows):
 SENS_DELTA, SENS_TOL = 1e-5, 0.01
 
 
-def _sens_twin(args):
-    run, fraction = args
-    import compaction_fit
-    from sim.model.compaction import CALIBRATION, DENSEST
-
-    node = {k: CALIBRATION[k] for k in ("kinetics",) + compaction_fit.NODE_KEYS}
-    densest = [fraction] + [DENSEST[k] for k in compaction_fit.DENSEST_KEYS[1:]]
-    return compaction_fit._exact_twin((run, node, densest))[0]
-
-
 def twin_sensitivity(runs):
     """Per run, half the range of the shipped twin's final settlement at the densest fraction -SENS_DELTA, 0,
     +SENS_DELTA, over the middle one: the twin's own scatter under a change no fit resolves."""
     from concurrent.futures import ProcessPoolExecutor
 
     import compaction_fit
-    from sim.model.compaction import DENSEST
+    from sim.model.compaction import CALIBRATION, DENSEST
 
     names = sorted(runs)
     slim = {n: {k: v for k, v in runs[n].items() if k != "bands"} for n in names}
-    todo = [(slim[n], DENSEST["fraction"] + d) for n in names for d in (-SENS_DELTA, 0.0, SENS_DELTA)]
-    with ProcessPoolExecutor(max(1, compaction_fit.WORKERS)) as pool:
-        got = np.array(list(pool.map(_sens_twin, todo, chunksize=3))).reshape(len(names), 3)
+    node = {k: CALIBRATION[k] for k in ("kinetics",) + compaction_fit.NODE_KEYS}
+    rest = [DENSEST[k] for k in compaction_fit.DENSEST_KEYS[1:]]
+    todo = [(slim[n], node, [DENSEST["fraction"] + d] + rest) for n in names for d in (-SENS_DELTA, 0.0, SENS_DELTA)]
+    with ProcessPoolExecutor(max(1, compaction_fit.WORKERS)) as pool:  # compaction_fit's function: picklable
+        got = np.array([g[0] for g in pool.map(compaction_fit._exact_twin, todo, chunksize=3)]).reshape(len(names), 3)
     return {n: float(0.5 * (g.max() - g.min()) / g[1]) for n, g in zip(names, got)}
 
 
@@ -736,43 +728,44 @@ def _base_twin(row, rows):
     return None
 
 
+#: a rigid bed on a floor shaken at Gamma >= 1 leaves it once a cycle
+LIFTOFF_GAMMA = 1.0
+
+
 def fails_numbers(rows, runs):
-    """Each stiffer material's runs at its two drives against the base material's, with and without the strain term."""
-    paragraphs = []
-    for young in sorted({r["young"] for r in rows if r["groups"]["material"].startswith("E ")}):
-        stiff = sorted((r for r in rows if r["young"] == young and _base_twin(r, rows)),
-                       key=lambda r: (r["gamma"], r["seed"]))
-        if len(stiff) >= 2 and stiff[0]["gamma"] != stiff[-1]["gamma"]:
-            paragraphs.append(_stiff_paragraph(stiff, rows, runs))
-    return each(paragraphs, "fails", sep=" ") if paragraphs else each([{}], "no_fails")
-
-
-def _stiff_paragraph(stiff, rows, runs):
-    """The "fails" row of one stiffer material's runs (sorted by Gamma, seed): its lowest and highest drive
-    against the base's."""
+    """The stiffer materials' runs against the base bed at the same drive, without and with the strain factor."""
     import compaction_fit
     from sim.model.compaction import CALIBRATION
 
-    a, b = stiff[0], stiff[-1]
-    again = [r for r in stiff[1:] if r["gamma"] == a["gamma"]]  # the same drive from other packings
-    seeds = each([{"seed": r["seed"], "dem": 1e3 * r["dem_settlement"], "dem_base": 1e3 * _base_twin(r, rows)[
-        "dem_settlement"]} for r in again], "fails_seed", sep="")
-    base_a, base_b = _base_twin(a, rows), _base_twin(b, rows)
-    young = a["young"]
-    others = sorted({r["young"] for r in rows if r["groups"]["material"].startswith("E ") and r["young"] != young})
-    return {"name": a["name"], "err": a["rel_error"], "err_cv": a["cv"].get("material", {}).get(
-        "final_error", float("nan")), "young": young, "young_base": base_a["young"], "gamma": a["gamma"],
-        "dem": 1e3 * a["dem_settlement"], "dem_base": 1e3 * base_a["dem_settlement"],
-        "ratio": a["dem_settlement"] / base_a["dem_settlement"], "gamma2": b["gamma"],
-        "dem2": 1e3 * b["dem_settlement"], "dem2_base": 1e3 * base_b["dem_settlement"],
-        "lay_off": 1e3 * _final_without_strain(runs[a["name"]]), "lay_off_base": 1e3 * _final_without_strain(runs[base_a["name"]]),
-        "f": a["frequency"], "stiff_ratio": young / base_a["young"], "robust": compaction_fit.ROBUST_SCALE,
-        "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each([{
-            "eps_ref": CALIBRATION["strain_ref"], "lay": 1e3 * a["layered_settlement"],
-            "lay_base": 1e3 * base_a["layered_settlement"], "gamma2": b["gamma"], "lay2": 1e3 * b["layered_settlement"],
-            "lay2_base": 1e3 * base_b["layered_settlement"]}], "fails_term"), "seeds": seeds,
-        "others_text": each([{"others": Seq(f"{y:g}" for y in others)}], "fails_other") if others else each(
-            [{}], "fails_alone")}
+    stiff = sorted((r for r in rows if r["groups"]["material"].startswith("E ")),
+                   key=lambda r: (r["young"], r["frequency"], r["gamma"], r["seed"], r["name"]))
+    if not stiff:
+        return each([{}], "no_fails")
+    base_young = min(r["young"] for r in rows)
+    table = []
+    for r in stiff:
+        base = _base_twin(r, rows)
+        cv = r["cv"].get("material", {}).get("final_error")
+        table.append({"name": r["name"], "young": r["young"], "frequency": r["frequency"], "gamma": r["gamma"],
+                      "seed": r["seed"], "dem": 1e3 * r["dem_settlement"],
+                      "dem_base": f"{1e3 * base['dem_settlement']:.2f}" if base else "-",
+                      "lay_off": 1e3 * _final_without_strain(runs[r["name"]]), "lay": 1e3 * r["layered_settlement"],
+                      "err": r["rel_error"], "err_cv": "-" if cv is None else f"{cv:+.0%}"})
+    # the drive with the most stiffnesses (the base bed's r20 runs among them)
+    drives = {}
+    for r in rows:
+        if r["groups"]["bin"] == "r20" and r["duration"] < 10.0 and r["groups"]["material"] in ("base",) + tuple(
+                {x["groups"]["material"] for x in stiff}):
+            drives.setdefault((r["frequency"], r["gamma"]), {}).setdefault(r["young"], []).append(r["dem_settlement"])
+    (f, g), by = max(drives.items(), key=lambda kv: (len(kv[1]), -kv[0][0]))
+    ys = sorted(by)
+    means = [float(np.mean(by[y])) for y in ys]
+    mono = each([{"f": f, "gamma": g, "liftoff": LIFTOFF_GAMMA, "by_young": Seq(f"{1e3 * m:.2f} mm at {y:g} Pa" for y, m in zip(ys, means)),
+                  "monotone": Pick(all(b <= a for a, b in zip(means, means[1:])))}], "mono") if len(ys) >= 3 else ""
+    return each([{"young_base": base_young, "liftoff": LIFTOFF_GAMMA, "stiff_rows": each(table, "stiff_row"), "mono_text": mono,
+                  "robust": compaction_fit.ROBUST_SCALE,
+                  "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each(
+                      [{"eps_ref": CALIBRATION["strain_ref"]}], "fails_term")}], "fails")
 
 
 #: the slowest drive's run, the run at the next Gamma it is compared with, and the cycles of the collapse
@@ -790,6 +783,10 @@ def collapse_numbers(rows, runs):
         cyc, s = per_cycle_max(run)
         return float(np.interp(COLLAPSE_CYCLES, cyc, s))
 
+    others = [r for r in rows if r["name"].startswith(COLLAPSE_CASE + "_seed")]
+    seeds = each([{"seed": r["seed"], "early": 1e3 * early(runs[r["name"]]), "final": 1e3 * r["dem_settlement"],
+                   "err": r["rel_error"], "again": Pick(early(runs[r["name"]]) >= 0.8 * r["dem_settlement"])}
+                  for r in others], "collapse_seed", sep="")
     _, out = model_run(runs[a["name"]])
     lay_early = float(np.interp(COLLAPSE_CYCLES / a["frequency"], out["time"], out["settlement"]))
     return each([{"name": a["name"], "gamma": a["gamma"], "err": a["rel_error"],
@@ -797,7 +794,7 @@ def collapse_numbers(rows, runs):
                   "dem_early": 1e3 * early(runs[a["name"]]), "cycles": COLLAPSE_CYCLES, "dem": 1e3 * a["dem_settlement"],
                   "duration": a["duration"], "gamma_b": b["gamma"], "dem_b_early": 1e3 * early(runs[b["name"]]),
                   "dem_b": 1e3 * b["dem_settlement"], "lay_early": 1e3 * lay_early,
-                  "lay": 1e3 * a["layered_settlement"]}], "collapse")
+                  "lay": 1e3 * a["layered_settlement"], "other_seeds": seeds}], "collapse")
 
 
 def _final_without_strain(run):

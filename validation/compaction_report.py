@@ -73,6 +73,10 @@ _STIFF = ("a stiffer material near lift-off: the DEM's settlement does not fall 
 _COLLAPSE = ("the poured bed collapses in its first cycles at Gamma 0.3 and then stops (both packings stored): a "
              "one-time collapse of the poured structure, which a law driven by the drive, damped by the strain "
              "factor at so weak a drive, does not have")
+_BRACED = ("a deep narrow bed whose walls carry most of its weight at rest (the DEM's floor takes about a quarter): "
+           "the twin has no wall friction in its dynamics, so its long column of layers rings and compacts at Gamma 1 "
+           "about as much as at Gamma 2, while the DEM's braced column compacts half as much there; the "
+           "thesis' friction dampers against the container freeze the twin instead (the page's numbers)")
 KNOWN_MISSES = {
     "r20y5e7_30hz_gamma1": _STIFF,
     "r20y5e7_30hz_gamma1_seed2": _STIFF,
@@ -83,13 +87,17 @@ KNOWN_MISSES = {
     "r27y5e7_30hz_gamma1": _STIFF,
     "r20_30hz_gamma0.3": _COLLAPSE,
     "r20_30hz_gamma0.3_seed2": _COLLAPSE,
+    "r20deep_30hz_gamma1": _BRACED,
 }
-#: the kinds of run a known miss may be: a stiffer material than the base at Gamma 1.5 or less, or the
-#: slowest drive (Gamma below 0.35)
+#: the kinds of run a known miss may be: a stiffer material than the base at Gamma 1.5 or less, the
+#: slowest drive (Gamma below 0.35), or a bed braced by its walls (the DEM's floor carries less than a
+#: third of the weight at rest: Janssen's saturation; the tall r27 bed's floor carries 0.45)
 BASE_YOUNG = 1e7
+BRACED_FLOOR_RATIO = 1.0 / 3.0
 MISS_KINDS = {
     "stiffer material near lift-off": lambda run: run["young"] > BASE_YOUNG and run["gamma"] <= 1.5,
     "slowest drive": lambda run: run["gamma"] < 0.35,
+    "bed braced by its walls": lambda run: run["floor_force_ratio"] < BRACED_FLOOR_RATIO,
 }
 #: the cross-validation's acceptance (reported, met or not): final settlement mean and worst, the
 #: settlement curve's RMS over the DEM's final, the long holds at 25 / 50 / 100 % of their duration,
@@ -136,6 +144,7 @@ def dem_runs():
                    "final": float(y["settlement"]), "fill": float(y["surface_height_before"]),
                    "bin_diameter": float(y["bin_diameter"]), "particle_diameter": float(y["particle_diameter"]),
                    "campaign": os.path.basename(os.path.dirname(path)) in ("campaign", "general"),
+                   "floor_force_ratio": float(y.get("floor_force_ratio_before", float("nan"))),
                    "wall_time": float(y.get("wall_time", 0.0)),
                    "solid_fraction": (float(y["solid_fraction_before"]), float(y["solid_fraction_after"])),
                    "angles": {k: (float(y[f"structure_angle_{k}_before"]), float(y[f"structure_angle_{k}_after"]))
@@ -420,6 +429,7 @@ REPORT = [
     "## Where the law fails",
     "{fails_text}",
     "{collapse_text}",
+    "{braced_text}",
     "## Calibration",
     "{refit_text}",
     "The shipped values: {shipped}; densest fraction {dens_fraction:.4f} {dens_friction:+.4f} (tan phi - tan {ref_angle:g} "
@@ -542,6 +552,17 @@ ITEMS.update({
     "collapse_seed": " From the packing of seed {seed:d} the same drive settles {early:.2f} mm in those cycles and "
                      "{final:.2f} mm at the end ({err:+.0%} with the shipped fit): {again:the same collapse, so it is the "
                      "drive's, not one packing's event|no such collapse, so it is one packing's event}.",
+    "braced": "The bed braced by its walls: {name} ({err:+.0%} with the shipped fit, {err_cv:+.0%} at worst held "
+              "out; at Gamma {gamma_b:g} {err_b:+.0%}). Its DEM floor carries {ratio:.2f} of the weight at rest (the "
+              "tall r27 bed's {ratio_tall:.2f}): the walls hold the rest by friction, and the column, {fill:.0f} mm of "
+              "spheres in a {diameter:.0f} mm bin, compacts {dem_strain:.1%} of its fill at Gamma {gamma:g} "
+              "({dem_strain_b:.1%} at Gamma {gamma_b:g}). The twin's chain has no wall friction in its dynamics: its "
+              "drive X over the last cycle runs {x_lo:.1f}-{x_hi:.1f} through the upper {upper:.0%} of the column at "
+              "Gamma {gamma:g} (a shallow bed's is Gamma), and it settles {lay:.2f} mm ({of_room:.0%} of the room the law gives it, "
+              "the sum of q_max; {lay_b:.2f} mm at Gamma {gamma_b:g}) against the DEM's {dem:.2f} mm. With the thesis' friction dampers acting against the container "
+              "(`model.damping = \"friction\"`, `damping_reference = \"container\"`) the same twin moves "
+              "with the bin and settles {lay_frozen:.2f} mm. The DEM lies between the two: a wall-friction "
+              "component calibrated on the DEM's wall load is what the twin needs, not a change of the law.",
     "no_fails": "Every material the DEM campaign holds is within the stiffness the law was fitted on.",
     "evidence": "| {gamma:g} | {cycles} | {sp_cycles:.0%} | {time} | {sp_time:.0%} | {travel} | {sp_travel:.0%} |",
     "evidence_text": "The travel is refuted at every Gamma (spread {travel_lo:.0%}-{travel_hi:.0%}). Below Gamma "
@@ -815,6 +836,35 @@ def collapse_numbers(rows, runs):
                   "lay": 1e3 * a["layered_settlement"], "other_seeds": seeds}], "collapse")
 
 
+#: the braced bed's run and its run at the stronger drive
+BRACED_CASE, BRACED_OTHER, BRACED_TALL = "r20deep_30hz_gamma1", "r20deep_30hz_gamma2", "tall_30hz_gamma1"
+#: the part of the column (from the top) whose drive the page quotes (the bottom layers see the floor's impacts)
+BRACED_UPPER = 0.8
+
+
+def braced_numbers(rows, runs):
+    """The deep narrow bed against its twin with and without wall friction (empty when a run is missing)."""
+    by = {r["name"]: r for r in rows}
+    if not all(n in by for n in (BRACED_CASE, BRACED_OTHER, BRACED_TALL)):
+        return ""
+    a, b = by[BRACED_CASE], by[BRACED_OTHER]
+    run = runs[a["name"]]
+    sim, out = model_run(run)
+    x = (np.asarray(sim.state.fmax) - np.asarray(sim.state.fmin)) / (2.0 * np.asarray(sim.const.sref))
+    upper = x[int((1.0 - BRACED_UPPER) * x.size):]
+    _, frozen = model_run(run, ['model.damping="friction"', 'model.damping_reference="container"'])
+    return each([{"name": a["name"], "gamma": a["gamma"], "gamma_b": b["gamma"], "err": a["rel_error"],
+                  "err_cv": max((e["final_error"] for e in a["cv"].values()), key=abs, default=float("nan")),
+                  "err_b": b["rel_error"], "ratio": run["floor_force_ratio"],
+                  "ratio_tall": runs[BRACED_TALL]["floor_force_ratio"], "fill": 1e3 * run["fill"],
+                  "diameter": 1e3 * run["bin_diameter"], "dem_strain": a["dem_settlement"] / run["fill"],
+                  "dem_strain_b": b["dem_settlement"] / runs[b["name"]]["fill"], "x_lo": float(np.min(upper)),
+                  "x_hi": float(np.max(upper)), "upper": BRACED_UPPER,
+                  "of_room": float(out["settlement"][-1]) / float(np.sum(sim.const.closure_max)),
+                  "lay_b": 1e3 * b["layered_settlement"], "lay": 1e3 * float(out["settlement"][-1]), "dem": 1e3 * a["dem_settlement"],
+                  "lay_frozen": 1e3 * float(frozen["settlement"][-1])}], "braced")
+
+
 def _final_without_strain(run):
     """The run's twin's final settlement (m) with the shipped law but no strain-amplitude factor."""
     return float(model_run(run, ["compaction.strain_ref=0.0"])[1]["settlement"][-1])
@@ -904,6 +954,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "seed_text": seed_sentences(rows), "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
+        "braced_text": braced_numbers(rows, runs),
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
         "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
         "tau0": CALIBRATION["tau0"], **_refs(),

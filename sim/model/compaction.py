@@ -272,8 +272,8 @@ FRICTION_REF = math.tan(math.radians(25.0))
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.6033, "friction_slope": 0.031993,
-           "restitution_ref": 0.5, "restitution_slope": -0.031066}
+DENSEST = {"fraction": 0.60202, "friction_slope": 0.017295,
+           "restitution_ref": 0.5, "restitution_slope": -0.035894}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

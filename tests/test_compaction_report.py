@@ -48,7 +48,7 @@ def test_cross_validated_dem_runs_within_the_pages_check(report, cv):
 
 def test_a_known_miss_is_of_a_stated_kind(report, runs):
     """The known misses are runs of the kinds the page explains (a stiffer material near lift-off, the slowest
-    drive), so that the list cannot grow to hide a failure of another kind."""
+    drive, a bed braced by its walls), so that the list cannot grow to hide a failure of another kind."""
     for name in report.KNOWN_MISSES:
         assert name in runs, name
         assert any(kind(runs[name]) for kind in report.MISS_KINDS.values()), name

@@ -362,15 +362,19 @@ def _exact_twin(args):
     return float(out["settlement"][-1]), np.interp(CURVE_POINTS * run["duration"], out["time"], out["settlement"])
 
 
-def exact_errors(cases, node, densest, workers=WORKERS):
-    """:func:`case_errors` from each case's own twin run at its own room (no scaling from REF_STRAIN)."""
-    slim = [{k: v for k, v in c["run"].items() if k != "bands"} for c in cases.items]
-    todo = [(run, nodes()[node], densest) for run in slim]
+def exact_twins(runs, node, densests, workers=WORKERS):
+    """[(final m, curve m)] of :func:`_exact_twin` for each run and densest-state triple, on ``workers``
+    processes (the runs without their depth bands, which the twin does not use)."""
+    todo = [({k: v for k, v in run.items() if k != "bands"}, node, densest) for run, densest in zip(runs, densests)]
     if workers > 1 and len(todo) > 1:
         with ProcessPoolExecutor(min(workers, len(todo))) as pool:
-            got = list(pool.map(_exact_twin, todo))
-    else:
-        got = [_exact_twin(t) for t in todo]
+            return list(pool.map(_exact_twin, todo))
+    return [_exact_twin(t) for t in todo]
+
+
+def exact_errors(cases, node, densest, workers=WORKERS):
+    """:func:`case_errors` from each case's own twin run at its own room (no scaling from REF_STRAIN)."""
+    got = exact_twins([c["run"] for c in cases.items], nodes()[node], [densest] * len(cases.items), workers)
     out = []
     for j, (final, curve) in enumerate(got):
         dem, d = cases.dem[j], cases.dem_final[j]
@@ -402,8 +406,8 @@ def cross_validate(cases, exact=True, workers=WORKERS):
                 continue
             train = cases.subset(~test)
             node, densest, _ = fit(train)
-            errs = (exact_errors if exact else case_errors)(cases.subset(test), node, densest,
-                                                            *((workers,) if exact else ()))
+            held = cases.subset(test)
+            errs = exact_errors(held, node, densest, workers) if exact else case_errors(held, node, densest)
             # the prediction band: BAND_Z times the RMS relative error of the fold's own fitted cases
             half = BAND_Z * float(np.sqrt(np.mean([e["final_error"] ** 2 for e in case_errors(train, node, densest)])))
             for e in errs:

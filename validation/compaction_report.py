@@ -557,7 +557,7 @@ ITEMS.update({
               "tall r27 bed's {ratio_tall:.2f}): the walls hold the rest by friction, and the column, {fill:.0f} mm of "
               "spheres in a {diameter:.0f} mm bin, compacts {dem_strain:.1%} of its fill at Gamma {gamma:g} "
               "({dem_strain_b:.1%} at Gamma {gamma_b:g}). The twin's chain has no wall friction in its dynamics: its "
-              "drive X over the last cycle runs {x_lo:.1f}-{x_hi:.1f} through the upper {upper:.0%} of the column at "
+              "drive X over the last drive cycle runs {x_lo:.1f}-{x_hi:.1f} through the upper {upper:.0%} of the column at "
               "Gamma {gamma:g} (a shallow bed's is Gamma), and it settles {lay:.2f} mm ({of_room:.0%} of the room the law gives it, "
               "the sum of q_max; {lay_b:.2f} mm at Gamma {gamma_b:g}) against the DEM's {dem:.2f} mm. With the thesis' friction dampers acting against the container "
               "(`model.damping = \"friction\"`, `damping_reference = \"container\"`) the same twin moves "
@@ -693,18 +693,16 @@ SENS_DELTA, SENS_TOL = 1e-5, 0.01
 def twin_sensitivity(runs):
     """Per run, half the range of the shipped twin's final settlement at the densest fraction -SENS_DELTA, 0,
     +SENS_DELTA, over the middle one: the twin's own scatter under a change no fit resolves."""
-    from concurrent.futures import ProcessPoolExecutor
-
     import compaction_fit
     from sim.model.compaction import CALIBRATION, DENSEST
 
     names = sorted(runs)
-    slim = {n: {k: v for k, v in runs[n].items() if k != "bands"} for n in names}
     node = {k: CALIBRATION[k] for k in ("kinetics",) + compaction_fit.NODE_KEYS}
     rest = [DENSEST[k] for k in compaction_fit.DENSEST_KEYS[1:]]
-    todo = [(slim[n], node, [DENSEST["fraction"] + d] + rest) for n in names for d in (-SENS_DELTA, 0.0, SENS_DELTA)]
-    with ProcessPoolExecutor(max(1, compaction_fit.WORKERS)) as pool:  # compaction_fit's function: picklable
-        got = np.array([g[0] for g in pool.map(compaction_fit._exact_twin, todo, chunksize=3)]).reshape(len(names), 3)
+    steps = (-SENS_DELTA, 0.0, SENS_DELTA)
+    got = compaction_fit.exact_twins([runs[n] for n in names for _ in steps], node,
+                                     [[DENSEST["fraction"] + d] + rest for _ in names for d in steps])
+    got = np.array([g[0] for g in got]).reshape(len(names), len(steps))
     return {n: float(0.5 * (g.max() - g.min()) / g[1]) for n, g in zip(names, got)}
 
 
@@ -840,6 +838,8 @@ def collapse_numbers(rows, runs):
 BRACED_CASE, BRACED_OTHER, BRACED_TALL = "r20deep_30hz_gamma1", "r20deep_30hz_gamma2", "tall_30hz_gamma1"
 #: the part of the column (from the top) whose drive the page quotes (the bottom layers see the floor's impacts)
 BRACED_UPPER = 0.8
+#: force samples per drive cycle for the braced bed's drive
+BRACED_SAMPLES = 40
 
 
 def braced_numbers(rows, runs):
@@ -849,8 +849,13 @@ def braced_numbers(rows, runs):
         return ""
     a, b = by[BRACED_CASE], by[BRACED_OTHER]
     run = runs[a["name"]]
-    sim, out = model_run(run)
-    x = (np.asarray(sim.state.fmax) - np.asarray(sim.state.fmin)) / (2.0 * np.asarray(sim.const.sref))
+    # the drive X = (f_max - f_min) / (2 sigma_ref) of each spring over the last full drive cycle, from its
+    # force recorded BRACED_SAMPLES times a cycle (the kernel's own extremes restart at each update)
+    f = run["frequency"]
+    sim, out = model_run(run, [f"run.record_interval={1.0 / (BRACED_SAMPLES * f)!r}"], record=["contact_force"])
+    last = out["time"] >= out["time"][-1] - 1.0 / f - 1e-12
+    force = out["contact_force"][last]
+    x = (force.max(axis=0) - force.min(axis=0)) / (2.0 * np.asarray(sim.const.sref))
     upper = x[int((1.0 - BRACED_UPPER) * x.size):]
     _, frozen = model_run(run, ['model.damping="friction"', 'model.damping_reference="container"'])
     return each([{"name": a["name"], "gamma": a["gamma"], "gamma_b": b["gamma"], "err": a["rel_error"],
@@ -860,8 +865,8 @@ def braced_numbers(rows, runs):
                   "diameter": 1e3 * run["bin_diameter"], "dem_strain": a["dem_settlement"] / run["fill"],
                   "dem_strain_b": b["dem_settlement"] / runs[b["name"]]["fill"], "x_lo": float(np.min(upper)),
                   "x_hi": float(np.max(upper)), "upper": BRACED_UPPER,
-                  "of_room": float(out["settlement"][-1]) / float(np.sum(sim.const.closure_max)),
-                  "lay_b": 1e3 * b["layered_settlement"], "lay": 1e3 * float(out["settlement"][-1]), "dem": 1e3 * a["dem_settlement"],
+                  "of_room": a["layered_settlement"] / float(np.sum(sim.const.closure_max)),
+                  "lay_b": 1e3 * b["layered_settlement"], "lay": 1e3 * a["layered_settlement"], "dem": 1e3 * a["dem_settlement"],
                   "lay_frozen": 1e3 * float(frozen["settlement"][-1])}], "braced")
 
 

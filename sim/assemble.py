@@ -13,19 +13,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.core.friction import FORM_APPENDIX_A, FORM_EQ_4_3
-from sim.core.state import (DAMPERS, LAYER_OBSERVABLES, Acc, Const, Params, State, Tables, Variant, packed,
-                            scratch)
+from sim.core.state import (DAMPERS, LAYER_OBSERVABLES, Acc, Const, LawBundle, Params, State, Tables, Variant,
+                            packed, scratch)
 from sim.errors import SceneError
-from sim.model.compaction import CALIBRATION, KINETICS, reference_stress
-from sim.model.consolidation import stiffness_table
 from sim.model.damping import modal_operators
+from sim.model.laws import FillContext, law_for
+from sim.model.laws.registry import updates_every
+from sim.model.laws.compaction import compaction_strain  # noqa: F401  (its former home)
 from sim.model.drive import is_quadrature, quadrature_table
 
 
 @dataclass
 class Assembly:
     """variant : Variant; const, state, acc : bundles with their packed blocks ``*_block``;
-    params : Params; tables : Tables; scratch : Scratch; settlement_limit : m or None."""
+    params : Params; tables : Tables; scratch : Scratch; settlement_limit : m or None;
+    law : the consolidation law (sim.model.laws.Law); law_bundle : its LawBundle, whose
+    state and acc are the packed blocks ``law_blocks``."""
 
     variant: Variant
     const: Const
@@ -37,12 +40,14 @@ class Assembly:
     tables: Tables
     scratch: object
     settlement_limit: float | None
+    law: object
+    law_bundle: LawBundle
+    law_blocks: tuple
 
 
-def _variant(scene, damping, quadrature):
+def _variant(scene, damping, quadrature, law):
     m = scene.section("model")
     friction_abs = damping.kind == "friction" and not damping.relative
-    consolidation = m["consolidation"] == "wedge-in"
     transient = quadrature and scene.get("excitation.type") != "none" and m["transient_damping"] > 0.0
     return Variant(
         unilateral=m["contact"] == "unilateral",
@@ -50,35 +55,12 @@ def _variant(scene, damping, quadrature):
         relative=damping.relative,
         quadrature=quadrature,
         dashpot=transient,
-        consolidation=consolidation,
-        est_abs=consolidation or friction_abs or quadrature,
+        est_abs=law.amplitude or friction_abs or quadrature,
         est_rel=damping.kind == "friction" and damping.relative,
         energy=scene.get("run.energy", True),
         container=damping.container and damping.kind != "none",
-        compaction=m["consolidation"] == "compaction",
+        law=law.name,
     )
-
-
-def compaction_strain(scene):
-    """Densest state of the compaction law as a layer strain q_max / h (see sim.model.compaction)."""
-    comp = scene.section("compaction")
-    if "max_strain" in comp:
-        return comp["max_strain"]
-    rho_max = scene.get("material.max_bulk_density")
-    if rho_max is not None:
-        return 1.0 - scene.get("material.bulk_density") / rho_max
-    phi0 = scene.get("material.bulk_density") / scene.get("material.particle_density")
-    strain = 1.0 - phi0 / comp["densest_fraction"]
-    if strain <= 0.0:
-        raise SceneError(f"`compaction.densest_fraction` must exceed the bed's initial solid fraction {phi0:.4g} "
-                         f"(bulk_density / particle_density), got {comp['densest_fraction']:g}",
-                         key="compaction.densest_fraction", source=scene.source)
-    return strain
-
-
-def _every(f_drive, dt, per_period):
-    """Steps between updates made ``per_period`` times per drive period (1 without a drive)."""
-    return max(1, int(1.0 / (per_period * f_drive * dt))) if f_drive > 0 else 1
 
 
 #: largest static compression of a spring, in thicknesses of its layer, of a chain in its physical
@@ -160,7 +142,8 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
     m = scene.section("model")
     n = chain.n
     quadrature = is_quadrature(damping)
-    variant = _variant(scene, damping, quadrature)
+    law = law_for(m["consolidation"])
+    variant = _variant(scene, damping, quadrature, law)
     const_block, const = packed(Const, n)
     const.mass[:] = chain.mass
     const.invm[:] = 1.0 / chain.mass
@@ -182,43 +165,33 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
         state.coef[:] = 2.0 * m["transient_damping"] * 2.0 * math.pi * excitation.frequency * chain.mass
     if chain.theta is not None:
         state.theta[:] = chain.theta
-    empty = np.zeros(0)
     none2 = np.zeros((0, 0))
-    stiff_t, theta_t, table_step, column_limit, limit = empty, empty, 1.0, 0.0, None
-    if variant.consolidation:
-        rho_max = chain.material.get("max_bulk_density")
-        if rho_max is None:
-            raise SceneError("consolidation needs `material.max_bulk_density` or `material.particle_density`",
-                             key="material.max_bulk_density", source=scene.source)
-        const.closure_max[:] = chain.thickness * (1.0 - chain.material["bulk_density"] / rho_max)
-        const.thickness[:] = chain.thickness
-        column_limit = float(np.sum(const.closure_max))
-        # closures are on the n-1 pairs of layers (Appendix A): the bottom one never closes
-        limit = column_limit if m["closure_cap"] == "column" else float(np.sum(const.closure_max[:-1]))
-        stiff_t, theta_t, table_step = stiffness_table(chain, m["theta_relation"])
-    comp = scene.section("compaction") if variant.compaction else CALIBRATION
-    if variant.compaction:
-        const.thickness[:] = chain.thickness
-        const.closure_max[:] = chain.thickness * compaction_strain(scene)
-        const.sref[:] = reference_stress(scene, chain)
-        state.fmax[:] = -np.inf
-        state.fmin[:] = np.inf
     modal_a = modal_b = none2
     if damping.kind == "modal":
         modal_a, modal_b = (np.ascontiguousarray(a) for a in modal_operators(chain, damping.ratio, dt))
     quad = (none2, none2, none2)
     if quadrature:
         quad = quadrature_table(chain, damping, excitation, scene.source)
-    every = _every(f_drive, dt, 8.0)
-    tau = m["relaxation_time"]
     params = Params(dt=float(dt), rec_every=int(rec_every), window=float(m["amplitude_window"]),
-                    relax=1.0 if tau <= 0 else min(1.0, every * dt / tau), table_step=float(table_step),
-                    column_limit=column_limit, cons_every=every, est_every=_every(f_drive, dt, 25.0),
+                    est_every=updates_every(f_drive, dt, 25.0),
                     friction_form=FORM_APPENDIX_A if damping.form == "appendix-a" else FORM_EQ_4_3,
-                    column_cap=m["closure_cap"] == "column", stiffening=m["theta_relation"] != "fixed",
-                    record=tuple(name in scene.get("run.record", ()) for name in LAYER_OBSERVABLES),
-                    comp_tau=float(comp["tau0"]), comp_x0=float(comp["x0"]), comp_x1=float(comp["x1"]), comp_shape=float(comp["shape"]),
-                    comp_kinetics=KINETICS[comp["kinetics"]], comp_strain_ref=float(comp["strain_ref"]))
-    tables = Tables(np.ascontiguousarray(stiff_t), np.ascontiguousarray(theta_t), modal_a, modal_b, *quad)
+                    record=tuple(name in scene.get("run.record", ()) for name in LAYER_OBSERVABLES))
+    tables = Tables(modal_a, modal_b, *quad)
     acc_block, acc = packed(Acc, 1)
-    return Assembly(variant, const, state, state_block, acc, acc_block, params, tables, scratch(n), limit)
+    filled = law.fill(FillContext(scene, chain, float(dt), f_drive, n))
+    bundle, blocks = law_bundle(law, filled, n)
+    return Assembly(variant, const, state, state_block, acc, acc_block, params, tables, scratch(n),
+                    filled.settlement_limit, law, bundle, blocks)
+
+
+def law_bundle(law, filled, n):
+    """The law's :class:`LawBundle` from its ``fill`` (state and acc packed), and those two blocks."""
+    state_cls, acc_cls, const_cls, params_cls, tables_cls = law.classes()
+    state_block, state = packed(state_cls, n)
+    acc_block, acc = packed(acc_cls, 1)
+    for rows, values in ((state, filled.state), (acc, filled.acc)):
+        for name, value in values.items():
+            getattr(rows, name)[:] = value
+    const = const_cls(**{k: np.ascontiguousarray(v, dtype=float) for k, v in filled.const.items()})
+    return LawBundle(state, acc, const, params_cls(**filled.params), tables_cls(**filled.tables)), (state_block,
+                                                                                                    acc_block)

@@ -40,19 +40,19 @@ from sim.model.damping import build_damping
 from sim.model.drive import floor_for_top
 
 
-def _kernel_backend(variant):
+def _kernel_backend(variant, law):
     from sim.core.kernel import kernel_for
 
-    return kernel_for(variant)
+    return kernel_for(variant, law)
 
 
-def _numpy_backend(variant):
+def _numpy_backend(variant, law):
     from sim.core.reference import reference_for
 
-    return reference_for(variant)
+    return reference_for(variant, law)
 
 
-#: backend name -> factory(variant) -> kernel(n_steps, step0, rec_count, bundles, drive)
+#: backend name -> factory(variant, law) -> kernel(n_steps, step0, rec_count, bundles, drive)
 BACKENDS = {"numba": _kernel_backend, "numpy": _numpy_backend}
 
 #: floor acceleration (in g) above which a run is warned about: vibrating tables and bin
@@ -216,8 +216,9 @@ class _Chunked(Integrator):
         if recorder.full:
             recorder.drain()
         b = s.bundles
+        law_state, law_acc = (type(rows)(*block.copy()) for rows, block in zip(b.law[:2], s.law_blocks))
         copies = b._replace(state=type(b.state)(*s.state_block.copy()), acc=type(b.acc)(*s.acc_block.copy()),
-                            params=b.params._replace(rec_every=1),
+                            params=b.params._replace(rec_every=1), law=b.law._replace(state=law_state, acc=law_acc),
                             scratch=type(b.scratch)(*(a.copy() for a in b.scratch)))
         self._call(1, recorder, copies)
 
@@ -364,7 +365,8 @@ class Simulation:
         self.variant, self.settlement_limit = a.variant, a.settlement_limit
         self.const, self.state, self.acc = a.const, a.state, a.acc
         self.state_block, self.acc_block = a.state_block, a.acc_block
-        self.bundles = Bundles(a.const, a.state, a.acc, a.params, a.tables, None, a.scratch)
+        self.law, self.law_blocks = a.law, a.law_blocks
+        self.bundles = Bundles(a.const, a.state, a.acc, a.params, a.tables, None, a.scratch, a.law_bundle)
         self.scalar_names = [k for k in SCALAR_OBSERVABLES if self.variant.energy or k not in ENERGY_OBSERVABLES]
         self._kernel = None
         self.integrator = scheme(self)
@@ -377,7 +379,7 @@ class Simulation:
         use: a Simulation built only for its step and size (a sweep's batching) costs none, nor
         does another scheme, which compiles its own."""
         if self._kernel is None:
-            self._kernel = BACKENDS[self.backend](self.variant)
+            self._kernel = BACKENDS[self.backend](self.variant, self.law)
         return self._kernel
 
     def _warnings(self, run):
@@ -484,12 +486,20 @@ class Simulation:
         return True, ""
 
     def checkpoint_arrays(self):
-        """The state to resume from: the packed ``state`` and ``acc`` blocks."""
-        return {"state": self.state_block, "acc": self.acc_block}
+        """The state to resume from: the packed ``state`` and ``acc`` blocks, and the consolidation
+        law's (``law_state``, ``law_acc``) when it has any."""
+        out = {"state": self.state_block, "acc": self.acc_block}
+        for name, block in zip(("law_state", "law_acc"), self.law_blocks):
+            if block.shape[0]:
+                out[name] = block
+        return out
 
     def checkpoint_attrs(self):
         """The row names of the checkpoint blocks (a resume checks that they are this version's)."""
-        return {"state_fields": ",".join(type(self.state)._fields), "acc_fields": ",".join(type(self.acc)._fields)}
+        law_state, law_acc = self.bundles.law[:2]
+        return {"state_fields": ",".join(type(self.state)._fields), "acc_fields": ",".join(type(self.acc)._fields),
+                "law": self.law.name, "law_state_fields": ",".join(type(law_state)._fields),
+                "law_acc_fields": ",".join(type(law_acc)._fields)}
 
     def restore(self, arrays, step, attrs=None):
         """Continue from a checkpoint written by :meth:`checkpoint_arrays` (and its attrs)."""
@@ -500,6 +510,9 @@ class Simulation:
                                "(different fields); it cannot be resumed by this sim")
         self.state_block[...] = arrays["state"]
         self.acc_block[...] = arrays["acc"]
+        for name, block in zip(("law_state", "law_acc"), self.law_blocks):
+            if block.shape[0]:
+                block[...] = arrays[name]
         self.step = int(step)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from sim.core.kernel import compacted
+from sim.model.laws.compaction import compacted
 from sim.integrate import simulate
 from sim.model.compaction import closed_form, restitution_damping_ratio, time_scale, twin_fill, twin_modulus
 from sim.scene.load import load_scene, scene_from_dict
@@ -355,10 +355,10 @@ def test_densest_fraction_sets_each_layers_densest_closure():
         sim = _simulation(twin(compaction__densest_fraction=phi_inf))
         mat = sim.scene.section("material")
         phi0 = mat["bulk_density"] / mat["particle_density"]
-        np.testing.assert_allclose(sim.const.closure_max, sim.chain.thickness * (1 - phi0 / phi_inf), rtol=1e-14)
+        np.testing.assert_allclose(sim.bundles.law.const.closure_max, sim.chain.thickness * (1 - phi0 / phi_inf), rtol=1e-14)
     # max_strain still wins, and a measured densest bulk density wins over the fraction
     sim = _simulation(twin(compaction__max_strain=0.05, compaction__densest_fraction=0.62))
-    np.testing.assert_allclose(sim.const.closure_max, 0.05 * sim.chain.thickness, rtol=1e-14)
+    np.testing.assert_allclose(sim.bundles.law.const.closure_max, 0.05 * sim.chain.thickness, rtol=1e-14)
     sc = load_scene("wheat-protocol-30hz-compaction")
     assert "densest_fraction" not in sc.section("compaction")  # it has material.max_bulk_density: not used
 

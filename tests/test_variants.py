@@ -22,27 +22,32 @@ def _sim(*sets):
 
 def test_variant_follows_the_scene():
     v = _sim().variant
-    assert DAMPERS[v.damping] == "friction" and v.unilateral and v.consolidation and v.est_abs
+    assert DAMPERS[v.damping] == "friction" and v.unilateral and v.law == "wedge-in" and v.est_abs
     assert not (v.relative or v.quadrature or v.est_rel)
     lin = _sim('model.contact="linear"', 'model.damping="none"', 'model.consolidation="none"').variant
-    assert DAMPERS[lin.damping] == "none" and not (lin.unilateral or lin.consolidation or lin.est_abs)
+    assert DAMPERS[lin.damping] == "none" and lin.law == "none" and not (lin.unilateral or lin.est_abs)
     rel = _sim('model.damping_reference="relative"').variant
     assert rel.relative and rel.est_rel
 
 
 def test_one_kernel_per_variant():
-    a, b = _sim().variant, _sim('model.contact="linear"').variant
-    assert kernel_for(a) is kernel_for(a) and kernel_for(a) is not kernel_for(b)
+    sa, sb = _sim(), _sim('model.contact="linear"')
+    a, b = sa.variant, sb.variant
+    assert kernel_for(a, sa.law) is kernel_for(a, sa.law) and kernel_for(a, sa.law) is not kernel_for(b, sb.law)
     # choices that steer only rare branches are run-time values: the same compiled kernel
     assert _sim('run.record=["displacement"]').variant == a
     assert _sim('model.closure_cap="column"').variant == a
 
 
 def test_unused_components_allocate_nothing():
-    t = _sim('model.consolidation="none"').bundles.tables
-    assert t.stiffness.size == t.theta.size == t.modal_a.size == t.quad_force.size == 0
-    full = _sim().bundles.tables
-    assert full.stiffness.size > 0 and full.modal_a.size == 0 and full.quad_force.size == 0
+    bare = _sim('model.consolidation="none"').bundles
+    t = bare.tables
+    assert t.modal_a.size == t.quad_force.size == 0
+    # no consolidation law: its bundle has no fields at all, and a checkpoint no law blocks
+    assert all(len(part) == 0 for part in bare.law)
+    assert set(_sim('model.consolidation="none"').checkpoint_arrays()) == {"state", "acc"}
+    full = _sim().bundles
+    assert full.law.tables.stiffness.size > 0 and full.tables.modal_a.size == 0 and full.tables.quad_force.size == 0
 
 
 def test_energy_off_changes_nothing_else_and_writes_no_energy(tmp_path):

@@ -47,6 +47,10 @@ CASES.update({
     "sweep": ("wheat-model-bin", SHORT + ['excitation.type="sweep"', "excitation.f_start=5.0",
                                           "excitation.f_end=60.0", "excitation.amplitude=2e-4"]),
     "top-prescribed": ("wheat-model-bin", SHORT + ['excitation.applied_at="top"', "excitation.amplitude=1e-4"]),
+    "compaction": ("wheat-model-bin", SHORT + ['model.consolidation="compaction"']),
+    "compaction-protocol": ("wheat-protocol-30hz-compaction", ["run.duration=3.0"]),
+    "viscous-unilateral": ("wheat-model-bin", SHORT + ['model.damping="viscous"', "model.damping_ratio=0.05",
+                                                       'model.consolidation="none"']),
 })
 
 

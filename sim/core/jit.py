@@ -12,7 +12,9 @@ decorated function's own file changes).
 
 import functools
 import hashlib
+import inspect
 import pathlib
+import pickle
 
 import numba
 from numba.core.caching import FunctionCache, IndexDataCacheFile
@@ -59,12 +61,47 @@ class _StampedIndex(IndexDataCacheFile):
         self._file_stamp = stamp
 
 
+def _stable(value):
+    """A picklable stand-in of a closure variable that is the same in every process.
+
+    numba keys a closure's cache entry on the pickle of its cell contents, and a jitted
+    function (a consolidation law's phase that the kernel factory closes over) pickles
+    differently in each process: every run would compile again. A dispatcher stands here
+    for its module, name and source text (a law defined outside the package is then
+    recompiled when its own source changes); namedtuples, tuples and objects with a
+    ``key`` (a Law) by their parts.
+    """
+    if hasattr(value, "py_func"):
+        fn = value.py_func
+        try:
+            text = inspect.getsource(fn)
+        except (OSError, TypeError):
+            text = repr(fn.__code__.co_code)
+        return ("jitted", fn.__module__, fn.__qualname__, hashlib.sha256(text.encode()).hexdigest())
+    if isinstance(value, tuple):
+        return (type(value).__name__,) + tuple(_stable(v) for v in value)
+    if hasattr(value, "key") and not isinstance(value, (str, bytes, int, float, bool)):
+        return ("keyed", type(value).__name__, _stable(value.key), _stable(tuple(
+            getattr(value, name) for name in ("pre", "post", "after", "fold") if hasattr(value, name))))
+    return value
+
+
 class SourceKeyedCache(FunctionCache):
-    """numba's function cache, stale when any compiled source changes (module doc)."""
+    """numba's function cache, stale when any compiled source changes (module doc); closures over
+    jitted functions are keyed on :func:`_stable`, so they are served from disk in a new process."""
 
     def __init__(self, py_func):
         super().__init__(py_func)
         self._cache_file = _StampedIndex(self._cache_path, self._impl.filename_base, self._cache_file._source_stamp)
+
+    def _index_key(self, sig, codegen):
+        key = super()._index_key(sig, codegen) if self._py_func.__closure__ is None else None
+        if key is not None:
+            return key
+        cvars = tuple(_stable(cell.cell_contents) for cell in self._py_func.__closure__)
+        digest = hashlib.sha256(pickle.dumps(cvars)).hexdigest()
+        code = hashlib.sha256(self._py_func.__code__.co_code).hexdigest()
+        return (sig, codegen.magic_tuple(), (code, digest))
 
     def has_entry(self, codegen):
         """True when the index holds machine code of this function's code and closure for the

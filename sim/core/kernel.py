@@ -41,17 +41,19 @@ impacts) beats against phi and is averaged out. It is sampled every
 exact at every instant, so sparse sampling loses nothing in steady state.
 
 Structure. :func:`kernel_for` compiles one kernel per :class:`~sim.core.state.Variant`
-(cached on disk by numba, keyed on the variant and on every compiled source,
-:mod:`sim.core.jit`): the components a scene does not
-use are constants of the compiled code and drop out, so they cost nothing. A step
-is a few phases, each a small inlined function: the springs and the velocity
-update (:func:`diagonal_pass` fuses the springs, the diagonal damper, the energy
-sums, the record, the estimators and the drift into one pass over the layers for
-the common absolute dampers; the relative, Coulomb and modal dampers go through
-:func:`general_velocity` and :func:`post_pass`), the floor's work, the scalar
-record, the wedge-in closure (:func:`closure_phase`) and the compaction rate law
-(:func:`compaction_phase`, once per drive cycle). ``sim.core.reference``
-mirrors the phases in numpy.
+and consolidation law (cached on disk by numba, keyed on the variant, the law and every
+compiled source, :mod:`sim.core.jit`): the components a scene does not use are
+constants of the compiled code and drop out, so they cost nothing. A step is a few
+phases, each a small inlined function: the springs and the velocity update
+(:func:`diagonal_pass` fuses the springs, the diagonal damper, the energy sums, the
+record, the estimators and the drift into one pass over the layers for the common
+absolute dampers; the relative, Coulomb and modal dampers go through
+:func:`general_velocity` and :func:`post_pass`), the floor's work, the scalar record.
+The consolidation law (``sim.model.laws``: wedge-in, compaction, or one a user
+registers) is handed to the factory and its jitted phases are inlined where they act:
+``law.pre`` and ``law.post`` around each spring's force, ``law.after`` once per step,
+``law.fold`` before a record. This module imports no law. ``sim.core.reference``
+mirrors the phases in numpy, calling the law's numpy twins.
 """
 
 import math
@@ -127,163 +129,6 @@ def record_layers(kinds, layer, row, i, x, vbar, f, closure, theta):
 
 # ---------------------------------------------------------------------------------------
 # phases
-
-
-@jit(inline="always")
-def compact_rate(cvel, crate, dn):
-    """(new applied rate, closure increment) of one spring over dn cycles of its compaction rate.
-
-    The applied rate ``cvel`` follows the rate law's ``crate`` through a first-order
-    filter of one cycle's time constant, so that the closure's velocity never jumps:
-    a jump would load a stiff spring by a force of order jump x sqrt(s m) (a spurious
-    shock that lifts the top layers). The rate law stops ``crate`` at the densest
-    state; the filter's lag can carry the closure past it by a fraction of one cycle's
-    increment, which vanishes there. Scalars in and out: numba's inlining of helpers
-    that take arrays costs reference counting at every call, far more than the arithmetic.
-    """
-    cvel += (crate - cvel) * dn
-    return cvel, cvel * dn
-
-
-@jit(inline="always")
-def compaction_after(freed, fmax, fmin, dq, f, stiff):
-    """A spring's running released energy and force extremes, updated with its new force f."""
-    return (freed + released(dq, f, stiff), f if f > fmax else fmax, f if f < fmin else fmin)
-
-
-@jit(inline="always")
-def released(dq, f, stiff):
-    """Elastic energy a closure increment dq releases at fixed positions: dq (f_before + f_after) / 2.
-
-    Exact for a spring compressed before and after; one open after it releases nothing
-    (the neglected part, at most f_before^2 / 2s, is second order in dq). Written without
-    a branch (the product with the comparison): a branch here mispredicts in flight.
-    """
-    return dq * (f + 0.5 * stiff * dq) * (f > 0.0)
-
-
-@jit(inline="always")
-def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, dn):
-    """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
-
-    Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
-    the per-layer record, the absolute estimator and the friction update are all
-    taken at layer i before its drift ``x_i += h v_{i+1/2}``: nothing later in the
-    pass reads x_i (the spring above was done), so one sweep serves them all.
-    With ``V.container`` the dampers and the amplitude estimate take each layer's
-    motion relative to the container (the floor, velocity ``drive.zd``): the damper
-    force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
-    dissipates -f (v - zd). Returns (dissipation, kinetic, elastic, settlement,
-    wall work) sums of the step; the energy released by compaction is summed over the
-    layers (beside the other sums of this pass) into ``state.freed[0]``.
-    """
-    c, s, sc = b.const, b.state, b.scratch
-    x, v, fs = s.x, s.v, sc.fs
-    n = x.size
-    h = b.params.dt
-    inv_h = 1.0 / h
-    closing = V.consolidation or V.compaction
-    zdk = drive.zd[k]
-    dz = zk - b.acc.zprev[0]
-    wall = 0.0
-    freed = 0.0
-    damped = V.damping != NONE and (not V.quadrature or V.dashpot)
-    tracked = V.energy and (damped or V.quadrature)
-    friction = V.damping == FRICTION and not V.quadrature
-    alpha = est_alpha(b.params, h, w) if estimating else 0.0
-    if V.quadrature:
-        jq = int(drive.qrow[k])
-        bq = drive.qblend[k]
-    diss = 0.0
-    ke = 0.0
-    el = 0.0
-    settle = 0.0
-    above = 0.0
-    xi = x[0]
-    for i in range(n):
-        xb = x[i + 1] if i + 1 < n else zk
-        if V.compaction:
-            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], dn)
-            s.closure[i] += dq
-        f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
-        fs[i] = f
-        if V.compaction:
-            freed, s.fmax[i], s.fmin[i] = compaction_after(freed, s.fmax[i], s.fmin[i], dq, f, s.stiff[i])
-        fnet = f - above - c.weight[i]
-        vi = v[i]
-        if V.quadrature:
-            # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
-            # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
-            # velocity relative to the recurrence's steady motion Im(X e^{i phi})
-            t = b.tables
-            dq = t.quad_force[jq, i] + bq * (t.quad_force[jq + 1, i] - t.quad_force[jq, i])
-            xr = t.quad_re[jq, i] + bq * (t.quad_re[jq + 1, i] - t.quad_re[jq, i])
-            xq = t.quad_im[jq, i] + bq * (t.quad_im[jq + 1, i] - t.quad_im[jq, i])
-            fnet_t = fnet + (-dq * cph + s.coef[i] * w * (xr * cph - xq * sph))
-        else:
-            fnet_t = fnet
-        if damped and V.container:
-            vn = vi * sc.fa[i] + (fnet_t + s.coef[i] * zdk) * sc.fb[i]
-        elif damped:
-            vn = vi * sc.fa[i] + fnet_t * sc.fb[i]
-        else:
-            vn = vi + h * fnet_t * c.invm[i]
-        if tracked:
-            fdi = c.mass[i] * (vn - vi) * inv_h - fnet
-            if started:
-                if V.container:
-                    diss -= 0.5 * (h * vi - dz) * (s.fd[i] + fdi)
-                    wall += 0.5 * dz * (s.fd[i] + fdi)
-                else:
-                    diss -= 0.5 * h * vi * (s.fd[i] + fdi)
-            s.fd[i] = fdi
-        if recording:
-            if V.energy:
-                ke += 0.5 * c.mass[i] * vi * vn
-                el += spring_energy(f, c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * xi
-            if closing:
-                settle += s.closure[i]
-            record_layers(b.params.record, b.records.layer, row, i, xi, 0.5 * (vi + vn), f, s.closure[i], s.theta[i])
-        if V.est_abs and estimating:
-            if V.container:
-                estimate(xi - zk, 0.5 * (vi + vn) - zdk, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
-            else:
-                estimate(xi, 0.5 * (vi + vn), w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
-            if friction:
-                s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], s.amp[i], w)
-                damper_factor(h, s.coef, c.invm, sc.fa, sc.fb, i)
-        v[i] = vn
-        x[i] = xi + h * vn
-        above = f
-        xi = xb
-    if V.compaction:
-        s.freed[0] += freed
-    return diss, ke, el, settle, wall
-
-
-@jit(inline="always")
-def spring_pass(b, zk, V, dn):
-    """Spring forces at step n into ``scratch.fs`` (after the compaction increments of the step).
-
-    ``dn``: drive cycles in this step, the compaction applied (:func:`compact_rate`).
-    Applied at every step: a coarser staircase of increments (tried: every 1/256 of a
-    cycle) rings the lightly loaded top springs of a stiff bed and doubles their
-    compaction.
-
-    The energy the compaction increments release goes to ``state.freed`` per spring.
-    """
-    x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
-    n = x.size
-    closing = V.consolidation or V.compaction
-    for i in range(n):
-        xb = x[i + 1] if i + 1 < n else zk
-        if V.compaction:
-            s.cvel[i], dq = compact_rate(s.cvel[i], s.crate[i], dn)
-            s.closure[i] += dq
-        f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
-        fs[i] = f
-        if V.compaction:
-            s.freed[i], s.fmax[i], s.fmin[i] = compaction_after(s.freed[i], s.fmax[i], s.fmin[i], dq, f, s.stiff[i])
 
 
 @jit(inline="always")
@@ -429,52 +274,174 @@ def general_velocity(b, h, zdk, V):
     return relative_viscous(b, h, zdk, V)
 
 
-@jit(inline="always")
-def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V):
-    """Damper-force bookkeeping, record, estimators, friction update and drift after a general update.
+def law_passes(pre, post, closes):
+    """The per-layer passes with a consolidation law's per-spring phases inlined.
 
-    Returns (dissipation, kinetic, elastic, settlement, wall work = 0) sums of the step.
+    ``pre(b, i, dn) -> dq`` runs before spring i's force, ``post(b, i, dq, f)`` after it
+    (sim.model.laws); ``closes``: the springs subtract ``state.closure``. numba closes
+    over the two jitted functions, so each law gets its own compiled passes.
+    Returns (diagonal_pass, spring_pass, post_pass).
     """
-    c, s, sc = b.const, b.state, b.scratch
-    x, v, vnew, fs = s.x, s.v, sc.vnew, sc.fs
-    n = x.size
-    h = b.params.dt
-    diss = 0.0
-    ke = 0.0
-    el = 0.0
-    settle = 0.0
-    for i in range(n):
-        if V.energy:
-            fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, i)
-            if started:
-                diss -= 0.5 * h * v[i] * (s.fd[i] + fdi)
-            s.fd[i] = fdi
-        if recording:
-            if V.energy:
-                ke += 0.5 * c.mass[i] * v[i] * vnew[i]
-                el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
-            if V.consolidation or V.compaction:
-                settle += s.closure[i]
-            record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
-                          s.theta[i])
-    if estimating:
-        alpha = est_alpha(b.params, h, w)
+
+    @jit(inline="always")
+    def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, dn):
+        """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
+
+        Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
+        the per-layer record, the absolute estimator and the friction update are all
+        taken at layer i before its drift ``x_i += h v_{i+1/2}``: nothing later in the
+        pass reads x_i (the spring above was done), so one sweep serves them all.
+        With ``V.container`` the dampers and the amplitude estimate take each layer's
+        motion relative to the container (the floor, velocity ``drive.zd``): the damper
+        force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
+        dissipates -f (v - zd). The consolidation law's per-spring phases (``law.pre``
+        before the spring's force, ``law.post`` after it) run inside the pass. Returns
+        (dissipation, kinetic, elastic, settlement, wall work) sums of the step.
+        """
+        c, s, sc = b.const, b.state, b.scratch
+        x, v, fs = s.x, s.v, sc.fs
+        n = x.size
+        h = b.params.dt
+        inv_h = 1.0 / h
+        closing = closes
+        zdk = drive.zd[k]
+        dz = zk - b.acc.zprev[0]
+        wall = 0.0
+        damped = V.damping != NONE and (not V.quadrature or V.dashpot)
+        tracked = V.energy and (damped or V.quadrature)
+        friction = V.damping == FRICTION and not V.quadrature
+        alpha = est_alpha(b.params, h, w) if estimating else 0.0
+        if V.quadrature:
+            jq = int(drive.qrow[k])
+            bq = drive.qblend[k]
+        diss = 0.0
+        ke = 0.0
+        el = 0.0
+        settle = 0.0
+        above = 0.0
+        xi = x[0]
         for i in range(n):
-            vbar = 0.5 * (v[i] + vnew[i])
-            if V.est_abs:
-                estimate(x[i], vbar, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
-            if V.est_rel:
-                xb = x[i + 1] if i + 1 < n else zk
-                vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zdk
-                estimate(x[i] - xb, vbar - vb, w, sph, cph, alpha, s.rmean, s.rre, s.rim, s.ramp, i)
-        if V.damping == FRICTION:
+            xb = x[i + 1] if i + 1 < n else zk
+            dq = pre(b, i, dn)
+            f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
+            fs[i] = f
+            post(b, i, dq, f)
+            fnet = f - above - c.weight[i]
+            vi = v[i]
+            if V.quadrature:
+                # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
+                # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
+                # velocity relative to the recurrence's steady motion Im(X e^{i phi})
+                t = b.tables
+                dq = t.quad_force[jq, i] + bq * (t.quad_force[jq + 1, i] - t.quad_force[jq, i])
+                xr = t.quad_re[jq, i] + bq * (t.quad_re[jq + 1, i] - t.quad_re[jq, i])
+                xq = t.quad_im[jq, i] + bq * (t.quad_im[jq + 1, i] - t.quad_im[jq, i])
+                fnet_t = fnet + (-dq * cph + s.coef[i] * w * (xr * cph - xq * sph))
+            else:
+                fnet_t = fnet
+            if damped and V.container:
+                vn = vi * sc.fa[i] + (fnet_t + s.coef[i] * zdk) * sc.fb[i]
+            elif damped:
+                vn = vi * sc.fa[i] + fnet_t * sc.fb[i]
+            else:
+                vn = vi + h * fnet_t * c.invm[i]
+            if tracked:
+                fdi = c.mass[i] * (vn - vi) * inv_h - fnet
+                if started:
+                    if V.container:
+                        diss -= 0.5 * (h * vi - dz) * (s.fd[i] + fdi)
+                        wall += 0.5 * dz * (s.fd[i] + fdi)
+                    else:
+                        diss -= 0.5 * h * vi * (s.fd[i] + fdi)
+                s.fd[i] = fdi
+            if recording:
+                if V.energy:
+                    ke += 0.5 * c.mass[i] * vi * vn
+                    el += spring_energy(f, c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * xi
+                if closing:
+                    settle += s.closure[i]
+                record_layers(b.params.record, b.records.layer, row, i, xi, 0.5 * (vi + vn), f, s.closure[i], s.theta[i])
+            if V.est_abs and estimating:
+                if V.container:
+                    estimate(xi - zk, 0.5 * (vi + vn) - zdk, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+                else:
+                    estimate(xi, 0.5 * (vi + vn), w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+                if friction:
+                    s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], s.amp[i], w)
+                    damper_factor(h, s.coef, c.invm, sc.fa, sc.fb, i)
+            v[i] = vn
+            x[i] = xi + h * vn
+            above = f
+            xi = xb
+        return diss, ke, el, settle, wall
+
+    @jit(inline="always")
+    def spring_pass(b, zk, V, dn):
+        """Spring forces at step n into ``scratch.fs``, with the consolidation law's per-spring phases.
+
+        ``dn``: drive cycles in this step. The law's increments are applied at every step
+        (``law.pre``): a coarser staircase of compaction increments (tried: every 1/256 of
+        a cycle) rings the lightly loaded top springs of a stiff bed and doubles their
+        compaction.
+        """
+        x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
+        n = x.size
+        closing = closes
+        for i in range(n):
+            xb = x[i + 1] if i + 1 < n else zk
+            dq = pre(b, i, dn)
+            f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
+            fs[i] = f
+            post(b, i, dq, f)
+
+    @jit(inline="always")
+    def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V):
+        """Damper-force bookkeeping, record, estimators, friction update and drift after a general update.
+
+        Returns (dissipation, kinetic, elastic, settlement, wall work = 0) sums of the step.
+        """
+        c, s, sc = b.const, b.state, b.scratch
+        x, v, vnew, fs = s.x, s.v, sc.vnew, sc.fs
+        n = x.size
+        h = b.params.dt
+        diss = 0.0
+        ke = 0.0
+        el = 0.0
+        settle = 0.0
+        for i in range(n):
+            if V.energy:
+                fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, i)
+                if started:
+                    diss -= 0.5 * h * v[i] * (s.fd[i] + fdi)
+                s.fd[i] = fdi
+            if recording:
+                if V.energy:
+                    ke += 0.5 * c.mass[i] * v[i] * vnew[i]
+                    el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
+                if closes:
+                    settle += s.closure[i]
+                record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
+                              s.theta[i])
+        if estimating:
+            alpha = est_alpha(b.params, h, w)
             for i in range(n):
-                a = s.ramp[i] if V.relative else s.amp[i]
-                s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], a, w)
-    for i in range(n):
-        v[i] = vnew[i]
-        x[i] += h * vnew[i]
-    return diss, ke, el, settle, 0.0
+                vbar = 0.5 * (v[i] + vnew[i])
+                if V.est_abs:
+                    estimate(x[i], vbar, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+                if V.est_rel:
+                    xb = x[i + 1] if i + 1 < n else zk
+                    vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zdk
+                    estimate(x[i] - xb, vbar - vb, w, sph, cph, alpha, s.rmean, s.rre, s.rim, s.ramp, i)
+            if V.damping == FRICTION:
+                for i in range(n):
+                    a = s.ramp[i] if V.relative else s.amp[i]
+                    s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], a, w)
+        for i in range(n):
+            v[i] = vnew[i]
+            x[i] += h * vnew[i]
+        return diss, ke, el, settle, 0.0
+
+    return diagonal_pass, spring_pass, post_pass
 
 
 @jit(inline="always")
@@ -506,137 +473,6 @@ def scalar_record(r, acc, zk, top, ke, el, settle):
 
 
 @jit(inline="always")
-def _closure_scale(s, params, n):
-    """Growth factor of this update: the relaxation rate, cut so the column total stays within its cap."""
-    grow_total = 0.0
-    total = 0.0
-    for i in range(n - 1):
-        total += s.closure[i]
-        target = abs(s.amp[i] - s.amp[i + 1])
-        if target > s.closure[i]:
-            grow_total += params.relax * (target - s.closure[i])
-    total += s.closure[n - 1]
-    room = params.column_limit - total
-    if room <= 0.0:
-        return 0.0
-    if grow_total > room:
-        return params.relax * room / grow_total
-    return params.relax
-
-
-@jit(inline="always")
-def closure_phase(b, V):
-    """Wedge-in closure of the pairs of adjacent layers, at the new positions (Sec. 4.3).
-
-    Each closure relaxes toward the amplitude difference of its two layers (capped
-    at the densest packing of the layer, or with the column cap on the column
-    total); the spring stiffens and theta follows the table. The energy this releases
-    at fixed positions is added to ``acc.cons``.
-    """
-    s, c, t = b.state, b.const, b.tables
-    n = s.x.size
-    scale = _closure_scale(s, b.params, n) if b.params.column_cap else b.params.relax
-    if scale <= 0.0:
-        return
-    n_table = t.theta.size
-    de = 0.0
-    for i in range(n - 1):
-        target = abs(s.amp[i] - s.amp[i + 1])
-        if not b.params.column_cap and target > c.closure_max[i]:
-            target = c.closure_max[i]
-        if target > s.closure[i]:
-            # energy released by this spring: e(before) - e(after), at fixed positions
-            gap = s.x[i + 1] - s.x[i]
-            f0 = spring_force(c.preload[i], s.stiff[i], gap, s.closure[i], V.unilateral)
-            de += spring_energy(f0, c.preload[i], s.stiff[i], V.unilateral)
-            s.closure[i] += scale * (target - s.closure[i])
-            pos = s.closure[i] / c.thickness[i] / b.params.table_step
-            jt = int(pos)
-            if jt >= n_table - 1:
-                jt = n_table - 2
-            frac = pos - jt
-            if frac > 1.0:
-                frac = 1.0  # beyond the densest packing (column cap): hold the last value
-            if b.params.stiffening:
-                s.stiff[i] = t.stiffness[jt] + frac * (t.stiffness[jt + 1] - t.stiffness[jt])
-            s.theta[i] = t.theta[jt] + frac * (t.theta[jt + 1] - t.theta[jt])
-            f1 = spring_force(c.preload[i], s.stiff[i], gap, s.closure[i], V.unilateral)
-            de -= spring_energy(f1, c.preload[i], s.stiff[i], V.unilateral)
-    b.acc.cons[0] += de
-
-
-@jit(inline="always")
-def compacted(kinetics, shape, q, qmax, da):
-    """Closure after ``da`` more units of reduced age, from closure q (m) below qmax (m).
-
-    The closed form of the kinetics at constant drive is advanced exactly: knight
-    (0), q = qmax (1 - 1 / (1 + B ln(1 + a))), whose reduced age a is recovered from q
-    as L = ln(1 + a) = q / (B (qmax - q)) and advanced as L + ln(1 + da e^-L) (no
-    overflow near qmax); stretched (1), q = qmax (1 - exp(-a^beta)). Never above qmax.
-    """
-    if kinetics == 0:
-        el = q / (shape * (qmax - q))
-        el += math.log1p(da * math.exp(-el))
-        return qmax * (1.0 - 1.0 / (1.0 + shape * el))
-    a = (-math.log1p(-q / qmax)) ** (1.0 / shape) + da
-    return -qmax * math.expm1(-(a ** shape))
-
-
-@jit(inline="always")
-def fold_released(freed, cons):
-    """Add the per-spring released energies to the running total ``cons[0]`` and restart them."""
-    total = 0.0
-    for i in range(freed.size):
-        total += freed[i]
-        freed[i] = 0.0
-    cons[0] += total
-
-
-@jit(inline="always")
-def compaction_phase(b, cycles):
-    """The compaction rate law over the last ``cycles`` drive cycles (sim.model.compaction).
-
-    Each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref) over the
-    interval sets the time scale tau = tau0 exp(X0 / X) (cycles; ``knight-rate``: tau = tau0
-    and the rate B exp(-X0 / X) of the logarithm instead) and the densest state
-    it can reach, q_inf = q_max (1 - exp(-X / X1)) (X1 = 0: q_max); with ``comp_strain_ref``
-    eps_ref > 0, the layer's cyclic strain amplitude eps = (f_max - f_min) / (2 s h) scales
-    B by min(1, (eps / eps_ref)^2) (stretched: the rate); the kinetics moves
-    the closure by cycles / tau of reduced age (:func:`compacted`). That increment is
-    not applied at once (a step of closure would shock a stiff bed into ringing) but
-    becomes the rate ``crate`` (m per cycle) that the springs apply, smoothed, step
-    by step (:func:`compact_rate`). The extremes restart.
-    """
-    s, c, p = b.state, b.const, b.params
-    for i in range(s.x.size):
-        span = s.fmax[i] - s.fmin[i]
-        s.fmax[i] = -math.inf
-        s.fmin[i] = math.inf
-        s.crate[i] = 0.0
-        if not span > 0.0:
-            continue
-        ratio = 0.5 * span / c.sref[i]
-        expo = p.comp_x0 / ratio
-        q = s.closure[i]
-        qmax = c.closure_max[i]
-        if p.comp_x1 > 0.0:  # the densest state this drive can reach
-            qmax *= -math.expm1(-ratio / p.comp_x1)
-        if expo > 700.0 or q >= qmax:
-            continue
-        amp = 1.0
-        if p.comp_strain_ref > 0.0:  # the layer's cyclic strain amplitude against the reference (HCA's f_ampl)
-            amp = min(1.0, (0.5 * span / (s.stiff[i] * c.thickness[i] * p.comp_strain_ref)) ** 2)
-        if p.comp_kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
-            new = compacted(0, amp * p.comp_shape * math.exp(-expo), q, qmax, cycles / p.comp_tau)
-        elif p.comp_kinetics == 0:  # the activation on the time scale
-            new = compacted(0, amp * p.comp_shape, q, qmax, cycles / (p.comp_tau * math.exp(expo)))
-        else:  # stretched: the amplitude factor on the rate
-            new = compacted(1, p.comp_shape, q, qmax, amp * cycles / (p.comp_tau * math.exp(expo)))
-        if new > q:
-            s.crate[i] = new - q
-
-
-@jit(inline="always")
 def _first(offset, every):
     """Local index of the first step k >= 0 with (offset + k) % every == 0."""
     return (-offset) % every
@@ -645,17 +481,25 @@ def _first(offset, every):
 _KERNELS = {}
 
 
-def kernel_for(variant):
-    """The compiled kernel of one component set (built once per process, cached on disk)."""
-    if variant not in _KERNELS:
-        _KERNELS[variant] = _build(variant)
-    return _KERNELS[variant]
+def kernel_for(variant, law):
+    """The compiled kernel of one component set and consolidation law (built once per process,
+    cached on disk; ``law``: a :class:`sim.model.laws.Law`, whose phases it inlines)."""
+    key = (variant, law.key)
+    if key not in _KERNELS:
+        _KERNELS[key] = _build(variant, law)
+    return _KERNELS[key]
 
 
-def _build(V):
+def _build(V, law):
     diagonal = not V.relative and V.damping in (NONE, VISCOUS, FRICTION)
+    # numba closes over the law's jitted phases one by one (not over the Law object)
+    law_fold, law_after = law.fold, law.after
+    diagonal_pass, spring_pass, post_pass = law_passes(law.pre, law.post, law.closes)
 
-    @jit()
+    # cached on disk only for the package's own laws: a cache index names the types of every
+    # kernel it holds, and one whose law lives in a module other processes cannot import
+    # (a test's, a user's script) would make the whole index unreadable for them
+    @jit(cache=law.module.__name__.startswith("sim."))
     def run_chunk(n_steps, step0, rec_count, b, drive):
         """Advance the chain by up to ``n_steps`` steps from global step ``step0``.
 
@@ -663,9 +507,9 @@ def _build(V):
         ----------
         n_steps : int  steps to take; ``drive`` holds n_steps + 1 samples (steps n..n+n_steps)
         step0 : int  global index of the first step (records at indices divisible by
-            ``params.rec_every``, estimates and closure updates on their own grids)
+            ``params.rec_every``, estimates and the law's updates on their own grids)
         rec_count : int  records already in ``b.records``
-        b : Bundles  const, state (advanced in place), acc, params, tables, records, scratch
+        b : Bundles  const, state (advanced in place), acc, params, tables, records, scratch, law
         drive : Drive  floor motion, drive frequency and phase at each step of the chunk
 
         Returns
@@ -681,14 +525,12 @@ def _build(V):
         n_rec_max = b.records.scalar.shape[0]
         next_rec = _first(step0, p.rec_every)
         next_est = _first(step0, p.est_every) if (V.est_abs or V.est_rel) else n_steps
-        next_cons = _first(step0 + 1, p.cons_every) if V.consolidation else n_steps
         k = 0
         while k < n_steps:
             recording = k == next_rec
             if recording:
                 if rec_count >= n_rec_max:
-                    if V.compaction:
-                        fold_released(s.freed, acc.cons)
+                    law_fold(b)
                     return k, rec_count
                 next_rec += p.rec_every
             estimating = k == next_est
@@ -716,21 +558,12 @@ def _build(V):
             else:
                 acc.started[0] = 1.0
             if recording:
-                if V.compaction:
-                    fold_released(s.freed, acc.cons)
+                law_fold(b)
                 scalar_record(b.records.scalar[rec_count], acc, zk, top, ke, el, settle)
                 rec_count += 1
-            if V.consolidation and k == next_cons:
-                next_cons += p.cons_every
-                closure_phase(b, V)
-            if V.compaction:
-                acc.ncyc[0] += dn
-                if acc.ncyc[0] >= 1.0:
-                    compaction_phase(b, acc.ncyc[0])
-                    acc.ncyc[0] = 0.0
+            law_after(b, step0 + k, dn, V)
             k += 1
-        if V.compaction:
-            fold_released(s.freed, acc.cons)
+        law_fold(b)
         return k, rec_count
 
     return run_chunk

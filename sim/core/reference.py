@@ -3,11 +3,11 @@
 :func:`reference_for` returns, for a :class:`~sim.core.state.Variant`, a function
 with the compiled kernel's signature and effects, written independently with
 whole-array operations and the kernel's phases in the same order: springs as vector
-differences (the model's own vector form, :func:`sim.model.chain.spring_forces`), the
+differences (:func:`sim.core.vector.spring_forces`), the
 velocity update per damper (the relative damper as a dense
 linear solve instead of the Thomas sweep), the damper-force bookkeeping and the
-floor's work, the record, the estimators and the friction update, the drift, the
-wedge-in closure with the stiffness table through index arithmetic. It is slow
+floor's work, the record, the estimators and the friction update, the drift, and
+the consolidation law's phases by the law's own numpy twins. It is slow
 (one Python iteration per step) and exists to check the kernel and to give the
 benchmark its baseline. Production code never imports it.
 """
@@ -17,15 +17,9 @@ import functools
 import numpy as np
 
 from sim.core.state import COULOMB, FRICTION, MODAL, NONE
-from sim.model.chain import net_forces as net
-from sim.model.chain import spring_forces as forces
-
-
-def energies(x, v_minus, v_plus, fs, mass, weight, preload, stiff, unilateral):
-    """Leapfrog kinetic energy and elastic + gravity energy relative to the static state."""
-    d = (fs - preload) / stiff
-    spring = np.where(unilateral & (fs <= 0.0), -0.5 * preload**2 / stiff, d * (preload + 0.5 * stiff * d))
-    return 0.5 * np.sum(mass * v_minus * v_plus), np.sum(spring) + np.sum(weight * x)
+from sim.core.vector import energies
+from sim.core.vector import net_forces as net
+from sim.core.vector import spring_forces as forces
 
 
 def friction_coefficient(form, capacity, mass, cap, amp, omega):
@@ -129,11 +123,11 @@ def _energy_sums(V, b, f, vn, fdfl, zk):
     acc.ffl[0], acc.fdfl[0], acc.zprev[0] = f[-1], fdfl, zk
 
 
-def _record(V, b, f, vn, zk, row):
+def _record(V, b, f, vn, zk, row, closes):
     c, s, acc = b.const, b.state, b.acc
     ke, el = energies(s.x, s.v, vn, f, c.mass, c.weight, c.preload, s.stiff, V.unilateral) if V.energy else (0, 0)
     r = b.records.scalar[row]
-    r[:] = (sum(s.closure.tolist()), zk, s.x[0], ke, el, acc.diss[0] + acc.cons[0], acc.work[0])  # left to right
+    r[:] = (sum(s.closure.tolist()) if closes else 0.0, zk, s.x[0], ke, el, acc.diss[0] + acc.cons[0], acc.work[0])  # left to right
     acc.maxe[0] = max(acc.maxe[0], ke + el)
     values = (s.x, 0.5 * (s.v + vn), f, s.closure, s.theta)
     for j, value in enumerate(v for v, on in zip(values, b.params.record) if on):
@@ -164,132 +158,38 @@ def _estimators(V, b, vn, k, drive):
         s.coef[:] = friction_coefficient(b.params.friction_form, b.const.capacity, b.const.mass, b.const.cap, amp, w)
 
 
-def _closure(V, b, z_next):
-    """Wedge-in closure toward the amplitude differences, the table's stiffness, the released energy."""
-    c, s, p, t = b.const, b.state, b.params, b.tables
-    target = np.abs(s.amp[:-1] - s.amp[1:])
-    if not p.column_cap:
-        target = np.minimum(target, c.closure_max[:-1])
-    idx = np.nonzero(target > s.closure[:-1])[0]
-    if not idx.size:
-        return
-    scale = p.relax
-    if p.column_cap:
-        room = p.column_limit - sum(s.closure.tolist())
-        total = sum((p.relax * (target[idx] - s.closure[idx])).tolist())
-        scale = 0.0 if room <= 0.0 else (p.relax * room / total if total > room else scale)
-    if scale <= 0.0:
-        return
-    vzero = np.zeros(s.x.size)
-    f0 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
-    e0 = energies(s.x, vzero, vzero, f0, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
-    s.closure[idx] += scale * (target[idx] - s.closure[idx])
-    pos = s.closure[idx] / c.thickness[idx] / p.table_step
-    j = np.minimum(pos.astype(np.int64), t.theta.size - 2)
-    frac = np.minimum(pos - j, 1.0)
-    if p.stiffening:
-        s.stiff[idx] = t.stiffness[j] + frac * (t.stiffness[j + 1] - t.stiffness[j])
-    s.theta[idx] = t.theta[j] + frac * (t.theta[j + 1] - t.theta[j])
-    f1 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
-    b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
-
-
-def _compaction(b, cycles):
-    """The rate law over the last ``cycles`` cycles: each spring's closure rate for the next cycle."""
-    c, s, p = b.const, b.state, b.params
-    span = s.fmax - s.fmin
-    s.fmax[:], s.fmin[:], s.crate[:] = -np.inf, np.inf, 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        expo = p.comp_x0 / (0.5 * span / c.sref)
-    qlim = c.closure_max.copy()
-    if p.comp_x1 > 0.0:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            qlim = qlim * -np.expm1(-(0.5 * span / c.sref) / p.comp_x1)
-    live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < qlim))[0]
-    q, qmax = s.closure[live], qlim[live]
-    amp = np.ones(live.size)
-    if p.comp_strain_ref > 0.0:  # cyclic strain amplitude against the reference, squared, at most 1
-        amp = np.minimum(1.0, (0.5 * span[live] / (s.stiff[live] * c.thickness[live] * p.comp_strain_ref)) ** 2)
-    if p.comp_kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
-        shape, da = amp * p.comp_shape * np.exp(-expo[live]), cycles / p.comp_tau
-    elif p.comp_kinetics == 0:  # the activation on the time scale
-        shape, da = amp * p.comp_shape, cycles / (p.comp_tau * np.exp(expo[live]))
-    else:  # stretched: the amplitude factor on the rate
-        shape, da = p.comp_shape, amp * cycles / (p.comp_tau * np.exp(expo[live]))
-    if p.comp_kinetics in (0, 2):
-        el = q / (shape * (qmax - q))
-        el = el + np.log1p(da * np.exp(-el))
-        new = qmax * (1.0 - 1.0 / (1.0 + shape * el))
-    else:
-        a = (-np.log1p(-q / qmax)) ** (1.0 / p.comp_shape) + da
-        new = -qmax * np.expm1(-(a ** p.comp_shape))
-    s.crate[live] = np.where(new > q, new - q, 0.0)
-
-
-def _compact_step(b, dn):
-    """Closure increments of the step (before the springs); returns them."""
-    s = b.state
-    s.cvel[:] += (s.crate - s.cvel) * dn
-    dq = s.cvel * dn
-    s.closure[:] += dq
-    return dq
-
-
-def _released(s, dq, f):
-    """Energy the increments release at fixed positions, into each spring's running sum."""
-    s.freed[:] += dq * (f + 0.5 * s.stiff * dq) * (f > 0.0)
-
-
-def _fold(b):
-    """The springs' released energies into the running total, in layer order as the kernel."""
-    b.acc.cons[0] += sum(b.state.freed.tolist())
-    b.state.freed[:] = 0.0
-
-
-def run_chunk_reference(V, n_steps, step0, rec_count, b, drive):
-    """Numpy twin of the compiled kernel of variant ``V``; same arguments, same effects."""
+def run_chunk_reference(V, law, n_steps, step0, rec_count, b, drive):
+    """Numpy twin of the compiled kernel of variant ``V`` and consolidation law ``law``; same
+    arguments, same effects (the law's phases by its numpy twins)."""
     s, p = b.state, b.params
     for k in range(n_steps):
         step = step0 + k
         recording = step % p.rec_every == 0
         if recording and rec_count >= b.records.scalar.shape[0]:
-            if V.compaction:
-                _fold(b)
+            law.ref_fold(b)
             return k, rec_count
         dn = drive.omega[k] * p.dt / (2.0 * np.pi)
-        if V.compaction:
-            dq = _compact_step(b, dn)
-        f = forces(s.x, drive.z[k], b.const.preload, s.stiff, s.closure, V.unilateral)
-        if V.compaction:
-            _released(s, dq, f)
-        if V.compaction:
-            np.maximum(s.fmax, f, out=s.fmax)
-            np.minimum(s.fmin, f, out=s.fmin)
+        dq = law.ref_pre(b, dn)
+        closure = s.closure if law.closes else np.zeros(s.x.size)
+        f = forces(s.x, drive.z[k], b.const.preload, s.stiff, closure, V.unilateral)
+        law.ref_post(b, dq, f)
         vn, fdfl = _velocity(V, b, f, k, drive)
         if V.energy:
             _energy_sums(V, b, f, vn, fdfl, drive.z[k])
         b.acc.started[0] = 1.0
         if recording:
-            if V.compaction:
-                _fold(b)
-            _record(V, b, f, vn, drive.z[k], rec_count)
+            law.ref_fold(b)
+            _record(V, b, f, vn, drive.z[k], rec_count, law.closes)
             rec_count += 1
         if (V.est_abs or V.est_rel) and step % p.est_every == 0:
             _estimators(V, b, vn, k, drive)
         s.v[:] = vn
         s.x[:] += p.dt * vn
-        if V.consolidation and (step + 1) % p.cons_every == 0:
-            _closure(V, b, drive.z[k + 1])
-        if V.compaction:
-            b.acc.ncyc[0] += dn
-            if b.acc.ncyc[0] >= 1.0:
-                _compaction(b, b.acc.ncyc[0])
-                b.acc.ncyc[0] = 0.0
-    if V.compaction:
-        _fold(b)
+        law.ref_after(b, step, dn, V, drive.z[k + 1])
+    law.ref_fold(b)
     return n_steps, rec_count
 
 
-def reference_for(variant):
-    """The reference kernel of one component set (the compiled kernel's signature)."""
-    return functools.partial(run_chunk_reference, variant)
+def reference_for(variant, law):
+    """The reference kernel of one component set and law (the compiled kernel's signature)."""
+    return functools.partial(run_chunk_reference, variant, law)

@@ -11,13 +11,15 @@ never be served a stale cached kernel.
 Bundles (shapes: n layers; all float64 unless said):
 
 * :class:`Const` (n,) rows fixed for a run: masses, weights, preloads, friction
-  capacities, densest-packing closures, layer thicknesses.
+  capacities.
 * :class:`State` (n,) rows the kernel advances; saved by checkpoints.
 * :class:`Acc` (1,) rows: scalar running sums of the energy bookkeeping and the
   floor's previous-step values (1-element views, so the kernel can update them).
 * :class:`Params` Python scalars fixed for a run.
 * :class:`Tables`, :class:`Drive`, :class:`Scratch`: lookup tables, the drive
   samples of one chunk, and work arrays, each with one meaning.
+* :class:`LawBundle` the consolidation law's own state, scalar state, constants,
+  parameters and tables, each a namedtuple of the law's module (``sim.model.laws``).
 * :class:`Variant` the components a scene uses that shape the inner loop (contact,
   damper, consolidation, estimators, energy bookkeeping); the kernel factory
   compiles one kernel per variant and leaves out everything else. Choices that
@@ -37,9 +39,6 @@ Const = namedtuple("Const", [
     "preload",      # Pa, static compressive force of the spring below each layer
     "capacity",     # Pa, friction capacity (friction/coulomb dampers), else 0
     "cap",          # N s/m per m^2, upper bound of the equivalent friction coefficient
-    "closure_max",  # m, densest-packing closure of each spring (wedge-in)
-    "thickness",    # m, initial layer thickness (wedge-in, compaction)
-    "sref",         # Pa, static stress the compaction's stress ratio is taken against (compaction)
 ])
 
 State = namedtuple("State", [
@@ -47,7 +46,7 @@ State = namedtuple("State", [
     "v",        # m/s, velocity at step n - 1/2
     "stiff",    # N/m per m^2, stiffness of the spring below each layer
     "coef",     # N s/m per m^2, viscous or equivalent friction coefficient (quadrature: free-vibration dashpot)
-    "closure",  # m, irreversible wedge-in closure of each spring
+    "closure",  # m, irreversible closure of each spring (the consolidation law's)
     "theta",    # deg, structure angle
     "fd",       # Pa, damper force on each layer at the previous step (energy bookkeeping)
     "mean",     # m, lock-in estimator of each layer's motion: running mean of the residual
@@ -58,49 +57,29 @@ State = namedtuple("State", [
     "rre",
     "rim",
     "ramp",
-    "fmax",     # Pa, largest and smallest force of each spring since the last compaction update
-    "fmin",
-    "crate",    # m per drive cycle, closure rate of each spring set by the last compaction update
-    "cvel",     # m per drive cycle, the applied closure rate: crate low-pass filtered over one cycle
-    "freed",    # J/m^2, elastic energy each spring's compaction released since the last fold into acc.cons
 ])
 
 Acc = namedtuple("Acc", [
     "work",     # J/m^2, work done by the floor on the chain
     "diss",     # J/m^2, energy dissipated by the dampers
-    "cons",     # J/m^2, energy released by wedge-in closure and stiffening
+    "cons",     # J/m^2, energy released by the consolidation law's closure and stiffening
     "maxe",     # J/m^2, largest mechanical energy recorded (runaway check)
     "ffl",      # Pa, floor spring force at the previous step
     "fdfl",     # Pa, force of a relative floor damper on the bottom layer at the previous step
     "zprev",    # m, floor displacement at the previous step
     "started",  # 1 once a step has been taken
-    "ncyc",     # drive cycles since the last compaction update
 ])
 
 Params = namedtuple("Params", [
     "dt",            # s
     "rec_every",     # int, steps between records (a record at every step index divisible by it)
     "window",        # drive periods, averaging window of the amplitude estimate
-    "relax",         # closure relaxation per update, h_update / tau (1 = instantaneous)
-    "table_step",    # closure-fraction step of the stiffness table
-    "column_limit",  # m, total closure allowed with the column cap
-    "cons_every",    # int, steps between wedge-in closure updates
     "est_every",     # int, steps between amplitude-estimate (and friction) updates
     "friction_form",  # int, 0 eq-4-3, 1 appendix-a (see sim.core.friction)
-    "column_cap",     # bool, closure capped on the column total (else per layer)
-    "stiffening",     # bool, stiffness follows the closure through the table (theta_relation != fixed)
     "record",         # tuple of bools: which LAYER_OBSERVABLES are recorded, in its order
-    "comp_tau",       # compaction: cycles of the time scale tau0 at infinite stress ratio
-    "comp_x0",        # compaction: activation stress ratio X0 (tau = tau0 exp(X0 / X))
-    "comp_x1",        # compaction: saturation stress ratio X1 of the reachable densest state (0: none)
-    "comp_shape",     # compaction: B (knight) or beta (stretched)
-    "comp_kinetics",  # int, compaction kinetics: 0 knight (inverse logarithmic), 1 stretched exponential, 2 knight-rate
-    "comp_strain_ref",  # compaction: reference cyclic strain amplitude eps_ref of B's factor min(1, (eps / eps_ref)^2) (0: off)
 ])
 
 Tables = namedtuple("Tables", [
-    "stiffness",   # (K,) N/m per m^2 against closure fraction (wedge-in)
-    "theta",       # (K,) deg against closure fraction
     "modal_a",     # (n, n) modal damping: v+ = A v- + B F  (else (0, 0))
     "modal_b",     # (n, n)
     "quad_force",  # (L + 1, n) Appendix A friction force amplitude per drive level (row 0: at rest)
@@ -134,8 +113,11 @@ Records = namedtuple("Records", [
     "layer",   # (len(variant.record), R, n) per-layer records
 ])
 
+#: the consolidation law's own values (sim.model.laws): each a namedtuple the law defines
+LawBundle = namedtuple("LawBundle", ["state", "acc", "const", "params", "tables"])
+
 #: everything a kernel call takes besides the step counters and the drive samples
-Bundles = namedtuple("Bundles", ["const", "state", "acc", "params", "tables", "records", "scratch"])
+Bundles = namedtuple("Bundles", ["const", "state", "acc", "params", "tables", "records", "scratch", "law"])
 
 Variant = namedtuple("Variant", [
     "unilateral",     # springs carry compression only
@@ -143,12 +125,11 @@ Variant = namedtuple("Variant", [
     "relative",       # dampers on the relative velocity across each spring
     "quadrature",     # Appendix A friction as the thesis code does it (open-loop force table)
     "dashpot",        # quadrature: a free-vibration dashpot is present
-    "consolidation",  # wedge-in closure
     "est_abs",        # lock-in estimator of each layer's amplitude
     "est_rel",        # lock-in estimator of each spring's relative amplitude
     "energy",         # energy bookkeeping (work, dissipation, kinetic and elastic energy)
     "container",      # absolute dampers act on the velocity relative to the container (floor and walls)
-    "compaction",     # compaction rate law driven by each spring's cyclic stress ratio
+    "law",            # str, the consolidation law (its phases: the Law handed to the kernel factory)
 ])
 
 #: damper kinds; the kernel compares ``variant.damping`` with these indices

@@ -1,0 +1,256 @@
+"""The DEM-calibrated compaction rate law (``model.consolidation = "compaction"``; the law and its
+calibration: :mod:`sim.model.compaction`).
+
+Kernel phases. Before each spring's force, its closure grows by the step's share of the
+closure rate the law set at its last update, ``crate`` (m per cycle), applied through a
+first-order filter of one cycle (``cvel``: the closure's velocity never jumps, which would
+shock a stiff spring); after it, the spring's largest and smallest force since the last
+update (``fmax``, ``fmin``) and the elastic energy its increments release at fixed positions
+(``freed``, folded into ``acc.cons`` at each record). Once per drive cycle the rate law
+(:func:`_update`) turns each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref)
+into the rate of the next cycle: tau = tau0 exp(X0 / X) (``knight-rate``: tau = tau0 and
+the rate B exp(-X0 / X) of the logarithm), the reachable densest state q_max (1 - exp(-X /
+X1)), B scaled by min(1, (eps / eps_ref)^2) of the layer's cyclic strain amplitude eps; the
+kinetics' closed form advances the closure by cycles / tau of reduced age (:func:`compacted`).
+"""
+
+import math
+import sys
+from collections import namedtuple
+
+import numpy as np
+
+from sim.core.jit import jit
+from sim.errors import SceneError
+from sim.model.compaction import CALIBRATION, KINETICS, reference_stress
+from sim.model.laws.registry import Filled, law_from_module
+
+NAME = "compaction"
+State = namedtuple("State", [
+    "fmax",   # Pa, largest and smallest force of each spring since the last update
+    "fmin",
+    "crate",  # m per drive cycle, closure rate of each spring set by the last update
+    "cvel",   # m per drive cycle, the applied closure rate: crate low-pass filtered over one cycle
+    "freed",  # J/m^2, elastic energy each spring's increments released since the last fold into acc.cons
+])
+Acc = namedtuple("Acc", [
+    "ncyc",  # drive cycles since the last update
+])
+Const = namedtuple("Const", [
+    "closure_max",  # m, densest closure of each spring, q_max
+    "thickness",    # m, initial layer thickness
+    "sref",         # Pa, static stress the stress ratio is taken against
+])
+Params = namedtuple("Params", [
+    "tau0",        # cycles, time scale at infinite stress ratio
+    "x0",          # activation stress ratio X0
+    "x1",          # saturation stress ratio X1 of the reachable densest state (0: none)
+    "shape",       # B (knight) or beta (stretched)
+    "kinetics",    # int: 0 knight (inverse logarithmic), 1 stretched exponential, 2 knight-rate
+    "strain_ref",  # reference cyclic strain amplitude eps_ref (0: off)
+])
+Tables = namedtuple("Tables", [])
+
+
+def compaction_strain(scene):
+    """Densest state of the compaction law as a layer strain q_max / h (see sim.model.compaction)."""
+    comp = scene.section("compaction")
+    if "max_strain" in comp:
+        return comp["max_strain"]
+    rho_max = scene.get("material.max_bulk_density")
+    if rho_max is not None:
+        return 1.0 - scene.get("material.bulk_density") / rho_max
+    phi0 = scene.get("material.bulk_density") / scene.get("material.particle_density")
+    strain = 1.0 - phi0 / comp["densest_fraction"]
+    if strain <= 0.0:
+        raise SceneError(f"`compaction.densest_fraction` must exceed the bed's initial solid fraction {phi0:.4g} "
+                         f"(bulk_density / particle_density), got {comp['densest_fraction']:g}",
+                         key="compaction.densest_fraction", source=scene.source)
+    return strain
+
+
+def fill(ctx):
+    """Densest closures, reference stresses and the rate parameters of a scene's ``[compaction]``."""
+    scene, chain = ctx.scene, ctx.chain
+    comp = {**CALIBRATION, **scene.section("compaction")}
+    params = {"tau0": float(comp["tau0"]), "x0": float(comp["x0"]), "x1": float(comp["x1"]),
+              "shape": float(comp["shape"]), "kinetics": KINETICS[comp["kinetics"]],
+              "strain_ref": float(comp["strain_ref"])}
+    const = {"closure_max": chain.thickness * compaction_strain(scene), "thickness": chain.thickness.copy(),
+             "sref": reference_stress(scene, chain)}
+    n = ctx.n
+    return Filled(const=const, params=params, state={"fmax": np.full(n, -np.inf), "fmin": np.full(n, np.inf)})
+
+
+@jit(inline="always")
+def pre(b, i, dn):
+    """The step's closure increment of spring i, applied; returned (scalars in and out of the filter)."""
+    s = b.law.state
+    cvel = s.cvel[i] + (s.crate[i] - s.cvel[i]) * dn
+    s.cvel[i] = cvel
+    dq = cvel * dn
+    b.state.closure[i] += dq
+    return dq
+
+
+@jit(inline="always")
+def released(dq, f, stiff):
+    """Elastic energy a closure increment dq releases at fixed positions: dq (f_before + f_after) / 2.
+
+    Exact for a spring compressed before and after; one open after it releases nothing
+    (the neglected part, at most f_before^2 / 2s, is second order in dq). Written without
+    a branch (the product with the comparison): a branch here mispredicts in flight.
+    """
+    return dq * (f + 0.5 * stiff * dq) * (f > 0.0)
+
+
+@jit(inline="always")
+def post(b, i, dq, f):
+    """Spring i's released energy and force extremes, with its new force f."""
+    s = b.law.state
+    s.freed[i] += released(dq, f, b.state.stiff[i])
+    if f > s.fmax[i]:
+        s.fmax[i] = f
+    if f < s.fmin[i]:
+        s.fmin[i] = f
+
+
+@jit(inline="always")
+def fold(b):
+    """The springs' released energies into the running total ``acc.cons``, and restart them."""
+    freed = b.law.state.freed
+    total = 0.0
+    for i in range(freed.size):
+        total += freed[i]
+        freed[i] = 0.0
+    b.acc.cons[0] += total
+
+
+@jit(inline="always")
+def compacted(kinetics, shape, q, qmax, da):
+    """Closure after ``da`` more units of reduced age, from closure q (m) below qmax (m).
+
+    The closed form of the kinetics at constant drive is advanced exactly: knight
+    (0), q = qmax (1 - 1 / (1 + B ln(1 + a))), whose reduced age a is recovered from q
+    as L = ln(1 + a) = q / (B (qmax - q)) and advanced as L + ln(1 + da e^-L) (no
+    overflow near qmax); stretched (1), q = qmax (1 - exp(-a^beta)). Never above qmax.
+    """
+    if kinetics == 0:
+        el = q / (shape * (qmax - q))
+        el += math.log1p(da * math.exp(-el))
+        return qmax * (1.0 - 1.0 / (1.0 + shape * el))
+    a = (-math.log1p(-q / qmax)) ** (1.0 / shape) + da
+    return -qmax * math.expm1(-(a ** shape))
+
+
+@jit(inline="always")
+def _rate(p, span, sref, q, qmax, stiff, thickness, cycles):
+    """Closure rate (m per cycle) of one spring for the next cycle (module doc); 0 when it cannot close."""
+    ratio = 0.5 * span / sref
+    expo = p.x0 / ratio
+    if p.x1 > 0.0:  # the densest state this drive can reach
+        qmax *= -math.expm1(-ratio / p.x1)
+    if expo > 700.0 or q >= qmax:
+        return 0.0
+    amp = 1.0
+    if p.strain_ref > 0.0:  # the layer's cyclic strain amplitude against the reference (HCA's f_ampl)
+        amp = min(1.0, (0.5 * span / (stiff * thickness * p.strain_ref)) ** 2)
+    if p.kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
+        new = compacted(0, amp * p.shape * math.exp(-expo), q, qmax, cycles / p.tau0)
+    elif p.kinetics == 0:  # the activation on the time scale
+        new = compacted(0, amp * p.shape, q, qmax, cycles / (p.tau0 * math.exp(expo)))
+    else:  # stretched: the amplitude factor on the rate
+        new = compacted(1, p.shape, q, qmax, amp * cycles / (p.tau0 * math.exp(expo)))
+    return new - q if new > q else 0.0
+
+
+@jit(inline="always")
+def _update(b, cycles):
+    """The rate law over the last ``cycles`` drive cycles: each spring's rate for the next; the extremes restart."""
+    s, ls, lc, p = b.state, b.law.state, b.law.const, b.law.params
+    for i in range(s.x.size):
+        span = ls.fmax[i] - ls.fmin[i]
+        ls.fmax[i] = -math.inf
+        ls.fmin[i] = math.inf
+        ls.crate[i] = 0.0
+        if span > 0.0:
+            ls.crate[i] = _rate(p, span, lc.sref[i], s.closure[i], lc.closure_max[i], s.stiff[i],
+                                lc.thickness[i], cycles)
+
+
+@jit(inline="always")
+def after(b, step, dn, V):
+    """Once a drive cycle has passed since the last update: the rate law (:func:`_update`)."""
+    ncyc = b.law.acc.ncyc
+    ncyc[0] += dn
+    if ncyc[0] >= 1.0:
+        _update(b, ncyc[0])
+        ncyc[0] = 0.0
+
+
+# ---------------------------------------------------------------------------------------
+# numpy twin
+
+
+def ref_pre(b, dn):
+    """Closure increments of the step (before the springs), applied; returned."""
+    s = b.law.state
+    s.cvel[:] += (s.crate - s.cvel) * dn
+    dq = s.cvel * dn
+    b.state.closure[:] += dq
+    return dq
+
+
+def ref_post(b, dq, f):
+    s = b.law.state
+    s.freed[:] += dq * (f + 0.5 * b.state.stiff * dq) * (f > 0.0)
+    np.maximum(s.fmax, f, out=s.fmax)
+    np.minimum(s.fmin, f, out=s.fmin)
+
+
+def ref_fold(b):
+    """The springs' released energies into the running total, in layer order as the kernel."""
+    b.acc.cons[0] += sum(b.law.state.freed.tolist())
+    b.law.state.freed[:] = 0.0
+
+
+def _ref_update(b, cycles):
+    s, ls, lc, p = b.state, b.law.state, b.law.const, b.law.params
+    span = ls.fmax - ls.fmin
+    ls.fmax[:], ls.fmin[:], ls.crate[:] = -np.inf, np.inf, 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        expo = p.x0 / (0.5 * span / lc.sref)
+    qlim = lc.closure_max.copy()
+    if p.x1 > 0.0:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            qlim = qlim * -np.expm1(-(0.5 * span / lc.sref) / p.x1)
+    live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < qlim))[0]
+    q, qmax = s.closure[live], qlim[live]
+    amp = np.ones(live.size)
+    if p.strain_ref > 0.0:  # cyclic strain amplitude against the reference, squared, at most 1
+        amp = np.minimum(1.0, (0.5 * span[live] / (s.stiff[live] * lc.thickness[live] * p.strain_ref)) ** 2)
+    if p.kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
+        shape, da = amp * p.shape * np.exp(-expo[live]), cycles / p.tau0
+    elif p.kinetics == 0:  # the activation on the time scale
+        shape, da = amp * p.shape, cycles / (p.tau0 * np.exp(expo[live]))
+    else:  # stretched: the amplitude factor on the rate
+        shape, da = p.shape, amp * cycles / (p.tau0 * np.exp(expo[live]))
+    if p.kinetics in (0, 2):
+        el = q / (shape * (qmax - q))
+        el = el + np.log1p(da * np.exp(-el))
+        new = qmax * (1.0 - 1.0 / (1.0 + shape * el))
+    else:
+        a = (-np.log1p(-q / qmax)) ** (1.0 / p.shape) + da
+        new = -qmax * np.expm1(-(a ** p.shape))
+    ls.crate[live] = np.where(new > q, new - q, 0.0)
+
+
+def ref_after(b, step, dn, V, z_next):
+    ncyc = b.law.acc.ncyc
+    ncyc[0] += dn
+    if ncyc[0] >= 1.0:
+        _ref_update(b, ncyc[0])
+        ncyc[0] = 0.0
+
+
+LAW = law_from_module(sys.modules[__name__], closes=True, amplitude=False)

@@ -1,0 +1,133 @@
+"""A consolidation law written outside ``sim/``: one module (this file) and one registry entry.
+
+The law, "steady creep": each spring closes at a constant rate, ``model.creep_rate`` layer
+thicknesses per drive cycle, whatever the vibration, up to the densest packing; it keeps the
+drive cycles each spring has seen as its own per-layer state. It goes through the compiled
+kernel and the numpy reference exactly as the built-in laws do, and its settlement has a
+closed form: each closure is min(rate h N, q_max) after N cycles.
+"""
+
+import sys
+from collections import namedtuple
+
+import numpy as np
+import pytest
+
+from sim.core.jit import jit
+from sim.integrate import simulate
+from sim.model.laws import LAWS, Filled, law_from_module, register
+from sim.scene import load_scene
+from sim.scene.schema import Key
+
+NAME = "steady-creep"
+KEYS = {"model": {"creep_rate": Key("float", "1/cycle", "steady-creep: closure per drive cycle, in layer "
+                                    "thicknesses", lo=0.0, hi=1.0)}}
+State = namedtuple("State", ["cycles"])
+Acc = namedtuple("Acc", [])
+Const = namedtuple("Const", ["closure_max", "rate"])
+Params = namedtuple("Params", [])
+Tables = namedtuple("Tables", [])
+
+
+def fill(ctx):
+    chain = ctx.chain
+    q_max = chain.thickness * (1.0 - chain.material["bulk_density"] / chain.material["max_bulk_density"])
+    rate = chain.thickness * ctx.scene.get("model.creep_rate")
+    return Filled(const={"closure_max": q_max, "rate": rate}, settlement_limit=float(np.sum(q_max)))
+
+
+@jit(inline="always")
+def pre(b, i, dn):
+    ls, lc, s = b.law.state, b.law.const, b.state
+    ls.cycles[i] += dn
+    target = min(lc.rate[i] * ls.cycles[i], lc.closure_max[i])
+    dq = target - s.closure[i]
+    s.closure[i] = target
+    return dq
+
+
+@jit(inline="always")
+def post(b, i, dq, f):
+    pass
+
+
+@jit(inline="always")
+def after(b, step, dn, V):
+    pass
+
+
+@jit(inline="always")
+def fold(b):
+    pass
+
+
+def ref_pre(b, dn):
+    ls, lc, s = b.law.state, b.law.const, b.state
+    ls.cycles[:] += dn
+    target = np.minimum(lc.rate * ls.cycles, lc.closure_max)
+    dq = target - s.closure
+    s.closure[:] = target
+    return dq
+
+
+def ref_post(b, dq, f):
+    pass
+
+
+def ref_after(b, step, dn, V, z_next):
+    pass
+
+
+def ref_fold(b):
+    pass
+
+
+LAW = law_from_module(sys.modules[__name__], closes=True, amplitude=False)
+
+RATE = 2e-4  # layer thicknesses per cycle: a 0.6 s run at 30 Hz closes 0.36 % of each layer
+SETS = ['model.consolidation="steady-creep"', f"model.creep_rate={RATE}", "run.duration=0.6",
+        'run.record=["displacement", "consolidation"]']
+
+
+@pytest.fixture(scope="module")
+def registered():
+    register(LAW)
+    yield LAW
+    assert LAWS.pop(NAME) is LAW
+
+
+def test_an_outside_law_runs_in_the_compiled_kernel_and_the_reference(registered):
+    scene = load_scene("wheat-model-bin", SETS)
+    sim_c, rec_c = simulate(scene)
+    sim_r, rec_r = simulate(scene, backend="numpy")
+    assert sim_c.variant.law == NAME and sim_c.law is registered
+    for name in ("settlement", "top_displacement", "energy_dissipated", "work_input", "displacement",
+                 "consolidation"):
+        a, b = rec_c[name], rec_r[name]
+        scale = np.max(np.abs(b)) or 1.0
+        assert np.max(np.abs(a - b)) <= 1e-12 * scale, name
+    # the law's own state, advanced by both
+    np.testing.assert_allclose(sim_c.bundles.law.state.cycles, sim_r.bundles.law.state.cycles, rtol=1e-12)
+
+
+def test_an_outside_law_follows_its_closed_form(registered):
+    sim, rec = simulate(load_scene("wheat-model-bin", SETS))
+    cycles = sim.bundles.law.state.cycles
+    # every spring has seen the drive's cycles (the ramp's frequency is the drive's)
+    np.testing.assert_allclose(cycles, 30.0 * sim.step * sim.dt, rtol=1e-9)
+    h = sim.chain.thickness
+    expected = np.minimum(RATE * h * cycles, sim.bundles.law.const.closure_max)
+    np.testing.assert_allclose(sim.state.closure, expected, rtol=1e-12)
+    # a record at step n is taken inside step n -> n+1, after that step's closure increment
+    t = rec["time"]
+    seen = 30.0 * (t + sim.dt)
+    closed = np.minimum(RATE * h[None, :] * seen[:, None], sim.bundles.law.const.closure_max[None, :])
+    np.testing.assert_allclose(rec["settlement"], closed.sum(axis=1), rtol=1e-9)
+    assert rec["settlement"][-1] > 0.0
+
+
+def test_an_outside_law_declares_its_keys(registered):
+    from sim.errors import SceneError
+
+    with pytest.raises(SceneError, match="creep_rate"):
+        load_scene("wheat-model-bin", ['model.consolidation="steady-creep"', "model.creep_rate=2.0"])

@@ -185,13 +185,15 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
 
 
 def law_bundle(law, filled, n):
-    """The law's :class:`LawBundle` from its ``fill`` (state and acc packed), and those two blocks."""
+    """The law's :class:`LawBundle` from its ``fill`` (state, acc and constants packed), and the
+    state and acc blocks (what checkpoints save)."""
     state_cls, acc_cls, const_cls, params_cls, tables_cls = law.classes()
     state_block, state = packed(state_cls, n)
     acc_block, acc = packed(acc_cls, 1)
-    for rows, values in ((state, filled.state), (acc, filled.acc)):
+    const_block, const = packed(const_cls, n)
+    for rows, values in ((state, filled.state), (acc, filled.acc), (const, filled.const)):
         for name, value in values.items():
             getattr(rows, name)[:] = value
-    const = const_cls(**{k: np.ascontiguousarray(v, dtype=float) for k, v in filled.const.items()})
-    return LawBundle(state, acc, const, params_cls(**filled.params), tables_cls(**filled.tables)), (state_block,
-                                                                                                    acc_block)
+    tables = tables_cls(**{k: np.ascontiguousarray(v, dtype=float) for k, v in filled.tables.items()})
+    bundle = LawBundle(state, acc, const, params_cls(**filled.params), tables, state_block, const_block)
+    return bundle, (state_block, acc_block)

@@ -15,7 +15,8 @@ import pytest
 
 from sim.core.jit import jit
 from sim.integrate import simulate
-from sim.model.laws import LAWS, Filled, law_from_module, register
+from sim.model.laws import LAWS, Filled, law_from_module, register, unregister
+from sim.scene.schema import ALL_KEYS
 from sim.scene import load_scene
 from sim.scene.schema import Key
 
@@ -36,50 +37,21 @@ def fill(ctx):
     return Filled(const={"closure_max": q_max, "rate": rate}, settlement_limit=float(np.sum(q_max)))
 
 
-@jit(inline="always")
-def pre(b, i, dn):
-    ls, lc, s = b.law.state, b.law.const, b.state
-    ls.cycles[i] += dn
-    target = min(lc.rate[i] * ls.cycles[i], lc.closure_max[i])
-    dq = target - s.closure[i]
-    s.closure[i] = target
-    return dq
+CYCLES, = range(len(State._fields))
+QMAX, RATE_ROW = range(len(Const._fields))
 
 
 @jit(inline="always")
-def post(b, i, dq, f):
-    pass
-
-
-@jit(inline="always")
-def after(b, step, dn, V):
-    pass
-
-
-@jit(inline="always")
-def fold(b):
-    pass
+def pre(rows, crows, lp, closure, dn):
+    for i in range(closure.size):
+        rows[CYCLES, i] += dn
+        closure[i] = min(crows[RATE_ROW, i] * rows[CYCLES, i], crows[QMAX, i])
 
 
 def ref_pre(b, dn):
-    ls, lc, s = b.law.state, b.law.const, b.state
+    ls, lc = b.law.state, b.law.const
     ls.cycles[:] += dn
-    target = np.minimum(lc.rate * ls.cycles, lc.closure_max)
-    dq = target - s.closure
-    s.closure[:] = target
-    return dq
-
-
-def ref_post(b, dq, f):
-    pass
-
-
-def ref_after(b, step, dn, V, z_next):
-    pass
-
-
-def ref_fold(b):
-    pass
+    b.state.closure[:] = np.minimum(lc.rate * ls.cycles, lc.closure_max)
 
 
 LAW = law_from_module(sys.modules[__name__], closes=True, amplitude=False)
@@ -92,8 +64,10 @@ SETS = ['model.consolidation="steady-creep"', f"model.creep_rate={RATE}", "run.d
 @pytest.fixture(scope="module")
 def registered():
     register(LAW)
+    assert "model.creep_rate" in ALL_KEYS
     yield LAW
-    assert LAWS.pop(NAME) is LAW
+    unregister(NAME)
+    assert NAME not in LAWS and "model.creep_rate" not in ALL_KEYS
 
 
 def test_an_outside_law_runs_in_the_compiled_kernel_and_the_reference(registered):

@@ -82,7 +82,7 @@ def _stable(value):
         return (type(value).__name__,) + tuple(_stable(v) for v in value)
     if hasattr(value, "key") and not isinstance(value, (str, bytes, int, float, bool)):
         return ("keyed", type(value).__name__, _stable(value.key), _stable(tuple(
-            getattr(value, name) for name in ("pre", "post", "after", "fold") if hasattr(value, name))))
+            getattr(value, name) for name in ("pre", "post", "update", "fold") if hasattr(value, name))))
     return value
 
 

@@ -51,8 +51,13 @@ absolute dampers; the relative, Coulomb and modal dampers go through
 :func:`general_velocity` and :func:`post_pass`), the floor's work, the scalar record.
 The consolidation law (``sim.model.laws``: wedge-in, compaction, or one a user
 registers) is handed to the factory and its jitted phases are inlined where they act:
-``law.pre`` and ``law.post`` around each spring's force, ``law.after`` once per step,
-``law.fold`` before a record. This module imports no law. ``sim.core.reference``
+``law.pre`` before the springs' forces (the step's closure increments), ``law.post``
+after them (it reads ``scratch.fs``), ``law.update`` when it is due (every
+``law.params.every`` steps, or once per drive cycle), ``law.fold`` before a record; each
+a loop over the springs of its own. The per-step phases take the law's packed rows and
+the few arrays they act on, never the bundles: an inlined helper pays reference counting
+on every array it is handed at every call (the bundles hold about sixty), which was
+measured to cost 40 % of the default scene's step. This module imports no law. ``sim.core.reference``
 mirrors the phases in numpy, calling the law's numpy twins.
 """
 
@@ -274,174 +279,153 @@ def general_velocity(b, h, zdk, V):
     return relative_viscous(b, h, zdk, V)
 
 
-def law_passes(pre, post, closes):
-    """The per-layer passes with a consolidation law's per-spring phases inlined.
+@jit(inline="always")
+def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, closes):
+    """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
 
-    ``pre(b, i, dn) -> dq`` runs before spring i's force, ``post(b, i, dq, f)`` after it
-    (sim.model.laws); ``closes``: the springs subtract ``state.closure``. numba closes
-    over the two jitted functions, so each law gets its own compiled passes.
-    Returns (diagonal_pass, spring_pass, post_pass).
+    Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
+    the per-layer record, the absolute estimator and the friction update are all
+    taken at layer i before its drift ``x_i += h v_{i+1/2}``: nothing later in the
+    pass reads x_i (the spring above was done), so one sweep serves them all.
+    With ``V.container`` the dampers and the amplitude estimate take each layer's
+    motion relative to the container (the floor, velocity ``drive.zd``): the damper
+    force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
+    dissipates -f (v - zd). ``closes``: the springs subtract the consolidation law's
+    closure (its own phases run before and after this pass). Returns (dissipation,
+    kinetic, elastic, settlement, wall work) sums of the step.
     """
-
-    @jit(inline="always")
-    def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, dn):
-        """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
-
-        Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
-        the per-layer record, the absolute estimator and the friction update are all
-        taken at layer i before its drift ``x_i += h v_{i+1/2}``: nothing later in the
-        pass reads x_i (the spring above was done), so one sweep serves them all.
-        With ``V.container`` the dampers and the amplitude estimate take each layer's
-        motion relative to the container (the floor, velocity ``drive.zd``): the damper
-        force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
-        dissipates -f (v - zd). The consolidation law's per-spring phases (``law.pre``
-        before the spring's force, ``law.post`` after it) run inside the pass. Returns
-        (dissipation, kinetic, elastic, settlement, wall work) sums of the step.
-        """
-        c, s, sc = b.const, b.state, b.scratch
-        x, v, fs = s.x, s.v, sc.fs
-        n = x.size
-        h = b.params.dt
-        inv_h = 1.0 / h
-        closing = closes
-        zdk = drive.zd[k]
-        dz = zk - b.acc.zprev[0]
-        wall = 0.0
-        damped = V.damping != NONE and (not V.quadrature or V.dashpot)
-        tracked = V.energy and (damped or V.quadrature)
-        friction = V.damping == FRICTION and not V.quadrature
-        alpha = est_alpha(b.params, h, w) if estimating else 0.0
+    c, s, sc = b.const, b.state, b.scratch
+    x, v, fs = s.x, s.v, sc.fs
+    n = x.size
+    h = b.params.dt
+    inv_h = 1.0 / h
+    closing = closes
+    zdk = drive.zd[k]
+    dz = zk - b.acc.zprev[0]
+    wall = 0.0
+    damped = V.damping != NONE and (not V.quadrature or V.dashpot)
+    tracked = V.energy and (damped or V.quadrature)
+    friction = V.damping == FRICTION and not V.quadrature
+    alpha = est_alpha(b.params, h, w) if estimating else 0.0
+    if V.quadrature:
+        jq = int(drive.qrow[k])
+        bq = drive.qblend[k]
+    diss = 0.0
+    ke = 0.0
+    el = 0.0
+    settle = 0.0
+    above = 0.0
+    xi = x[0]
+    for i in range(n):
+        xb = x[i + 1] if i + 1 < n else zk
+        f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
+        fs[i] = f
+        fnet = f - above - c.weight[i]
+        vi = v[i]
         if V.quadrature:
-            jq = int(drive.qrow[k])
-            bq = drive.qblend[k]
-        diss = 0.0
-        ke = 0.0
-        el = 0.0
-        settle = 0.0
-        above = 0.0
-        xi = x[0]
-        for i in range(n):
-            xb = x[i + 1] if i + 1 < n else zk
-            dq = pre(b, i, dn)
-            f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
-            fs[i] = f
-            post(b, i, dq, f)
-            fnet = f - above - c.weight[i]
-            vi = v[i]
-            if V.quadrature:
-                # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
-                # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
-                # velocity relative to the recurrence's steady motion Im(X e^{i phi})
-                t = b.tables
-                dq = t.quad_force[jq, i] + bq * (t.quad_force[jq + 1, i] - t.quad_force[jq, i])
-                xr = t.quad_re[jq, i] + bq * (t.quad_re[jq + 1, i] - t.quad_re[jq, i])
-                xq = t.quad_im[jq, i] + bq * (t.quad_im[jq + 1, i] - t.quad_im[jq, i])
-                fnet_t = fnet + (-dq * cph + s.coef[i] * w * (xr * cph - xq * sph))
-            else:
-                fnet_t = fnet
-            if damped and V.container:
-                vn = vi * sc.fa[i] + (fnet_t + s.coef[i] * zdk) * sc.fb[i]
-            elif damped:
-                vn = vi * sc.fa[i] + fnet_t * sc.fb[i]
-            else:
-                vn = vi + h * fnet_t * c.invm[i]
-            if tracked:
-                fdi = c.mass[i] * (vn - vi) * inv_h - fnet
-                if started:
-                    if V.container:
-                        diss -= 0.5 * (h * vi - dz) * (s.fd[i] + fdi)
-                        wall += 0.5 * dz * (s.fd[i] + fdi)
-                    else:
-                        diss -= 0.5 * h * vi * (s.fd[i] + fdi)
-                s.fd[i] = fdi
-            if recording:
-                if V.energy:
-                    ke += 0.5 * c.mass[i] * vi * vn
-                    el += spring_energy(f, c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * xi
-                if closing:
-                    settle += s.closure[i]
-                record_layers(b.params.record, b.records.layer, row, i, xi, 0.5 * (vi + vn), f, s.closure[i], s.theta[i])
-            if V.est_abs and estimating:
+            # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
+            # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
+            # velocity relative to the recurrence's steady motion Im(X e^{i phi})
+            t = b.tables
+            dq = t.quad_force[jq, i] + bq * (t.quad_force[jq + 1, i] - t.quad_force[jq, i])
+            xr = t.quad_re[jq, i] + bq * (t.quad_re[jq + 1, i] - t.quad_re[jq, i])
+            xq = t.quad_im[jq, i] + bq * (t.quad_im[jq + 1, i] - t.quad_im[jq, i])
+            fnet_t = fnet + (-dq * cph + s.coef[i] * w * (xr * cph - xq * sph))
+        else:
+            fnet_t = fnet
+        if damped and V.container:
+            vn = vi * sc.fa[i] + (fnet_t + s.coef[i] * zdk) * sc.fb[i]
+        elif damped:
+            vn = vi * sc.fa[i] + fnet_t * sc.fb[i]
+        else:
+            vn = vi + h * fnet_t * c.invm[i]
+        if tracked:
+            fdi = c.mass[i] * (vn - vi) * inv_h - fnet
+            if started:
                 if V.container:
-                    estimate(xi - zk, 0.5 * (vi + vn) - zdk, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+                    diss -= 0.5 * (h * vi - dz) * (s.fd[i] + fdi)
+                    wall += 0.5 * dz * (s.fd[i] + fdi)
                 else:
-                    estimate(xi, 0.5 * (vi + vn), w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
-                if friction:
-                    s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], s.amp[i], w)
-                    damper_factor(h, s.coef, c.invm, sc.fa, sc.fb, i)
-            v[i] = vn
-            x[i] = xi + h * vn
-            above = f
-            xi = xb
-        return diss, ke, el, settle, wall
-
-    @jit(inline="always")
-    def spring_pass(b, zk, V, dn):
-        """Spring forces at step n into ``scratch.fs``, with the consolidation law's per-spring phases.
-
-        ``dn``: drive cycles in this step. The law's increments are applied at every step
-        (``law.pre``): a coarser staircase of compaction increments (tried: every 1/256 of
-        a cycle) rings the lightly loaded top springs of a stiff bed and doubles their
-        compaction.
-        """
-        x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
-        n = x.size
-        closing = closes
-        for i in range(n):
-            xb = x[i + 1] if i + 1 < n else zk
-            dq = pre(b, i, dn)
-            f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
-            fs[i] = f
-            post(b, i, dq, f)
-
-    @jit(inline="always")
-    def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V):
-        """Damper-force bookkeeping, record, estimators, friction update and drift after a general update.
-
-        Returns (dissipation, kinetic, elastic, settlement, wall work = 0) sums of the step.
-        """
-        c, s, sc = b.const, b.state, b.scratch
-        x, v, vnew, fs = s.x, s.v, sc.vnew, sc.fs
-        n = x.size
-        h = b.params.dt
-        diss = 0.0
-        ke = 0.0
-        el = 0.0
-        settle = 0.0
-        for i in range(n):
+                    diss -= 0.5 * h * vi * (s.fd[i] + fdi)
+            s.fd[i] = fdi
+        if recording:
             if V.energy:
-                fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, i)
-                if started:
-                    diss -= 0.5 * h * v[i] * (s.fd[i] + fdi)
-                s.fd[i] = fdi
-            if recording:
-                if V.energy:
-                    ke += 0.5 * c.mass[i] * v[i] * vnew[i]
-                    el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
-                if closes:
-                    settle += s.closure[i]
-                record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
-                              s.theta[i])
-        if estimating:
-            alpha = est_alpha(b.params, h, w)
-            for i in range(n):
-                vbar = 0.5 * (v[i] + vnew[i])
-                if V.est_abs:
-                    estimate(x[i], vbar, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
-                if V.est_rel:
-                    xb = x[i + 1] if i + 1 < n else zk
-                    vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zdk
-                    estimate(x[i] - xb, vbar - vb, w, sph, cph, alpha, s.rmean, s.rre, s.rim, s.ramp, i)
-            if V.damping == FRICTION:
-                for i in range(n):
-                    a = s.ramp[i] if V.relative else s.amp[i]
-                    s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], a, w)
-        for i in range(n):
-            v[i] = vnew[i]
-            x[i] += h * vnew[i]
-        return diss, ke, el, settle, 0.0
+                ke += 0.5 * c.mass[i] * vi * vn
+                el += spring_energy(f, c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * xi
+            if closing:
+                settle += s.closure[i]
+            record_layers(b.params.record, b.records.layer, row, i, xi, 0.5 * (vi + vn), f, s.closure[i], s.theta[i])
+        if V.est_abs and estimating:
+            if V.container:
+                estimate(xi - zk, 0.5 * (vi + vn) - zdk, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+            else:
+                estimate(xi, 0.5 * (vi + vn), w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+            if friction:
+                s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], s.amp[i], w)
+                damper_factor(h, s.coef, c.invm, sc.fa, sc.fb, i)
+        v[i] = vn
+        x[i] = xi + h * vn
+        above = f
+        xi = xb
+    return diss, ke, el, settle, wall
 
-    return diagonal_pass, spring_pass, post_pass
+@jit(inline="always")
+def spring_pass(b, zk, V, closes):
+    """Spring forces at step n into ``scratch.fs`` (``closes``: less the consolidation law's closures)."""
+    x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
+    n = x.size
+    closing = closes
+    for i in range(n):
+        xb = x[i + 1] if i + 1 < n else zk
+        f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
+        fs[i] = f
+
+@jit(inline="always")
+def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V, closes):
+    """Damper-force bookkeeping, record, estimators, friction update and drift after a general update.
+
+    Returns (dissipation, kinetic, elastic, settlement, wall work = 0) sums of the step.
+    """
+    c, s, sc = b.const, b.state, b.scratch
+    x, v, vnew, fs = s.x, s.v, sc.vnew, sc.fs
+    n = x.size
+    h = b.params.dt
+    diss = 0.0
+    ke = 0.0
+    el = 0.0
+    settle = 0.0
+    for i in range(n):
+        if V.energy:
+            fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, i)
+            if started:
+                diss -= 0.5 * h * v[i] * (s.fd[i] + fdi)
+            s.fd[i] = fdi
+        if recording:
+            if V.energy:
+                ke += 0.5 * c.mass[i] * v[i] * vnew[i]
+                el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
+            if closes:
+                settle += s.closure[i]
+            record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
+                          s.theta[i])
+    if estimating:
+        alpha = est_alpha(b.params, h, w)
+        for i in range(n):
+            vbar = 0.5 * (v[i] + vnew[i])
+            if V.est_abs:
+                estimate(x[i], vbar, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
+            if V.est_rel:
+                xb = x[i + 1] if i + 1 < n else zk
+                vb = 0.5 * (v[i + 1] + vnew[i + 1]) if i + 1 < n else zdk
+                estimate(x[i] - xb, vbar - vb, w, sph, cph, alpha, s.rmean, s.rre, s.rim, s.ramp, i)
+        if V.damping == FRICTION:
+            for i in range(n):
+                a = s.ramp[i] if V.relative else s.amp[i]
+                s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], a, w)
+    for i in range(n):
+        v[i] = vnew[i]
+        x[i] += h * vnew[i]
+    return diss, ke, el, settle, 0.0
 
 
 @jit(inline="always")
@@ -492,9 +476,12 @@ def kernel_for(variant, law):
 
 def _build(V, law):
     diagonal = not V.relative and V.damping in (NONE, VISCOUS, FRICTION)
-    # numba closes over the law's jitted phases one by one (not over the Law object)
-    law_fold, law_after = law.fold, law.after
-    diagonal_pass, spring_pass, post_pass = law_passes(law.pre, law.post, law.closes)
+    # numba closes over the law's jitted phases one by one (not over the Law object); a phase
+    # the law does not have is a constant False branch and drops out of the compiled code
+    law_pre, law_post, law_fold, law_update = law.pre, law.post, law.fold, law.update
+    has_pre, has_post, has_fold = law_pre is not None, law_post is not None, law_fold is not None
+    per_cycle, per_steps = law.update_every == "cycle", law.update_every == "steps"
+    closes = law.closes
 
     # cached on disk only for the package's own laws: a cache index names the types of every
     # kernel it holds, and one whose law lives in a module other processes cannot import
@@ -519,18 +506,23 @@ def _build(V, law):
         p, s, acc = b.params, b.state, b.acc
         n = s.x.size
         h = p.dt
+        # the law's phases take its packed rows, not the bundles (module doc)
+        rows, crows, lp = b.law.rows, b.law.crows, b.law.params
+        closure, fs, stiff = s.closure, b.scratch.fs, s.stiff
         if diagonal and V.damping != NONE:
             for i in range(n):
                 damper_factor(h, s.coef, b.const.invm, b.scratch.fa, b.scratch.fb, i)
         n_rec_max = b.records.scalar.shape[0]
         next_rec = _first(step0, p.rec_every)
         next_est = _first(step0, p.est_every) if (V.est_abs or V.est_rel) else n_steps
+        next_update = _first(step0 + 1, lp.every) if per_steps else n_steps
         k = 0
         while k < n_steps:
             recording = k == next_rec
             if recording:
                 if rec_count >= n_rec_max:
-                    law_fold(b)
+                    if has_fold:
+                        law_fold(rows, acc.cons)
                     return k, rec_count
                 next_rec += p.rec_every
             estimating = k == next_est
@@ -542,28 +534,41 @@ def _build(V, law):
             started = acc.started[0] > 0.0
             top = s.x[0]
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
+            if has_pre:
+                law_pre(rows, crows, lp, closure, dn)
             if diagonal:
                 diss, ke, el, settle, wall = diagonal_pass(b, k, zk, w, sph, cph, drive, recording, rec_count,
-                                                           estimating, started, V, dn)
+                                                           estimating, started, V, closes)
                 fdfl = 0.0
             else:
-                spring_pass(b, zk, V, dn)
+                spring_pass(b, zk, V, closes)
                 fdfl = general_velocity(b, h, drive.zd[k], V)
                 diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, sph, cph, recording, rec_count,
-                                                       estimating, started, V)
+                                                       estimating, started, V, closes)
+            if has_post:
+                law_post(rows, crows, lp, fs, stiff)
             if V.energy:
                 if V.container:
                     acc.work[0] += wall
-                floor_work(acc, zk, b.scratch.fs[n - 1], fdfl, diss, started)
+                floor_work(acc, zk, fs[n - 1], fdfl, diss, started)
             else:
                 acc.started[0] = 1.0
             if recording:
-                law_fold(b)
+                if has_fold:
+                    law_fold(rows, acc.cons)
                 scalar_record(b.records.scalar[rec_count], acc, zk, top, ke, el, settle)
                 rec_count += 1
-            law_after(b, step0 + k, dn, V)
+            if per_steps and k == next_update:
+                next_update += lp.every
+                law_update(b, 1.0, V.unilateral)
+            if per_cycle:
+                acc.ncyc[0] += dn
+                if acc.ncyc[0] >= 1.0:
+                    law_update(b, acc.ncyc[0], V.unilateral)
+                    acc.ncyc[0] = 0.0
             k += 1
-        law_fold(b)
+        if has_fold:
+            law_fold(rows, acc.cons)
         return k, rec_count
 
     return run_chunk

@@ -166,28 +166,40 @@ def run_chunk_reference(V, law, n_steps, step0, rec_count, b, drive):
         step = step0 + k
         recording = step % p.rec_every == 0
         if recording and rec_count >= b.records.scalar.shape[0]:
-            law.ref_fold(b)
+            _phase(law.ref_fold, b)
             return k, rec_count
         dn = drive.omega[k] * p.dt / (2.0 * np.pi)
-        dq = law.ref_pre(b, dn)
+        _phase(law.ref_pre, b, dn)
         closure = s.closure if law.closes else np.zeros(s.x.size)
         f = forces(s.x, drive.z[k], b.const.preload, s.stiff, closure, V.unilateral)
-        law.ref_post(b, dq, f)
+        _phase(law.ref_post, b, f)
         vn, fdfl = _velocity(V, b, f, k, drive)
         if V.energy:
             _energy_sums(V, b, f, vn, fdfl, drive.z[k])
         b.acc.started[0] = 1.0
         if recording:
-            law.ref_fold(b)
+            _phase(law.ref_fold, b)
             _record(V, b, f, vn, drive.z[k], rec_count, law.closes)
             rec_count += 1
         if (V.est_abs or V.est_rel) and step % p.est_every == 0:
             _estimators(V, b, vn, k, drive)
         s.v[:] = vn
         s.x[:] += p.dt * vn
-        law.ref_after(b, step, dn, V, drive.z[k + 1])
-    law.ref_fold(b)
+        if law.update_every == "steps" and (step + 1) % b.law.params.every == 0:
+            law.ref_update(b, 1.0, V.unilateral, drive.z[k + 1])
+        if law.update_every == "cycle":
+            b.acc.ncyc[0] += dn
+            if b.acc.ncyc[0] >= 1.0:
+                law.ref_update(b, b.acc.ncyc[0], V.unilateral, drive.z[k + 1])
+                b.acc.ncyc[0] = 0.0
+    _phase(law.ref_fold, b)
     return n_steps, rec_count
+
+
+def _phase(twin, *args):
+    """A law's numpy twin of one phase, when the law has that phase."""
+    if twin is not None:
+        twin(*args)
 
 
 def reference_for(variant, law):

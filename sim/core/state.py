@@ -68,6 +68,7 @@ Acc = namedtuple("Acc", [
     "fdfl",     # Pa, force of a relative floor damper on the bottom layer at the previous step
     "zprev",    # m, floor displacement at the previous step
     "started",  # 1 once a step has been taken
+    "ncyc",     # drive cycles since the consolidation law's last update (laws updated once per cycle)
 ])
 
 Params = namedtuple("Params", [
@@ -114,7 +115,8 @@ Records = namedtuple("Records", [
 ])
 
 #: the consolidation law's own values (sim.model.laws): each a namedtuple the law defines
-LawBundle = namedtuple("LawBundle", ["state", "acc", "const", "params", "tables"])
+#: (``rows``, ``crows``: the packed blocks of ``state`` and ``const``, which its per-step phases take)
+LawBundle = namedtuple("LawBundle", ["state", "acc", "const", "params", "tables", "rows", "crows"])
 
 #: everything a kernel call takes besides the step counters and the drive samples
 Bundles = namedtuple("Bundles", ["const", "state", "acc", "params", "tables", "records", "scratch", "law"])

@@ -6,9 +6,10 @@ with :func:`register` from anywhere else.
 """
 
 from sim.model.laws import compaction, none, wedge_in
-from sim.model.laws.registry import LAWS, FillContext, Filled, Law, law_for, law_from_module, register
+from sim.model.laws.registry import (LAWS, FillContext, Filled, Law, law_for, law_from_module, register,
+                                     unregister)
 
 for _module in (none, wedge_in, compaction):
     register(_module.LAW)
 
-__all__ = ["LAWS", "FillContext", "Filled", "Law", "law_for", "law_from_module", "register"]
+__all__ = ["LAWS", "FillContext", "Filled", "Law", "law_for", "law_from_module", "register", "unregister"]

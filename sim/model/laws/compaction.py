@@ -1,13 +1,13 @@
 """The DEM-calibrated compaction rate law (``model.consolidation = "compaction"``; the law and its
 calibration: :mod:`sim.model.compaction`).
 
-Kernel phases. Before each spring's force, its closure grows by the step's share of the
+Kernel phases. Before the springs' forces, each closure grows by the step's share of the
 closure rate the law set at its last update, ``crate`` (m per cycle), applied through a
 first-order filter of one cycle (``cvel``: the closure's velocity never jumps, which would
-shock a stiff spring); after it, the spring's largest and smallest force since the last
+shock a stiff spring); after them, each spring's largest and smallest force since the last
 update (``fmax``, ``fmin``) and the elastic energy its increments release at fixed positions
 (``freed``, folded into ``acc.cons`` at each record). Once per drive cycle the rate law
-(:func:`_update`) turns each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref)
+(:func:`update`) turns each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref)
 into the rate of the next cycle: tau = tau0 exp(X0 / X) (``knight-rate``: tau = tau0 and
 the rate B exp(-X0 / X) of the logarithm), the reachable densest state q_max (1 - exp(-X /
 X1)), B scaled by min(1, (eps / eps_ref)^2) of the layer's cyclic strain amplitude eps; the
@@ -32,10 +32,9 @@ State = namedtuple("State", [
     "crate",  # m per drive cycle, closure rate of each spring set by the last update
     "cvel",   # m per drive cycle, the applied closure rate: crate low-pass filtered over one cycle
     "freed",  # J/m^2, elastic energy each spring's increments released since the last fold into acc.cons
+    "dq",     # m, each spring's closure increment of the present step
 ])
-Acc = namedtuple("Acc", [
-    "ncyc",  # drive cycles since the last update
-])
+Acc = namedtuple("Acc", [])
 Const = namedtuple("Const", [
     "closure_max",  # m, densest closure of each spring, q_max
     "thickness",    # m, initial layer thickness
@@ -50,6 +49,10 @@ Params = namedtuple("Params", [
     "strain_ref",  # reference cyclic strain amplitude eps_ref (0: off)
 ])
 Tables = namedtuple("Tables", [])
+#: the rows of the packed state and constants, as the kernel phases index them
+FMAX, FMIN, CRATE, CVEL, FREED, DQ = range(len(State._fields))
+QMAX, THICKNESS, SREF = range(len(Const._fields))
+UPDATE_EVERY = "cycle"
 
 
 def compaction_strain(scene):
@@ -83,14 +86,14 @@ def fill(ctx):
 
 
 @jit(inline="always")
-def pre(b, i, dn):
-    """The step's closure increment of spring i, applied; returned (scalars in and out of the filter)."""
-    s = b.law.state
-    cvel = s.cvel[i] + (s.crate[i] - s.cvel[i]) * dn
-    s.cvel[i] = cvel
-    dq = cvel * dn
-    b.state.closure[i] += dq
-    return dq
+def pre(rows, crows, lp, closure, dn):
+    """The step's closure increments, applied (and kept in row ``DQ`` for :func:`post`)."""
+    for i in range(closure.size):
+        cvel = rows[CVEL, i] + (rows[CRATE, i] - rows[CVEL, i]) * dn
+        rows[CVEL, i] = cvel
+        dq = cvel * dn
+        rows[DQ, i] = dq
+        closure[i] += dq
 
 
 @jit(inline="always")
@@ -105,25 +108,25 @@ def released(dq, f, stiff):
 
 
 @jit(inline="always")
-def post(b, i, dq, f):
-    """Spring i's released energy and force extremes, with its new force f."""
-    s = b.law.state
-    s.freed[i] += released(dq, f, b.state.stiff[i])
-    if f > s.fmax[i]:
-        s.fmax[i] = f
-    if f < s.fmin[i]:
-        s.fmin[i] = f
+def post(rows, crows, lp, fs, stiff):
+    """Each spring's released energy and force extremes, with its new force ``fs``."""
+    for i in range(fs.size):
+        f = fs[i]
+        rows[FREED, i] += released(rows[DQ, i], f, stiff[i])
+        if f > rows[FMAX, i]:
+            rows[FMAX, i] = f
+        if f < rows[FMIN, i]:
+            rows[FMIN, i] = f
 
 
 @jit(inline="always")
-def fold(b):
-    """The springs' released energies into the running total ``acc.cons``, and restart them."""
-    freed = b.law.state.freed
+def fold(rows, cons):
+    """The springs' released energies into the running total ``cons[0]``, and restart them."""
     total = 0.0
-    for i in range(freed.size):
-        total += freed[i]
-        freed[i] = 0.0
-    b.acc.cons[0] += total
+    for i in range(rows.shape[1]):
+        total += rows[FREED, i]
+        rows[FREED, i] = 0.0
+    cons[0] += total
 
 
 @jit(inline="always")
@@ -165,7 +168,7 @@ def _rate(p, span, sref, q, qmax, stiff, thickness, cycles):
 
 
 @jit(inline="always")
-def _update(b, cycles):
+def update(b, cycles, unilateral):
     """The rate law over the last ``cycles`` drive cycles: each spring's rate for the next; the extremes restart."""
     s, ls, lc, p = b.state, b.law.state, b.law.const, b.law.params
     for i in range(s.x.size):
@@ -178,31 +181,20 @@ def _update(b, cycles):
                                 lc.thickness[i], cycles)
 
 
-@jit(inline="always")
-def after(b, step, dn, V):
-    """Once a drive cycle has passed since the last update: the rate law (:func:`_update`)."""
-    ncyc = b.law.acc.ncyc
-    ncyc[0] += dn
-    if ncyc[0] >= 1.0:
-        _update(b, ncyc[0])
-        ncyc[0] = 0.0
-
-
 # ---------------------------------------------------------------------------------------
 # numpy twin
 
 
 def ref_pre(b, dn):
-    """Closure increments of the step (before the springs), applied; returned."""
+    """Closure increments of the step (before the springs), applied and kept."""
     s = b.law.state
     s.cvel[:] += (s.crate - s.cvel) * dn
-    dq = s.cvel * dn
-    b.state.closure[:] += dq
-    return dq
+    s.dq[:] = s.cvel * dn
+    b.state.closure[:] += s.dq
 
 
-def ref_post(b, dq, f):
-    s = b.law.state
+def ref_post(b, f):
+    s, dq = b.law.state, b.law.state.dq
     s.freed[:] += dq * (f + 0.5 * b.state.stiff * dq) * (f > 0.0)
     np.maximum(s.fmax, f, out=s.fmax)
     np.minimum(s.fmin, f, out=s.fmin)
@@ -214,7 +206,7 @@ def ref_fold(b):
     b.law.state.freed[:] = 0.0
 
 
-def _ref_update(b, cycles):
+def ref_update(b, cycles, unilateral, z_next):
     s, ls, lc, p = b.state, b.law.state, b.law.const, b.law.params
     span = ls.fmax - ls.fmin
     ls.fmax[:], ls.fmin[:], ls.crate[:] = -np.inf, np.inf, 0.0
@@ -243,14 +235,6 @@ def _ref_update(b, cycles):
         a = (-np.log1p(-q / qmax)) ** (1.0 / p.shape) + da
         new = -qmax * np.expm1(-(a ** p.shape))
     ls.crate[live] = np.where(new > q, new - q, 0.0)
-
-
-def ref_after(b, step, dn, V, z_next):
-    ncyc = b.law.acc.ncyc
-    ncyc[0] += dn
-    if ncyc[0] >= 1.0:
-        _ref_update(b, ncyc[0])
-        ncyc[0] = 0.0
 
 
 LAW = law_from_module(sys.modules[__name__], closes=True, amplitude=False)

@@ -12,18 +12,28 @@ contact and the damper of a scene. A law declares
   blocks that checkpoints save;
 * ``fill(ctx)``: those values from a scene (:class:`FillContext`), returned as a
   :class:`Filled`;
-* its kernel phases, jitted and inlined into the kernel (numba closes over them):
-  ``pre(b, i, dn) -> dq`` before spring i's force (a closure increment it has
-  applied to ``b.state.closure[i]``), ``post(b, i, dq, f)`` after it, ``after(b,
-  step, dn, V)`` once per step after the drift (``step``: the global step index),
-  ``fold(b)`` before every record and at the end of a chunk;
-* their numpy twins for the reference: ``ref_pre(b, dn) -> dq`` (array),
-  ``ref_post(b, dq, f)``, ``ref_after(b, step, dn, V, z_next)``, ``ref_fold(b)``;
+* its kernel phases, jitted and inlined into the kernel (numba closes over them), each
+  a loop over the springs of its own; any may be left out (``None``): the kernel then
+  compiles without it. The per-step ones take the law's packed rows, not the bundles
+  (an inlined helper pays reference counting on every array it is handed, at every
+  call): ``rows`` (its ``State`` block, ``rows[k, i]`` the k-th field of spring i),
+  ``crows`` (its ``Const`` block), ``lp`` (its ``Params``):
+
+  - ``pre(rows, crows, lp, closure, dn)`` before the springs' forces: the step's closure
+    increments, applied to ``closure`` (``dn``: drive cycles in the step);
+  - ``post(rows, crows, lp, fs, stiff)`` after them (``fs``: the springs' forces);
+  - ``update(b, cycles, unilateral)`` when due, with the bundles: every ``lp.every``
+    steps (``UPDATE_EVERY = "steps"``) or once per drive cycle (``"cycle"``);
+  - ``fold(rows, cons)`` before every record and at the end of a chunk (``cons``: the
+    running total of the energy the consolidation released, a 1-element array);
+* their numpy twins for the reference, with the bundles: ``ref_pre(b, dn)``,
+  ``ref_post(b, f)``, ``ref_update(b, cycles, unilateral, z_next)`` (``z_next``: the floor
+  at the new positions), ``ref_fold(b)``;
 * ``closes``: the springs subtract ``state.closure`` (else it stays 0 and is not
   read); ``amplitude``: the law reads each layer's lock-in amplitude
   ``state.amp`` (the kernel then runs that estimator);
-* ``keys``: scene keys it adds to the schema, ``{section: {name: Key}}`` (the
-  built-in laws' keys are in :mod:`sim.scene.schema` already).
+* ``keys``: scene keys it adds to the schema, ``{section: {name: Key}}`` in sections the
+  schema has (the built-in laws' keys are in :mod:`sim.scene.schema` already).
 
 :func:`register` adds a law (and its keys) to the scene schema; a new law is one
 new module and one call (the built-in ones: :mod:`sim.model.laws`).
@@ -35,6 +45,8 @@ from typing import Any, Callable
 
 #: name -> Law
 LAWS = {}
+#: name -> (the consolidation key before the law was registered, the keys it added per section)
+_ADDED = {}
 
 
 @dataclass
@@ -69,14 +81,15 @@ class Law:
     name: str
     module: Any
     fill: Callable
-    pre: Any
-    post: Any
-    after: Any
-    fold: Any
-    ref_pre: Callable
-    ref_post: Callable
-    ref_after: Callable
-    ref_fold: Callable
+    pre: Any = None
+    post: Any = None
+    update: Any = None
+    fold: Any = None
+    ref_pre: Callable | None = None
+    ref_post: Callable | None = None
+    ref_update: Callable | None = None
+    ref_fold: Callable | None = None
+    update_every: str | None = None
     closes: bool = True
     amplitude: bool = False
     keys: dict = field(default_factory=dict)
@@ -97,25 +110,51 @@ def updates_every(f_drive, dt, per_period):
 
 
 def law_from_module(module, **flags):
-    """A :class:`Law` from a module that defines the names of the module doc."""
-    names = ("fill", "pre", "post", "after", "fold", "ref_pre", "ref_post", "ref_after", "ref_fold")
-    return Law(name=module.NAME, module=module, **{n: getattr(module, n) for n in names},
-               keys=getattr(module, "KEYS", {}), **flags)
+    """A :class:`Law` from a module that defines the names of the module doc (``NAME``, ``fill``;
+    any of the phases and their twins; ``UPDATE_EVERY`` with ``update``; ``KEYS``)."""
+    names = ("pre", "post", "update", "fold", "ref_pre", "ref_post", "ref_update", "ref_fold")
+    law = Law(name=module.NAME, module=module, fill=module.fill, **{n: getattr(module, n, None) for n in names},
+              update_every=getattr(module, "UPDATE_EVERY", None), keys=getattr(module, "KEYS", {}), **flags)
+    for phase in ("pre", "post", "update", "fold"):
+        if (getattr(law, phase) is None) != (getattr(law, "ref_" + phase) is None):
+            raise ValueError(f"law {law.name!r}: `{phase}` and `ref_{phase}` go together (the kernel and its twin)")
+    if (law.update is None) != (law.update_every is None):
+        raise ValueError(f"law {law.name!r}: `update` needs UPDATE_EVERY (\"steps\" or \"cycle\") and back")
+    return law
 
 
 def register(law):
     """Add ``law`` to :data:`LAWS` and its name and keys to the scene schema; returns it."""
     from sim.scene import schema
 
+    new = sorted(set(law.keys) - set(schema.SECTIONS))
+    if new:
+        raise ValueError(f"law {law.name!r}: its keys must go in sections of the scene schema "
+                         f"({', '.join(schema.SECTIONS)}); got {', '.join(new)}")
     LAWS[law.name] = law
     model = schema.SCHEMA["model"]
     key = model["consolidation"]
+    _ADDED[law.name] = (key, {section: [k for k in keys if k not in schema.SCHEMA[section]]
+                              for section, keys in law.keys.items()})
     if law.name not in key.choices:
         model["consolidation"] = dataclasses.replace(key, choices=key.choices + (law.name,))
     for section, keys in law.keys.items():
-        schema.SCHEMA.setdefault(section, {}).update(keys)
+        schema.SCHEMA[section].update(keys)
     _refresh_key_index(schema)
     return law
+
+
+def unregister(name):
+    """Take the law ``name`` out of :data:`LAWS` and the schema as :func:`register` found it."""
+    from sim.scene import schema
+
+    key, added = _ADDED.pop(name)
+    LAWS.pop(name)
+    schema.SCHEMA["model"]["consolidation"] = key
+    for section, names in added.items():
+        for k in names:
+            schema.SCHEMA[section].pop(k, None)
+    _refresh_key_index(schema)
 
 
 def _refresh_key_index(schema):

@@ -1,7 +1,7 @@
 """Wedge-in consolidation (Sec. 4.2, 4.3): each pair of adjacent layers closes irreversibly by their
 relative vibration amplitude, up to the densest packing, and the spring follows its closure.
 
-Every ``cons_every`` steps (8 times a drive period) the closure of spring i relaxes toward
+Every ``every`` steps (8 times a drive period) the closure of spring i relaxes toward
 ``|X_i - X_{i+1}|`` (the lock-in amplitudes of the two layers, ``state.amp``), by the factor
 ``relax = h_update / tau`` (``model.relaxation_time``; 1 at once), capped at the densest packing
 of the layer (``model.closure_cap = "layer"``) or on the column total (``"column"``, the thesis'
@@ -33,7 +33,7 @@ Params = namedtuple("Params", [
     "relax",         # closure relaxation per update, h_update / tau (1 = instantaneous)
     "table_step",    # closure-fraction step of the stiffness table
     "column_limit",  # m, total closure allowed with the column cap
-    "cons_every",    # int, steps between closure updates
+    "every",         # int, steps between closure updates
     "column_cap",    # bool, closure capped on the column total (else per layer)
     "stiffening",    # bool, stiffness follows the closure (theta_relation != fixed)
 ])
@@ -60,26 +60,11 @@ def fill(ctx):
     every = updates_every(ctx.f_drive, ctx.dt, 8.0)
     tau = m["relaxation_time"]
     params = {"relax": 1.0 if tau <= 0 else min(1.0, every * ctx.dt / tau), "table_step": float(table_step),
-              "column_limit": column_limit, "cons_every": every, "column_cap": m["closure_cap"] == "column",
+              "column_limit": column_limit, "every": every, "column_cap": m["closure_cap"] == "column",
               "stiffening": m["theta_relation"] != "fixed"}
     return Filled(const={"closure_max": closure_max, "thickness": chain.thickness.copy()}, params=params,
                   tables={"stiffness": np.ascontiguousarray(stiff_t), "theta": np.ascontiguousarray(theta_t)},
                   settlement_limit=limit)
-
-
-@jit(inline="always")
-def pre(b, i, dn):
-    return 0.0
-
-
-@jit(inline="always")
-def post(b, i, dq, f):
-    pass
-
-
-@jit(inline="always")
-def fold(b):
-    pass
 
 
 @jit(inline="always")
@@ -101,9 +86,12 @@ def _closure_scale(s, c, p, n):
     return p.relax
 
 
+UPDATE_EVERY = "steps"
+
+
 @jit(inline="always")
-def _closure(b, unilateral):
-    """The closure update at the new positions (module doc)."""
+def update(b, cycles, unilateral):
+    """The closure update at the new positions, every ``every`` steps (module doc)."""
     s, c, lc, p, t = b.state, b.const, b.law.const, b.law.params, b.law.tables
     n = s.x.size
     scale = _closure_scale(s, lc, p, n) if p.column_cap else p.relax
@@ -136,32 +124,12 @@ def _closure(b, unilateral):
     b.acc.cons[0] += de
 
 
-@jit(inline="always")
-def after(b, step, dn, V):
-    if (step + 1) % b.law.params.cons_every == 0:
-        _closure(b, V.unilateral)
-
-
 # ---------------------------------------------------------------------------------------
 # numpy twin
 
 
-def ref_pre(b, dn):
-    return None
-
-
-def ref_post(b, dq, f):
-    pass
-
-
-def ref_fold(b):
-    pass
-
-
-def ref_after(b, step, dn, V, z_next):
+def ref_update(b, cycles, unilateral, z_next):
     """Wedge-in closure toward the amplitude differences, the table's stiffness, the released energy."""
-    if (step + 1) % b.law.params.cons_every:
-        return
     c, s, lc, p, t = b.const, b.state, b.law.const, b.law.params, b.law.tables
     target = np.abs(s.amp[:-1] - s.amp[1:])
     if not p.column_cap:
@@ -177,8 +145,8 @@ def ref_after(b, step, dn, V, z_next):
     if scale <= 0.0:
         return
     vzero = np.zeros(s.x.size)
-    f0 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
-    e0 = energies(s.x, vzero, vzero, f0, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
+    f0 = forces(s.x, z_next, c.preload, s.stiff, s.closure, unilateral)
+    e0 = energies(s.x, vzero, vzero, f0, c.mass, c.weight, c.preload, s.stiff, unilateral)[1]
     s.closure[idx] += scale * (target[idx] - s.closure[idx])
     pos = s.closure[idx] / lc.thickness[idx] / p.table_step
     j = np.minimum(pos.astype(np.int64), t.theta.size - 2)
@@ -186,8 +154,8 @@ def ref_after(b, step, dn, V, z_next):
     if p.stiffening:
         s.stiff[idx] = t.stiffness[j] + frac * (t.stiffness[j + 1] - t.stiffness[j])
     s.theta[idx] = t.theta[j] + frac * (t.theta[j + 1] - t.theta[j])
-    f1 = forces(s.x, z_next, c.preload, s.stiff, s.closure, V.unilateral)
-    b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, V.unilateral)[1]
+    f1 = forces(s.x, z_next, c.preload, s.stiff, s.closure, unilateral)
+    b.acc.cons[0] += e0 - energies(s.x, vzero, vzero, f1, c.mass, c.weight, c.preload, s.stiff, unilateral)[1]
 
 
 LAW = law_from_module(sys.modules[__name__], closes=True, amplitude=True)

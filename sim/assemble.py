@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.core.friction import FORM_APPENDIX_A, FORM_EQ_4_3
-from sim.core.state import (DAMPERS, LAYER_OBSERVABLES, Acc, Const, LawBundle, Params, State, Tables, Variant,
-                            packed, scratch)
+from sim.core.observables import LAYER_OBSERVABLES
+from sim.core.state import DAMPERS, Acc, Const, LawBundle, Params, State, Tables, Variant, packed, scratch
 from sim.errors import SceneError
 from sim.model.damping import modal_operators
 from sim.model.laws import FillContext, law_for

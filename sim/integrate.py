@@ -30,8 +30,8 @@ import time
 import numpy as np
 
 from sim.assemble import assemble
-from sim.core.state import (ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES, Bundles, Drive,
-                            Records)
+from sim.core.observables import ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
+from sim.core.state import Bundles, Drive, Records
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.excitation import build_excitation
 from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces

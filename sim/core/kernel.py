@@ -65,6 +65,7 @@ import math
 
 from sim.core.friction import coefficient
 from sim.core.jit import jit
+from sim.core.observables import record_layers, record_scalars
 from sim.core.state import COULOMB, FRICTION, MODAL, NONE, VISCOUS
 
 # ---------------------------------------------------------------------------------------
@@ -114,22 +115,6 @@ def est_alpha(params, h, w):
     """Weight of one estimator sample: the sampling interval over the window's time constant."""
     alpha = params.est_every * h * w / (2.0 * math.pi * params.window)
     return alpha if alpha < 1.0 else 1.0
-
-
-@jit(inline="always")
-def record_layers(kinds, layer, row, i, x, vbar, f, closure, theta):
-    """Per-layer values of element i into record ``row``.
-
-    ``kinds`` flags, in :data:`~sim.core.state.LAYER_OBSERVABLES` order, which are
-    recorded (displacement, velocity, contact force, consolidation, structure angle);
-    the recorded ones fill the rows of ``layer`` in that order.
-    """
-    values = (x, vbar, f, closure, theta)
-    j = 0
-    for m in range(5):
-        if kinds[m]:
-            layer[j, row, i] = values[m]
-            j += 1
 
 
 # ---------------------------------------------------------------------------------------
@@ -444,14 +429,8 @@ def floor_work(acc, zk, f_floor, fdfl, diss, started):
 
 @jit(inline="always")
 def scalar_record(r, acc, zk, top, ke, el, settle):
-    """One row of the scalar records (SCALAR_OBSERVABLES order)."""
-    r[0] = settle
-    r[1] = zk
-    r[2] = top
-    r[3] = ke
-    r[4] = el
-    r[5] = acc.diss[0] + acc.cons[0]
-    r[6] = acc.work[0]
+    """One row of the scalar records (sim.core.observables); the largest energy for the runaway check."""
+    record_scalars(r, settle, zk, top, ke, el, acc.diss[0] + acc.cons[0], acc.work[0])
     if ke + el > acc.maxe[0]:
         acc.maxe[0] = ke + el
 

@@ -36,7 +36,8 @@ work) and the per-layer rows ``params.record`` asks for.
 """
 
 from sim.core.jit import jit
-from sim.core.kernel import record_layers, spring_energy
+from sim.core.kernel import spring_energy
+from sim.core.observables import record_layers, record_scalars
 
 
 @jit(inline="always")
@@ -126,14 +127,7 @@ def _build(relative, container, damped, S):
                     ke += 0.5 * c.mass[i] * v[i] * v[i]
                     el += spring_energy(f, c.preload[i], s.stiff[i], False) + c.weight[i] * x[i]
                     record_layers(p.record, b.records.layer, rec_count, i, x[i], v[i], f, 0.0, s.theta[i])
-                r = b.records.scalar[rec_count]
-                r[0] = 0.0
-                r[1] = z0
-                r[2] = x[0]
-                r[3] = ke
-                r[4] = el
-                r[5] = acc.diss[0]
-                r[6] = acc.work[0]
+                record_scalars(b.records.scalar[rec_count], 0.0, z0, x[0], ke, el, acc.diss[0], acc.work[0])
                 if ke + el > acc.maxe[0]:
                     acc.maxe[0] = ke + el
                 rec_count += 1

@@ -32,6 +32,9 @@ from collections import namedtuple
 
 import numpy as np
 
+# the registries of what the kernels record live in sim.core.observables (re-exported here)
+from sim.core.observables import ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES  # noqa: F401
+
 Const = namedtuple("Const", [
     "mass",         # kg/m^2 (raw chain: kg)
     "invm",         # 1 / mass
@@ -138,29 +141,7 @@ Variant = namedtuple("Variant", [
 DAMPERS = ("none", "viscous", "friction", "coulomb", "modal")
 NONE, VISCOUS, FRICTION, COULOMB, MODAL = range(len(DAMPERS))
 
-#: per-layer observables the kernel can record: name -> unit (the one registry; the
-#: scene schema, the writer and the kernel's record phase read it)
-LAYER_OBSERVABLES = {
-    "displacement": "m",
-    "velocity": "m/s",
-    "contact_force": "Pa",
-    "consolidation": "m",
-    "structure_angle": "deg",
-}
 
-#: scalar record columns, in order: name -> unit
-SCALAR_OBSERVABLES = {
-    "settlement": "m",
-    "floor_displacement": "m",
-    "top_displacement": "m",
-    "energy_kinetic": "J/m^2",
-    "energy_elastic": "J/m^2",
-    "energy_dissipated": "J/m^2",
-    "work_input": "J/m^2",
-}
-#: the energy columns, left out of a history whose scene switches the bookkeeping off
-ENERGY_OBSERVABLES = ("energy_kinetic", "energy_elastic", "energy_dissipated", "work_input")
-N_SCALARS = len(SCALAR_OBSERVABLES)
 
 
 def packed(cls, n):

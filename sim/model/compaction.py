@@ -76,7 +76,7 @@ import math
 
 import numpy as np
 
-from sim.loads.pressure import janssen, lateral_ratio
+from sim.model.janssen import janssen, lateral_ratio
 
 #: kinetics names -> kernel code (``Params.comp_kinetics``)
 KINETICS = {"knight": 0, "stretched": 1, "knight-rate": 2}

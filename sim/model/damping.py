@@ -37,6 +37,8 @@ import numpy as np
 
 from sim.core.friction import FORM_APPENDIX_A, FORM_EQ_4_3, equivalent_coefficients
 from sim.model.chain import gershgorin_omega_max
+from sim.model.compaction import restitution_damping_ratio
+from sim.model.eigen import natural_modes
 
 FORMS = {"eq-4-3": FORM_EQ_4_3, "appendix-a": FORM_APPENDIX_A}
 
@@ -120,9 +122,7 @@ def friction_capacity(chain, form):
 
 
 def omega_first(chain):
-    """Fundamental angular frequency of the chain (rad/s), from :func:`sim.modes.natural_modes`."""
-    from sim.modes import natural_modes
-
+    """Fundamental angular frequency of the chain (rad/s), from :func:`sim.model.eigen.natural_modes`."""
     return float(math.sqrt(max(natural_modes(chain.mass, chain.stiffness, count=1, vectors=False).omega2[0], 0.0)))
 
 
@@ -143,8 +143,6 @@ def build_damping(scene, chain):
             return Damping("modal", ref, ratio=ratio, mass=chain.mass)
         if "restitution" in m:
             # contact dashpots: a two-layer contact of reduced mass m/2 and spring s with restitution e
-            from sim.model.compaction import restitution_damping_ratio
-
             coef = 2.0 * restitution_damping_ratio(m["restitution"]) * np.sqrt(chain.stiffness * chain.mass / 2.0)
         elif ratio is None:
             coef = np.full(chain.n, float(m["damping_coefficient"]))
@@ -163,8 +161,6 @@ def modal_operators(chain, ratio, dt):
     Every mode j gets the damping ratio ``ratio``. Returns A, B (n, n) with
     v_{n+1/2} = A v_{n-1/2} + B F_n, from (M/h + C/2) v+ = (M/h - C/2) v- + F.
     """
-    from sim.modes import natural_modes
-
     modes = natural_modes(chain.mass, chain.stiffness)
     mphi = chain.mass[:, None] * modes.shapes.T
     c = mphi @ np.diag(2.0 * ratio * np.sqrt(np.maximum(modes.omega2, 0.0))) @ mphi.T

@@ -13,11 +13,12 @@ import math
 import numpy as np
 
 from sim.errors import NumericalError, SceneError
+from sim.model.banded import solve
+from sim.model.bounds import check_top_prescription
+from sim.model.recurrence import is_appendix_a, recurrence
 
-
-def is_quadrature(damping):
-    """True for Appendix A friction as the thesis code does it (absolute, fixed quadrature)."""
-    return damping.kind == "friction" and damping.form == "appendix-a" and not damping.relative
+#: True for Appendix A friction as the thesis code does it (absolute, fixed quadrature)
+is_quadrature = is_appendix_a
 
 
 def floor_for_top(chain, damping):
@@ -28,21 +29,15 @@ def floor_for_top(chain, damping):
     self-consistent describing-function solve.
 
     The steady response is held to the bounds of ``sim steady``
-    (:func:`sim.steady.api.check_top_prescription`): above the chain's cut-off a
+    (:func:`sim.model.bounds.check_top_prescription`): above the chain's cut-off a
     prescribed top needs a floor that grows geometrically with depth (3.6e63 m for
     0.44 mm at 300 Hz on the 60-layer model bin), which a run would otherwise take as
     its drive and finish "complete" with a top nowhere near the prescribed one. Such a
     prescription is a :class:`sim.errors.NumericalError` (exit 3) naming the cut-off.
     """
-    from sim.steady.api import check_top_prescription
-
     if is_quadrature(damping):
-        from sim.steady.thesis import recurrence
-
         method, respond = "thesis", lambda w, amplitude: recurrence(chain, damping, w, amplitude)
     else:
-        from sim.steady.banded import solve
-
         method, respond = "banded", lambda w, amplitude: solve(chain, damping, w, amplitude, applied_at="top")
 
     def floor(amplitude, frequency):
@@ -80,8 +75,6 @@ def quadrature_table(chain, damping, excitation, source=None):
     force, re, im : ndarray, shape (levels + 1, n)  force amplitude (Pa) and the steady
         amplitudes Re X_i, Im X_i (m) per drive level; row 0 is the chain at rest
     """
-    from sim.steady.thesis import recurrence
-
     if excitation.applied_at != "top" or excitation.kind not in ("sine", "steps"):
         raise SceneError('friction_form = "appendix-a" (the code\'s quadrature force) is defined for a sine '
                          'or amplitude steps with the top amplitude prescribed; use excitation.applied_at = '

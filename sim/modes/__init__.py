@@ -3,9 +3,10 @@
 ``[K]{X} = w^2 [M]{X}`` (Eq. 6-1) with the fixed-free stiffness matrix of Eq. (6-3):
 top layer free, bottom layer on the floor. Two solvers share one result type:
 
-* ``lapack`` (default): :func:`sim.modes.lapack.natural_modes`, scipy's
-  ``eigh_tridiagonal`` on ``M^-1/2 K M^-1/2``, low eigenvalues refined to high
-  relative accuracy from the factored form ``K = D^T S D``;
+* ``lapack`` (default): :func:`sim.model.eigen.natural_modes` (the chain's own
+  eigen-solve, which the dampers use too): scipy's ``eigh_tridiagonal`` on
+  ``M^-1/2 K M^-1/2``, low eigenvalues refined to high relative accuracy from the
+  factored form ``K = D^T S D``;
 * ``inverse-superposition``: :func:`sim.modes.inverse.inverse_superposition`, the
   algorithm of Sec. 6.3 (Eq. 6-10..6-21) as programmed in Appendix C.
 

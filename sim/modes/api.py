@@ -7,10 +7,11 @@ checked here so that Python callers and the command line share one set of errors
 
 import numpy as np
 
+from sim.checks import check_choice, check_int, check_tol
 from sim.model.chain import build_chain
-from sim.modes.checks import as_scene, check_choice, check_int, check_tol
+from sim.model.eigen import check_count, natural_modes
+from sim.modes.checks import as_scene
 from sim.modes.inverse import THESIS_MAX_ITER, THESIS_TOL, inverse_superposition
-from sim.modes.lapack import check_count, natural_modes
 from sim.modes.shapes import peak_heights
 
 #: method name -> solver(mass, stiffness, count, **options) -> Modes

@@ -26,8 +26,8 @@ stretches of all springs below it (O(n), any spring values).
 
 import numpy as np
 
-from sim.modes.checks import check_int, check_tol
-from sim.modes.lapack import Modes, _sign_bottom_positive, check_count
+from sim.checks import check_int, check_tol
+from sim.model.eigen import Modes, check_count, sign_bottom_positive
 
 #: Appendix C's stopping rule: |dif| < 0.005 or count > 30
 THESIS_TOL = 0.005
@@ -53,7 +53,7 @@ def inverse_superposition(mass, stiffness, count=None, tol=THESIS_TOL, max_iter=
 
     Parameters
     ----------
-    mass, stiffness : ndarray, shape (n,)  as :func:`sim.modes.lapack.natural_modes`
+    mass, stiffness : ndarray, shape (n,)  as :func:`sim.model.eigen.natural_modes`
     count : int or None  number of modes (default: all)
     tol : float  relative eigenvalue change that stops the iteration (Eq. 6-16)
     max_iter : int  the iteration also stops after more than ``max_iter`` solves
@@ -92,5 +92,5 @@ def inverse_superposition(mass, stiffness, count=None, tol=THESIS_TOL, max_iter=
         lams.append(lam)
         its.append(k)
         conv.append(abs(dif) < tol)
-    shapes = _sign_bottom_positive(np.asarray(found))
+    shapes = sign_bottom_positive(np.asarray(found))
     return Modes(np.asarray(lams), shapes, np.asarray(its), np.asarray(conv), method="inverse-superposition")

@@ -1,10 +1,14 @@
 """Steady-state (frequency-domain) response and settlement (Ch. 4, Appendix A).
 
-* :func:`sim.steady.banded.solve`: the layer equations as one tridiagonal complex
+* :func:`sim.model.banded.solve`: the layer equations as one tridiagonal complex
   system per frequency, floor or top prescribed, amplitude-dependent dampers
   solved self-consistently (method ``banded``);
-* :func:`sim.steady.thesis.recurrence`: the thesis' top-down recurrence
+* :func:`sim.model.recurrence.recurrence`: the thesis' top-down recurrence
   (Eq. 4-20, 4-22), a faithful port of Appendix A (method ``thesis``);
+
+  both are the chain's own steady response, in :mod:`sim.model` because the time
+  domain's drive needs them too (the floor for a prescribed top); ``sim.steady.banded``
+  and ``sim.steady.thesis`` keep their names;
 * :mod:`sim.steady.settlement`: pair closures, the densest-packing cap and the
   amplitude of maximum settlement (Table 4-2);
 * :func:`sim.steady.api.steady`: a scene's settlement at its frequencies and

@@ -26,6 +26,7 @@ import numpy as np
 from sim.errors import SceneError
 from sim.model.packing import (RATIO_DENSEST, THETA_DENSEST, density_ratio, spring_stiffness,
                                structure_angle_from_ratio)
+from sim.model.twin import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_fill, twin_rigidity
 
 
 @dataclass
@@ -162,18 +163,14 @@ def build_chain(scene):
     mat, lay, binsec = scene.section("material"), scene.section("layers"), scene.section("bin")
     height = binsec["height"]
     twin = "dem" in scene.data and "unit_area_rigidity" not in mat and "diameter" in binsec
-    if twin:  # a DEM twin: the fill its deposit reaches (sim.model.compaction.twin_fill)
-        from sim.model.compaction import twin_fill
-
+    if twin:  # a DEM twin: the fill its deposit reaches (sim.model.twin.twin_fill)
         height = twin_fill(scene.data)[0]
     n = lay["count"] if "count" in lay else max(1, round(height / lay["thickness"]))
     le = height / n
     rho = mat["bulk_density"]
     theta = _structure_angle(mat, scene.source)
     k_a = mat.get("unit_area_rigidity")
-    if k_a is None:  # a DEM twin: the layer spring from the contact law (sim.model.compaction)
-        from sim.model.compaction import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_rigidity
-
+    if k_a is None:  # a DEM twin: the layer spring from the contact law (sim.model.twin)
         k_a = twin_rigidity(scene.section("dem"), mat.get("solid_fraction", TWIN_SOLID_FRACTION),
                             mat.get("coordination_number", TWIN_COORDINATION), le, theta)
     mass = np.full(n, rho * le)

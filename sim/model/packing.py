@@ -18,6 +18,10 @@ Ch. 4 states; there Eq. (4-26) has exactly one root, found by Brent's bracketing
 method. Ratios outside [1.5714, 2.6748] have no structure angle in this model.
 The Table 4-1 wheat (1439 / 798 = 1.8033) gives 56.110 deg; the thesis' rounded
 ratio 1.804 gives 56.098 deg (it prints 56.1).
+
+The DEM-calibrated packings, the poured fraction of a twin's bed (:mod:`sim.model.twin`)
+and the densest fraction of the compaction law (:mod:`sim.model.compaction`), take the
+friction angle through one term, :func:`friction_term`.
 """
 
 import math
@@ -83,6 +87,15 @@ def structure_angle_from_ratio(ratio):
     if ratio == RATIO_LOOSEST:
         return THETA_LOOSEST
     return brentq(lambda t: density_ratio(t) - ratio, THETA_LOOSEST, THETA_DENSEST, xtol=1e-12)
+
+
+#: the friction angle's reference, tan 25 deg (the campaign's base material; :func:`friction_term`)
+FRICTION_REF = math.tan(math.radians(25.0))
+
+
+def friction_term(friction_angle):
+    """tan(friction) - tan(25 deg): how the densest state and the packing rule take the friction angle."""
+    return np.tan(np.radians(friction_angle)) - FRICTION_REF
 
 
 def densest_bulk_density(particle_density):

@@ -235,10 +235,11 @@ def _implied(s, source):
       bulk density from the poured solid fraction, one layer per particle diameter.
     """
     from sim.model import compaction as cp
+    from sim.model import twin
 
     ex, m = s["excitation"], s["model"]
     if "dem" in s and "chain" not in s:
-        for dotted, value in cp.YADE_DEFAULTS.items():
+        for dotted, value in twin.YADE_DEFAULTS.items():
             sect, _, key = dotted.partition(".")
             s.setdefault(sect, {}).setdefault(key, value)
     if "gamma" in ex:
@@ -269,35 +270,35 @@ def _implied(s, source):
         if "max_strain" not in comp and "max_bulk_density" not in s.get("material", {}):
             mat = s.get("material", {})
             comp.setdefault("densest_fraction", float(cp.densest_fraction(
-                mat.get("friction_angle", cp.YADE_DEFAULTS["material.friction_angle"]),
+                mat.get("friction_angle", twin.YADE_DEFAULTS["material.friction_angle"]),
                 s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION))))
     if "dem" in s and "chain" not in s:
         dem = s["dem"]
-        for key, value in cp.DEM_DEFAULTS.items():
+        for key, value in twin.DEM_DEFAULTS.items():
             dem.setdefault(key, value)
         mat = s.setdefault("material", {})
         if "bulk_density" not in mat and "particle_density" in mat:
-            phi = mat.get("solid_fraction", cp.TWIN_SOLID_FRACTION)
+            phi = mat.get("solid_fraction", twin.TWIN_SOLID_FRACTION)
             if "diameter" in s.get("bin", {}) and "height" in s.get("bin", {}):
-                phi = cp.twin_fill(s)[1]  # the poured bed's overall fraction: it carries the true weight
+                phi = twin.twin_fill(s)[1]  # the poured bed's overall fraction: it carries the true weight
             mat["bulk_density"] = mat["particle_density"] * phi
         if "layers" not in s:
             s["layers"] = {"thickness": dem["particle_diameter"]}
 
 
 def _check_measured_fill(s, source):
-    """A twin's measured fill must agree with its sphere count (sim.model.compaction.twin_fill)."""
-    from sim.model import compaction as cp
+    """A twin's measured fill must agree with its sphere count (sim.model.twin.twin_fill)."""
+    from sim.model import twin
 
     dem = s.get("dem", {})
     if "measured_fill" not in dem or "diameter" not in s.get("bin", {}):
         return
-    lo, hi = cp.MEASURED_FRACTION_RANGE
-    fill, phi = cp.twin_fill(s)
+    lo, hi = twin.MEASURED_FRACTION_RANGE
+    fill, phi = twin.twin_fill(s)
     if not lo <= phi <= hi:
         solid = phi * fill
         raise SceneError(f"`dem.measured_fill` must be in [{solid / hi * 1e3:.4g}, {solid / lo * 1e3:.4g}] mm for "
-                         f"{cp.twin_count(s)} spheres in this bin (an overall solid fraction of {lo:g}-{hi:g}), got "
+                         f"{twin.twin_count(s)} spheres in this bin (an overall solid fraction of {lo:g}-{hi:g}), got "
                          f"{fill * 1e3:.4g} mm (fraction {phi:.3f})", key="dem.measured_fill", source=source)
 
 

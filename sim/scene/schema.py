@@ -113,7 +113,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                                   lo=0, lo_open=True,
                                   required=_all(_material_form, _not_twin),
                                   needs="material form (no [chain]) without [dem] (a DEM twin derives it from "
-                                  "the contact law, sim.model.compaction.twin_rigidity)"),
+                                  "the contact law, sim.model.twin.twin_rigidity)"),
         "structure_angle": Key("float", "deg", "structure angle theta between the line joining a kernel to one it "
                                "rests on and the horizontal (Fig. 4-1b); omit to derive it from particle_density / "
                                "bulk_density (Eq. 4-26: 56.1 deg for 1439/798)",
@@ -274,7 +274,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "fill_height": Key("float", "m", "YADE: target fill height (sets the count)", lo=0.002, hi=5.0),
         "measured_fill": Key("float", "m", "the DEM bed's measured fill: its surface height at rest before shaking; the "
                              "twin stands this high and carries `dem.count` spheres (its solid fraction follows); "
-                             "without it, the packing rule of sim.model.compaction.twin_fill", lo=0.002, hi=5.0),
+                             "without it, the packing rule of sim.model.twin.twin_fill", lo=0.002, hi=5.0),
         "young": Key("float", "Pa", "Young's modulus of the spheres (contact k_n = E r)", lo=1e4, hi=1e12),
         "poisson": Key("float", "", "tangential to normal contact stiffness ratio (YADE ViscElMat)", lo=0, hi=0.5,
                        lo_open=True),

@@ -366,6 +366,47 @@ def _statistics(jac, r, scales, keys):
     return np.sqrt(np.diag(inv) * float(r @ r) / (m - p)) * scales, corr, []
 
 
+def _partial(problem, t0, message):
+    """The report at the best point so far (None before any), for a FitError's ``.result``."""
+    if problem.best is None:
+        return None
+    cost, values, r = problem.best
+    out = problem.report(values, r, message=message)
+    out["wall_time"] = time.perf_counter() - t0
+    return out
+
+
+def _least_squares(problem, params, max_runs, executor, t0):
+    """(scipy's least_squares result, the parameters' scales): the fit in scaled units.
+
+    FitError, carrying the best point so far, when the budget runs out or a model run blows up.
+    """
+    scales = np.array([p.scale for p in params])
+    x0 = np.array([p.start for p in params]) / scales
+    lb = np.array([p.lo for p in params]) / scales
+    ub = np.array([p.hi for p in params]) / scales
+    try:
+        # finite differences of 1 % of each (scaled) parameter: a contact that opens one step
+        # earlier or later makes the model's response rough at round-off scale (scipy's default
+        # step of 1.5e-8), where the Jacobian of a unilateral or compaction model is noise
+        jac, fun = "2-point", problem.residuals
+        if executor is not None:
+            jac = ParallelJacobian(problem, scales, lb, ub, executor, DIFF_STEP)
+            fun = jac.residuals
+        res = least_squares(lambda x: fun(x * scales), x0, jac=jac, bounds=(lb, ub), method="trf", x_scale=1.0,
+                            max_nfev=max_runs, diff_step=DIFF_STEP)
+    except _Budget:
+        best = problem.best
+        where = f"best cost {best[0]:.3g} at {_point(params, best[1])}" if best else "no evaluation completed"
+        message = (f"no convergence within {max_runs} model runs ({where}); raise --max-runs or start nearer "
+                   "the solution")
+        raise FitError(message, _partial(problem, t0, message)) from None
+    except FitError as exc:
+        exc.result = _partial(problem, t0, str(exc))
+        raise
+    return res, scales
+
+
 def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, progress=None, executor=None):
     """Fit scene keys to settlement histories and/or protocol tables (``sim fit``).
 
@@ -401,38 +442,7 @@ def fit(scene, data, keys, bounds=None, match=True, max_runs=DEFAULT_MAX_RUNS, p
     params = resolve(scene, keys, bounds)
     targets = [read_target(path) for path in data]
     problem = Problem(scene, targets, params, match=match, max_runs=max_runs, progress=progress)
-    scales = np.array([p.scale for p in params])
-    x0 = np.array([p.start for p in params]) / scales
-    lb = np.array([p.lo for p in params]) / scales
-    ub = np.array([p.hi for p in params]) / scales
-
-    def partial(message):
-        if problem.best is None:
-            return None
-        cost, values, r = problem.best
-        out = problem.report(values, r, message=message)
-        out["wall_time"] = time.perf_counter() - t0
-        return out
-
-    try:
-        # finite differences of 1 % of each (scaled) parameter: a contact that opens one step
-        # earlier or later makes the model's response rough at round-off scale (scipy's default
-        # step of 1.5e-8), where the Jacobian of a unilateral or compaction model is noise
-        jac, fun = "2-point", problem.residuals
-        if executor is not None:
-            jac = ParallelJacobian(problem, scales, lb, ub, executor, DIFF_STEP)
-            fun = jac.residuals
-        res = least_squares(lambda x: fun(x * scales), x0, jac=jac, bounds=(lb, ub), method="trf", x_scale=1.0,
-                            max_nfev=max_runs, diff_step=DIFF_STEP)
-    except _Budget:
-        best = problem.best
-        where = f"best cost {best[0]:.3g} at {_point(params, best[1])}" if best else "no evaluation completed"
-        message = (f"no convergence within {max_runs} model runs ({where}); raise --max-runs or start nearer "
-                   "the solution")
-        raise FitError(message, partial(message)) from None
-    except FitError as exc:
-        exc.result = partial(str(exc))
-        raise
+    res, scales = _least_squares(problem, params, max_runs, executor, t0)
     out = problem.report(res.x * scales, res.fun, res.jac, res.active_mask, res.success, int(res.status),
                          res.message)
     out["wall_time"] = time.perf_counter() - t0

@@ -46,6 +46,20 @@ Scenes. Both files normally store their resolved scene (``/scene`` attr ``toml``
 YADE histories store theirs too). The differing dotted keys are listed in
 ``scene_diff``; they do not decide ``match`` (the data do). A missing or unparsable
 scene is a ``scene_note``, not an error.
+
+The result (:func:`compare`, what ``sim compare --json`` prints): ``match`` (bool:
+every compared dataset ok; names only in one file do not count), ``datasets`` {name:
+{``max_abs``, ``max_rel``, ``rms``, ``ok``, ``reason`` (None when ok, else ``"values"``,
+``"span"``, ``"records"``, ``"units"`` or ``"shape"``), ``time_of_max`` (s of B's time at
+``max_abs``; None for model arrays or when there is no difference), ``n_compared``,
+``n_differ``, and when relevant ``layer_of_max`` (0-based column), ``interp_error_bound``,
+``note``, ``span_a``/``span_b`` ([first, last] s) and ``n_records_a``/``n_records_b``}},
+``only_in_a``, ``only_in_b`` (sorted names), ``interpolated`` (names compared after
+interpolation; with a top-level ``note`` if any), ``spans`` {``a``, ``b``} (each file's
+[first, last] recorded time, s, or None), ``overlap`` and ``resample`` (the options),
+``overlap_span`` ([lo, hi] s where ``overlap`` cut a dataset to the common span, else
+None), ``scene_diff`` and ``scene_note`` (see :func:`scene_diff`), and the inputs ``a``,
+``b``, ``rtol``, ``atol``.
 """
 
 import datetime
@@ -345,6 +359,37 @@ def _scene_order(key):
     return "." in key, key
 
 
+def _names(ha, hb, only):
+    """(names in A, names in B, names asked for): observables and ``model/<name>`` arrays."""
+    names_a = set(ha.names) | {MODEL_PREFIX + k for k in ha.model}
+    names_b = set(hb.names) | {MODEL_PREFIX + k for k in hb.model}
+    wanted = names_a | names_b
+    if only is not None:
+        unknown = [name for name in only if name not in wanted]
+        if unknown:
+            raise InputError(
+                f"unknown dataset {unknown[0]!r} (available: {', '.join(sorted(wanted)) or 'none'})"
+            )
+        wanted = set(only)
+    return names_a, names_b, wanted
+
+
+def _compare_datasets(ha, hb, names, rtol, atol, overlap, resample):
+    """(entry per name, names interpolated, spans cut by ``overlap``): observables, then model arrays."""
+    observables = sorted(n for n in names if not n.startswith(MODEL_PREFIX))
+    models = sorted(n for n in names if n.startswith(MODEL_PREFIX))
+    datasets, interpolated, cuts = {}, [], []
+    for name in observables:
+        datasets[name], was_interpolated, cut = _compare_observable(ha, hb, name, rtol, atol, overlap, resample)
+        if was_interpolated:
+            interpolated.append(name)
+        if cut:
+            cuts.append(cut)
+    for name in models:
+        datasets[name] = _compare_model(ha, hb, name[len(MODEL_PREFIX):], rtol, atol)
+    return datasets, interpolated, cuts
+
+
 def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None, overlap=False, resample=False):
     """Compare history A against the reference history B.
 
@@ -368,20 +413,7 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None, ove
     Returns
     -------
     dict
-        ``match`` (bool: every compared dataset ok; names only in one file do not
-        count), ``datasets`` {name: {``max_abs``, ``max_rel``, ``rms``, ``ok``,
-        ``reason`` (None when ok, else ``"values"``, ``"span"``, ``"records"``,
-        ``"units"`` or ``"shape"``), ``time_of_max`` (s of B's time at ``max_abs``;
-        None for model arrays or when there is no difference), ``n_compared``,
-        ``n_differ``, and when relevant ``layer_of_max`` (0-based column),
-        ``interp_error_bound``, ``note``, ``span_a``/``span_b`` ([first, last] s)
-        and ``n_records_a``/``n_records_b``}}, ``only_in_a``, ``only_in_b`` (sorted
-        names), ``interpolated`` (names compared after interpolation; with a
-        top-level ``note`` if any), ``spans`` {``a``, ``b``} (each file's [first,
-        last] recorded time, s, or None), ``overlap`` and ``resample`` (the
-        options), ``overlap_span`` ([lo, hi] s where ``overlap`` cut a dataset to
-        the common span, else None), ``scene_diff`` and ``scene_note`` (see
-        :func:`scene_diff`), and the inputs ``a``, ``b``, ``rtol``, ``atol``.
+        The verdict, ``match`` and ``datasets`` first (module doc, "The result").
 
     Raises
     ------
@@ -395,44 +427,21 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None, ove
     atol = check_tolerance("atol", atol)
     with open_history(a_path) as ha, open_history(b_path) as hb:
         scenes, scene_note = scene_diff(ha, hb)
-        names_a = set(ha.names) | {MODEL_PREFIX + k for k in ha.model}
-        names_b = set(hb.names) | {MODEL_PREFIX + k for k in hb.model}
-        wanted = names_a | names_b
-        if only is not None:
-            unknown = [name for name in only if name not in wanted]
-            if unknown:
-                raise InputError(
-                    f"unknown dataset {unknown[0]!r} (available: {', '.join(sorted(wanted)) or 'none'})"
-                )
-            wanted = set(only)
-        observables = sorted(n for n in wanted & names_a & names_b if not n.startswith(MODEL_PREFIX))
-        models = sorted(n for n in wanted & names_a & names_b if n.startswith(MODEL_PREFIX))
-        datasets, interpolated, cuts = {}, [], []
-        for name in observables:
-            datasets[name], was_interpolated, cut = _compare_observable(ha, hb, name, rtol, atol, overlap, resample)
-            if was_interpolated:
-                interpolated.append(name)
-            if cut:
-                cuts.append(cut)
-        for name in models:
-            datasets[name] = _compare_model(ha, hb, name[len(MODEL_PREFIX):], rtol, atol)
+        names_a, names_b, wanted = _names(ha, hb, only)
+        datasets, interpolated, cuts = _compare_datasets(ha, hb, wanted & names_a & names_b, rtol, atol, overlap,
+                                                         resample)
         spans = {"a": ha.time_span, "b": hb.time_span}
     result = {
-        "a": str(a_path),
-        "b": str(b_path),
-        "rtol": rtol,
-        "atol": atol,
+        "a": str(a_path), "b": str(b_path), "rtol": rtol, "atol": atol,
         "match": all(entry["ok"] for entry in datasets.values()),
         "datasets": datasets,
         "only_in_a": sorted((names_a - names_b) & wanted),
         "only_in_b": sorted((names_b - names_a) & wanted),
         "interpolated": interpolated,
         "spans": {side: None if span[0] is None else list(span) for side, span in spans.items()},
-        "overlap": bool(overlap),
-        "resample": bool(resample),
+        "overlap": bool(overlap), "resample": bool(resample),
         "overlap_span": [min(lo for lo, _ in cuts), max(hi for _, hi in cuts)] if cuts else None,
-        "scene_diff": scenes,
-        "scene_note": scene_note,
+        "scene_diff": scenes, "scene_note": scene_note,
     }
     if interpolated:
         result["note"] = INTERP_NOTE

@@ -111,6 +111,28 @@ def pressure(source, overrides=()):
     chain = build_chain(scene)
     if pairs is None:
         pairs, steady_result = _steady_input(scene)
+    dh, scale = _consolidation(scene, chain, pairs)
+    mat = scene.section("material")
+    diameter, k, k_method, mu = _wall(scene, mat)
+    depth = scene.get("bin.height") - chain.height
+    h = chain.thickness
+    p0 = janssen(depth, mat["bulk_density"], diameter, k, mu)
+    p1 = contact_change(p0, h, dh)
+    p2 = expansion(dh, h, diameter, mat["unit_area_rigidity"], chain.theta)
+    total = p0 + p1 + p2
+    window, windowed, heights, average = _averages(scene, chain, p0, total)
+    out = {"scene": scene.get("name"), "source": kind, "k": k, "k_method": k_method, "wall_friction": mu,
+           "window": window, "consolidation_total": float(dh.sum()), "consolidation_scale": scale,
+           "height": chain.height, "depth": depth, "consolidation": dh, "janssen": p0,
+           "contact_change": p1, "expansion": p2, "total": total, "windowed": windowed, "average": average,
+           "heights": heights}
+    if steady_result is not None:
+        out["steady"] = {key: steady_result[key] for key in ("frequency", "amplitude", "settlement")}
+    return out
+
+
+def _consolidation(scene, chain, pairs):
+    """(dh (n,) m per layer, top first, the top 0; the scale ``loads.consolidation_total`` applied)."""
     n = chain.n
     if pairs.size != n - 1:
         raise InputError(f"the consolidation has {pairs.size + 1} layers, the scene {n}")
@@ -129,7 +151,11 @@ def pressure(source, overrides=()):
     if dh[worst] >= h[worst]:
         raise InputError(f"layer {worst} (top first) consolidates by {dh[worst]:.4g} m, not less than its "
                          f"thickness {h[worst]:.4g} m: Eq. (5-6) needs dh < h")
-    mat = scene.section("material")
+    return dh, scale
+
+
+def _wall(scene, mat):
+    """(bin diameter m, K, how K was found, wall friction mu) of a scene, each required one checked."""
     diameter = scene.get("bin.diameter")
     if diameter is None:
         raise InputError("`sim pressure` needs `bin.diameter` (m), the hydraulic radius is D / 4")
@@ -145,11 +171,11 @@ def pressure(source, overrides=()):
         k, k_method = float(k), "given"
     mu = mat.get("wall_friction")
     mu = math.tan(math.radians(phi)) if mu is None else float(mu)
-    depth = scene.get("bin.height") - chain.height
-    p0 = janssen(depth, mat["bulk_density"], diameter, k, mu)
-    p1 = contact_change(p0, h, dh)
-    p2 = expansion(dh, h, diameter, mat["unit_area_rigidity"], chain.theta)
-    total = p0 + p1 + p2
+    return diameter, k, k_method, mu
+
+
+def _averages(scene, chain, p0, total):
+    """(window, windowed profiles, heights averaged over or None, averages) of the Janssen and total pressure."""
     window = int(scene.get("loads.window", 10))
     windowed = {"height": window_average(chain.height, window), "janssen": window_average(p0, window),
                 "total": window_average(total, window)}
@@ -161,14 +187,7 @@ def pressure(source, overrides=()):
         xs = windowed["height"][::-1]
         average = {name: float(np.mean(np.interp(heights, xs, windowed[name][::-1])))
                    for name in ("janssen", "total")}
-    out = {"scene": scene.get("name"), "source": kind, "k": k, "k_method": k_method, "wall_friction": mu,
-           "window": window, "consolidation_total": float(dh.sum()), "consolidation_scale": scale,
-           "height": chain.height, "depth": depth, "consolidation": dh, "janssen": p0,
-           "contact_change": p1, "expansion": p2, "total": total, "windowed": windowed, "average": average,
-           "heights": heights}
-    if steady_result is not None:
-        out["steady"] = {key: steady_result[key] for key in ("frequency", "amplitude", "settlement")}
-    return out
+    return window, windowed, heights, average
 
 
 def _with_overrides(source, overrides):

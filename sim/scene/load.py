@@ -234,14 +234,27 @@ def _implied(s, source):
     * a DEM twin (``[dem]``): YADE's defaults of the [dem] keys the chain uses, the
       bulk density from the poured solid fraction, one layer per particle diameter.
     """
-    from sim.model import compaction as cp
-    from sim.model import twin
-
     ex, m = s["excitation"], s["model"]
     if "dem" in s and "chain" not in s:
-        for dotted, value in twin.YADE_DEFAULTS.items():
-            sect, _, key = dotted.partition(".")
-            s.setdefault(sect, {}).setdefault(key, value)
+        _implied_yade_defaults(s)
+    _implied_sine(ex, m, source)
+    if m.get("consolidation") == "compaction":
+        _implied_compaction(s, m)
+    if "dem" in s and "chain" not in s:
+        _implied_twin(s)
+
+
+def _implied_yade_defaults(s):
+    """A DEM twin's keys that the YADE scripts default (bin, material, frequency)."""
+    from sim.model import twin
+
+    for dotted, value in twin.YADE_DEFAULTS.items():
+        sect, _, key = dotted.partition(".")
+        s.setdefault(sect, {}).setdefault(key, value)
+
+
+def _implied_sine(ex, m, source):
+    """A YADE scene's sine: ``excitation.gamma`` -> amplitude = gamma g / w^2, the type "sine"."""
     if "gamma" in ex:
         if not isinstance(ex["gamma"], list):
             ex["gamma"] = [ex["gamma"]]
@@ -258,32 +271,43 @@ def _implied(s, source):
         ex["amplitude"] = ex.pop("gamma")[0] * m.get("g", 9.81) / (2.0 * math.pi * ex["frequency"]) ** 2
     if "type" not in ex and "frequency" in ex and "amplitude" in ex:
         ex["type"] = "sine"
-    if m.get("consolidation") == "compaction":
-        for key, value in cp.IMPLIED_MODEL.items():
-            m.setdefault(key, value)
-        if (m["damping"] == "viscous" and m["damping_reference"] == "relative"
-                and not {"damping_ratio", "damping_coefficient", "restitution"} & set(m)):
-            m["restitution"] = s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION)
-        comp = s.setdefault("compaction", {})
-        for key, value in cp.CALIBRATION.items():
-            comp.setdefault(key, value)
-        if "max_strain" not in comp and "max_bulk_density" not in s.get("material", {}):
-            mat = s.get("material", {})
-            comp.setdefault("densest_fraction", float(cp.densest_fraction(
-                mat.get("friction_angle", twin.YADE_DEFAULTS["material.friction_angle"]),
-                s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION))))
-    if "dem" in s and "chain" not in s:
-        dem = s["dem"]
-        for key, value in twin.DEM_DEFAULTS.items():
-            dem.setdefault(key, value)
-        mat = s.setdefault("material", {})
-        if "bulk_density" not in mat and "particle_density" in mat:
-            phi = mat.get("solid_fraction", twin.TWIN_SOLID_FRACTION)
-            if "diameter" in s.get("bin", {}) and "height" in s.get("bin", {}):
-                phi = twin.twin_fill(s)[1]  # the poured bed's overall fraction: it carries the true weight
-            mat["bulk_density"] = mat["particle_density"] * phi
-        if "layers" not in s:
-            s["layers"] = {"thickness": dem["particle_diameter"]}
+
+
+def _implied_compaction(s, m):
+    """``consolidation = "compaction"``: the calibration's model options and ``[compaction]`` defaults."""
+    from sim.model import compaction as cp
+    from sim.model import twin
+
+    for key, value in cp.IMPLIED_MODEL.items():
+        m.setdefault(key, value)
+    if (m["damping"] == "viscous" and m["damping_reference"] == "relative"
+            and not {"damping_ratio", "damping_coefficient", "restitution"} & set(m)):
+        m["restitution"] = s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION)
+    comp = s.setdefault("compaction", {})
+    for key, value in cp.CALIBRATION.items():
+        comp.setdefault(key, value)
+    if "max_strain" not in comp and "max_bulk_density" not in s.get("material", {}):
+        mat = s.get("material", {})
+        comp.setdefault("densest_fraction", float(cp.densest_fraction(
+            mat.get("friction_angle", twin.YADE_DEFAULTS["material.friction_angle"]),
+            s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION))))
+
+
+def _implied_twin(s):
+    """A DEM twin: the [dem] defaults, the bulk density of the poured bed, one layer per diameter."""
+    from sim.model import twin
+
+    dem = s["dem"]
+    for key, value in twin.DEM_DEFAULTS.items():
+        dem.setdefault(key, value)
+    mat = s.setdefault("material", {})
+    if "bulk_density" not in mat and "particle_density" in mat:
+        phi = mat.get("solid_fraction", twin.TWIN_SOLID_FRACTION)
+        if "diameter" in s.get("bin", {}) and "height" in s.get("bin", {}):
+            phi = twin.twin_fill(s)[1]  # the poured bed's overall fraction: it carries the true weight
+        mat["bulk_density"] = mat["particle_density"] * phi
+    if "layers" not in s:
+        s["layers"] = {"thickness": dem["particle_diameter"]}
 
 
 def _check_measured_fill(s, source):
@@ -303,8 +327,16 @@ def _check_measured_fill(s, source):
 
 
 def _cross_checks(s, source):
-    """Constraints between keys."""
+    """Constraints between keys (in this order: the first broken one is the error)."""
     _check_measured_fill(s, source)
+    _check_bed(s, source)
+    _check_chain(s, source)
+    _check_model(s, source)
+    _check_drive(s, source)
+
+
+def _check_bed(s, source):
+    """[chain] or [material]/[layers]; the densities in order; one of the layers' count and thickness."""
     if "chain" in s and ("material" in s or "layers" in s):
         raise SceneError("a scene has either [chain] (raw masses and stiffnesses) or [material]/[layers], not both",
                          key="chain", source=source)
@@ -326,6 +358,10 @@ def _cross_checks(s, source):
         if "thickness" in lay and lay["thickness"] > s["bin"]["height"]:
             raise SceneError(f"`layers.thickness` must be at most `bin.height` ({s['bin']['height']:g} m), "
                              f"got {lay['thickness']:g}", key="layers.thickness", source=source)
+
+
+def _check_chain(s, source):
+    """A raw [chain]: its lists of one length, its count."""
     ch = s.get("chain", {})
     if ch:
         lens = {len(v) for v in (ch["mass"], ch["stiffness"]) if isinstance(v, list)}
@@ -338,6 +374,10 @@ def _cross_checks(s, source):
         if not lens and "count" not in ch:
             raise SceneError("`chain.count` is required when mass and stiffness are single values",
                              key="chain.count", source=source)
+
+
+def _check_model(s, source):
+    """The [model] options that need or exclude each other (dampers, integrator, consolidation)."""
     m = s["model"]
     if m["damping"] == "viscous" and sum(k in m for k in ("damping_ratio", "damping_coefficient",
                                                            "restitution")) != 1:
@@ -379,6 +419,11 @@ def _cross_checks(s, source):
         if s["excitation"]["type"] == "none":
             raise SceneError("consolidation needs an excitation (its closure follows the vibration amplitude)",
                              key="model.consolidation", source=source)
+
+
+def _check_drive(s, source):
+    """The excitation's steps and boundary, the recording against the run."""
+    m = s["model"]
     ex = s["excitation"]
     if ex["type"] == "steps" and isinstance(ex["hold"], list) and len(ex["hold"]) not in (1, len(ex["amplitudes"])):
         raise SceneError(f"`excitation.hold` must hold one value or one per amplitude ({len(ex['amplitudes'])}), "

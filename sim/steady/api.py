@@ -218,21 +218,9 @@ def steady(scene, frequency=None, amplitude=None, method=None, cap=None, tol=1e-
     if method is not None:
         check_choice("--method", method, METHODS)
     cap = check_choice("--cap", scene.get("model.closure_cap", "layer") if cap is None else cap, CAPS)
-    ex = scene.section("excitation")
-    applied_at = ex.get("applied_at", "floor")
-    chain = build_chain(scene)
-    damping = build_damping(scene, chain)
-    banded.check_damping(damping)
-    method = default_method(damping, applied_at) if method is None else method
-    warnings = _method_warnings(damping, method, applied_at)
-    tol, max_iter, relaxation = banded.check_options(tol, max_iter, relaxation)
-    solver = _Solver(chain, damping, method, applied_at, {"tol": tol, "max_iter": max_iter, "relaxation": relaxation},
-                     scene.get("model.contact") == "unilateral")
-    freqs = _values(frequency, ex.get("frequency"), "frequency", SCHEMA["excitation"]["frequency"])
-    # a steps scene contributes its amplitude steps (the protocol), a sine its amplitude
-    # (by the type: a steps scene overridden to a sine keeps its list, which no longer applies)
-    scene_amps = ex.get("amplitudes") if ex.get("type") == "steps" else ex.get("amplitude")
-    amps = _values(amplitude, scene_amps, "amplitude", SCHEMA["excitation"]["amplitude"])
+    solver, warnings = _scene_solver(scene, method, tol, max_iter, relaxation)
+    chain, method, applied_at = solver.chain, solver.method, solver.applied_at
+    freqs, amps = _grid(scene.section("excitation"), frequency, amplitude)
     results = [solver.result(f, a, cap) for f in freqs for a in amps]
     out = {"scene": scene.name, "method": method, "applied_at": applied_at, "cap": cap,
            "limit": column_limit(chain), "results": results, "warnings": warnings}
@@ -245,6 +233,30 @@ def steady(scene, frequency=None, amplitude=None, method=None, cap=None, tol=1e-
         warnings.extend(_ratio_warnings(solver.ratios))
     warnings.extend(_validity_warnings(chain, solver.checks))
     return out
+
+
+def _scene_solver(scene, method, tol, max_iter, relaxation):
+    """(:class:`_Solver`, warnings) of a scene: its chain and damper, the method and options checked."""
+    applied_at = scene.section("excitation").get("applied_at", "floor")
+    chain = build_chain(scene)
+    damping = build_damping(scene, chain)
+    banded.check_damping(damping)
+    method = default_method(damping, applied_at) if method is None else method
+    warnings = _method_warnings(damping, method, applied_at)
+    tol, max_iter, relaxation = banded.check_options(tol, max_iter, relaxation)
+    solver = _Solver(chain, damping, method, applied_at, {"tol": tol, "max_iter": max_iter, "relaxation": relaxation},
+                     scene.get("model.contact") == "unilateral")
+    return solver, warnings
+
+
+def _grid(ex, frequency, amplitude):
+    """(frequencies, amplitudes) asked for, each defaulting to the scene's ``[excitation]`` ``ex``."""
+    freqs = _values(frequency, ex.get("frequency"), "frequency", SCHEMA["excitation"]["frequency"])
+    # a steps scene contributes its amplitude steps (the protocol), a sine its amplitude
+    # (by the type: a steps scene overridden to a sine keeps its list, which no longer applies)
+    scene_amps = ex.get("amplitudes") if ex.get("type") == "steps" else ex.get("amplitude")
+    amps = _values(amplitude, scene_amps, "amplitude", SCHEMA["excitation"]["amplitude"])
+    return freqs, amps
 
 
 def _method_warnings(damping, method, applied_at):

@@ -55,64 +55,78 @@ def plot_sweep(path, output=None):
     kind = layout(t)
     ok = t["status"] == "complete"
     s_mm = 1e3 * t["settlement"]
-    has_amp = np.isfinite(t["max_settlement_amplitude"]).any()
-    if kind == "line":
-        key = t["keys"][0]
-        x = t["parameters"][key]
-        order = np.argsort(x)
-        label, factor = key_axis(key)
-        x = x * factor
-        fig = Figure(figsize=(6.4, 7.0 if has_amp else 4.2))
-        axes = fig.subplots(2 if has_amp else 1, 1, squeeze=False)[:, 0]
-        axes[0].plot(x[order][ok[order]], s_mm[order][ok[order]], "o-")
-        if (~ok).any():
-            axes[0].plot(x[~ok], np.zeros((~ok).sum()), "rx", label="did not complete")
-            axes[0].legend()
-        axes[0].set_ylabel(SETTLEMENT_LABEL)
-        if has_amp:
-            axes[1].plot(x[order], 1e3 * t["max_settlement_amplitude"][order], "s-")
-            axes[1].set_ylabel(column_label("amplitude of maximum settlement", "mm"))
-        for ax in axes:
-            ax.set_xlabel(label)
-    elif kind == "map":
-        kx, ky = [k for k in t["keys"] if _numeric(t["parameters"][k])]
-        xs, ys = np.unique(t["parameters"][kx]), np.unique(t["parameters"][ky])
-        grid = np.full((ys.size, xs.size), np.nan)
-        for i in range(len(s_mm)):
-            if ok[i]:
-                grid[np.searchsorted(ys, t["parameters"][ky][i]), np.searchsorted(xs, t["parameters"][kx][i])] = s_mm[i]
-        fig = Figure(figsize=(7.0, 5.0))
-        ax = fig.subplots()
-        im = ax.pcolormesh(np.arange(xs.size + 1), np.arange(ys.size + 1), grid, shading="flat", cmap="viridis")
-        for (r, c), v in np.ndenumerate(grid):
-            if np.isfinite(v):
-                ax.text(c + 0.5, r + 0.5, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
-        (x_label, x_factor), (y_label, y_factor) = key_axis(kx), key_axis(ky)
-        ax.set_xticks(np.arange(xs.size) + 0.5, [f"{v * x_factor:.4g}" for v in xs], rotation=45)
-        ax.set_yticks(np.arange(ys.size) + 0.5, [f"{v * y_factor:.4g}" for v in ys])
-        ax.set_xlabel(x_label)
-        ax.set_ylabel(y_label)
-        fig.colorbar(im, ax=ax, label=SETTLEMENT_LABEL)
-    else:
-        keys = [k for k in t["keys"] if _numeric(t["parameters"][k])]
-        fig = Figure(figsize=(4.2 * (len(keys) + 1), 4.2))
-        *scatter, a2 = fig.subplots(1, len(keys) + 1, squeeze=False)[0]
-        for ax, key in zip(scatter, keys):  # every sampled key, each against the settlement
-            label, factor = key_axis(key)
-            ax.plot(t["parameters"][key][ok] * factor, s_mm[ok], "o", ms=3)
-            ax.set_xlabel(label)
-            ax.set_ylabel(SETTLEMENT_LABEL)
-        if ok.any():
-            lo, med, hi = np.percentile(s_mm[ok], [5, 50, 95])
-            a2.hist(s_mm[ok], bins=min(30, max(5, int(ok.sum() ** 0.5))))
-            for v, style in ((lo, ":"), (med, "-"), (hi, ":")):
-                a2.axvline(v, color="k", ls=style)
-            a2.set_title(f"median {med:.3g} mm, 5-95 %: {lo:.3g}-{hi:.3g} mm", fontsize=9)
-        a2.set_xlabel(SETTLEMENT_LABEL)
-        a2.set_ylabel("points (count)")
+    draw = {"line": _draw_line, "map": _draw_map}.get(kind, _draw_samples)
+    fig = draw(Figure, t, ok, s_mm)
     fig.suptitle(f"{t['attrs'].get('source', '')}: {int(ok.sum())} of {len(ok)} points", fontsize=9)
     fig.tight_layout()
     return fig, kind
+
+
+def _draw_line(figure, t, ok, s_mm):
+    """One swept key: the settlement (and the amplitude of maximum settlement, if swept) against it."""
+    has_amp = np.isfinite(t["max_settlement_amplitude"]).any()
+    key = t["keys"][0]
+    x = t["parameters"][key]
+    order = np.argsort(x)
+    label, factor = key_axis(key)
+    x = x * factor
+    fig = figure(figsize=(6.4, 7.0 if has_amp else 4.2))
+    axes = fig.subplots(2 if has_amp else 1, 1, squeeze=False)[:, 0]
+    axes[0].plot(x[order][ok[order]], s_mm[order][ok[order]], "o-")
+    if (~ok).any():
+        axes[0].plot(x[~ok], np.zeros((~ok).sum()), "rx", label="did not complete")
+        axes[0].legend()
+    axes[0].set_ylabel(SETTLEMENT_LABEL)
+    if has_amp:
+        axes[1].plot(x[order], 1e3 * t["max_settlement_amplitude"][order], "s-")
+        axes[1].set_ylabel(column_label("amplitude of maximum settlement", "mm"))
+    for ax in axes:
+        ax.set_xlabel(label)
+    return fig
+
+
+def _draw_map(figure, t, ok, s_mm):
+    """Two keys on a full grid: the settlement as a coloured map, each cell labelled."""
+    kx, ky = [k for k in t["keys"] if _numeric(t["parameters"][k])]
+    xs, ys = np.unique(t["parameters"][kx]), np.unique(t["parameters"][ky])
+    grid = np.full((ys.size, xs.size), np.nan)
+    for i in range(len(s_mm)):
+        if ok[i]:
+            grid[np.searchsorted(ys, t["parameters"][ky][i]), np.searchsorted(xs, t["parameters"][kx][i])] = s_mm[i]
+    fig = figure(figsize=(7.0, 5.0))
+    ax = fig.subplots()
+    im = ax.pcolormesh(np.arange(xs.size + 1), np.arange(ys.size + 1), grid, shading="flat", cmap="viridis")
+    for (r, c), v in np.ndenumerate(grid):
+        if np.isfinite(v):
+            ax.text(c + 0.5, r + 0.5, f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
+    (x_label, x_factor), (y_label, y_factor) = key_axis(kx), key_axis(ky)
+    ax.set_xticks(np.arange(xs.size) + 0.5, [f"{v * x_factor:.4g}" for v in xs], rotation=45)
+    ax.set_yticks(np.arange(ys.size) + 0.5, [f"{v * y_factor:.4g}" for v in ys])
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    fig.colorbar(im, ax=ax, label=SETTLEMENT_LABEL)
+    return fig
+
+
+def _draw_samples(figure, t, ok, s_mm):
+    """Sampled points: the settlement against each numeric key, and its histogram."""
+    keys = [k for k in t["keys"] if _numeric(t["parameters"][k])]
+    fig = figure(figsize=(4.2 * (len(keys) + 1), 4.2))
+    *scatter, a2 = fig.subplots(1, len(keys) + 1, squeeze=False)[0]
+    for ax, key in zip(scatter, keys):  # every sampled key, each against the settlement
+        label, factor = key_axis(key)
+        ax.plot(t["parameters"][key][ok] * factor, s_mm[ok], "o", ms=3)
+        ax.set_xlabel(label)
+        ax.set_ylabel(SETTLEMENT_LABEL)
+    if ok.any():
+        lo, med, hi = np.percentile(s_mm[ok], [5, 50, 95])
+        a2.hist(s_mm[ok], bins=min(30, max(5, int(ok.sum() ** 0.5))))
+        for v, style in ((lo, ":"), (med, "-"), (hi, ":")):
+            a2.axvline(v, color="k", ls=style)
+        a2.set_title(f"median {med:.3g} mm, 5-95 %: {lo:.3g}-{hi:.3g} mm", fontsize=9)
+    a2.set_xlabel(SETTLEMENT_LABEL)
+    a2.set_ylabel("points (count)")
+    return fig
 
 
 def summary(path):

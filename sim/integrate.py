@@ -35,7 +35,7 @@ from sim.core.state import Bundles, Drive, Records
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.excitation import build_excitation
 from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces
-from sim.model.compaction import twin_fill_notes
+from sim.model.twin import twin_fill_notes
 from sim.model.damping import build_damping
 from sim.model.drive import floor_for_top
 

@@ -23,9 +23,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim.core.vector import net_forces, spring_forces  # noqa: F401  (the chain's vector forms, shared)
 from sim.errors import SceneError
 from sim.model.packing import (RATIO_DENSEST, THETA_DENSEST, density_ratio, spring_stiffness,
                                structure_angle_from_ratio)
+from sim.model.twin import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_fill, twin_rigidity
 
 
 @dataclass
@@ -103,18 +105,6 @@ def tridiagonal(s):
     return diag, -s[:-1]
 
 
-def spring_forces(x, z, preload, stiffness, closure, unilateral):
-    """Compressive force of each spring (Pa) at displacements ``x`` (top first) and floor ``z``."""
-    below = np.append(x[1:], z)
-    f = preload + stiffness * (below - x - closure)
-    return np.maximum(f, 0.0) if unilateral else f
-
-
-def net_forces(fs, weight):
-    """Net elastic and gravity force on each layer (Pa): the spring below minus the one above, minus weight."""
-    return fs - np.concatenate(([0.0], fs[:-1])) - weight
-
-
 def gershgorin_omega_max(mass, stiffness):
     """Upper bound (rad/s) of the chain's highest natural frequency.
 
@@ -162,18 +152,14 @@ def build_chain(scene):
     mat, lay, binsec = scene.section("material"), scene.section("layers"), scene.section("bin")
     height = binsec["height"]
     twin = "dem" in scene.data and "unit_area_rigidity" not in mat and "diameter" in binsec
-    if twin:  # a DEM twin: the fill its deposit reaches (sim.model.compaction.twin_fill)
-        from sim.model.compaction import twin_fill
-
+    if twin:  # a DEM twin: the fill its deposit reaches (sim.model.twin.twin_fill)
         height = twin_fill(scene.data)[0]
     n = lay["count"] if "count" in lay else max(1, round(height / lay["thickness"]))
     le = height / n
     rho = mat["bulk_density"]
     theta = _structure_angle(mat, scene.source)
     k_a = mat.get("unit_area_rigidity")
-    if k_a is None:  # a DEM twin: the layer spring from the contact law (sim.model.compaction)
-        from sim.model.compaction import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_rigidity
-
+    if k_a is None:  # a DEM twin: the layer spring from the contact law (sim.model.twin)
         k_a = twin_rigidity(scene.section("dem"), mat.get("solid_fraction", TWIN_SOLID_FRACTION),
                             mat.get("coordination_number", TWIN_COORDINATION), le, theta)
     mass = np.full(n, rho * le)

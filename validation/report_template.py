@@ -1,4 +1,4 @@
-"""Templates of the validation reports: an analysis returns every number, a template writes the prose.
+"""The validation pages' shared library: an analysis returns every number, a template writes the prose.
 
 A report is a list of Markdown blocks (format strings, joined by blank lines) and a dict
 of row templates; a dict of numbers fills them. Values that format themselves:
@@ -10,10 +10,19 @@ of row templates; a dict of numbers fills them. Values that format themselves:
 :class:`Templates` renders and checks: :meth:`Templates.typed` lists digits in the
 templates' own words (a number typed into the prose instead of a field),
 :meth:`Templates.unused` the numbers no template uses, :meth:`Templates.untyped_digits`
-the digits of a rendered report that no field wrote. :func:`provenance` and
-:data:`HEADER` state how a page was made: command, package version, commit, machine.
+the digits of a rendered report that no field wrote. What every page shares besides:
+
+* tables: :func:`table` writes a table's template (header, rule, the field of its rows);
+* number formatting: :func:`one` (a single row of a row template: a sentence or a cell
+  the analysis chooses), :func:`optional` (a value, or a dash where there is none),
+  :func:`sci` (a power of ten as ``1e5``);
+* the provenance header: :func:`provenance` and :data:`HEADER` state how a page was made
+  (command, package version, commit, machine), :func:`header` renders the line alone;
+* output: :func:`report_path`, :func:`write_page`, :func:`pyplot` and :func:`save_figure`
+  (figures), :func:`summary_line` (the line ``run_all.py`` collects).
 """
 
+import math
 import os
 import platform
 import re
@@ -111,6 +120,32 @@ def each(rows, item, sep="\n"):
     return Each(list(rows), item, sep)
 
 
+def one(item, **fields):
+    """A single row: the row template ``item`` filled with ``fields`` (a sentence or a cell that
+    the analysis chooses among a page's row templates)."""
+    return each([fields], item)
+
+
+def optional(value, item, missing="dash"):
+    """``value`` (field ``v``) in the row template ``item``, or the row template ``missing``
+    (:data:`COMMON_ITEMS`: a dash) where it is None."""
+    return one(item, v=value) if value is not None else one(missing)
+
+
+def sci(x):
+    """A power of ten as ``1e5`` / ``1e-9``, small counts as they are, anything else as ``%g``."""
+    e = round(math.log10(abs(x))) if x else 0
+    if x and x == 10.0 ** e and abs(e) > 2:
+        return f"1e{e}"
+    return f"{x:g}"
+
+
+def table(columns, rows):
+    """A Markdown table's template: a header of ``columns``, the rule, then ``rows`` (a field of
+    :class:`Each` rows, ``"{rows}"``, or more template text)."""
+    return "| " + " | ".join(columns) + " |\n" + "|---" * len(columns) + "|\n" + rows
+
+
 # ----------------------------------------------------------------------------- rendering and checks
 class _Renderer(string.Formatter):
     """Fills templates from the numbers; ``mark(text)`` (optional) wraps every field's text."""
@@ -203,6 +238,8 @@ HEADER_ITEMS = {
     "tree_clean": "",
     "tree_modified": " with uncommitted changes to {files}",
 }
+#: row templates every page may use (:func:`optional`); merge them into a report's items
+COMMON_ITEMS = {"dash": "-"}
 
 
 def _git(*args):
@@ -226,22 +263,46 @@ def cpu_model():
     return platform.processor() or platform.machine() or "unknown CPU"
 
 
-def provenance(command):
-    """The fields of :data:`HEADER`: ``command`` (what regenerates the page), the package
-    version, the git commit (and the files of the package and the validation scripts
-    that differ from it, pages aside), the CPU model and the number of cores."""
-    import sim
+def provenance(command, quick=False):
+    """The fields of :data:`HEADER`: ``command`` (what regenerates the page, with ``--quick``
+    appended when ``quick``), the package version, the git commit (and the files of the package
+    and the validation scripts that differ from it, pages aside), the CPU model and the number of
+    cores."""
+    from sim.api import __version__
 
     commit = (_git("rev-parse", "--short=12", "HEAD") or "unknown").strip()
     status = _git("status", "--porcelain", "--", "sim", "validation", ":(exclude)validation/report") or ""
     files = Seq((f"`{line[3:]}`" for line in status.splitlines() if line.strip()), sep=", ")
-    return {"command": command, "version": sim.__version__, "commit": commit,
+    return {"command": command + (" --quick" if quick else ""), "version": __version__, "commit": commit,
             "tree": each([{"files": files}], "tree_modified" if files else "tree_clean"),
             "cpu": cpu_model(), "cores": os.cpu_count() or 1}
 
 
+def header(command, quick=False):
+    """The provenance line (:data:`HEADER`) rendered, for a page that places it as a field."""
+    return Templates([HEADER], HEADER_ITEMS).render(provenance(command, quick)).strip()
+
+
+# ----------------------------------------------------------------------------- output
 def write_page(path, text):
     """Write a page (making its folder)."""
     os.makedirs(os.path.dirname(path), exist_ok=True)
     with open(path, "w") as fh:
         fh.write(text)
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (pages are drawn without a display)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, path, dpi):
+    """Write ``fig`` to ``path`` (making its folder) at ``dpi`` and close it."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    pyplot().close(fig)

@@ -38,12 +38,10 @@ fractions of the run, over the DEM's final, weighted :data:`CURVE_WEIGHT`.
 """
 
 import argparse
-import itertools
 import json
 import math
 import os
 import sys
-import time
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
 
@@ -53,45 +51,16 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
+# the grid of twin runs and its cache (the names the tests and the page use of it too)
+from compaction_grid import (CACHE, CURVE_POINTS, GRIDS, NODE_KEYS, REF_STRAIN, SEPARABILITY_TOL,  # noqa: E402,F401
+                             load_cache, nodes, run_twins, save_cache)
+
 DATA = os.path.join(HERE, "data", "yade")
-CACHE = os.path.join(HERE, "data", "compaction_grid.npz")
-#: the room (q_max / h) the grid's twins run with: near the cases' own (0.12-0.22 with the fitted
-#: densest state). The proportion held to 2.1 % at the first calibration's node (r27, 30 Hz, Gamma 1
-#: at 0.12); at the shipped node (knight, x0 0.8, B 0.2, x1 1.2) the same case is 11.6 % below it at
-#: 0.12 and 5.3 % at 0.22 (the bed near Gamma 1 stiffens with its closure, which feeds back on X),
-#: the tall bed at Gamma 2 within 0.5 %: the cross-validation's scaled predictions of the slow drives
-#: carry up to SEPARABILITY_TOL of this approximation (the page's "Every case" table runs each twin
-#: itself, unscaled). Running the grid at each case's own room removes it (not done yet)
-REF_STRAIN = 0.17
-SEPARABILITY_TOL = 0.12
-#: the kinetics nodes: per entry a kinetics (sim.model.compaction) and its x0, shape (B), x1, strain_ref
-#: (eps_ref of B's strain-amplitude factor, 0: off); tau0 = 1 cycle. knight: the drive sets the time
-#: scale, tau0 exp(X0 / X); knight-rate: the rate of the logarithm, B exp(-X0 / X) (a slow drive creeps
-#: from the first cycle, as the DEM at Gamma 0.5 does). The later entries add the cyclic strain
-#: amplitude (the stiffer bed at Gamma 1 settles a quarter as much) around the nodes the stress
-#: ratio alone chose (knight, and knight-rate, which the folds without the stiff bed chose) and
-#: beyond the first strain nodes' edge (low x0, high B)
-GRIDS = [("knight", {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0.2, 0.3, 0.4, 0.55),
-                     "x1": (0.5, 0.8, 1.2, 2.0), "strain_ref": (0.0,)}),
-         ("knight-rate", {"x0": (0.2, 0.4, 0.8, 1.2, 1.8), "shape": (0.2, 0.3, 0.6, 1.0, 1.6), "x1": (0.5, 0.8, 1.2),
-                          "strain_ref": (0.0,)}),
-         ("knight", {"x0": (0.4, 0.8, 1.1), "shape": (0.2, 0.3, 0.4), "x1": (1.2, 2.0),
-                     "strain_ref": (1.5e-5, 2e-5, 3e-5, 4e-5)}),
-         ("knight", {"x0": (0.0, 0.2), "shape": (0.4, 0.55, 0.7), "x1": (1.2,), "strain_ref": (2e-5, 3e-5, 4e-5)}),
-         ("knight", {"x0": (0.4,), "shape": (0.55, 0.7), "x1": (1.2,), "strain_ref": (2e-5, 3e-5, 4e-5)}),
-         ("knight-rate", {"x0": (0.2, 0.4, 0.8), "shape": (0.2, 0.3, 0.6), "x1": (0.8, 1.2),
-                          "strain_ref": (2e-5, 3e-5, 4e-5)}),
-         ("knight-rate", {"x0": (0.0, 0.1), "shape": (0.2, 0.3, 0.6), "x1": (0.5, 0.8),
-                          "strain_ref": (2e-5, 3e-5, 4e-5)}),
-         ("knight-rate", {"x0": (0.2,), "shape": (0.2, 0.3, 0.6), "x1": (0.5,), "strain_ref": (2e-5, 3e-5, 4e-5)})]
 #: a case new to the cache runs only the nodes whose cost, fitted on the cases the cache holds at
 #: every node, is within PRUNE times the best (the others are far from any fit: on the first 35 runs
 #: 20 of 188 nodes were within 1.5 times the best, and every fold chose among them); a fit uses only
 #: the nodes every one of its cases has
 PRUNE = 1.5
-NODE_KEYS = ("x0", "shape", "x1", "strain_ref")
-#: fractions of a run's shaking at which its curve is compared (the last is the end of shaking)
-CURVE_POINTS = np.linspace(0.025, 1.0, 40)
 CURVE_WEIGHT = 0.5
 DENSEST_KEYS = ("fraction", "friction_slope", "restitution_slope")
 #: half-width of a fold's prediction band, in RMS relative errors of the cases it was fitted on
@@ -107,10 +76,11 @@ DENSEST_BOUNDS = ((0.5, -0.5, -0.5), (0.74, 0.5, 0.5))
 WORKERS = int(os.environ.get("COMPACTION_FIT_WORKERS", "2"))
 
 
+
 # ----------------------------------------------------------------------------- cases
 def campaign_runs():
     """name -> run dict of every stored shaken DEM run, with its material and groups."""
-    from compaction_report import dem_runs
+    from compaction_analysis import dem_runs
 
     return dem_runs()
 
@@ -139,38 +109,14 @@ def groups_of(run):
 
 def dem_curve(run):
     """The DEM's settlement at :data:`CURVE_POINTS` of its shaking: the per-cycle maximum (bed on the floor)."""
-    from compaction_report import per_cycle_max
+    from compaction_analysis import per_cycle_max
 
     cyc, s = per_cycle_max(run)
     return np.interp(CURVE_POINTS * run["duration"], cyc / run["frequency"], s)
 
 
+
 # ----------------------------------------------------------------------------- grid runs
-def nodes():
-    """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1, strain_ref."""
-    return [dict(kinetics=kin, **dict(zip(NODE_KEYS, v)))
-            for kin, grid in GRIDS for v in itertools.product(*(grid[k] for k in NODE_KEYS))]
-
-
-def _node_key(node):
-    """The node as numbers (the kinetics by its kernel code, sim.model.compaction.KINETICS), as the cache keys it."""
-    from sim.model.compaction import KINETICS
-
-    return (float(KINETICS[node["kinetics"]]),) + tuple(float(node[k]) for k in NODE_KEYS)
-
-
-def _twin_curve(args):
-    """(case, node index, model curve at CURVE_POINTS, final) of one twin run at the reference room."""
-    name, i, node, run = args
-    from compaction_report import model_run
-
-    sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
-    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0", f"compaction.max_strain={REF_STRAIN!r}"]
-    _, out = model_run(run, sets)
-    curve = np.interp(CURVE_POINTS * run["duration"], out["time"], out["settlement"])
-    return name, i, curve, float(out["settlement"][-1])
-
-
 def make_grid(runs, workers=2, cache=CACHE):
     """Run the twins the cache lacks and store it: first the nodes missing from the cases it holds,
     then the cases new to it, at the nodes :func:`promising` ranks on the cases that hold every node."""
@@ -181,7 +127,7 @@ def make_grid(runs, workers=2, cache=CACHE):
     fresh = set(np.nonzero(held < 0.5 * len(have["cases"]))[0]) if have["cases"] else set()
     old = [(name, i) for name, c in have["cases"].items() if name in runs
            for i in np.nonzero(~np.isfinite(c["final"]))[0] if i in fresh]
-    _run_twins(have, runs, old, workers, cache)
+    run_twins(have, runs, old, workers, cache)
     new = [name for name in runs if name not in have["cases"]]
     if new:
         complete = {n for n, c in have["cases"].items() if n in runs and np.all(np.isfinite(c["final"]))}
@@ -190,66 +136,15 @@ def make_grid(runs, workers=2, cache=CACHE):
         for name in new:
             have["cases"][name] = {"curve": np.full((len(nodes()), len(CURVE_POINTS)), np.nan),
                                    "final": np.full(len(nodes()), np.nan)}
-        _run_twins(have, runs, [(name, i) for name in new for i in wanted], workers, cache)
+        run_twins(have, runs, [(name, i) for name in new for i in wanted], workers, cache)
     save_cache(have, cache)
     return have
-
-
-def _run_twins(have, runs, pairs, workers, cache):
-    """Run the (case, node index) twins on a process pool into ``have``, saving every 200."""
-    if not pairs:
-        return
-    slim = {name: {k: v for k, v in runs[name].items() if k != "bands"} for name in {n for n, _ in pairs}}
-    todo = [(name, int(i), nodes()[i], slim[name]) for name, i in pairs]
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(workers) as pool:
-        for k, (name, i, curve, final) in enumerate(pool.map(_twin_curve, todo, chunksize=4)):
-            have["cases"][name]["curve"][i], have["cases"][name]["final"][i] = curve, final
-            if k % 200 == 0:
-                print(f"grid: {k} of {len(todo)} twin runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-                if k:
-                    save_cache(have, cache)  # an interrupted grid keeps what it ran
 
 
 def promising(cases):
     """Indices of the nodes whose fitted cost on ``cases`` is within :data:`PRUNE` times the best."""
     costs = np.array([_fit_node(cases, i)[1] for i in range(len(nodes()))])
     return [int(i) for i in np.nonzero(costs <= PRUNE * np.nanmin(costs))[0]]
-
-
-def load_cache(cache=CACHE):
-    """The cached twin curves, each case's arrays on :func:`nodes` (NaN where a node was not run)."""
-    out = {"cases": {}, "grid": GRIDS, "ref_strain": REF_STRAIN, "points": CURVE_POINTS}
-    if not os.path.exists(cache):
-        return out
-    z = np.load(cache, allow_pickle=False)
-    meta = json.loads(str(z["meta"]))
-    if meta["ref_strain"] != REF_STRAIN or len(meta["points"]) != len(CURVE_POINTS):
-        return out  # another reference room or other curve points: start again
-    # nodes stored before strain_ref was a key have it off
-    index = {tuple(node) + (0.0,) * (1 + len(NODE_KEYS) - len(node)): j for j, node in enumerate(meta["nodes"])}
-    where = [index.get(_node_key(node)) for node in nodes()]
-    for name in meta["cases"]:
-        curve = np.full((len(where), len(CURVE_POINTS)), np.nan)
-        final = np.full(len(where), np.nan)
-        for i, j in enumerate(where):
-            if j is not None:
-                curve[i], final[i] = z[name + "/curve"][j], z[name + "/final"][j]
-        out["cases"][name] = {"curve": curve, "final": final}
-    return out
-
-
-def save_cache(have, cache=CACHE):
-    meta = {"nodes": [list(_node_key(node)) for node in nodes()], "keys": ["kinetics"] + list(NODE_KEYS),
-            "ref_strain": REF_STRAIN, "points": [float(v) for v in CURVE_POINTS],
-            "cases": sorted(have["cases"]), "tau0": 1.0}
-    arrays = {"meta": np.array(json.dumps(meta))}
-    for name, c in have["cases"].items():
-        arrays[name + "/curve"] = c["curve"]
-        arrays[name + "/final"] = c["final"]
-    tmp = cache + ".part.npz"
-    np.savez_compressed(tmp, **arrays)
-    os.replace(tmp, cache)
 
 
 # ----------------------------------------------------------------------------- the fit
@@ -269,7 +164,7 @@ class Cases:
 
     def scale(self, densest):
         """Each case's room (sim.model.compaction.densest_fraction with these parameters) over REF_STRAIN."""
-        from sim.model.compaction import densest_fraction
+        from sim.api import densest_fraction
 
         phi_inf = densest_fraction(self.friction, self.en, dict(zip(DENSEST_KEYS, densest)))
         return (1.0 - self.phi0 / phi_inf) / REF_STRAIN
@@ -290,7 +185,7 @@ class Cases:
 
 def _prepared(runs, have):
     """Per case: DEM curve and final, the model's reference curves (nodes x points), phi_0."""
-    from sim.model.compaction import twin_fill
+    from sim.api import twin_fill
 
     out = []
     for name, run in runs.items():
@@ -351,8 +246,8 @@ def case_errors(cases, node, densest):
 def _exact_twin(args):
     """(final m, curve at CURVE_POINTS m) of a case's own twin at a node and densest state, at its own room."""
     run, node, densest = args
-    from compaction_report import model_run
-    from sim.model.compaction import densest_fraction
+    from compaction_analysis import model_run
+    from sim.api import densest_fraction
 
     phi_inf = float(densest_fraction(run["friction"], run["en"], dict(zip(DENSEST_KEYS, densest))))
     sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
@@ -471,3 +366,4 @@ def main(argv=None):
 
 if __name__ == "__main__":
     sys.exit(main())
+

@@ -1,0 +1,350 @@
+"""The compaction page's numbers: every number the page states, from ``compaction_analysis``'s results.
+
+:func:`numbers` returns them, in the page's units, as the fields of ``compaction_page``'s
+templates; the helpers each compute one section's (the cross-validation, the seeds, the twin's
+sensitivity, the depth profile, where the law fails, the evidence). Some sections run the twins
+they need (the stiff beds without the strain factor, the slowest drive, the braced bed).
+"""
+
+import math
+
+import numpy as np
+
+from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
+                                 MEASURED_MAX, MEASURED_WHEAT_F1, SEED_CASES, SENS_DELTA, SENS_TOL, dem_runs,
+                                 final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
+                                 structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
+from report_template import Pick, Seq, each, header, span
+
+#: the cross-validation's acceptance (reported, met or not): final settlement mean and worst, the
+#: settlement curve's RMS over the DEM's final, the long holds at 25 / 50 / 100 % of their duration,
+#: the depth profile per band (strain)
+CV_MEAN_TOL, CV_WORST_TOL, CURVE_TOL, HOLD_TOL, PROFILE_TOL = 0.10, 0.20, 0.20, 0.20, 0.02
+FIT_KEYS = ("x0", "shape", "x1", "strain_ref")
+#: how many long holds the acceptance asks for
+HOLDS_ASKED = 4
+#: where the long holds are compared, as percentages of their duration
+HOLD_POINTS = Seq([25, 50, 100], sep=" / ")
+#: the kinds of groups the cross-validation leaves out, in the table's order
+CV_KINDS = ("material", "frequency", "bin", "hold")
+
+
+
+def _fmt_th(v):
+    return "-" if v is None else f"{v:.2f}"
+
+
+def _refs():
+    """The reference friction angle (deg) and restitution of the densest-state terms."""
+    from sim.api import DENSEST, FRICTION_REF
+
+    return {"ref_angle": round(math.degrees(math.atan(FRICTION_REF)), 6), "ref_en": DENSEST["restitution_ref"]}
+
+
+def _cv_cell(row, kind):
+    e = row["cv"].get(kind)
+    return "-" if e is None else f"{e['final_error']:+.1%}"
+
+
+def cv_numbers(rows, cv):
+    """The cross-validation's figures (module constants for the acceptance)."""
+    import compaction_fit
+
+    preds = [e for r in rows for e in r["cv"].values()]
+    worst = max(((r, k, e) for r in rows for k, e in r["cv"].items()), key=lambda t: abs(t[2]["final_error"]))
+    errs = [abs(e["final_error"]) for e in preds]
+    rms = [e["curve_rms"] for e in preds]
+    holds = [r for r in rows if "hold" in r["cv"]]
+    hold_rows = [{"name": r["name"], "frequency": r["frequency"], "gamma": r["gamma"], "duration": r["duration"],
+                  "cycles": int(round(r["duration"] * r["frequency"])), "e25": r["cv"]["hold"]["at"][0.25],
+                  "e50": r["cv"]["hold"]["at"][0.5], "e100": r["cv"]["hold"]["at"][1.0],
+                  "rms": r["cv"]["hold"]["curve_rms"], "points": HOLD_POINTS} for r in holds]
+    hold_worst = max((abs(h[k]) for h in hold_rows for k in ("e25", "e50", "e100")), default=float("nan"))
+    hold_summary = ""
+    if hold_rows:
+        hold_text = each(hold_rows, "hold")
+        hold_summary = each([{"hold_worst": hold_worst, "hold_tol": HOLD_TOL, "n": len(hold_rows),
+                              "holds_asked": HOLDS_ASKED,
+                              "hold_ok": Pick(hold_worst <= HOLD_TOL and len(hold_rows) >= HOLDS_ASKED),
+                              "points": HOLD_POINTS}], "hold_summary")
+    else:
+        hold_text = each([{}], "no_hold")
+    folds = [dict(f, n=len(f["cases"]), fr=f["densest"][0], fs=f["densest"][1], rs=f["densest"][2], **f["node"])
+             for f in sorted(cv["folds"], key=lambda f: (CV_KINDS.index(f["kind"]), f["group"]))]
+    node, dens = cv["node"], cv["densest"]
+    return {
+        "n_pred": len(preds), "band_z": compaction_fit.BAND_Z, "band_lo": min(e["band"] for e in preds),
+        "band_hi": max(e["band"] for e in preds), "inside": sum(e["inside"] for e in preds),
+        "cv_mean": float(np.mean(errs)), "cv_worst": float(np.max(errs)),
+        "cv_worst_name": worst[0]["name"], "cv_worst_kind": worst[1], "curve_worst": float(np.max(rms)),
+        "curve_mean": float(np.mean(rms)), "accept_cv_mean": CV_MEAN_TOL, "accept_cv_worst": CV_WORST_TOL,
+        "accept_curve": CURVE_TOL, "cv_ok": Pick(np.mean(errs) <= CV_MEAN_TOL and np.max(errs) <= CV_WORST_TOL),
+        "curve_ok": Pick(np.max(rms) <= CURVE_TOL), "fold_table": each(folds, "fold"), "hold_text": hold_text,
+        "hold_summary": hold_summary,
+        "missing_text": each([{"names": Seq(cv["missing"])}], "missing") if cv["missing"] else "",
+        "refit_text": each([dict(node, cases=cv["n_cases"], fr=dens["fraction"], fs=dens["friction_slope"],
+                                 n_nodes=len(compaction_fit.nodes()), n_best=cv["n_common_nodes"],
+                                 prune=compaction_fit.PRUNE, strain_off=Pick(node["strain_ref"] == 0),
+                                 n_strain=sum(n["strain_ref"] > 0 for n in compaction_fit.nodes()),
+                                 rs=dens["restitution_slope"], cost=cv["cost"], wall=cv["wall"], **_refs(),
+                                 ship_note=Pick(shipped_matches(cv)))], "refit"),
+        "n_materials": len({r["groups"]["material"] for r in rows}),
+        "n_freqs": len({r["groups"]["frequency"] for r in rows}), "n_bins": len({r["groups"]["bin"] for r in rows}),
+        "n_holds": sum("hold" in r["groups"] for r in rows),
+    }
+
+
+def seed_sentences(rows):
+    """A sentence per case of :data:`SEED_CASES` with other packings stored: the DEM's scatter of the final settlement."""
+    out = []
+    for seeds in seed_groups(rows):
+        vals = [r["dem_settlement"] for r in seeds]
+        first = seeds[0]
+        out.append({"n": len(seeds), "case": f"{first['name'].split('_')[0]}, {first['frequency']:g} Hz, Gamma "
+                                             f"{first['gamma']:g}",
+                    "names": Seq(r["name"] for r in seeds), "spread": float(np.std(vals) / np.mean(vals))})
+    if not out:
+        return each([{"case": Seq(SEED_CASES), "names": Seq(r["name"] for r in rows if r["name"] in SEED_CASES)}],
+                    "no_seeds")
+    return each(out, "seeds", sep=" ")
+
+
+def sens_numbers(runs):
+    sens = twin_sensitivity(runs)
+    worst = max(sens, key=sens.get)
+    moved = sorted((n for n, v in sens.items() if v > SENS_TOL), key=sens.get, reverse=True)
+    return each([{"delta": SENS_DELTA, "sens_mean": float(np.mean(list(sens.values()))), "sens_worst": sens[worst],
+                  "sens_name": worst, "sens_gamma": runs[worst]["gamma"], "sens_tol": SENS_TOL,
+                  "n_near": len(moved), "moved": Seq(moved)}], "sens")
+
+
+def profile_numbers(rows):
+    """The depth profile against the DEM over every band of every run, and the DEM's own band scatter."""
+    with_bands = [r for r in rows if r["profile"]]
+    dev = np.array([abs(p[2] - p[1]) for r in with_bands for p in r["profile"]])
+    # the profile's shape: each run's bands about their own mean, layered against DEM
+    shape = np.array([abs((p[2] - np.mean([q[2] for q in r["profile"]])) - (p[1] - np.mean([q[1] for q in r["profile"]])))
+                      for r in with_bands for p in r["profile"]])
+    sds, cases = [], []
+    for group in seed_groups(with_bands):
+        cases.append(f"{group[0]['name']} and {len(group) - 1} more")
+        nb = min(len(r["profile"]) for r in group)
+        strains = np.array([[p[1] for p in r["profile"][:nb]] for r in group])
+        sds += list(np.std(strains, axis=0, ddof=1))
+    bias = np.mean([np.mean([p[1] for p in r["profile"]]) - r["dem_settlement"] / r["fill"] for r in with_bands])
+    sd = float(np.mean(sds)) if sds else float("nan")
+    # an exact law against a DEM band that scatters as its seeds do: the share within the tolerance
+    noise = float(np.mean([math.erf(PROFILE_TOL / (s * math.sqrt(2.0))) for s in sds])) if sds else float("nan")
+    return {"noise_within": noise, "noise_bands": noise * dev.size, "n_bands": int(dev.size),
+            "n_runs": len(with_bands), "dev_mean": float(np.mean(dev)),
+            "dev_worst": float(np.max(dev)), "within": int(np.sum(dev <= PROFILE_TOL)), "tol": PROFILE_TOL,
+            "profile_ok": Pick(bool(np.all(dev <= PROFILE_TOL))), "seed_cases": Seq(cases or ["none stored"]),
+            "seed_sd": sd, "seed_sd_worst": float(np.max(sds)) if sds else float("nan"),
+            "tol_in_sd": PROFILE_TOL / sd if sd > 0 else float("nan"), "bias": float(bias),
+            "shape_mean": float(np.mean(shape)), "shape_worst": float(np.max(shape)),
+            "shape_within": int(np.sum(shape <= PROFILE_TOL))}
+
+
+def shipped_matches(cv, rtol=1e-3):
+    """Whether sim.model.compaction ships the fit of ``cv`` (node and densest state)."""
+    from sim.api import CALIBRATION, DENSEST
+
+    same = all(CALIBRATION[k] == v if isinstance(v, str) else abs(CALIBRATION[k] - v) <= rtol * abs(v)
+               for k, v in cv["node"].items())
+    return same and all(abs(DENSEST[k] - v) <= rtol * max(abs(v), 1e-2) for k, v in cv["densest"].items())
+
+
+def _base_twin(row, rows):
+    """The base material's run at the same bin, frequency, Gamma, duration and seed as ``row``, or None."""
+    same = ("frequency", "gamma", "duration", "seed")
+    for r in rows:
+        if (r["groups"]["material"] == "base" and r["groups"]["bin"] == row["groups"]["bin"]
+                and all(math.isclose(r[k], row[k], rel_tol=1e-4) for k in same)):
+            return r
+    return None
+
+
+#: a rigid bed on a floor shaken at Gamma >= 1 leaves it once a cycle
+LIFTOFF_GAMMA = 1.0
+
+
+def fails_numbers(rows, runs):
+    """The stiffer materials' runs against the base bed at the same drive, without and with the strain factor."""
+    import compaction_fit
+    from sim.api import CALIBRATION
+
+    stiff = sorted((r for r in rows if r["groups"]["material"].startswith("E ")),
+                   key=lambda r: (r["young"], r["frequency"], r["gamma"], r["seed"], r["name"]))
+    if not stiff:
+        return each([{}], "no_fails")
+    base_young = min(r["young"] for r in rows)
+    table = []
+    for r in stiff:
+        base = _base_twin(r, rows)
+        cv = r["cv"].get("material", {}).get("final_error")
+        table.append({"name": r["name"], "young": r["young"], "frequency": r["frequency"], "gamma": r["gamma"],
+                      "seed": r["seed"], "dem": 1e3 * r["dem_settlement"],
+                      "dem_base": f"{1e3 * base['dem_settlement']:.2f}" if base else "-",
+                      "lay_off": 1e3 * final_without_strain(runs[r["name"]]), "lay": 1e3 * r["layered_settlement"],
+                      "err": r["rel_error"], "err_cv": "-" if cv is None else f"{cv:+.0%}"})
+    # the drive with the most stiffnesses (the base bed's r20 runs among them)
+    drives = {}
+    for r in rows:
+        if r["groups"]["bin"] == "r20" and r["duration"] < 10.0 and r["groups"]["material"] in ("base",) + tuple(
+                {x["groups"]["material"] for x in stiff}):
+            drives.setdefault((r["frequency"], r["gamma"]), {}).setdefault(r["young"], []).append(r["dem_settlement"])
+    (f, g), by = max(drives.items(), key=lambda kv: (len(kv[1]), -kv[0][0]))
+    ys = sorted(by)
+    means = [float(np.mean(by[y])) for y in ys]
+    mono = each([{"f": f, "gamma": g, "liftoff": LIFTOFF_GAMMA, "by_young": Seq(f"{1e3 * m:.2f} mm at {y:g} Pa" for y, m in zip(ys, means)),
+                  "monotone": Pick(all(b <= a for a, b in zip(means, means[1:])))}], "mono") if len(ys) >= 3 else ""
+    return each([{"young_base": base_young, "liftoff": LIFTOFF_GAMMA, "stiff_rows": each(table, "stiff_row"), "mono_text": mono,
+                  "robust": compaction_fit.ROBUST_SCALE,
+                  "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each(
+                      [{"eps_ref": CALIBRATION["strain_ref"]}], "fails_term")}], "fails")
+
+
+#: the slowest drive's run, the run at the next Gamma it is compared with, and the cycles of the collapse
+COLLAPSE_CASE, COLLAPSE_BASE, COLLAPSE_CYCLES = "r20_30hz_gamma0.3", "r20_30hz_gamma0.5", 10
+
+
+def collapse_numbers(rows, runs):
+    """The slowest drive's early collapse against the next Gamma's creep (empty when either run is missing)."""
+    by = {r["name"]: r for r in rows}
+    if COLLAPSE_CASE not in by or COLLAPSE_BASE not in by:
+        return ""
+    a, b = by[COLLAPSE_CASE], by[COLLAPSE_BASE]
+
+    def early(run):
+        cyc, s = per_cycle_max(run)
+        return float(np.interp(COLLAPSE_CYCLES, cyc, s))
+
+    others = [r for r in rows if r["name"].startswith(COLLAPSE_CASE + "_seed")]
+    seeds = each([{"seed": r["seed"], "early": 1e3 * early(runs[r["name"]]), "final": 1e3 * r["dem_settlement"],
+                   "err": r["rel_error"], "again": Pick(early(runs[r["name"]]) >= 0.8 * r["dem_settlement"])}
+                  for r in others], "collapse_seed", sep="")
+    _, out = model_run(runs[a["name"]])
+    lay_early = float(np.interp(COLLAPSE_CYCLES / a["frequency"], out["time"], out["settlement"]))
+    return each([{"name": a["name"], "gamma": a["gamma"], "err": a["rel_error"],
+                  "err_cv": max((e["final_error"] for e in a["cv"].values()), key=abs, default=float("nan")),
+                  "dem_early": 1e3 * early(runs[a["name"]]), "cycles": COLLAPSE_CYCLES, "dem": 1e3 * a["dem_settlement"],
+                  "duration": a["duration"], "gamma_b": b["gamma"], "dem_b_early": 1e3 * early(runs[b["name"]]),
+                  "dem_b": 1e3 * b["dem_settlement"], "lay_early": 1e3 * lay_early,
+                  "lay": 1e3 * a["layered_settlement"], "other_seeds": seeds}], "collapse")
+
+
+#: the braced bed's run and its run at the stronger drive
+BRACED_CASE, BRACED_OTHER, BRACED_TALL = "r20deep_30hz_gamma1", "r20deep_30hz_gamma2", "tall_30hz_gamma1"
+#: the part of the column (from the top) whose drive the page quotes (the bottom layers see the floor's impacts)
+BRACED_UPPER = 0.8
+#: force samples per drive cycle for the braced bed's drive
+BRACED_SAMPLES = 40
+
+
+def braced_numbers(rows, runs):
+    """The deep narrow bed against its twin with and without wall friction (empty when a run is missing)."""
+    by = {r["name"]: r for r in rows}
+    if not all(n in by for n in (BRACED_CASE, BRACED_OTHER, BRACED_TALL)):
+        return ""
+    a, b = by[BRACED_CASE], by[BRACED_OTHER]
+    run = runs[a["name"]]
+    # the drive X = (f_max - f_min) / (2 sigma_ref) of each spring over the last full drive cycle, from its
+    # force recorded BRACED_SAMPLES times a cycle (the kernel's own extremes restart at each update)
+    f = run["frequency"]
+    sim, out = model_run(run, [f"run.record_interval={1.0 / (BRACED_SAMPLES * f)!r}"], record=["contact_force"])
+    last = out["time"] >= out["time"][-1] - 1.0 / f - 1e-12
+    force = out["contact_force"][last]
+    x = (force.max(axis=0) - force.min(axis=0)) / (2.0 * np.asarray(sim.const.sref))
+    upper = x[int((1.0 - BRACED_UPPER) * x.size):]
+    _, frozen = model_run(run, ['model.damping="friction"', 'model.damping_reference="container"'])
+    return each([{"name": a["name"], "gamma": a["gamma"], "gamma_b": b["gamma"], "err": a["rel_error"],
+                  "err_cv": max((e["final_error"] for e in a["cv"].values()), key=abs, default=float("nan")),
+                  "err_b": b["rel_error"], "ratio": run["floor_force_ratio"],
+                  "ratio_tall": runs[BRACED_TALL]["floor_force_ratio"], "fill": 1e3 * run["fill"],
+                  "diameter": 1e3 * run["bin_diameter"], "dem_strain": a["dem_settlement"] / run["fill"],
+                  "dem_strain_b": b["dem_settlement"] / runs[b["name"]]["fill"], "x_lo": float(np.min(upper)),
+                  "x_hi": float(np.max(upper)), "upper": BRACED_UPPER,
+                  "of_room": a["layered_settlement"] / float(np.sum(sim.const.closure_max)),
+                  "lay_b": 1e3 * b["layered_settlement"], "lay": 1e3 * a["layered_settlement"], "dem": 1e3 * a["dem_settlement"],
+                  "lay_frozen": 1e3 * float(frozen["settlement"][-1])}], "braced")
+
+
+def evidence_numbers(runs):
+    rows = law_evidence(runs)
+    if not rows:
+        return {"evidence_table": "", "evidence_text": "", "evidence_freqs": Seq(EVIDENCE_FREQS, sep=" / "),
+                "evidence_cycles": EVIDENCE_CYCLES, "evidence_time": EVIDENCE_CYCLES / max(EVIDENCE_FREQS),
+                "evidence_fhi": max(EVIDENCE_FREQS)}
+    lo = [r for r in rows if r["gamma"] < GAMMA_SPLIT]
+    hi = [r for r in rows if r["gamma"] >= GAMMA_SPLIT]
+    text = each([{"travel_lo": min(r["sp_travel"] for r in rows), "travel_hi": max(r["sp_travel"] for r in rows),
+                  "gamma_split": GAMMA_SPLIT,
+                  "cycles_lo_mean": float(np.mean([r["sp_cycles"] for r in lo])),
+                  "time_lo_mean": float(np.mean([r["sp_time"] for r in lo])),
+                  "cycles_hi_mean": float(np.mean([r["sp_cycles"] for r in hi])),
+                  "time_hi_mean": float(np.mean([r["sp_time"] for r in hi]))}], "evidence_text")
+    return {"evidence_table": each(rows, "evidence"), "evidence_text": text,
+            "evidence_freqs": Seq(EVIDENCE_FREQS, sep=" / "), "evidence_cycles": EVIDENCE_CYCLES,
+            "evidence_time": EVIDENCE_CYCLES / max(EVIDENCE_FREQS), "evidence_fhi": max(EVIDENCE_FREQS)}
+
+
+def numbers(rows, cv, stiff, proto, quick):
+    from sim.api import CALIBRATION, DENSEST
+
+    case_table = each([dict(r, bin_mm=1e3 * r["bin_diameter"], amp_mm=1e3 * r["amplitude"],
+                            d_mm=1e3 * r["particle_diameter"], fill_mm=1e3 * r["fill"],
+                            dem_mm=1e3 * r["dem_settlement"], lay_mm=1e3 * r["layered_settlement"],
+                            cv_material=_cv_cell(r, "material"), cv_frequency=_cv_cell(r, "frequency"),
+                            cv_bin=_cv_cell(r, "bin"), dem_th=_fmt_th(r["dem_t_half"]),
+                            lay_th=_fmt_th(r["layered_t_half"])) for r in rows], "case")
+    if stiff:
+        stiffness_text = each([dict(s, ratio=s["m_affine"] / s["m_dem"], twin_ratio=s["m_twin"] / s["m_dem"])
+                               for s in stiff], "stiff")
+    else:
+        stiffness_text = each([{"moduli": Seq(f"{name} {m:.3g} Pa" for name, m in twin_moduli())}], "no_stiff")
+    profiles = [r for r in rows if r["profile"] and r["name"] in ("r27_30hz_gamma1", "r27_30hz_gamma2",
+                                                                  "tall_30hz_gamma1", "tall_30hz_gamma2")]
+    profile_summary = each([profile_numbers(rows)], "profile_summary")
+    profile_text = each([{"name": r["name"], "heights": Seq(f"{1e3 * p[0]:.0f}" for p in r["profile"]),
+                          "dem": Seq(f"{p[1]:.3f}" for p in r["profile"]),
+                          "lay": Seq(f"{p[2]:.3f}" for p in r["profile"])} for r in profiles], "profile")
+    prot_rows = [dict(p, amp_mm=1e3 * p["amplitude_at_max"], meas_mm=1e3 * p["measured_amplitude"],
+                      amp_diff=p["amplitude_at_max"] / p["measured_amplitude"] - 1.0,
+                      max_mm=1e3 * p["max_settlement"], thesis_mm=1e3 * MEASURED_MAX) for p in proto]
+    max_err = [abs(p["max_settlement"] / MEASURED_MAX - 1.0) for p in proto]
+    amp_err = [abs(p["amplitude_at_max"] / p["measured_amplitude"] - 1.0) for p in proto]
+    from sim.api import load_scene
+
+    wsc = load_scene("wheat-protocol-30hz-compaction")
+    wheat_strain = 1.0 - wsc.get("material.bulk_density") / wsc.get("material.max_bulk_density")
+    wheat_layers = wsc.get("layers.count")
+    protocol_text = each([{"amp_ok": sum(e <= 0.25 for e in amp_err), "max_ok": sum(e <= 0.10 for e in max_err),
+                           "n": len(amp_err), "at_max": AT_MAXIMUM, "amp_tol": 0.25, "max_tol": 0.10}], "proto_text")
+    dem_hours = sum(r["dem_wall"] for r in rows) / 3600.0
+    runs = dem_runs()
+    return {
+        "header": header("python3 validation/compaction_report.py", quick),
+        "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
+        "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
+        "seed_text": seed_sentences(rows), "sens_text": sens_numbers(runs),
+        "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
+        "fails_text": fails_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
+        "braced_text": braced_numbers(rows, runs),
+        "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
+        "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
+        "tau0": CALIBRATION["tau0"], **_refs(),
+        "kinetics": CALIBRATION["kinetics"], "reference": "Janssen's static stress" if CALIBRATION["janssen"]
+        else "the overburden", "profile_text": profile_text,
+        "profile_summary": profile_summary, "stiffness_text": stiffness_text,
+        "wheat_strain": wheat_strain, "wheat_layers": wheat_layers, "hold": proto[0]["hold"] if proto else float("nan"), "quick": Pick(quick),
+        "protocol_table": each(prot_rows, "proto"), "protocol_text": protocol_text,
+        "wheat_f1": wheat_f1(), "wheat_f1_measured": MEASURED_WHEAT_F1, "f_lo": min(MEASURED_AMPLITUDE),
+        "f_hi": max(MEASURED_AMPLITUDE),
+        "dem_f1": float(np.mean([x["f1_dem"] for x in stiff])) if stiff else float("nan"),
+        "gamma_meas": float(np.mean([MEASURED_AMPLITUDE[f] * (2 * math.pi * f) ** 2 / 9.81 for f in sorted(MEASURED_AMPLITUDE)[:2]])),
+        "angle_text": each([dict(angles := structure_angles(runs), supported=Pick(abs(angles["d_dem_mean"] - angles["d_density_mean"])
+                                                        < abs(angles["d_dem_mean"] - angles["d_contact_mean"])))],
+                           "angles"),
+        "twin_wall": sum(r["wall"] for r in rows), "n_cases": len(rows), "dem_hours": dem_hours,
+    }
+

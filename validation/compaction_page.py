@@ -1,0 +1,292 @@
+"""The compaction page's templates and figures: the prose, the row templates, the plots.
+
+:data:`TEMPLATES` renders the numbers of ``compaction_numbers.numbers`` (no number is typed
+into the prose: tests/test_reports.py and tests/test_compaction_report.py check it);
+:func:`figures` draws ``figures/compaction_*.png`` from the analysis' rows and protocol.
+"""
+
+import os
+
+from compaction_analysis import MEASURED_MAX
+from report_template import HEADER_ITEMS, Templates, not_numbers, pyplot, report_path, save_figure
+
+FIGURES = report_path("figures")
+
+
+REPORT = [
+    "# The compaction law against DEM and against the measured wheat",
+    "{header}",
+    "The thesis' wedge-in rule, run on the same twins (contact dashpots, unilateral contact, its densest state "
+    "from Eq. 4-26), misses the DEM's final settlement by {wedge_err:.0%} on average: its settlement is "
+    "{wedge_span:.2f} times the DEM's "
+    "(validation/report/yade.md: with the thesis' own options it settles far less than YADE in every run). "
+    "`model.consolidation = \"compaction\"` (sim.model.compaction) replaces it by a rate law driven by each "
+    "layer's cyclic stress ratio, computed by the chain itself, toward a densest solid fraction of the "
+    "material. Each DEM run is predicted by its twin: the run's own scene file with `consolidation = "
+    "\"compaction\"` and nothing else in `[model]`, and the bed the DEM had (its sphere count and its measured "
+    "fill, `dem.count` and `dem.measured_fill`). {n_cases:d} stored DEM runs: {n_materials:d} materials, "
+    "{n_freqs:d} frequency bands, {n_bins:d} bins and depths, {n_holds:d} long holds.",
+    "## Cross-validation by groups",
+    "Each case is predicted by the law refitted without its group: leaving out each material, each frequency "
+    "band, each bin and depth, and the long holds, in turn (validation/compaction_fit.py: the kinetics on a grid, "
+    "the densest state by least squares, the cache of twin runs in validation/data/compaction_grid.npz). Over "
+    "all {n_pred:d} predictions: final settlement mean |error| {cv_mean:.1%}, worst {cv_worst:.1%} "
+    "({cv_worst_name}, its {cv_worst_kind} left out); the settlement curve (RMS over the run over the DEM's "
+    "final) worst {curve_worst:.1%}, mean {curve_mean:.1%}. Each prediction carries a band of {band_z:g} times the "
+    "RMS error of the cases its fold was fitted on (half-width {band_lo:.1%}-{band_hi:.1%}): {inside:d} of "
+    "{n_pred:d} held-out DEM runs fall inside it. The acceptance asks {accept_cv_mean:.0%} and "
+    "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
+    "the final settlement, {curve_ok:met|not met} for the curve. {seed_text} {sens_text}{missing_text}",
+    "| left out | cases | mean error | worst error | worst curve RMS | kinetics node (kinetics, x0, B, x1, eps_ref) | densest "
+    "fraction, friction slope, restitution slope |\n|---|---|---|---|---|---|---|\n{fold_table}",
+    "## Every case",
+    "DEM against the shipped calibration (fitted on every case) and against the cross-validation's predictions "
+    "(the error with the case's material, frequency band, bin left out).",
+    "| case | f (Hz) | Gamma | A (mm) | shaken (s) | bin D (mm) | d (mm) | fill (mm) | layers | DEM (mm) | "
+    "layered (mm) | error | material out | band out | bin out | DEM t1/2 (s) | layered t1/2 (s) |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{case_table}",
+    "![settlement against time](figures/compaction_time.png)\n\n"
+    "![final settlement, layered against DEM](figures/compaction_parity.png)",
+    "## What drives it: cycles, time or stroke",
+    "At the same Gamma the r27 bin was shaken at {evidence_freqs} Hz. If compaction went with the number of "
+    "cycles, the three runs would agree after the same number of cycles; with time, at the same time; with the "
+    "floor's travel (4 A per cycle, A falling as 1 / f^2), after the same travel. The DEM's settlement (per-cycle "
+    "maximum) after {evidence_cycles:d} cycles, after {evidence_time:.2f} s and after the travel of {evidence_cycles:d} "
+    "cycles at {evidence_fhi:g} Hz, and the spread of the three (standard deviation over mean):",
+    "| Gamma | after the same cycles (mm) | spread | at the same time (mm) | spread | after the same travel (mm) | spread |",
+    "|---|---|---|---|---|---|---|",
+    "{evidence_table}",
+    "{evidence_text}",
+    "## Long holds",
+    "{hold_text}",
+    "{hold_summary}",
+    "## Where the law fails",
+    "{fails_text}",
+    "{collapse_text}",
+    "{braced_text}",
+    "## Calibration",
+    "{refit_text}",
+    "The shipped values: {shipped}; densest fraction {dens_fraction:.4f} {dens_friction:+.4f} (tan phi - tan {ref_angle:g} "
+    "deg) {dens_restitution:+.4f} (en - {ref_en:g}). Kinetics {kinetics}, tau0 {tau0:g} cycle, stress ratio against "
+    "{reference}.",
+    "## Depth profile",
+    "The DEM's solid fraction in fixed height bands (central region) before and after shaking, as a "
+    "volumetric strain, against the chain's per-layer compaction strain in the same bands: "
+    "{profile_text}",
+    "{profile_summary}",
+    "![depth profile](figures/compaction_depth.png)",
+    "## Structure angle",
+    "{angle_text}",
+    "## Stiffness of the twin",
+    "{stiffness_text}",
+    "## The Sec. 4.4 protocol with the calibrated law",
+    "The scenes `wheat-protocol-{{23,30,48}}hz-compaction` take from the thesis the wheat (bulk and particle "
+    "density, the static k_A, {wheat_layers:d} layers in the fill) and the measured densest state (max bulk density, a "
+    "largest layer strain of {wheat_strain:.1%}); from the DEM fit they take the rate parameters "
+    "(tau0, X0, beta, X1). Holds of {hold:g} s per step{quick: (quick run; the full page holds as the experiment)|}.",
+    "| f (Hz) | amplitude at maximum, ours (mm) | measured (mm) | difference | floor Gamma there | "
+    "maximum settlement (mm) | thesis (mm) | wall time (s) |\n|---|---|---|---|---|---|---|---|\n{protocol_table}",
+    "{protocol_text}",
+    "Why the protocol fails where the DEM runs agree: with the thesis' static k_A the wheat column's "
+    "fundamental is {wheat_f1:.2f} Hz (the thesis measured {wheat_f1_measured:g} Hz, Table 6-2), so at "
+    "{f_lo:d}-{f_hi:d} Hz it is driven far above its resonance: the floor shakes under a column that barely "
+    "moves, and the stress ratio that drives compaction stays below the floor's Gamma except near the floor. "
+    "The DEM beds ring at {dem_f1:.0f} Hz and move with the floor, so X is close to Gamma there. The law, "
+    "fitted where the two agree, then needs several times the measured amplitude in the soft wheat column, "
+    "and its settlement is still rising at the last step. The measured compaction at a floor Gamma near "
+    "{gamma_meas:.1f} says that the real bin did not behave as that soft column: what is missing is not the "
+    "rate law but the way the bin's shaking reaches the grain (a stiffer dynamic bed, or the walls that move "
+    "with the floor and shear the grain beside them; damping_reference = \"container\" with wall friction "
+    "alone does not supply it). The rate law is therefore shipped as the twins' and the `-compaction` "
+    "scenes' consolidation; the physical wheat scenes keep wedge-in until this is resolved.",
+    "![protocol](figures/compaction_protocol.png)",
+    "## Cost",
+    "The twin runs took {twin_wall:.2f} s in all ({n_cases} runs); the DEM runs they reproduce took "
+    "{dem_hours:.2f} CPU hours.",
+]
+
+
+ITEMS = dict(HEADER_ITEMS)
+
+ITEMS.update({
+    "case": "| {name} | {frequency:g} | {gamma:.3g} | {amp_mm:.3f} | {duration:.1f} | {bin_mm:.0f} | {d_mm:g} | "
+            "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {cv_material} | "
+            "{cv_frequency} | {cv_bin} | {dem_th} | {lay_th} |",
+    "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {kinetics}, {x0:g}, {shape:g}, "
+            "{x1:g}, {strain_ref:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
+    "hold": "{name} ({frequency:g} Hz, Gamma {gamma:g}, {duration:.0f} s, {cycles:d} cycles), predicted with the long "
+            "holds left out: at {points} % of the hold {e25:+.1%} / {e50:+.1%} / {e100:+.1%}; curve RMS "
+            "{rms:.1%}.",
+    "hold_summary": "Worst |error| at {points} % of the {n:d} long holds stored: {hold_worst:.1%} (acceptance "
+                    "{hold_tol:.0%} on at least {holds_asked:d} holds: {hold_ok:met|not met}).",
+    "no_hold": "No long hold is stored yet (validation/make_yade_runs.py general-holds).",
+    "missing": " Not yet in the grid cache (run `python3 validation/compaction_fit.py --grid`): {names}.",
+    "proto": "| {frequency:d} | {amp_mm:.3f} | {meas_mm:.2f} | {amp_diff:+.0%} | {gamma_at_max:.2f} | "
+             "{max_mm:.1f} | {thesis_mm:.0f} | {wall:.1f} |",
+    "stiff": "{name}: the affine estimate M = {m_affine:.3g} Pa; the twin's (corrected by "
+             "TWIN_STIFFNESS_CORRECTION) M = {m_twin:.3g} Pa and fundamental f1 = {f1_twin:.0f} Hz; the DEM's "
+             "gravity-step test (yade_scripts/stiffness.py): M = {m_dem:.3g} Pa unloading ({m_dem_loading:.3g} Pa "
+             "loading, with contact slip), {m_dem_f:.3g} Pa from its ringing at f1 = {f1_dem:.0f} Hz; affine / DEM "
+             "unloading modulus {ratio:.2f}, twin / DEM {twin_ratio:.2f}. The floor took {floor_share:.0%} of the extra weight, the walls the "
+             "rest: the DEM bed is braced by wall friction, which the per-area twin can only carry as a stiffer "
+             "spring; the twin's correction is the mean ratio of the two bins.",
+    "angles": "Over {n:d} shaken DEM runs the load-weighted contact-normal angle (above the horizontal) goes from "
+              "{lw_before:.1f} deg before to {lw_after:.1f} deg after shaking; it rises in {rising:d} of {n:d}, by "
+              "{d_dem_mean:+.2f} deg on average (the mean angle of all contacts by {d_dem_mean_angle:+.2f} deg). For "
+              "the same densification (the central solid fraction before and after), `theta_relation = \"density\"` "
+              "(Eq. 4-26) predicts {d_density_mean:+.2f} deg and `\"contact\"` (Ch. 5, tan theta falls with the "
+              "layer spacing) {d_contact_mean:+.2f} deg. The DEM supports {supported:`density`, the default of the physical scenes|`contact`, "
+              "not the physical scenes' default `density`}. Eq. 4-26's own angle for the poured DEM beds is {theta_density_before:.1f} deg, above the "
+              "DEM's load-weighted angle: the relation's change, not its level, is what the chain uses "
+              "(stiffness_table adds the change to the scene's theta).",
+    "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
+                "the twin's affine moduli: {moduli}.",
+    "refit": "The fit on all {cases:d} cases picks the kinetics node {kinetics}, x0 {x0:g}, B {shape:g}, x1 {x1:g}, "
+             "eps_ref {strain_ref:g} (the strain amplitude's reference{strain_off:, off|}) of "
+             "the grid ({n_nodes:d} nodes of two kinetics: the drive on the time scale, knight, or on the rate, "
+             "knight-rate; {n_strain:d} of them with the strain-amplitude factor; {n_best:d} run on every case: the later runs only at the nodes within {prune:g} "
+             "times the best cost on the runs before them) and "
+             "the densest fraction {fr:.4f} {fs:+.4f} (tan phi - tan {ref_angle:g} deg) {rs:+.4f} (en - {ref_en:g}); cost {cost:.3g} "
+             "(fit and folds from the cache in {wall:.1f} s). {ship_note:The shipped set is this fit.|The shipped set "
+             "differs from this fit (regenerate the cache and update sim.model.compaction).}",
+    "sens": "The twin's own sensitivity: moving the shipped densest fraction by +-{delta:.0e}, far below what the "
+            "fit resolves, moves a twin's final settlement by {sens_mean:.2%} on average (half the range over the "
+            "three) and by {sens_worst:.1%} at worst ({sens_name}, Gamma {sens_gamma:g}; {n_near:d} runs by more than "
+            "{sens_tol:.0%}: {moved}): the chain's bouncing (layers that lift off and land) is not smooth in its "
+            "parameters, but this scatter is small beside the errors above.",
+    "seeds": "The DEM's own scatter over {n:d} packings of one case ({case}: {names}): {spread:.1%} (standard "
+             "deviation over mean of the final settlement), beside the errors above.",
+    "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
+    "profile": "{name}: bands at {heights} mm, DEM strain {dem}, layered {lay}.",
+    "fails": "The stiffer beds. The chain sees stiffer contacts only through its dynamics, and at these drives "
+             "every bed moves with the floor (the DEM beds ring far above the drive), so the stress ratio alone "
+             "settles nearly the same whatever the stiffness. Near Gamma {liftoff:g}, where a bed no longer lifts off, the "
+             "high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis 2005) have compaction go with "
+             "the cyclic strain amplitude (stress over stiffness), which the law's factor min(1, (eps / eps_ref)^2) "
+             "on B carries (a landing's strain falls only as the square root of the stiffness). Each stiff run "
+             "against the base bed ({young_base:g} Pa) at the same bin, drive and seed, the law without the factor "
+             "(`strain_ref` off), the shipped law, and the law refitted with the run's material left out:\n\n"
+             "| run | E (Pa) | f (Hz) | Gamma | seed | DEM (mm) | base bed, DEM (mm) | law without the factor (mm) | "
+             "shipped law (mm) | error | material out |\n|---|---|---|---|---|---|---|---|---|---|---|\n{stiff_rows}\n\n"
+             "{mono_text} {term_text} The fit is robust (Cauchy loss, scale {robust:.0%}) so that a case it cannot "
+             "follow does not set the parameters of every other; every case is kept in every figure.",
+    "stiff_row": "| {name} | {young:g} | {frequency:g} | {gamma:g} | {seed:d} | {dem:.2f} | {dem_base} | {lay_off:.2f} | "
+                 "{lay:.2f} | {err:+.0%} | {err_cv} |",
+    "mono": "At {f:g} Hz, Gamma {gamma:g}, r20, the DEM settles {by_young} (mean over the packings stored): "
+            "{monotone:falling with the stiffness, as a factor of the strain amplitude has it|not monotone in the "
+            "stiffness, which no factor of the strain amplitude (monotone in the stiffness at one drive) can follow: "
+            "at Gamma {liftoff:g} a bed is at the edge of lift-off, where small differences decide whether its layers fly}.",
+    "fails_term": "The shipped law scales B by that factor with eps_ref {eps_ref:g}.",
+    "fails_noterm": "The strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.",
+    "collapse": "The slowest drive: {name} (Gamma {gamma:g}; {err:+.0%} with the shipped fit, {err_cv:+.0%} at worst "
+                "held out). The DEM bed settles {dem_early:.2f} mm in its first {cycles:d} cycles and then no more "
+                "({dem:.2f} mm at the end of {duration:g} s), while the same bed at Gamma {gamma_b:g} settles "
+                "{dem_b_early:.2f} mm in those cycles and creeps on to {dem_b:.2f} mm.{other_seeds} The first cycles of any drive "
+                "collapse the loose poured structure, and at Gamma {gamma:g} nothing follows: a one-time collapse, "
+                "not a rate, which a law driven by the drive cannot give at so weak a drive (the law: "
+                "{lay_early:.2f} mm after those cycles, {lay:.2f} mm at the end).",
+    "collapse_seed": " From the packing of seed {seed:d} the same drive settles {early:.2f} mm in those cycles and "
+                     "{final:.2f} mm at the end ({err:+.0%} with the shipped fit): {again:the same collapse, so it is the "
+                     "drive's, not one packing's event|no such collapse, so it is one packing's event}.",
+    "braced": "The bed braced by its walls: {name} ({err:+.0%} with the shipped fit, {err_cv:+.0%} at worst held "
+              "out; at Gamma {gamma_b:g} {err_b:+.0%}). Its DEM floor carries {ratio:.2f} of the weight at rest (the "
+              "tall r27 bed's {ratio_tall:.2f}): the walls hold the rest by friction, and the column, {fill:.0f} mm of "
+              "spheres in a {diameter:.0f} mm bin, compacts {dem_strain:.1%} of its fill at Gamma {gamma:g} "
+              "({dem_strain_b:.1%} at Gamma {gamma_b:g}). The twin's chain has no wall friction in its dynamics: its "
+              "drive X over the last drive cycle runs {x_lo:.1f}-{x_hi:.1f} through the upper {upper:.0%} of the column at "
+              "Gamma {gamma:g} (a shallow bed's is Gamma), and it settles {lay:.2f} mm ({of_room:.0%} of the room the law gives it, "
+              "the sum of q_max; {lay_b:.2f} mm at Gamma {gamma_b:g}) against the DEM's {dem:.2f} mm. With the thesis' friction dampers acting against the container "
+              "(`model.damping = \"friction\"`, `damping_reference = \"container\"`) the same twin moves "
+              "with the bin and settles {lay_frozen:.2f} mm. The DEM lies between the two: a wall-friction "
+              "component calibrated on the DEM's wall load is what the twin needs, not a change of the law.",
+    "no_fails": "Every material the DEM campaign holds is within the stiffness the law was fitted on.",
+    "evidence": "| {gamma:g} | {cycles} | {sp_cycles:.0%} | {time} | {sp_time:.0%} | {travel} | {sp_travel:.0%} |",
+    "evidence_text": "The travel is refuted at every Gamma (spread {travel_lo:.0%}-{travel_hi:.0%}). Below Gamma "
+                     "{gamma_split:g} the cycles collapse the runs better than time ({cycles_lo_mean:.0%} against "
+                     "{time_lo_mean:.0%} on average); above it the runs near their plateau within tens of cycles, "
+                     "and a plateau reached early agrees on any clock: cycles {cycles_hi_mean:.0%}, time "
+                     "{time_hi_mean:.0%}. The law counts cycles (its time scale tau0 and its reduced age are in "
+                     "cycles), as the slow drives, where the kinetics shows, ask.",
+    "profile_summary": "Over all {n_bands:d} bands of {n_runs:d} runs (the shipped calibration), |layered - DEM| is "
+                       "{dev_mean:.3f} strain on average and {dev_worst:.3f} at worst; {within:d} of {n_bands:d} bands "
+                       "are within {tol:.2f} (acceptance: every band; {profile_ok:met|not met}). The DEM's own scatter "
+                       "per band over its seeds ({seed_cases}) is {seed_sd:.3f} strain (standard deviation, mean over "
+                       "bands; worst band {seed_sd_worst:.3f}): a band's tolerance is about {tol_in_sd:.1f} of the "
+                       "DEM's own standard deviations, so that even an exact law would find about {noise_within:.0%} of the bands within "
+                       "it ({noise_bands:.0f} of {n_bands:d}, each band scattering as the seeds' bands do). The bands are the central region below the surface layer: "
+                       "their mean strain is {bias:+.3f} from the whole bed's (settlement over fill; mean over the "
+                       "runs), which is what the chain's layers share out, so part of the gap is that difference. The "
+                       "profile's shape (each run's bands about their own mean) differs by {shape_mean:.3f} on average "
+                       "and {shape_worst:.3f} at worst; {shape_within:d} of {n_bands:d} bands within {tol:.2f}.",
+    "proto_text": "The amplitude at maximum is the first step at whose end the settlement reaches {at_max:.0%} "
+                  "of the protocol's largest. Amplitudes within {amp_tol:.0%} of the measured ones: {amp_ok:d} "
+                  "of {n:d}; maximum settlement within {max_tol:.0%} of the thesis' value: {max_ok:d} of {n:d}.",
+})
+
+
+NOT_NUMBERS = not_numbers(r"min\(1, \(eps / eps_ref\)\^2\)", r"Triantafyllidis 2005", r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
+                          r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+")
+TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
+
+
+def figures(rows, proto):
+    """The page's figures, into :data:`FIGURES`."""
+    plt = pyplot()
+    n = len(rows)
+    cols = 5
+    fig, axes = plt.subplots((n + cols - 1) // cols, cols, figsize=(3.2 * cols, 2.4 * ((n + cols - 1) // cols)),
+                             squeeze=False)
+    for ax, r in zip(axes.flat, rows):
+        ax.plot(r["dem_curve"][0], 1e3 * r["dem_curve"][1], "k-", lw=1, label="DEM (per-cycle max)")
+        ax.plot(r["model_curve"][0], 1e3 * r["model_curve"][1], "C0-", lw=1.2, label="layered")
+        ax.set_title(r["name"], fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    axes[0, 0].legend(fontsize=6)
+    fig.supxlabel("time (s)")
+    fig.supylabel("settlement (mm)")
+    fig.tight_layout()
+    save_figure(fig, os.path.join(FIGURES, "compaction_time.png"), 90)
+
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    ax.plot([1e3 * r["dem_settlement"] for r in rows], [1e3 * r["layered_settlement"] for r in rows], "o",
+            mfc="none", label="shipped calibration (fitted on all)")
+    for kind, mk in (("bin", "s"), ("material", "^"), ("frequency", "v")):
+        sel = [r for r in rows if kind in r["cv"]]
+        ax.plot([1e3 * r["dem_settlement"] for r in sel], [1e3 * r["cv"][kind]["model"] for r in sel], mk,
+                ms=4, label=f"predicted, its {kind} left out")
+    top = 1.1e3 * max(max(r["dem_settlement"], r["layered_settlement"]) for r in rows)
+    ax.plot([0, top], [0, top], "k-", lw=0.8)
+    ax.fill_between([0, top], [0, 0.8 * top], [0, 1.2 * top], color="0.9")
+    ax.set_xlabel("DEM settlement (mm)")
+    ax.set_ylabel("layered twin (mm)")
+    ax.legend()
+    fig.tight_layout()
+    save_figure(fig, os.path.join(FIGURES, "compaction_parity.png"), 90)
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for i, r in enumerate(r for r in rows if r["profile"]):
+        h = [1e3 * p[0] for p in r["profile"]]
+        ax.plot([p[1] for p in r["profile"]], h, "o-", color=f"C{i % 10}", lw=0.8, label=f"{r['name']} DEM")
+        ax.plot([p[2] for p in r["profile"]], h, "x--", color=f"C{i % 10}", lw=0.8)
+        if i >= 5:
+            break
+    ax.set_xlabel("volumetric strain (o DEM bands, x layered)")
+    ax.set_ylabel("height above floor (mm)")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(FIGURES, "compaction_depth.png"), 90)
+
+    if proto:
+        fig, ax = plt.subplots(figsize=(5, 4))
+        for p in proto:
+            ax.semilogx(1e3 * p["amps"], 1e3 * p["at_end"], "o-", label=f"{p['frequency']} Hz")
+            ax.axvline(1e3 * p["measured_amplitude"], ls=":", color=ax.lines[-1].get_color())
+        ax.axhline(1e3 * MEASURED_MAX, color="k", lw=0.8)
+        ax.set_xlabel("floor amplitude of the step (mm); dotted: measured amplitude of maximum settlement")
+        ax.set_ylabel("settlement at the end of the step (mm)")
+        ax.legend()
+        fig.tight_layout()
+        save_figure(fig, os.path.join(FIGURES, "compaction_protocol.png"), 90)
+

@@ -19,10 +19,7 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
-from sim.fit import fit  # noqa: E402
-from sim.runner import run_to_file  # noqa: E402
-from sim.scene.load import load_scene  # noqa: E402
-from sim.sweep.executors import make_executor  # noqa: E402
+from sim.api import fit, load_scene, make_executor, run_to_file  # noqa: E402
 
 TRUE = {"material.unit_area_rigidity": 6.63e5, "model.relaxation_time": 0.4}
 START = {"material.unit_area_rigidity": 8.2875e5, "model.relaxation_time": 0.3}

@@ -44,6 +44,8 @@ CASES = [
 ]
 SCENES = {"thesis protocol (appendix-a)": "wheat-protocol-30hz-thesis"}
 
+#: run in a fresh process on this checkout or on REV's (``--before``): the names it imports are those
+#: an older revision has too (REV's ``sim.api`` may not hold ``bench``)
 _PROBE = """
 import json, sys
 from sim.bench import bench
@@ -78,9 +80,7 @@ def _breakdown(rounds, steps, base=(), pieces=BREAKDOWN, title="left out of the 
 
     import numpy as np
 
-    from sim.core.state import Drive
-    from sim.integrate import Simulation
-    from sim.scene import load_scene
+    from sim.api import Drive, Simulation, load_scene
 
     def prepared(sets):
         sim = Simulation(load_scene("wheat-model-bin", list(base) + list(sets)))
@@ -110,7 +110,7 @@ def _breakdown(rounds, steps, base=(), pieces=BREAKDOWN, title="left out of the 
 
 def _law_cost(rounds, steps):
     """The compaction law's cost on the default compaction scene: with it, without it, wedge-in instead."""
-    from sim.scene import load_scene
+    from sim.api import load_scene
 
     scene = load_scene("wheat-model-bin", COMPACTION)
     # the chain the law runs on, said explicitly, so that leaving the law out changes nothing else

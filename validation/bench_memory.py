@@ -10,8 +10,7 @@ import sys
 import tempfile
 import time
 
-from sim.runner import run_to_file
-from sim.scene import load_scene
+from sim.api import load_scene, run_to_file
 
 if __name__ == "__main__":
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(tempfile.mkdtemp(), "memory.h5")

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from sim.modes import inverse_superposition, natural_modes
+from sim.api import inverse_superposition, natural_modes
 
 SIZES = (10, 20, 50, 100, 200, 500, 1000, 2000)
 

@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from sim.sweep import sweep
+from sim.api import sweep
 
 GOALS = {"overhead": 0.20, "local": 1.7, "dask": 1.5}
 

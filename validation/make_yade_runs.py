@@ -271,14 +271,10 @@ class Plan:
 
 
 def yade_env():
-    """The environment YADE runs in: Debian's Python must not see the project's venv."""
-    env = {k: v for k, v in os.environ.items() if k not in (
-        "VIRTUAL_ENV", "VIRTUAL_ENV_PROMPT", "PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "PYTHONUSERBASE")}
-    venv = os.environ.get("VIRTUAL_ENV")
-    if venv:
-        env["PATH"] = ":".join(p for p in env.get("PATH", "").split(":") if p != os.path.join(venv, "bin"))
-    env.update(PYTHONNOUSERSITE="1", OMP_NUM_THREADS="1")
-    return env
+    """The environment YADE runs in: Debian's Python must not see the project's venv (one thread)."""
+    from sim.api import system_python_env
+
+    return system_python_env(OMP_NUM_THREADS="1")
 
 
 def stop_reached(stop_at):
@@ -287,7 +283,7 @@ def stop_reached(stop_at):
 
 def run_phase(tasks, executor, work, stop_at, label):
     """Submit one phase's tasks; return the names that failed."""
-    from sim.sweep.task import run_commands
+    from sim.api import run_commands
 
     if not tasks:
         return []
@@ -318,8 +314,7 @@ def run_phase(tasks, executor, work, stop_at, label):
 
 def main(argv=None):
     try:
-        from sim.errors import SimError
-        from sim.sweep.executors import EXECUTORS, make_executor
+        from sim.api import EXECUTORS, SimError, make_executor
     except ModuleNotFoundError:
         print("make_yade_runs.py: the sim package is not importable: run it from the project's environment "
               "(. .venv/bin/activate)", file=sys.stderr)

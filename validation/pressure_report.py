@@ -25,12 +25,7 @@ if str(HERE) not in sys.path:
 from report_template import (HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance,  # noqa: E402
                              report_path, summary_line, write_page)
 
-from sim.loads import janssen  # noqa: E402
-from sim.loads.api import pressure  # noqa: E402
-from sim.model.chain import build_chain  # noqa: E402
-from sim.scene import load_scene  # noqa: E402
-from sim.steady.api import steady  # noqa: E402
-from sim.steady.thesis import cutoff_frequency  # noqa: E402
+from sim.api import build_chain, cutoff_frequency, janssen, load_scene, pressure, steady  # noqa: E402
 
 COMMAND = "python3 validation/pressure_report.py"
 PAGE = report_path("pressure.md")

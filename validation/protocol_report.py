@@ -29,14 +29,9 @@ if HERE not in sys.path:
 from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, span,  # noqa: E402
                              write_page)
 
-from sim.integrate import simulate  # noqa: E402
-from sim.model import build_chain  # noqa: E402
-from sim.model.damping import build_damping  # noqa: E402
-from sim.runner import run_to_file  # noqa: E402
-from sim.scene import load_scene  # noqa: E402
-from sim.steady.banded import solve  # noqa: E402
-from sim.steady.settlement import column_limit, max_settlement_amplitude, settlement  # noqa: E402
-from sim.steady.thesis import recurrence  # noqa: E402
+from sim.api import banded_solve as solve  # noqa: E402
+from sim.api import (build_chain, build_damping, column_limit, load_scene, max_settlement_amplitude,  # noqa: E402
+                     recurrence, run_to_file, settlement, simulate)
 
 COMMAND = "python3 validation/protocol_report.py"
 PAGE = report_path("thesis_physics.md")

@@ -32,12 +32,10 @@ from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pi
                              provenance, span, write_page)
 from test_steady import dense_response as dense  # noqa: E402  (the tests' dense reference)
 
-from sim.model.chain import build_chain  # noqa: E402
-from sim.model.damping import build_damping  # noqa: E402
-from sim.modes import inverse_superposition, natural_modes, thesis_normalised  # noqa: E402
-from sim.modes.inverse import THESIS_MAX_ITER, THESIS_TOL  # noqa: E402
-from sim.scene import load_scene  # noqa: E402
-from sim.steady import column_limit, max_settlement_amplitude, recurrence, settlement, solve  # noqa: E402
+from sim.api import banded_solve as solve  # noqa: E402
+from sim.api import (THESIS_MAX_ITER, THESIS_TOL, build_chain, build_damping, column_limit,  # noqa: E402
+                     inverse_superposition, load_scene, max_settlement_amplitude, natural_modes, recurrence,
+                     settlement, thesis_normalised)
 
 COMMAND = "python3 validation/steady_report.py"
 PAGE = report_path("steady_modes.md")

@@ -31,10 +31,7 @@ if HERE not in sys.path:
 from report_template import (HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance,  # noqa: E402
                              report_path, summary_line, write_page)
 
-from sim.history.reader import open_history  # noqa: E402
-from sim.scene import load_scene  # noqa: E402
-from sim.sweep import TASK_SECONDS, points_per_task, sweep  # noqa: E402
-from sim.sweep.plot import plot_sweep  # noqa: E402
+from sim.api import TASK_SECONDS, load_scene, open_history, plot_sweep, points_per_task, sweep  # noqa: E402
 
 COMMAND = "python3 validation/sweep_report.py"
 PAGE = report_path("sweep.md")

@@ -14,7 +14,7 @@ from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GA
                                  MEASURED_MAX, MEASURED_WHEAT_F1, SEED_CASES, SENS_DELTA, SENS_TOL, dem_runs,
                                  final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
                                  structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
-from report_template import Pick, Seq, each, header, span
+from report_template import Pick, Seq, each, header, optional, span
 
 #: the cross-validation's acceptance (reported, met or not): final settlement mean and worst, the
 #: settlement curve's RMS over the DEM's final, the long holds at 25 / 50 / 100 % of their duration,
@@ -28,10 +28,6 @@ HOLD_POINTS = Seq([25, 50, 100], sep=" / ")
 #: the kinds of groups the cross-validation leaves out, in the table's order
 CV_KINDS = ("material", "frequency", "bin", "hold")
 
-
-
-def _fmt_th(v):
-    return "-" if v is None else f"{v:.2f}"
 
 
 def _refs():
@@ -295,8 +291,8 @@ def numbers(rows, cv, stiff, proto, quick):
                             d_mm=1e3 * r["particle_diameter"], fill_mm=1e3 * r["fill"],
                             dem_mm=1e3 * r["dem_settlement"], lay_mm=1e3 * r["layered_settlement"],
                             cv_material=_cv_cell(r, "material"), cv_frequency=_cv_cell(r, "frequency"),
-                            cv_bin=_cv_cell(r, "bin"), dem_th=_fmt_th(r["dem_t_half"]),
-                            lay_th=_fmt_th(r["layered_t_half"])) for r in rows], "case")
+                            cv_bin=_cv_cell(r, "bin"), dem_th=optional(r["dem_t_half"], "t_half"),
+                            lay_th=optional(r["layered_t_half"], "t_half")) for r in rows], "case")
     if stiff:
         stiffness_text = each([dict(s, ratio=s["m_affine"] / s["m_dem"], twin_ratio=s["m_twin"] / s["m_dem"])
                                for s in stiff], "stiff")

@@ -8,7 +8,7 @@ into the prose: tests/test_reports.py and tests/test_compaction_report.py check 
 import os
 
 from compaction_analysis import MEASURED_MAX
-from report_template import HEADER_ITEMS, Templates, not_numbers, pyplot, report_path, save_figure
+from report_template import COMMON_ITEMS, HEADER_ITEMS, Templates, not_numbers, pyplot, report_path, save_figure, table
 
 FIGURES = report_path("figures")
 
@@ -37,14 +37,15 @@ REPORT = [
     "{n_pred:d} held-out DEM runs fall inside it. The acceptance asks {accept_cv_mean:.0%} and "
     "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
     "the final settlement, {curve_ok:met|not met} for the curve. {seed_text} {sens_text}{missing_text}",
-    "| left out | cases | mean error | worst error | worst curve RMS | kinetics node (kinetics, x0, B, x1, eps_ref) | densest "
-    "fraction, friction slope, restitution slope |\n|---|---|---|---|---|---|---|\n{fold_table}",
+    table(("left out", "cases", "mean error", "worst error", "worst curve RMS",
+           "kinetics node (kinetics, x0, B, x1, eps_ref)", "densest fraction, friction slope, restitution slope"),
+          "{fold_table}"),
     "## Every case",
     "DEM against the shipped calibration (fitted on every case) and against the cross-validation's predictions "
     "(the error with the case's material, frequency band, bin left out).",
-    "| case | f (Hz) | Gamma | A (mm) | shaken (s) | bin D (mm) | d (mm) | fill (mm) | layers | DEM (mm) | "
-    "layered (mm) | error | material out | band out | bin out | DEM t1/2 (s) | layered t1/2 (s) |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{case_table}",
+    table(("case", "f (Hz)", "Gamma", "A (mm)", "shaken (s)", "bin D (mm)", "d (mm)", "fill (mm)", "layers",
+           "DEM (mm)", "layered (mm)", "error", "material out", "band out", "bin out", "DEM t1/2 (s)",
+           "layered t1/2 (s)"), "{case_table}"),
     "![settlement against time](figures/compaction_time.png)\n\n"
     "![final settlement, layered against DEM](figures/compaction_parity.png)",
     "## What drives it: cycles, time or stroke",
@@ -84,8 +85,8 @@ REPORT = [
     "density, the static k_A, {wheat_layers:d} layers in the fill) and the measured densest state (max bulk density, a "
     "largest layer strain of {wheat_strain:.1%}); from the DEM fit they take the rate parameters "
     "(tau0, X0, beta, X1). Holds of {hold:g} s per step{quick: (quick run; the full page holds as the experiment)|}.",
-    "| f (Hz) | amplitude at maximum, ours (mm) | measured (mm) | difference | floor Gamma there | "
-    "maximum settlement (mm) | thesis (mm) | wall time (s) |\n|---|---|---|---|---|---|---|---|\n{protocol_table}",
+    table(("f (Hz)", "amplitude at maximum, ours (mm)", "measured (mm)", "difference", "floor Gamma there",
+           "maximum settlement (mm)", "thesis (mm)", "wall time (s)"), "{protocol_table}"),
     "{protocol_text}",
     "Why the protocol fails where the DEM runs agree: with the thesis' static k_A the wheat column's "
     "fundamental is {wheat_f1:.2f} Hz (the thesis measured {wheat_f1_measured:g} Hz, Table 6-2), so at "
@@ -106,12 +107,13 @@ REPORT = [
 ]
 
 
-ITEMS = dict(HEADER_ITEMS)
+ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS)
 
 ITEMS.update({
     "case": "| {name} | {frequency:g} | {gamma:.3g} | {amp_mm:.3f} | {duration:.1f} | {bin_mm:.0f} | {d_mm:g} | "
             "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {cv_material} | "
             "{cv_frequency} | {cv_bin} | {dem_th} | {lay_th} |",
+    "t_half": "{v:.2f}",
     "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {kinetics}, {x0:g}, {shape:g}, "
             "{x1:g}, {strain_ref:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
     "hold": "{name} ({frequency:g} Hz, Gamma {gamma:g}, {duration:.0f} s, {cycles:d} cycles), predicted with the long "

@@ -7,7 +7,7 @@ import numpy as np
 import bench_kernel
 from performance_analysis import (DEFAULT_SCENE, EIGEN_COUNT, EXPONENT_RANGE, FIGURES, LARGE_LAYERS,
                                   WORK_PRECISION_JSON, command, power_law)
-from report_template import Pick, Seq, each, provenance, span
+from report_template import Pick, Seq, each, optional, provenance, span
 from sim.api import THESIS_TOL
 
 def measurements(res):
@@ -56,10 +56,6 @@ def verdict(res):
     return all(math.isfinite(v) and v > 0 for v in vals) and timed_ok, p
 
 
-def _cell(value, item="cell"):
-    return each([{"value": value}], item) if value is not None else each([{}], "no_cell")
-
-
 def _ivp_numbers(res, default_rate):
     ivp = res["ivp"]
     if ivp["status"] == "missing":
@@ -77,8 +73,9 @@ def _ivp_numbers(res, default_rate):
             equivalents.append(eq)
         rows.append({"error": r["error"], "package_method": r["package_method"] or "none reaches it",
                      "scipy_method": r["scipy_method"] or "none reaches it",
-                     "package_wall": _cell(r["package_wall"]), "scipy_wall": _cell(r["scipy_wall"]),
-                     "ratio": _cell(r["ratio"]), "equivalent": _cell(eq)})
+                     "package_wall": optional(r["package_wall"], "cell"),
+                     "scipy_wall": optional(r["scipy_wall"], "cell"), "ratio": optional(r["ratio"], "cell"),
+                     "equivalent": optional(eq, "cell")})
     ratios = [r["ratio"] for r in ivp["rows"] if r["ratio"] is not None]
     rates = [{"method": k, "layers": m["layers"], "steps": m["steps"], "rate": m["layer_steps"] / m["stepping"]}
              for k, m in sorted(measured.items())]

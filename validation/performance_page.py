@@ -3,7 +3,7 @@
 import numpy as np
 
 from performance_analysis import DEFAULT_SCENE, FIGURES, power_law
-from report_template import HEADER, HEADER_ITEMS, Templates, pyplot, report_path, save_figure
+from report_template import COMMON_ITEMS, HEADER, HEADER_ITEMS, Templates, pyplot, report_path, save_figure, table
 
 def figures(res):
     """Wall time against layer count and against simulated duration, with the fitted power laws."""
@@ -53,8 +53,8 @@ REPORT = [
     "{kernel_steps:d} steps, the drive sampled beforehand), the numpy reference backend on the same scene from the "
     "same state ({reference_steps:d} steps: it is a per-step loop, so fewer steps give the same rate), their ratio, "
     "and the driver's stepping (kernel, drive sampling and chunk bookkeeping).",
-    "| case | scene | layers | kernel (layer-steps/s) | numpy reference (layer-steps/s) | kernel / numpy | "
-    "stepping (layer-steps/s) |\n|---|---|---|---|---|---|---|\n{kernel_rows}",
+    table(("case", "scene", "layers", "kernel (layer-steps/s)", "numpy reference (layer-steps/s)", "kernel / numpy",
+           "stepping (layer-steps/s)"), "{kernel_rows}"),
     "The default scene (`{default_scene}`, {default_layers:d} layers: friction dampers, wedge-in, unilateral "
     "contact): {kernel_rate:.3g} layer-steps/s in the kernel, {kernel_ratio:.0f} x the numpy reference "
     "({kernel_ratio_span:.0f} x over the cases), {stepping_rate:.3g} layer-steps/s through the driver.",
@@ -70,8 +70,8 @@ REPORT = [
     "number of steps and a fixed duration are one thing. No per-layer records; the scalars every {record_ms:g} ms "
     "to a history file, as `sim run` writes it. Stepping = the driver's loop (kernel, drive sampling, records, "
     "blow-up checks); whole = scene check, chain and table set-up, stepping and writing.",
-    "| layers | steps | layer-steps | stepping (s) | whole (s) | layer-steps/s (stepping) | ns per layer-step |\n"
-    "|---|---|---|---|---|---|---|\n{layer_rows}",
+    table(("layers", "steps", "layer-steps", "stepping (s)", "whole (s)", "layer-steps/s (stepping)",
+           "ns per layer-step"), "{layer_rows}"),
     "![wall time against layer count]({fig_layers})",
     "Least squares on log-log over the {n_sizes:d} sizes: stepping time ~ n^{exp_layers:.2f}, whole run "
     "~ n^{exp_layers_whole:.2f}. The claim is a cost linear in the layers (every step visits each layer a fixed "
@@ -90,8 +90,8 @@ REPORT = [
     "## Wall time against simulated duration",
     "`{default_scene}` as shipped ({dur_layers:d} layers, dt {dur_dt:.3g} s, scalars every {record_ms:g} ms to "
     "the history), simulated durations {durations:g} s:",
-    "| simulated (s) | steps | stepping (s) | whole (s) | layer-steps/s (stepping) | simulated s per wall s |\n"
-    "|---|---|---|---|---|---|\n{duration_rows}",
+    table(("simulated (s)", "steps", "stepping (s)", "whole (s)", "layer-steps/s (stepping)",
+           "simulated s per wall s"), "{duration_rows}"),
     "![wall time against simulated duration]({fig_duration})",
     "Least squares on log-log: stepping ~ T^{exp_duration:.2f}, whole run ~ T^{exp_duration_whole:.2f}. The "
     "stepping costs {stepping_per_s:.3g} s per simulated second; the whole run adds a fixed set-up of about "
@@ -113,9 +113,9 @@ REPORT = [
     "the error = largest relative frequency error against the exact eigenvalues, seconds of wall time): LAPACK "
     "(`lapack`, the default) and the thesis' inverse superposition (Sec. 6.3, `inverse-superposition`) with "
     "Appendix C's stopping rule (tol {thesis_tol:g}) and with bench_modes' tight tolerance.",
-    "| n | LAPACK (s) | LAPACK error | inverse superposition, Appendix C (s) | error | "
-    "inverse superposition, tight (s) | error | solves (tight) | Appendix C / LAPACK | tight / LAPACK |\n"
-    "|---|---|---|---|---|---|---|---|---|---|\n{eigen_rows}",
+    table(("n", "LAPACK (s)", "LAPACK error", "inverse superposition, Appendix C (s)", "error",
+           "inverse superposition, tight (s)", "error", "solves (tight)", "Appendix C / LAPACK", "tight / LAPACK"),
+          "{eigen_rows}"),
     "At n = {eigen_n:d} LAPACK takes {eigen_lapack_s:.2g} s; inverse superposition costs {eigen_ratio_thesis:.2f} x "
     "that with Appendix C's rule and {eigen_ratio_tight:.2f} x with the tight tolerance, but Appendix C's rule "
     "stops at a frequency error of {eigen_err_thesis:.1e} (LAPACK: {eigen_err_lapack:.1e}).",
@@ -129,9 +129,8 @@ REPORT = [
     "{dem_threads:.0f} thread, so these wall times bound its CPU seconds from above (the machine was shared: the "
     "stored runs' README finds up to a factor of two between runs of one size). Ours: measured here as above "
     "(stepping; whole = set-up, stepping, history written).",
-    "| run | spheres | DEM stepping (s / simulated s) | DEM whole | layers | our steps | "
-    "our stepping (s / simulated s) | our whole | DEM / ours, stepping | DEM / ours, whole |\n"
-    "|---|---|---|---|---|---|---|---|---|---|\n{dem_rows}",
+    table(("run", "spheres", "DEM stepping (s / simulated s)", "DEM whole", "layers", "our steps",
+           "our stepping (s / simulated s)", "our whole", "DEM / ours, stepping", "DEM / ours, whole"), "{dem_rows}"),
     "Median over the runs: the DEM costs {dem_median_whole:.3g} x our whole run per simulated second "
     "({dem_span_whole:.3g} x over the runs) and {dem_median_stepping:.3g} x our stepping ({dem_span_stepping:.3g} x): "
     "{dem_cpu_s:.3g} CPU s per simulated second against our {ours_cpu_s:.2g} s. The work differs: the DEM resolves "
@@ -150,7 +149,7 @@ REPORT = [
     "{quick:A quick page (`--quick`: fewer sizes, shorter runs, no cold compile).|The full page.} "
     "Its measurements took {elapsed:.0f} s.",
 ]
-ITEMS = dict(HEADER_ITEMS, **{
+ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
     "compile_cold": "compiling the default scene's kernel variant in a fresh process from an empty numba cache "
                     "(`NUMBA_CACHE_DIR` an empty folder) took {cold:.1f} s, loading it from numba's cache in this "
                     "process {cached:.3f} s",
@@ -185,8 +184,7 @@ ITEMS = dict(HEADER_ITEMS, **{
     "ivp_no_rate": "No equivalent rate: no row names a package method that was measured here on that chain.",
     "ivp_row": "| {error:.0e} | {package_method} | {package_wall} | {scipy_method} | {scipy_wall} | {ratio} | "
                "{equivalent} |",
-    "cell": "{value:.3g}",
-    "no_cell": "-",
+    "cell": "{v:.3g}",
     "layer_row": "| {layers:d} | {steps:d} | {layer_steps:.3g} | {stepping:.3g} | {whole:.3g} | {rate:.3g} | "
                  "{per:.2f} |",
     "large_fit": "; fitted from {from:d} layers on, the stepping's exponent is {exp:.2f}",

@@ -23,7 +23,7 @@ if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
 from report_template import (HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance,  # noqa: E402
-                             report_path, summary_line, write_page)
+                             report_path, summary_line, table, write_page)
 
 from sim.api import build_chain, cutoff_frequency, janssen, load_scene, pressure, steady  # noqa: E402
 
@@ -150,10 +150,9 @@ REPORT = [
     "The six measurement heights are not given (THESIS_NOTES.md). Assumed: {heights} m above the floor "
     "(the one height the text names, 0.15 m, and every 0.2 m above it), read from the profile averaged over "
     "{window:d} layers as in Sec. 5.3, with Appendix B's K.",
-    "| average over the six points | this model (Pa) | thesis (Pa) |\n|---|---|---|\n"
-    "| Janssen | {janssen_avg:.1f} | {thesis_janssen:.1f} |\n"
-    "| total (Eq. 5-10) | {total_avg:.1f} | {thesis_model:.1f} |\n"
-    "| measured (Hao et al.) | | {measured:.1f} |",
+    table(("average over the six points", "this model (Pa)", "thesis (Pa)"),
+
+    "| Janssen | {janssen_avg:.1f} | {thesis_janssen:.1f} |\n| total (Eq. 5-10) | {total_avg:.1f} | {thesis_model:.1f} |\n| measured (Hao et al.) | | {measured:.1f} |"),
     "Janssen's average is {janssen_dev:+.2%} from the thesis' ({janssen_ok} the {janssen_tol:.0%} asked for). "
     "The total is {total_vs_measured:+.1%} from the measured average (the thesis' model: "
     "{thesis_vs_measured:+.1%}). The reason is Eq. (5-9) itself: it is linear in the consolidation, so with "
@@ -164,9 +163,9 @@ REPORT = [
     "{hao_total_mm:g} mm through Eq. (5-9) with Table 5-1's k_A unless its six points sat where its profile was "
     "far below its mean (the thesis prints neither its consolidation profile nor its points). The largest windowed ratio of total to static pressure is {max_ratio:.2f} at {max_ratio_height:.3f} m "
     "(thesis: {thesis_bottom_factor:g} near the bottom).",
-    "| point height (m) | Janssen (Pa) | total (Pa) |\n|---|---|---|\n{point_rows}",
+    table(("point height (m)", "Janssen (Pa)", "total (Pa)"), "{point_rows}"),
     "Profile, means over {window:d} layers, top first:",
-    "| height (m) | Janssen (Pa) | total (Pa) | total / Janssen |\n|---|---|---|---|\n{profile_rows}",
+    table(("height (m)", "Janssen (Pa)", "total (Pa)", "total / Janssen"), "{profile_rows}"),
     "## Full-size bin (Sec. 5.3, Fig. 5-5)",
     "Scene `full-size-bin`: {full_layers:d} layers of {full_h:g} m as Appendix B. The thesis' model cannot be "
     "run on this chain at {frequency:g} Hz: its cut-off frequency is {full_cutoff:.2f} Hz, above which the "

@@ -26,8 +26,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, span,  # noqa: E402
-                             write_page)
+from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, pyplot,  # noqa: E402
+                             report_path, save_figure, span, summary_line, table, write_page)
 
 from sim.api import banded_solve as solve  # noqa: E402
 from sim.api import (build_chain, build_damping, column_limit, load_scene, max_settlement_amplitude,  # noqa: E402
@@ -164,12 +164,7 @@ FIGURE_NAMES = ("protocol_settlement.png", "protocol_depth_profile.png")
 
 def figures(res, out=FIGURES):
     """Settlement against amplitude (as Figs. 4-5..4-7) and along the depth (as Fig. 4-8); file names."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    os.makedirs(out, exist_ok=True)
+    plt = pyplot()
     freqs, rows = res["freqs"], res["protocols"]
     fig, axes = plt.subplots(1, len(freqs), figsize=(4 * len(freqs), 3.6), sharey=True, squeeze=False)
     for ax, f in zip(axes[0], freqs):
@@ -184,8 +179,7 @@ def figures(res, out=FIGURES):
     axes[0, 0].set_ylabel("settlement (mm)")
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, FIGURE_NAMES[0]), dpi=110)
-    plt.close(fig)
+    save_figure(fig, os.path.join(out, FIGURE_NAMES[0]), 110)
     fig, ax = plt.subplots(figsize=(4.5, 4))
     for p in res["profiles"]:
         ax.plot(p["below"] * 1e3, p["height"] * 1e3, label=f"{p['amplitude'] * 1e3:.1f} mm (top)")
@@ -194,8 +188,7 @@ def figures(res, out=FIGURES):
     ax.set_title(f"{res['profile_f']} Hz, thesis twin (cf. Fig. 4-8)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, FIGURE_NAMES[1]), dpi=110)
-    plt.close(fig)
+    save_figure(fig, os.path.join(out, FIGURE_NAMES[1]), 110)
     return list(FIGURE_NAMES)
 
 
@@ -269,8 +262,8 @@ REPORT = [
     HEADER,
     "Amplitudes in mm.",
     "## Table 4-2: amplitude of maximum settlement",
-    "| f (Hz) | measured | thesis predicted | steady port (Appendix A) | time domain, thesis twin "
-    "| vs predicted | time domain, physical defaults |\n|---|---|---|---|---|---|---|\n{t42_rows}",
+    table(("f (Hz)", "measured", "thesis predicted", "steady port (Appendix A)", "time domain, thesis twin",
+           "vs predicted", "time domain, physical defaults"), "{t42_rows}"),
     "Maximum settlement of the thesis twins: {twin_max_mm:.2f} mm (thesis: {thesis_max_mm:g} mm, "
     "{thesis_max_pct:g} % of {fill_mm:g} mm).",
     "The twins run the model of Appendix A: top amplitude prescribed (the floor is driven with the motion the "
@@ -299,8 +292,8 @@ REPORT = [
     "estimate) of the layers above {share_big:g} % and above {share_small:g} % of the largest amplitude. Below "
     "{share_small:g} % the estimate keeps a residue of {residue_pct:.2g} % of the largest amplitude (up to "
     "{residue:.0e} m) from the slow settling drift.",
-    "| drive | f (Hz) | worst settlement error | amplitude error, layers > {share_big:g} % | layers > "
-    "{share_small:g} % | settlement range (mm) |\n|---|---|---|---|---|---|\n{agreement_rows}",
+    table(("drive", "f (Hz)", "worst settlement error", "amplitude error, layers > {share_big:g} %",
+           "layers > {share_small:g} %", "settlement range (mm)"), "{agreement_rows}"),
     "## Cost",
     "{n_freqs:d} x {n_steps:d}-step protocol, physical defaults: {time_physical:.1f} s of wall time (of which "
     "{compile_physical:.1f} s compiling the kernel); thesis twins: {time_twins:.1f} s (compiling "

@@ -1,13 +1,10 @@
 """The stability page's numbers and templates: the verdict, the table, the boundary chains."""
 
-from report_template import HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance
+from report_template import (COMMON_ITEMS, HEADER, HEADER_ITEMS, Templates, each, not_numbers,
+                             optional, provenance, table)
 from sim.api import NumericalError, SimError
 from stability_cases import (BISECT_STEPS, BOUNDARY_STEPS, COMMAND, CONTACT_TOL, CUTOFF_F, LIMIT_TOL, PAIRS_TOL,
                              RESPONSE_TOL, ROUND_OFF)
-
-
-def _opt(value, item):
-    return each([{"v": value}], item) if value is not None else each([{}], "dash")
 
 
 def _note(row):
@@ -60,9 +57,9 @@ def numbers(res):
                          "match": each([{}], "match" if c["match"] else "no_match")} for c in res["chains"]), "chain"),
         "bisect_steps": BISECT_STEPS, "boundary_steps": BOUNDARY_STEPS,
         "rows": each(({"group": r["group"], "label": r["label"], "stable": "yes" if r["stable"] else "no",
-                       "exit": _opt(r["exit"], "int"), "words": r["words"], "error": _opt(r["error"], "error"),
-                       "tol": each([{"v": r["tol"]}], "tol"), "dt": _opt(r["dt"], "dt"),
-                       "ratio": _opt(r["ratio"], "ratio"), "steps": _opt(r["steps"], "int"), "wall": r["wall"],
+                       "exit": optional(r["exit"], "int"), "words": r["words"], "error": optional(r["error"], "error"),
+                       "tol": each([{"v": r["tol"]}], "tol"), "dt": optional(r["dt"], "dt"),
+                       "ratio": optional(r["ratio"], "ratio"), "steps": optional(r["steps"], "int"), "wall": r["wall"],
                        "note": _note(r), "verdict": r["verdict"]} for r in rows), "row"),
         "cutoff": res["cutoff"], "cutoff_drive": CUTOFF_F,
         "round_off": ROUND_OFF, "contact_tol": CONTACT_TOL, "response_tol": RESPONSE_TOL, "pairs_tol": PAIRS_TOL,
@@ -102,8 +99,8 @@ REPORT = [
     "{limit_tol:.0e} of it, the runs at the factor just below the limit are stable and one above it blows up.",
     "{chains}",
     "## The table",
-    "| group | case | stable | exit | check | error | tolerance | dt (s) | dt / exact limit | steps | wall (s) | "
-    "message or note |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n{rows}",
+    table(("group", "case", "stable", "exit", "check", "error", "tolerance", "dt (s)", "dt / exact limit", "steps",
+           "wall (s)", "message or note"), "{rows}"),
     "Above the cut-off ({cutoff:.1f} Hz for the model bin) the layer equations' solutions grow or decay "
     "geometrically with depth: a floor drive at {cutoff_drive:g} Hz is an evanescent response the integrator "
     "follows; a prescribed top needs the growing solution, and its floor amplitude is refused as `sim steady` "
@@ -113,7 +110,7 @@ REPORT = [
     "`{sub_command} ...` exits "
     "{sub_code:d} with \"{sub_message}\", no traceback ({sub_same}). All cases: {wall_total:.0f} s of wall time.",
 ]
-ITEMS = dict(HEADER_ITEMS, **{
+ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
     "chain": "* {name}: exact w_max {w_exact:.6g} rad/s, predicted limit {dt_exact:.6g} s; the Gershgorin bound "
              "{w_gersh:.6g} rad/s gives {dt_gersh:.6g} s ({gersh_ratio:.4f} of the exact limit){refused}. Observed: "
              "stable at {stable} x, blown up (exit {exit_numerical:d}) at {unstable} x the exact limit; bisection: "
@@ -132,7 +129,6 @@ ITEMS = dict(HEADER_ITEMS, **{
     "tol": "{v:.2g}",
     "dt": "{v:.3g}",
     "ratio": "{v:.4f}",
-    "dash": "-",
     "empty": "",
     "message": "{message}",
     "peak": "bounded: the top moves at most {peak:.3g} x the floor amplitude",

@@ -28,8 +28,8 @@ for _path in (HERE, HERE.parent / "tests"):
 
 from bench_modes import SIZES as BENCH_SIZES  # noqa: E402
 from bench_modes import rows as bench_rows  # noqa: E402
-from report_template import (report_path, summary_line, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers,  # noqa: E402
-                             provenance, span, write_page)
+from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers, provenance,  # noqa: E402
+                             report_path, span, summary_line, table, write_page)
 from test_steady import dense_response as dense  # noqa: E402  (the tests' dense reference)
 
 from sim.api import banded_solve as solve  # noqa: E402
@@ -243,8 +243,8 @@ REPORT = [
     "amplitude is the smallest top amplitude at which the UNCAPPED total settlement reaches the "
     "column limit (bisection, `sim steady --max-settlement-amplitude`). With per-layer caps the total "
     "only approaches the limit asymptotically; the thesis' figures need the column reading.",
-    "| f (Hz) | measured (mm) | thesis predicted (mm) | recomputed ref. (mm) | this port (mm) | "
-    "vs thesis | floor for {top_amplitude_mm:g} mm top (mm) |\n|---|---|---|---|---|---|---|\n{t42_rows}",
+    table(("f (Hz)", "measured (mm)", "thesis predicted (mm)", "recomputed ref. (mm)", "this port (mm)", "vs thesis",
+           "floor for {top_amplitude_mm:g} mm top (mm)"), "{t42_rows}"),
     "## Recurrence against the banded solve (linear viscous damper)",
     "Errors are the largest per-component relative error against a dense `numpy.linalg.solve` of "
     "all layer equations plus the boundary row. Floor-prescribed by recurrence = march from X_0 = {unit:g} "
@@ -259,8 +259,7 @@ REPORT = [
     "further). "
     "Near a resonance with almost no damping both lose the same ~eps*Q in Z: that is the "
     "conditioning of the problem, not of the method.",
-    "| n | f (Hz) | cut-off (Hz) | zeta | boundary | recurrence err | banded err |\n"
-    "|---|---|---|---|---|---|---|\n{accuracy_rows}",
+    table(("n", "f (Hz)", "cut-off (Hz)", "zeta", "boundary", "recurrence err", "banded err"), "{accuracy_rows}"),
     "## Natural frequencies and shapes",
     "Appendix C's stopping rule (|dif| < {thesis_tol:g} or more than {thesis_max_iter:d} solves) is the "
     "default of "
@@ -271,19 +270,20 @@ REPORT = [
     "{three_dof_dev:.0e} of {thesis_3dof_f:.4f}{not_digit_for_digit: but not digit for digit|, digit for "
     "digit} (the program's pi = {program_pi:g} explains "
     "{pi_error:.0e} only).",
-    "| mode | exact / LAPACK (Hz) | thesis numerical | inv. sup. tol {thesis_tol:g} (solves) | "
-    "inv. sup. tol {tight_tol:.0e} rel. err | LAPACK vector | thesis vector (Table 6-1) | inv. sup. "
-    "{thesis_tol:g} vector |\n|---|---|---|---|---|---|---|---|\n{modes_rows}",
-    "| wheat column mode | LAPACK (Hz) | inv. sup. tol {thesis_tol:g} | thesis | measured (Table 6-2) |\n"
-    "|---|---|---|---|---|\n{wheat_rows}",
+    table(("mode", "exact / LAPACK (Hz)", "thesis numerical", "inv. sup. tol {thesis_tol:g} (solves)",
+           "inv. sup. tol {tight_tol:.0e} rel. err", "LAPACK vector", "thesis vector (Table 6-1)",
+           "inv. sup. {thesis_tol:g} vector"), "{modes_rows}"),
+    table(("wheat column mode", "LAPACK (Hz)", "inv. sup. tol {thesis_tol:g}", "thesis", "measured (Table 6-2)"),
+
+    "{wheat_rows}"),
     "Uniform chain of {uniform_n:d} layers, all {uniform_n:d} frequencies: largest relative error "
     "{uniform_err:.1e} in {uniform_cpu:.2f} s CPU (LAPACK alone: relative error {uniform_lapack_err:.0e} "
     "expected on the lowest mode without the stretch-form refinement; the textbook form 2 - 2 cos loses "
     "{textbook_err:.1e} on its own).",
     "## Cost of inverse superposition against LAPACK (lowest {bench_modes:d} modes, uniform chains)",
-    "| n | LAPACK s | LAPACK err | inv. sup. tol {thesis_tol:g} s | err | inv. sup. tol {bench_tight_tol:.0e} s "
-    "| err | solves | cost ratio ({bench_tight_tol:.0e} / LAPACK) |\n|---|---|---|---|---|---|---|---|---|\n"
-    "{bench_rows}",
+    table(("n", "LAPACK s", "LAPACK err", "inv. sup. tol {thesis_tol:g} s", "err",
+           "inv. sup. tol {bench_tight_tol:.0e} s", "err", "solves", "cost ratio ({bench_tight_tol:.0e} / LAPACK)"),
+          "{bench_rows}"),
 ]
 
 ITEMS = dict(HEADER_ITEMS, **{

@@ -29,7 +29,7 @@ if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
 from report_template import (HEADER, HEADER_ITEMS, Templates, each, not_numbers, provenance,  # noqa: E402
-                             report_path, summary_line, write_page)
+                             report_path, save_figure, summary_line, table, write_page)
 
 from sim.api import TASK_SECONDS, load_scene, open_history, plot_sweep, points_per_task, sweep  # noqa: E402
 
@@ -68,8 +68,7 @@ def analyse(quick=False, folder=None):
                   executor="local", workers=WORKERS)
         map_wall = time.perf_counter() - t0
         fig, _ = plot_sweep(os.path.join(folder, "map.h5"))
-        os.makedirs(report_path("figures"), exist_ok=True)
-        fig.savefig(report_path("figures/" + FIG_MAP), dpi=90)
+        save_figure(fig, report_path("figures/" + FIG_MAP), 90)
         base = load_scene(BAND_SCENE)
         k_a, phi = base.get("material.unit_area_rigidity"), base.get("material.friction_angle")
         band_f = base.get("excitation.frequency")
@@ -113,7 +112,7 @@ def band_figure(res):
     ax.set_title(f"{BAND_SCENE}: {res['curves'].shape[0]} samples of k_A and phi", fontsize=9)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(report_path("figures/" + FIG_BAND), dpi=90)
+    save_figure(fig, report_path("figures/" + FIG_BAND), 90)
 
 
 def verdict(res):
@@ -138,7 +137,7 @@ def numbers(res):
         rate = min(n / per_point, SCHEDULER_RATE * per_task)
         cluster.append({"n": n, "hours": STUDY_POINTS / rate / 3600.0,
                         "bound": each([{}], "sched" if n / per_point > SCHEDULER_RATE * per_task else "workers")})
-    N = provenance(COMMAND + (" --quick" if res["quick"] else ""))
+    N = provenance(COMMAND, res["quick"])
     N.update({
         "map_scene": MAP_SCENE, "band_scene": BAND_SCENE, "workers": WORKERS,
         "n_map": len(m["points"]), "n_amps": res["n_amps"], "n_freqs": res["n_freqs"],
@@ -174,7 +173,7 @@ REPORT = [
     "(seed {seed:d}) of k_A (normal, mean {k_a:.4g} N/m per m^2, standard deviation {k_a_sd:g} %) and of the "
     "friction angle (normal, mean {phi:g} deg, standard deviation {phi_sd:g} deg): {band_wall:.1f} s of wall "
     "time, {band_rate:.2f} points/s. The amplitude of maximum settlement{amax_spread}.",
-    "| top amplitude (mm) | {p_lo:g} % (mm) | median (mm) | {p_hi:g} % (mm) |\n|---|---|---|---|\n{steps}",
+    table(("top amplitude (mm)", "{p_lo:g} % (mm)", "median (mm)", "{p_hi:g} % (mm)"), "{steps}"),
     "![protocol band](figures/{fig_band})",
     "## Cost of a large study, on paper",
     "Measured above: {per_point_ms:.1f} ms per point of `{map_scene}` in its worker (scene, kernel, history "
@@ -184,7 +183,7 @@ REPORT = [
     "studies this size). On a cluster of N workers, with perfect scaling and a Dask scheduler handing out at "
     "most {scheduler_rate:.0f} tasks/s, `sim sweep` batching {per_task:d} such points per task (about "
     "{task_seconds:g} s of work each):",
-    "| N workers | hours | limited by |\n|---|---|---|\n{cluster}",
+    table(("N workers", "hours", "limited by"), "{cluster}"),
 ]
 
 ITEMS = dict(HEADER_ITEMS, **{

@@ -1,6 +1,6 @@
 """The thesis page's templates: its prose, the rows' and cells' templates, the explanations."""
 
-from report_template import HEADER, HEADER_ITEMS, Templates, not_numbers
+from report_template import HEADER, HEADER_ITEMS, Templates, not_numbers, table
 
 
 REPORT = [
@@ -15,8 +15,9 @@ REPORT = [
     "row says.{quick}",
     "{n_rows:d} rows: {n_ok:d} reproduced within tolerance, {n_shown:d} shown with an explanation, {n_out:d} "
     "outside tolerance.",
-    "| where | quantity | thesis | ours | measured | difference | tolerance | verdict | explanation |\n"
-    "|---|---|---|---|---|---|---|---|---|\n{rows}",
+    table(("where", "quantity", "thesis", "ours", "measured", "difference", "tolerance", "verdict", "explanation"),
+
+    "{rows}"),
     "## Table 6-2: the wheat column's transmissibility",
     "Scene `{t62_scene}`, driven at the floor with the measured base amplitude at each frequency, steady state "
     "by the banded solve (`sim steady --method banded`). Damping: `model.damping = \"{t62_damping}\"`, "
@@ -30,8 +31,8 @@ REPORT = [
     "at {t62_model_f:.2f} Hz, the measured ones at {t62_measured_f:.1f} Hz (the static k_A makes the column "
     "soft), so our peaks sit below the measured ones and the ratio at a measured peak is ours on a falling "
     "flank.",
-    "| f (Hz) | base (mm) | top (mm) | measured ratio | printed ratio | ours, viscous | ours, Eq. 4-3 friction |\n"
-    "|---|---|---|---|---|---|---|\n{t62_rows}",
+    table(("f (Hz)", "base (mm)", "top (mm)", "measured ratio", "printed ratio", "ours, viscous",
+           "ours, Eq. 4-3 friction"), "{t62_rows}"),
     "## Figures",
     "{figures}",
     "## Cost",

@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 
-from report_template import HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers, provenance, pyplot, save_figure
+from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers, provenance,
+                             pyplot, save_figure, table)
 from sim.api import INTEGRATORS
 from work_precision_problems import (COMMAND, DAMPING_RATIO, EXIT_BAD_INPUT, FIGURE, FREQUENCY, GOAL_RATIO,
                                      GOAL_TARGETS, IMPLICIT_RTOL_MIN, LAYERS, RECORDS_PER_PERIOD, REPEAT_BELOW, REPEATS,
@@ -124,11 +125,9 @@ REPORT = [
     "frequency response) so that the reference is exact throughout; dt_crit = {a_dt_crit:.4g} s; records "
     "{records:d} per period. Settlement is identically zero in a linear chain, so the top displacement "
     "is the measure.",
-    "| method | setting | steps (scipy: evaluations) | top error | wall (s) |\n|---|---|---|---|---|\n{a_pkg}\n"
-    "{a_sci}",
+    table(("method", "setting", "steps (scipy: evaluations)", "top error", "wall (s)"), "{a_pkg}\n{a_sci}"),
     "Fastest way to each error, measured in this run:",
-    "| error | package | wall (s) | best scipy | wall (s) | scipy / package |\n|---|---|---|---|---|---|\n"
-    "{a_targets}",
+    table(("error", "package", "wall (s)", "best scipy", "wall (s)", "scipy / package"), "{a_targets}"),
     "Observed orders (slope of log error against log dt): central difference {order_cd:.2f}, rk4 "
     "{order_rk4:.2f}, dop853 {order_dop853:.2f}. The central difference's error here is about "
     "{cd_coef:.2f} (w h)^2, {default_err:.1e} at the default `run.steps_per_period = {default_spp:d}`: "
@@ -142,17 +141,15 @@ REPORT = [
     "whatever the accuracy asked (the Runge-Kutta schemes at {stiff_rk_fraction:g} of theirs; scipy's explicit "
     "methods at one tolerance only, for the same reason, and so LSODA and BDF, which take far more evaluations "
     "than Radau here): this is where the implicit methods with their banded Jacobian can pay.",
-    "| method | setting | steps (scipy: evaluations) | top error | wall (s) |\n|---|---|---|---|---|\n{c_pkg}\n"
-    "{c_sci}",
-    "| error | package | wall (s) | best scipy | wall (s) | scipy / package |\n|---|---|---|---|---|---|\n"
-    "{c_targets}",
+    table(("method", "setting", "steps (scipy: evaluations)", "top error", "wall (s)"), "{c_pkg}\n{c_sci}"),
+    table(("error", "package", "wall (s)", "best scipy", "wall (s)", "scipy / package"), "{c_targets}"),
     "## (b) Full model: unilateral contact, friction, wedge-in",
     "The `wheat-model-bin` scene for {full_duration:g} s; reference: the same run at dt = {b_ref_dt:.3g} s "
     "(dt_crit / {divisor:d}, {b_ref_steps:d} steps; settlement {b_ref_settle_mm:.4f} mm); dt_crit = "
     "{b_dt_crit:.4g} s.",
-    "| method | setting | steps | top error | settlement error | wall (s) |\n|---|---|---|---|---|---|\n{b_pkg}",
+    table(("method", "setting", "steps", "top error", "settlement error", "wall (s)"), "{b_pkg}"),
     "Fastest way to each error on this problem (the central difference; the Runge-Kutta schemes refuse it):",
-    "| error | settlement | wall (s) | top displacement | wall (s) |\n|---|---|---|---|---|\n{b_targets}",
+    table(("error", "settlement", "wall (s)", "top displacement", "wall (s)"), "{b_targets}"),
     "Observed orders: top displacement {order_b_top:.2f}, settlement {order_b_settle:.2f}. Non-smooth physics "
     "limits the order: a layer landing (unilateral contact), the friction coefficient and the closures updated "
     "step-wise from the amplitude estimate, and the friction cap all have kinks that a step straddles, so the "

@@ -1,6 +1,6 @@
 """The YADE cross-check's templates: the page's prose and row templates, filled by ``yade_numbers``."""
 
-from report_template import HEADER, HEADER_ITEMS, Templates, not_numbers
+from report_template import HEADER, HEADER_ITEMS, Templates, not_numbers, table
 
 
 #: the report: Markdown blocks (joined by blank lines), fields from :func:`numbers`
@@ -23,7 +23,7 @@ REPORT = [
     "for {duration:g} s, wedge-in consolidation with a per-layer densest-packing cap and relaxation "
     "time {relaxation_time:g} s (as the protocol scenes). Cases (each changes one option of the base "
     "case):",
-    "| case | options |\n|---|---|\n{case_rows}",
+    table(("case", "options"), "{case_rows}"),
     "rho_max DEM = the densest bulk density the DEM reached in that bin: {rho_max_bins:.0f}; the "
     "Eq. 4-26 default is {rho_eq426:.0f} kg/m^3 (theta = {theta_densest:g} deg).",
     "## Settlement",
@@ -33,8 +33,8 @@ REPORT = [
     "| mean abs. rel. error | | | | {case_mean_errors} |",
     "Ranking by mean |relative error|: {ranking:.0f}.",
     "Best case per run:",
-    "| bin | Gamma | DEM mm | best case | layered mm | rel. error | base case mm | base rel. error "
-    "| settlement / floor amplitude (base) |\n|---|---|---|---|---|---|---|---|---|\n{best_runs}",
+    table(("bin", "Gamma", "DEM mm", "best case", "layered mm", "rel. error", "base case mm", "base rel. error",
+           "settlement / floor amplitude (base)"), "{best_runs}"),
     "![settlement against time]({fig_time})",
     "![final settlement against amplitude]({fig_amplitude})",
     "**Base case (the physical default).** The chain's fundamental is {f1:.1f} Hz, so the "
@@ -81,9 +81,8 @@ REPORT = [
     "Eq. 4-26: the structure angle the layered model assigns to the DEM's measured bulk density "
     "(central region). Layered: the mean over layers of the `base` case's theta (wedge-in, theta "
     "from density) at the start and at {duration:g} s.",
-    "| bin | Gamma | DEM mean before -> after | median before -> after | load-weighted before -> "
-    "after | bulk density kg/m^3 | Eq. 4-26 before -> after | layered theta start -> end | thesis "
-    "|\n|---|---|---|---|---|---|---|---|---|\n{angle_runs}",
+    table(("bin", "Gamma", "DEM mean before -> after", "median before -> after", "load-weighted before -> after",
+           "bulk density kg/m^3", "Eq. 4-26 before -> after", "layered theta start -> end", "thesis"), "{angle_runs}"),
     "![contact-angle histograms]({fig_angle})",
     "The DEM's contact angles are far below the model's theta: mean {mean_rest:.1f} deg at rest "
     "(close to random, {random_mean:.1f}), load-weighted {load_rest:.1f} deg, against the thesis' "
@@ -115,10 +114,9 @@ REPORT = [
     "wall force) / (horizontal wall force), summed over the bands. The thesis' Ch. 5 increase "
     "after vibration is the next section. Bands are {band_mm:.0f} mm; the top band is cut at the "
     "surface and is left out of the rms error.",
-    "| bin | state | rho kg/m^3 | K DEM (lower bed) | mu_mob | floor force / weight | depth mm | "
-    "DEM Pa | Janssen K=1-sin phi Pa | Janssen K DEM Pa | Janssen K DEM, mu_mob Pa | DEM K per band "
-    "| rms rel. error (K=1-sin phi / K DEM / K DEM + mu_mob) |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{pressure_rows}",
+    table(("bin", "state", "rho kg/m^3", "K DEM (lower bed)", "mu_mob", "floor force / weight", "depth mm", "DEM Pa",
+           "Janssen K=1-sin phi Pa", "Janssen K DEM Pa", "Janssen K DEM, mu_mob Pa", "DEM K per band",
+           "rms rel. error (K=1-sin phi / K DEM / K DEM + mu_mob)"), "{pressure_rows}"),
     "![wall pressure profiles]({fig_pressure})",
     "{pressure_fits}. Janssen with the full wall friction (mu = tan {friction_angle:g} deg = "
     "{mu_full:.3f}) predicts {janssen_rankine_share:.1f} (K = 1 - sin phi) and "
@@ -141,9 +139,8 @@ REPORT = [
     "pressure before shaking and theta its mean contact angle; k_A is either the wheat's "
     "{k_a_wheat:.3g} N/m per m^2 that the thesis uses or the DEM bed's own contact stiffness "
     "k_n / d^2 = {k_a_dem:.3g} N/m per m^2. Means over the bands below the surface:",
-    "| bin | Gamma | DEM settlement mm | dh per layer mm | p_h0 Pa | DEM change Pa | DEM change % | "
-    "p_h1 Pa | p_h1 % | p_h2, wheat k_A Pa | p_h2, DEM k_A Pa |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|\n{ch5_rows}",
+    table(("bin", "Gamma", "DEM settlement mm", "dh per layer mm", "p_h0 Pa", "DEM change Pa", "DEM change %",
+           "p_h1 Pa", "p_h1 %", "p_h2, wheat k_A Pa", "p_h2, DEM k_A Pa"), "{ch5_rows}"),
     "The DEM's wall pressure {ch5_all_rise:rises after every shaking|does not rise after every shaking}"
     ": its changes, {ch5_dem_pct:+.0f} %, are of both signs and within the scatter of a band's "
     "pressure (a few dozen wall contacts per band). The contact-change term alone predicts "
@@ -163,10 +160,9 @@ REPORT = [
     "chain and table set-up and stepping (`scene_from_dict` + `simulate`); stepping = the time "
     "inside the stepping loop only (`Simulation.wall_time`), the like of the DEM's figure; per "
     "layer-step = stepping / (steps x layers).",
-    "| bin | Gamma | spheres | DEM wall s / simulated s | DEM s / particle-step | DEM steps | layers "
-    "| layered steps | layered whole s / simulated s | layered stepping s / simulated s | layered s "
-    "/ layer-step | DEM / layered, whole | DEM / layered, stepping |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{cost_runs}",
+    table(("bin", "Gamma", "spheres", "DEM wall s / simulated s", "DEM s / particle-step", "DEM steps", "layers",
+           "layered steps", "layered whole s / simulated s", "layered stepping s / simulated s",
+           "layered s / layer-step", "DEM / layered, whole", "DEM / layered, stepping"), "{cost_runs}"),
     "Per simulated second the layered model is {cost_whole.lo:.1e} to {cost_whole.hi:.1e} times "
     "cheaper counting its whole run, {cost_stepping.lo:.1e} to {cost_stepping.hi:.1e} times "
     "counting stepping only (as the DEM's figure). The whole run is dominated by the fixed set-up "

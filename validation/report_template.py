@@ -18,8 +18,8 @@ the digits of a rendered report that no field wrote. What every page shares besi
   :func:`sci` (a power of ten as ``1e5``);
 * the provenance header: :func:`provenance` and :data:`HEADER` state how a page was made
   (command, package version, commit, machine), :func:`header` renders the line alone;
-* output: :func:`report_path`, :func:`write_page`, :func:`pyplot` and :func:`save_figure`
-  (figures), :func:`summary_line` (the line ``run_all.py`` collects).
+* output: :func:`report_path`, :func:`write_page`, :func:`pyplot`, :func:`label_axes` and
+  :func:`save_figure` (figures), :func:`summary_line` (the line ``run_all.py`` collects).
 """
 
 import math
@@ -299,6 +299,14 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def label_axes(ax, xlabel, ylabel, title, legend=7):
+    """Name a panel's axes, title it and draw its legend (font size ``legend``)."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=legend)
 
 
 def save_figure(fig, path, dpi):

@@ -5,7 +5,7 @@ import os
 import numpy as np
 
 import protocol_report
-from report_template import pyplot, report_path, save_figure
+from report_template import label_axes, pyplot, report_path, save_figure
 from thesis_values import *  # noqa: F403  (the thesis' values and the page's choices)
 
 FIGURES = report_path("figures")
@@ -77,20 +77,14 @@ def figures(res, out=FIGURES):
                                     (HAO_MODEL, "C3", ":", "thesis model average"),
                                     (HAO_JANSSEN, "C7", "-.", "thesis Janssen average")):
         ax.axvline(value, color=color, ls=ls, lw=0.9, label=label)
-    ax.set_xlabel("lateral pressure (Pa)")
-    ax.set_ylabel("height above the floor (m)")
-    ax.set_title("Hao's bin, 30 Hz (cf. Fig. 5-4)")
-    ax.legend(fontsize=6)
+    label_axes(ax, "lateral pressure (Pa)", "height above the floor (m)", "Hao's bin, 30 Hz (cf. Fig. 5-4)", 6)
     ax = axes[1]
     ax.plot(full["janssen"], full["depth"], "o-", color="0.5", ms=3, label="Janssen")
     ax.plot(full["total"], full["depth"], "s-", color="C0", ms=3, label="total (ours)")
     ax.plot([FULL_BOTTOM_RATIO * full["janssen"][-1]], [full["depth"][-1]], "C3*", ms=10,
             label="thesis: about 1.5 x Janssen at the bottom")
     ax.invert_yaxis()
-    ax.set_xlabel("lateral pressure (Pa)")
-    ax.set_ylabel("depth (m)")
-    ax.set_title("full-size bin, 4 m x 6 m (cf. Fig. 5-5)")
-    ax.legend(fontsize=7)
+    label_axes(ax, "lateral pressure (Pa)", "depth (m)", "full-size bin, 4 m x 6 m (cf. Fig. 5-5)", 7)
     fig.tight_layout()
     save_figure(fig, os.path.join(out, FIGURE_NAMES["pressure"]), 100)
 
@@ -103,10 +97,8 @@ def figures(res, out=FIGURES):
         ax.axvline(f, color="C0", lw=0.6, ls=":")
     for f in WHEAT_MEASURED:
         ax.axvline(f, color="k", lw=0.6, ls="--")
-    ax.set_xlabel("frequency (Hz); dotted: our natural frequencies, dashed: measured")
-    ax.set_ylabel("top / base amplitude")
-    ax.set_title("Table 6-2 (cf. Fig. 6-4)")
-    ax.legend(fontsize=7)
+    label_axes(ax, "frequency (Hz); dotted: our natural frequencies, dashed: measured", "top / base amplitude",
+               "Table 6-2 (cf. Fig. 6-4)", 7)
     fig.tight_layout()
     save_figure(fig, os.path.join(out, FIGURE_NAMES["transmissibility"]), 100)
 
@@ -120,10 +112,8 @@ def figures(res, out=FIGURES):
     for p in FEED_PEAKS_MM:
         ax.plot([1.02], [p], "C3<", ms=7)
     ax.axhline(1e3 * ar["arch_height"], color="k", lw=1.0, label="arch (Table 8-1)")
-    ax.set_xlabel("|amplitude| (normalised); red: the thesis' peaks")
-    ax.set_ylabel("height above the outlet (mm)")
-    ax.set_title(f"mode at {ar['frequencies'][ar['j34']]:.2f} Hz (cf. Fig. 8-5, 34.4 Hz)")
-    ax.legend(fontsize=7)
+    label_axes(ax, "|amplitude| (normalised); red: the thesis' peaks", "height above the outlet (mm)",
+               f"mode at {ar['frequencies'][ar['j34']]:.2f} Hz (cf. Fig. 8-5, 34.4 Hz)", 7)
     ax = axes[1]
     fr = ar["frequencies"]
     sel = fr <= ar["max_frequency"]
@@ -137,10 +127,8 @@ def figures(res, out=FIGURES):
         ax.axvline(f, color="C3", lw=0.8, ls=":")
     for f in ar["out"]["optimal_frequencies"]:
         ax.axvline(f, color="C0", lw=0.8, ls="--")
-    ax.set_xlabel("natural frequency (Hz); optimal: ours dashed, thesis dotted")
-    ax.set_ylabel("peak height above the outlet (mm)")
-    ax.set_title("first and second peaks (cf. Fig. 8-6)")
-    ax.legend(fontsize=7)
+    label_axes(ax, "natural frequency (Hz); optimal: ours dashed, thesis dotted", "peak height above the outlet (mm)",
+               "first and second peaks (cf. Fig. 8-6)", 7)
     fig.tight_layout()
     save_figure(fig, os.path.join(out, FIGURE_NAMES["modes"]), 100)
     return dict(FIGURE_NAMES)

@@ -37,7 +37,6 @@ MEASURED_WHEAT_F1 = 3.5
 AT_MAXIMUM = 0.95
 
 
-
 # ----------------------------------------------------------------------------- DEM runs
 def dem_runs():
     """name -> run dict of every stored shaken DEM run (see the module doc for duplicates)."""
@@ -94,7 +93,6 @@ def t_half(times, values, final):
     """First time the series reaches half of ``final`` (s), or None."""
     hit = np.nonzero(np.asarray(values) >= 0.5 * final)[0]
     return float(times[hit[0]]) if hit.size and final > 0 else None
-
 
 
 # ----------------------------------------------------------------------------- twins
@@ -290,7 +288,6 @@ def protocol(quick, hold=None, freqs=None):
                      "measured_amplitude": MEASURED_AMPLITUDE[f], "at_end": at_end, "amps": np.array(amps),
                      "gamma_at_max": (amps[k] if k is not None else float("nan")) * (2 * math.pi * f) ** 2 / 9.81})
     return rows
-
 
 
 # ----------------------------------------------------------------------------- the page's other runs

@@ -76,7 +76,6 @@ DENSEST_BOUNDS = ((0.5, -0.5, -0.5), (0.74, 0.5, 0.5))
 WORKERS = int(os.environ.get("COMPACTION_FIT_WORKERS", "2"))
 
 
-
 # ----------------------------------------------------------------------------- cases
 def campaign_runs():
     """name -> run dict of every stored shaken DEM run, with its material and groups."""
@@ -113,7 +112,6 @@ def dem_curve(run):
 
     cyc, s = per_cycle_max(run)
     return np.interp(CURVE_POINTS * run["duration"], cyc / run["frequency"], s)
-
 
 
 # ----------------------------------------------------------------------------- grid runs

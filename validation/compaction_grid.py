@@ -55,7 +55,6 @@ NODE_KEYS = ("x0", "shape", "x1", "strain_ref")
 CURVE_POINTS = np.linspace(0.025, 1.0, 40)
 
 
-
 def nodes():
     """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1, strain_ref."""
     return [dict(kinetics=kin, **dict(zip(NODE_KEYS, v)))

@@ -29,7 +29,6 @@ HOLD_POINTS = Seq([25, 50, 100], sep=" / ")
 CV_KINDS = ("material", "frequency", "bin", "hold")
 
 
-
 def _refs():
     """The reference friction angle (deg) and restitution of the densest-state terms."""
     from sim.api import DENSEST, FRICTION_REF

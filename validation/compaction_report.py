@@ -102,7 +102,6 @@ MISS_KINDS = {
 }
 
 
-
 def analyse(quick=False, with_protocol=True):
     runs = dem_runs()
     cv = cross_validation(runs)
@@ -144,7 +143,6 @@ def main(argv=None):
                        f"without the {len(KNOWN_MISSES)} known misses (tolerance {HELD_OUT_MEAN_TOL:.0%} and "
                        f"{HELD_OUT_WORST_TOL:.0%})", ok))
     return 0 if ok else 1
-
 
 
 if __name__ == "__main__":

@@ -56,7 +56,6 @@ def command(quick):
     return COMMAND + (" --quick" if quick else "")
 
 
-
 # ----------------------------------------------------------------------------- measuring
 def power_law(x, y):
     """Least-squares fit of ``y = c x^p`` on log-log; returns (p, c)."""

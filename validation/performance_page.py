@@ -36,7 +36,6 @@ def figures(res):
         save_figure(fig, report_path(FIGURES[key]), 90)
 
 
-
 REPORT = [
     "# Performance",
     HEADER,

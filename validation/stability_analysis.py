@@ -61,7 +61,6 @@ def read_history(path):
         return {name: (h.time(name), h.value(name)) for name in h.names}
 
 
-
 # ----------------------------------------------------------------------------- checks: history -> error
 def check_energy(case, v, js):
     return energy_residual(v), None
@@ -106,7 +105,6 @@ def check_flight(case, v, js):
 
 CHECKS = {"energy": check_energy, "response": check_response, "rest": check_rest, "top": check_top,
           "flight": check_flight}
-
 
 
 # ----------------------------------------------------------------------------- evaluating a case

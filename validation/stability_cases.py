@@ -96,7 +96,6 @@ def energy_residual(v):
     return 0.0 if scale == 0.0 else float(np.max(np.abs(w - e)) / scale)
 
 
-
 #: what each check compares with, as the table says it
 CHECK_WORDS = {
     "energy": "energy balance",
@@ -109,7 +108,6 @@ CHECK_WORDS = {
     "top": "top amplitude = prescribed",
     "recurrence": "recurrence vs banded",
 }
-
 
 
 # ----------------------------------------------------------------------------- the cases

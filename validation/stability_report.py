@@ -59,6 +59,5 @@ def main(argv=None):
     return 0 if good else 1
 
 
-
 if __name__ == "__main__":
     sys.exit(main())

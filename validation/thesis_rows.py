@@ -201,7 +201,6 @@ def _quick(res):
     return one("quick_yes", hold=res["compaction"][0]["hold"]) if res["quick"] else one("quick_no")
 
 
-
 def verdicts(the_rows):
     """(reproduced, shown, outside) counts."""
     keys = [r["verdict_key"] for r in the_rows]

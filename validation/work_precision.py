@@ -75,6 +75,5 @@ def main(argv=None):
     return 0 if ok else 1
 
 
-
 if __name__ == "__main__":
     sys.exit(main())

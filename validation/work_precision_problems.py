@@ -155,7 +155,6 @@ def package_ladder(duration, make_scene, reference, repeats, cd_fractions, rk_st
     return rows, dt_crit
 
 
-
 def linear_reference(sc):
     def ref(out):
         return {"top_error": relative_error(out["top_displacement"], exact_top(sc, out["time"]))}

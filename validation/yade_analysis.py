@@ -51,7 +51,6 @@ CASES = {
 }
 
 
-
 # ----------------------------------------------------------------------------- data
 def _state(grp):
     out = {k: (v.item() if hasattr(v, "item") else v) for k, v in grp.attrs.items()}
@@ -97,7 +96,6 @@ def load_runs(directory=DATA):
 def densest(entry):
     """Densest bulk density measured in a bin's DEM runs (central region), kg/m^3."""
     return max(r["attrs"]["bulk_density_after"] for r in entry["vib"])
-
 
 
 # ----------------------------------------------------------------------------- layered model
@@ -157,7 +155,6 @@ def warm_up(bins):
     entry = next(iter(bins.values()))
     for case in CASES:
         run_layered(entry["vib"][0], densest(entry), case)
-
 
 
 # ----------------------------------------------------------------------------- other references
@@ -229,7 +226,6 @@ def pressure_profiles(run, state):
             "err_rankine": float(np.sqrt(np.mean(((pj_r - p) / p)[full] ** 2))),
             "err_dem": float(np.sqrt(np.mean(((pj_d - p) / p)[full] ** 2))),
             "err_mob": float(np.sqrt(np.mean(((pj_m - p) / p)[full] ** 2)))}
-
 
 
 # ----------------------------------------------------------------------------- analysis

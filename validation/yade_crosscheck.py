@@ -57,7 +57,6 @@ template_fields = TEMPLATES.fields         # the names of the fields they use
 typed_numbers = TEMPLATES.typed_numbers    # digits of a text that are not names
 
 
-
 def write_report(numbers_, path):
     with open(path, "w") as fh:
         fh.write(render(numbers_))
@@ -83,7 +82,6 @@ def main(argv=None):
     print(summary_line("yade.md", f"{len(res['mean_abs_error'])} model variants against the stored DEM runs, "
                        f"closest {best} (mean |error| {100 * res['mean_abs_error'][best]:.0f} %)", ok))
     return 0 if ok else 1
-
 
 
 if __name__ == "__main__":

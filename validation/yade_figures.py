@@ -13,7 +13,6 @@ FIGURE_NAMES = {"time": "yade_settlement_time.png", "amplitude": "yade_settlemen
                 "angle": "yade_structure_angle.png", "pressure": "yade_wall_pressure.png"}
 
 
-
 def _finish(fig, axes, path):
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
@@ -108,7 +107,6 @@ def fig_wall_pressure(res, path):
         ax.set_title(name, fontsize=10)
         ax.grid(alpha=0.3)
     _bin_figure(res, path, 5.2, 4.4, draw)
-
 
 
 def draw_figures(res):

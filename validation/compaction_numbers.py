@@ -249,7 +249,7 @@ def braced_numbers(rows, runs):
     sim, out = model_run(run, [f"run.record_interval={1.0 / (BRACED_SAMPLES * f)!r}"], record=["contact_force"])
     last = out["time"] >= out["time"][-1] - 1.0 / f - 1e-12
     force = out["contact_force"][last]
-    x = (force.max(axis=0) - force.min(axis=0)) / (2.0 * np.asarray(sim.const.sref))
+    x = (force.max(axis=0) - force.min(axis=0)) / (2.0 * np.asarray(sim.bundles.law.const.sref))
     upper = x[int((1.0 - BRACED_UPPER) * x.size):]
     _, frozen = model_run(run, ['model.damping="friction"', 'model.damping_reference="container"'])
     return each([{"name": a["name"], "gamma": a["gamma"], "gamma_b": b["gamma"], "err": a["rel_error"],
@@ -259,7 +259,7 @@ def braced_numbers(rows, runs):
                   "diameter": 1e3 * run["bin_diameter"], "dem_strain": a["dem_settlement"] / run["fill"],
                   "dem_strain_b": b["dem_settlement"] / runs[b["name"]]["fill"], "x_lo": float(np.min(upper)),
                   "x_hi": float(np.max(upper)), "upper": BRACED_UPPER,
-                  "of_room": a["layered_settlement"] / float(np.sum(sim.const.closure_max)),
+                  "of_room": a["layered_settlement"] / float(np.sum(sim.bundles.law.const.closure_max)),
                   "lay_b": 1e3 * b["layered_settlement"], "lay": 1e3 * a["layered_settlement"], "dem": 1e3 * a["dem_settlement"],
                   "lay_frozen": 1e3 * float(frozen["settlement"][-1])}], "braced")
 

@@ -241,7 +241,7 @@ SURFACE = {
     # benchmarks and other Pythons
     "bench": ("sim.bench", "bench", "bench(scene, ...) -> dict: kernel and reference layer-steps/s (``sim bench``)"),
     # sim.bench's own helper, public here under this name
-    "stepping_rate": ("sim.bench", "_stepping_rate",
+    "stepping_rate": ("sim.bench", "stepping_rate",
                       "stepping_rate(scene, n_steps, repeats): layer-steps/s of Simulation.advance, best of repeats"),
     "system_python_env": ("sim.system_python", "system_python_env",
                           "system_python_env(**extra): an environment for Debian's Python (YADE) without the venv"),

@@ -58,7 +58,7 @@ def compare(scene, other, n_steps=200_000, repeats=5):
     return tuple(n * n_steps / b for (n, _c), b in zip(timers, best))
 
 
-def _stepping_rate(scene, n_steps, repeats):
+def stepping_rate(scene, n_steps, repeats):
     best = float("inf")
     for _ in range(repeats):
         sim = Simulation(scene)
@@ -76,6 +76,6 @@ def bench(scene, kernel_steps=200_000, reference_steps=2_000, repeats=5):
     stepping_layer_steps_per_s, n_layers, scene}."""
     k = _kernel_rate(scene, "numba", kernel_steps, repeats)
     r = _kernel_rate(scene, "numpy", reference_steps, 1)
-    s = _stepping_rate(scene, kernel_steps, max(1, repeats // 2))
+    s = stepping_rate(scene, kernel_steps, max(1, repeats // 2))
     return {"scene": scene.name, "n_layers": Simulation(scene).chain.n, "kernel_layer_steps_per_s": k,
             "reference_layer_steps_per_s": r, "ratio": k / r, "stepping_layer_steps_per_s": s}

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from sim.core.state import LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
+from sim.core.observables import LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.history.reader import MEASURED_AMPLITUDES
 from sim.history.writer import HistoryWriter, check_output

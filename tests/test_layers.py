@@ -32,9 +32,9 @@ PHYSICS = ("sim.core", "sim.model", "sim.excitation", "sim.assemble", "sim.integ
 SOLVERS_AND_DRIVERS = ("sim.steady", "sim.modes", "sim.loads", "sim.arch", "sim.fit", "sim.sweep", "sim.cli",
                        "sim.runner", "sim.integrate", "sim.assemble", "sim.bench", "sim.api")
 
-#: modules inside the physics that any layer may import: the registry of observables (names,
-#: units and the record phase; the history writer, reader and plots name what the kernels record)
-NEUTRAL = ("sim.core.observables", "sim.core.jit")
+#: modules inside the physics that any layer may import: the registry of observables (names and
+#: units, nothing compiled; the history writer, reader and plots name what the kernels record)
+NEUTRAL = ("sim.core.observables",)
 
 #: layer -> (modules it may import, or None: any but the forbidden ones; modules it must not import)
 RULES = {

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import sim
-from sim.core.state import LAYER_OBSERVABLES, SCALAR_OBSERVABLES
+from sim.core.observables import LAYER_OBSERVABLES, SCALAR_OBSERVABLES
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "observables.md"
 ROW = re.compile(r"^\| `(?P<name>\w+)` \| (?P<unit>[^|]+) \|", re.M)

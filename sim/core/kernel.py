@@ -65,7 +65,7 @@ import math
 
 from sim.core.friction import coefficient
 from sim.core.jit import jit
-from sim.core.observables import record_layers, record_scalars
+from sim.core.record import record_layers, record_scalars
 from sim.core.state import COULOMB, FRICTION, MODAL, NONE, VISCOUS
 
 # ---------------------------------------------------------------------------------------

@@ -37,7 +37,7 @@ work) and the per-layer rows ``params.record`` asks for.
 
 from sim.core.jit import jit
 from sim.core.kernel import spring_energy
-from sim.core.observables import record_layers, record_scalars
+from sim.core.record import record_layers, record_scalars
 
 
 @jit(inline="always")

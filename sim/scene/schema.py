@@ -9,7 +9,7 @@ components the scene selects need it (``required`` is a predicate on the scene).
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from sim.core.state import LAYER_OBSERVABLES
+from sim.core.observables import LAYER_OBSERVABLES
 
 
 @dataclass(frozen=True)

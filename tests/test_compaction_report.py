@@ -1,5 +1,7 @@
 """The compaction report: the law against the stored DEM runs (held out from its fit), and a
-page whose every number is computed (validation/compaction_report.py)."""
+page whose every number is computed (validation/compaction_report.py). The cross-validation, the
+case rows and the protocol are those of the quick page that tests/test_run_all.py checks (made once
+per session by ``quick_page``)."""
 
 import json
 import os
@@ -7,14 +9,17 @@ import os
 import numpy as np
 import pytest
 
-from conftest import validation_script
+from conftest import quick_page
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+pytestmark = pytest.mark.quick_page("compaction.md")
+
+
 @pytest.fixture(scope="module")
 def report():
-    return validation_script("compaction_report")
+    return quick_page("compaction.md").module
 
 
 @pytest.fixture(scope="module")
@@ -23,13 +28,19 @@ def runs(report):
 
 
 @pytest.fixture(scope="module")
-def cv(report, runs):
-    return report.cross_validation(runs)
+def analysis():
+    """(rows, cv, stiffness checks, protocol) of the quick page."""
+    return quick_page("compaction.md").result
 
 
 @pytest.fixture(scope="module")
-def rows(report, runs, cv):
-    return report.case_rows(runs, cv=cv)
+def cv(analysis):
+    return analysis[1]
+
+
+@pytest.fixture(scope="module")
+def rows(analysis):
+    return analysis[0]
 
 
 def test_cross_validated_dem_runs_within_the_pages_check(report, cv):
@@ -118,9 +129,10 @@ def test_templates_type_no_number(report):
     assert report.TEMPLATES.typed() == []
 
 
-def test_page_numbers_all_come_from_the_analysis(report, rows, cv):
-    proto = report.protocol(quick=True, hold=2.0)
-    numbers = report.numbers(rows, cv, [], proto, quick=True)
+def test_page_numbers_all_come_from_the_analysis(report, analysis):
+    """The numbers of the quick page: ``numbers(rows, cv, stiff, proto, quick=True)`` of its analysis."""
+    proto = analysis[3]
+    numbers = quick_page("compaction.md").numbers
     assert report.TEMPLATES.unused(numbers) == set()
     assert report.TEMPLATES.untyped_digits(numbers) == []
     text = report.TEMPLATES.render(numbers)

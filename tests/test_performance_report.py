@@ -1,6 +1,7 @@
 """The performance page (validation/performance_report.py): what it counts and reads, not how fast.
 
-One quick analysis is made per module (about 15 s). Timings are not asserted (the machine
+The quick page that ``tests/test_run_all.py`` checks (made once per session by ``quick_page``, after
+the work-precision page whose ``work_precision.json`` it reads) serves the tests. Timings are not asserted (the machine
 is shared and noisy); the counts, the fit, the stored DEM costs, the reading of
 work_precision.json and the page's conventions (every number a field, every field used,
 the header, the summary line) are. The template checks mirror ``tests/test_reports.py``.
@@ -14,20 +15,23 @@ import re
 import numpy as np
 import pytest
 
-from conftest import validation_script
+from conftest import quick_page
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STORED_RUN = os.path.join(ROOT, "validation", "data", "yade", "campaign", "r27_30hz_gamma1.5.h5")
 
 
+pytestmark = pytest.mark.quick_page("performance.md")
+
+
 @pytest.fixture(scope="module")
 def report():
-    return validation_script("performance_report")
+    return quick_page("performance.md").module
 
 
 @pytest.fixture(scope="module")
-def res(report):
-    return report.analyse(quick=True)
+def res():
+    return quick_page("performance.md").result
 
 
 @pytest.fixture(scope="module")

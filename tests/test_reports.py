@@ -4,8 +4,10 @@ For each of ``validation/protocol_report.py``, ``steady_report.py`` and
 ``work_precision.py``: the templates' own words hold no number (every digit is a field
 or a name such as Eq. 4-26 or Table 6-1), every number of the analysis is used by a
 template, and a report rendered from a quick analysis (reduced inputs, same shape) has
-no digit that a field did not write. The checks themselves are shown to fail on broken
-copies of the real templates. The YADE report has its own test
+no digit that a field did not write; the quick analyses are those of the quick pages that
+``tests/test_run_all.py`` checks (made once per session by ``quick_page``, each test on the
+worker of its page). The checks themselves are shown to fail on broken copies of the real
+templates. The YADE report has its own test
 (``tests/test_yade_crosscheck.py``).
 """
 
@@ -14,28 +16,30 @@ import re
 
 import pytest
 
-from conftest import validation_script
+from conftest import quick_page, validation_script
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VALIDATION = os.path.join(ROOT, "validation")
 
-#: quick analyses of the same shape as the reports' (each well under ten seconds)
-QUICK = {
-    "work_precision": {"quick": True},
-    "steady_report": {"uniform_n": 200, "bench_sizes": (10, 20)},
-    "protocol_report": {"freqs": (30,), "amplitudes": (0.1e-3,), "duration": 0.5,
-                        "profile_amplitudes": (0.1e-3,), "profile_duration": 0.2},
-}
-SCRIPTS = tuple(QUICK)
+#: script -> its page, whose quick analysis (reduced inputs, the same shape) the tests check
+PAGES = {"work_precision": "work_precision.md", "steady_report": "steady_modes.md",
+         "protocol_report": "thesis_physics.md"}
+#: the scripts, each test of one on the worker of its page
+SCRIPTS = [pytest.param(name, marks=pytest.mark.quick_page(page)) for name, page in PAGES.items()]
 
 
-def _load(name):
-    return validation_script(name)
+class _Numbers(dict):
+    """script -> the numbers of its quick page's analysis, made once."""
+
+    def __missing__(self, name):
+        page = quick_page(PAGES[name])
+        self[name] = page.module.numbers(page.result)
+        return self[name]
 
 
 @pytest.fixture(scope="module")
 def scripts():
-    return {name: _load(name) for name in SCRIPTS}
+    return {name: validation_script(name) for name in PAGES}
 
 
 @pytest.fixture(scope="module")
@@ -46,9 +50,9 @@ def report_template(scripts):
 
 
 @pytest.fixture(scope="module")
-def quick_numbers(scripts):
-    """{script: numbers of its quick analysis}, made once."""
-    return {name: scripts[name].numbers(scripts[name].analyse(**QUICK[name])) for name in SCRIPTS}
+def quick_numbers():
+    """{script: numbers of its quick page's analysis}, each made when a test first asks."""
+    return _Numbers()
 
 
 # ----------------------------------------------------------------------------- the three reports
@@ -99,6 +103,7 @@ def test_thesis_values_are_named_constants(scripts):
         assert "0.93" not in "".join(t for _w, t in mod.TEMPLATES.texts())
 
 
+@pytest.mark.quick_page("thesis_physics.md")
 def test_quick_protocol_report_has_the_thesis_rows(scripts, quick_numbers):
     text = scripts["protocol_report"].TEMPLATES.render(quick_numbers["protocol_report"])
     assert re.search(r"^\| 30 \| 0\.44 \| 0\.44 \| 0\.4\d\d \| 0\.4\d\d \|", text, re.M)

@@ -1,7 +1,7 @@
 """The stability page (validation/stability_report.py) and the package fixes it led to.
 
-One quick analysis (module fixture, about ten seconds) is checked for what the page
-claims: the exact limit 2 / w_max separates the stable boundary runs from the ones that
+The quick page that ``tests/test_run_all.py`` checks (made once per session, ``quick_page``):
+its analysis is checked for what the page claims: the exact limit 2 / w_max separates the stable boundary runs from the ones that
 blow up, every row that is not stable ends in exit 2 or 3 with a message, zero amplitude
 leaves everything exactly at rest, no silent failure; and for the report conventions of
 ``tests/test_reports.py``. The fixes: a prescribed top above the chain's cut-off, and a
@@ -15,7 +15,7 @@ import re
 import numpy as np
 import pytest
 
-from conftest import validation_script
+from conftest import quick_page
 
 import sim
 from sim.cli.main import main as sim_main
@@ -24,19 +24,17 @@ from sim.errors import NumericalError, SceneError
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(ROOT, "validation", "stability_report.py")
 
-
-def _load():
-    return validation_script("stability_report")
+pytestmark = pytest.mark.quick_page("stability.md")
 
 
 @pytest.fixture(scope="module")
 def report():
-    return _load()
+    return quick_page("stability.md").module
 
 
 @pytest.fixture(scope="module")
-def res(report):
-    return report.analyse(quick=True)
+def res():
+    return quick_page("stability.md").result
 
 
 @pytest.fixture(scope="module")

@@ -1,32 +1,27 @@
-"""validation/sweep_report.py: the sweep page (map, uncertainty band, cost estimate) from a quick analysis."""
+"""validation/sweep_report.py: the sweep page (map, uncertainty band, cost estimate) from the analysis of
+the quick page that tests/test_run_all.py checks (made once per session by ``quick_page``)."""
 
 import os
 
 import numpy as np
 import pytest
 
-from conftest import validation_script
+from conftest import quick_page
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+pytestmark = pytest.mark.quick_page("sweep.md")
+
+
 @pytest.fixture(scope="module")
 def mod():
-    return validation_script("sweep_report")
+    return quick_page("sweep.md").module
 
 
 @pytest.fixture(scope="module")
-def res(mod, tmp_path_factory, monkeypatch_module):
-    folder = tmp_path_factory.mktemp("report")
-    monkeypatch_module.setattr(mod, "report_path", lambda name: str(folder / name))
-    return mod.analyse(quick=True)
-
-
-@pytest.fixture(scope="module")
-def monkeypatch_module():
-    mp = pytest.MonkeyPatch()
-    yield mp
-    mp.undo()
+def res():
+    return quick_page("sweep.md").result
 
 
 def test_every_point_ran_and_the_band_is_ordered(mod, res):

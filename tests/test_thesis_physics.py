@@ -1,11 +1,13 @@
 """The thesis' physics in the time domain: friction dampers, Coulomb element, wedge-in,
-the Ch. 4 protocol (Table 4-2), against independent references."""
+the Ch. 4 protocol (Table 4-2), against independent references. The thesis-compatible
+protocol runs are those of the thesis page (``quick_page``), which runs the same scenes."""
 
 import math
 
 import numpy as np
 import pytest
 
+from conftest import quick_page
 
 from sim.integrate import simulate
 from sim.model import build_chain
@@ -129,12 +131,14 @@ def test_friction_stable_from_1e_6_to_5_mm(form, amp):
     assert np.all(np.diff(out["settlement"]) >= 0.0)  # irreversible
 
 
+@pytest.mark.quick_page("thesis.md")
 @pytest.mark.parametrize("freq", [23, 30, 48])
-def test_table_4_2_thesis_compatible_protocol(freq, tmp_path):
-    from sim.runner import run_to_file
-
-    summary = run_to_file(load_scene(f"wheat-protocol-{freq}hz-thesis"), tmp_path / "p.h5", quiet=True)
-    assert summary["complete"]
+def test_table_4_2_thesis_compatible_protocol(freq):
+    """``run_to_file`` of the scene ``wheat-protocol-<freq>hz-thesis`` as it ships (the thesis page's run)."""
+    name = f"wheat-protocol-{freq}hz-thesis"
+    summary = quick_page("thesis.md").result["protocols"][name]
+    assert summary["complete"] and summary["duration"] == pytest.approx(load_scene(name).get("run.duration"),
+                                                                        abs=summary["dt"])
     a = summary["max_settlement_amplitude"] * 1e3
     assert a == pytest.approx(TABLE_4_2_PREDICTED[freq], rel=0.12)
     assert summary["protocol"][-1]["settlement"] == pytest.approx(0.030, rel=2e-3)  # 30 mm, 10.3 %

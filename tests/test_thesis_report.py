@@ -1,6 +1,7 @@
 """``validation/thesis_report.py``: the thesis' numbers beside ours (``thesis.md``).
 
-One quick analysis (the compaction protocol with short holds) serves every test. The
+The quick page that ``tests/test_run_all.py`` checks (the compaction protocol with short holds,
+made once per session by ``quick_page``): its analysis serves every test. The
 reproductions are checked against the thesis' values within the tolerances the rows
 state; the page's templates are checked as ``tests/test_reports.py`` checks the other
 reports (no number typed into the prose, every number used, every digit of the page
@@ -14,20 +15,22 @@ import re
 import numpy as np
 import pytest
 
-from conftest import validation_script
+from conftest import quick_page
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(ROOT, "validation", "thesis_report.py")
 
+pytestmark = pytest.mark.quick_page("thesis.md")
+
 
 @pytest.fixture(scope="module")
 def mod():
-    return validation_script("thesis_report")
+    return quick_page("thesis.md").module
 
 
 @pytest.fixture(scope="module")
-def res(mod):
-    return mod.analyse(quick=True)
+def res():
+    return quick_page("thesis.md").result
 
 
 @pytest.fixture(scope="module")

@@ -36,7 +36,8 @@ def check_page(page, code, lines, text):
     """A page written, its one summary line ok, no nan, its command stated."""
     assert code == 0, "\n".join(lines[-5:])
     mine = [ln for ln in lines if ln.startswith(page + ":")]
-    assert len(mine) == 1 and "[ok]" in mine[0], lines[-5:]
+    # the verdict last, as run_all.py counts it (it prints the script's wall time after it)
+    assert len(mine) == 1 and re.search(r"\[ok\](?:  \(\d+ s\))?$", mine[0]), lines[-5:]
     assert "nan" not in text.lower().split() and "Regenerate with `python3 validation/" in text
 
 
@@ -55,17 +56,11 @@ def test_a_shared_page_is_written_with_its_summary(page):
     assert made.out[-1].startswith(page + ":")
 
 
-@pytest.fixture(scope="module")
-def driven(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report")
+def test_the_driven_pages_are_written_with_their_summary(tmp_path):
+    out = tmp_path / "report"
     p = subprocess.run([sys.executable, os.path.join(ROOT, "validation", "run_all.py"), "--quick", "--only",
                         ",".join(DRIVEN), "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
                        timeout=40 * 60)
-    return p, out
-
-
-def test_the_driven_pages_are_written_with_their_summary(driven):
-    p, out = driven
     lines = p.stdout.splitlines()
     for page in DRIVEN:
         check_page(page, p.returncode, lines, (out / page).read_text())

@@ -77,12 +77,15 @@ def _stable(value):
             text = inspect.getsource(fn)
         except (OSError, TypeError):
             text = repr(fn.__code__.co_code)
-        return ("jitted", fn.__module__, fn.__qualname__, hashlib.sha256(text.encode()).hexdigest())
+        # a closure's compiled code depends on its cells too (the kernel factory's inlined closures)
+        cells = tuple(_stable(cell.cell_contents) for cell in (fn.__closure__ or ()))
+        return ("jitted", fn.__module__, fn.__qualname__, hashlib.sha256(text.encode()).hexdigest(), cells)
     if isinstance(value, tuple):
         return (type(value).__name__,) + tuple(_stable(v) for v in value)
     if hasattr(value, "key") and not isinstance(value, (str, bytes, int, float, bool)):
         return ("keyed", type(value).__name__, _stable(value.key), _stable(tuple(
-            getattr(value, name) for name in ("pre", "post", "update", "fold") if hasattr(value, name))))
+            getattr(value, name) for name in ("pre", "post", "pre_at", "post_at", "update", "fold")
+            if hasattr(value, name))))
     return value
 
 

@@ -43,29 +43,38 @@ exact at every instant, so sparse sampling loses nothing in steady state.
 Structure. :func:`kernel_for` compiles one kernel per :class:`~sim.core.state.Variant`
 and consolidation law (cached on disk by numba, keyed on the variant, the law and every
 compiled source, :mod:`sim.core.jit`): the components a scene does not use are
-constants of the compiled code and drop out, so they cost nothing. A step is a few
-phases, each a small inlined function: the springs and the velocity update
-(:func:`diagonal_pass` fuses the springs, the diagonal damper, the energy sums, the
-record, the estimators and the drift into one pass over the layers for the common
-absolute dampers; the relative, Coulomb and modal dampers go through
-:func:`general_velocity` and :func:`post_pass`), the floor's work, the scalar record.
+constants of the compiled code and drop out, so they cost nothing. Two step loops:
+
+* absolute (diagonal) dampers, the common case (:func:`_build_diagonal`): a step is a few
+  passes over the layers, each a loop the compiler vectorizes (no chain of dependent
+  additions across the layers: each layer keeps its own dissipation sum, folded into the
+  total at a record): the springs' forces with the law's per-spring phases, the velocity
+  update and the damper's work (:func:`velocity_pass`), and only where they are due the
+  record (:func:`record_pass`) and the estimate with the friction update
+  (:func:`estimate_pass`), which read step n before the :func:`drift`. A step with neither
+  (half of the default scene's) drifts in the velocity pass. The arrays are taken out of
+  the bundles once per chunk: an inlined helper handed the bundles pays reference counting
+  on each of their arrays at every call, measured at a third of the step, so the per-step
+  passes take arrays and the bundles go only to the law's update when it is due;
+* relative, Coulomb and modal dampers (:func:`_build_general`): the springs, the damper's
+  velocity update (:func:`general_velocity`), then the bookkeeping and the drift
+  (:func:`post_pass`).
+
 The consolidation law (``sim.model.laws``: wedge-in, compaction, or one a user
-registers) is handed to the factory and its jitted phases are inlined where they act:
-``law.pre`` before the springs' forces (the step's closure increments), ``law.post``
-after them (it reads ``scratch.fs``), ``law.update`` when it is due (every
-``law.params.every`` steps, or once per drive cycle), ``law.fold`` before a record; each
-a loop over the springs of its own. The per-step phases take the law's packed rows and
-the few arrays they act on, never the bundles: an inlined helper pays reference counting
-on every array it is handed at every call (the bundles hold about sixty), which was
-measured to cost 40 % of the default scene's step. This module imports no law. ``sim.core.reference``
-mirrors the phases in numpy, calling the law's numpy twins.
+registers) is handed to the factory and its jitted phases are inlined where they act
+(:func:`_law_phases`): ``law.pre`` before the springs' forces (the step's closure
+increments), ``law.post`` after them (it reads ``scratch.fs``), or their per-spring forms
+``law.pre_at`` / ``law.post_at`` inside the springs' loop; ``law.update`` when it is due
+(every ``law.params.every`` steps, or once per drive cycle), ``law.fold`` before a record.
+This module imports no law. ``sim.core.reference`` mirrors the phases in numpy, calling the
+law's numpy twins; the two agree to round-off.
 """
 
 import math
 
 from sim.core.friction import coefficient
 from sim.core.jit import jit
-from sim.core.record import record_layers, record_scalars
+from sim.core.record import record_layers, record_rows, record_scalars
 from sim.core.state import COULOMB, FRICTION, MODAL, NONE, VISCOUS
 
 # ---------------------------------------------------------------------------------------
@@ -91,23 +100,31 @@ def spring_energy(force, preload, stiff, unilateral):
 
 
 @jit(inline="always")
-def estimate(u, du, omega, sph, cph, alpha, mean, re, im, amp, i):
-    """Lock-in amplitude at the drive frequency of element i (see module doc)."""
+def lock_in(u, du, omega, sph, cph, alpha, mean, re, im):
+    """One lock-in sample (see module doc) of an element whose estimator holds ``mean``, ``re``,
+    ``im``; returns them updated and the amplitude. Scalars only: an inlined helper handed
+    arrays pays reference counting on each at every call, which in a loop over the layers costs
+    more than the arithmetic."""
     # mean of the residual after the fitted sinusoid: no ripple at the drive frequency
-    mean[i] += alpha * (u - re[i] * sph - im[i] * cph - mean[i])
-    d = u - mean[i]
+    mean += alpha * (u - re * sph - im * cph - mean)
+    d = u - mean
     q = du / omega
-    re[i] += alpha * (d * sph + q * cph - re[i])
-    im[i] += alpha * (d * cph - q * sph - im[i])
-    amp[i] = math.sqrt(re[i] * re[i] + im[i] * im[i])
+    re += alpha * (d * sph + q * cph - re)
+    im += alpha * (d * cph - q * sph - im)
+    return mean, re, im, math.sqrt(re * re + im * im)
 
 
 @jit(inline="always")
-def damper_factor(h, coef, invm, fa, fb, i):
+def estimate(u, du, omega, sph, cph, alpha, mean, re, im, amp, i):
+    """Lock-in amplitude at the drive frequency of element i, in its arrays (:func:`lock_in`)."""
+    mean[i], re[i], im[i], amp[i] = lock_in(u, du, omega, sph, cph, alpha, mean[i], re[i], im[i])
+
+
+@jit(inline="always")
+def damper_factors(h, coef, invm):
     """Implicit diagonal damper update v+ = fa v- + fb F: fa = (1-g)/(1+g), fb = h/(m(1+g)), g = h c/2m."""
-    g = 0.5 * h * coef[i] * invm[i]
-    fa[i] = (1.0 - g) / (1.0 + g)
-    fb[i] = h * invm[i] / (1.0 + g)
+    g = 0.5 * h * coef * invm
+    return (1.0 - g) / (1.0 + g), h * invm / (1.0 + g)
 
 
 @jit(inline="always")
@@ -265,107 +282,6 @@ def general_velocity(b, h, zdk, V):
 
 
 @jit(inline="always")
-def diagonal_pass(b, k, zk, w, sph, cph, drive, recording, row, estimating, started, V, closes):
-    """One step of an absolute (diagonal) damper, every per-layer phase fused in one pass.
-
-    Springs, velocity update, damper-force bookkeeping, kinetic and elastic energy,
-    the per-layer record, the absolute estimator and the friction update are all
-    taken at layer i before its drift ``x_i += h v_{i+1/2}``: nothing later in the
-    pass reads x_i (the spring above was done), so one sweep serves them all.
-    With ``V.container`` the dampers and the amplitude estimate take each layer's
-    motion relative to the container (the floor, velocity ``drive.zd``): the damper
-    force -c (v - zd) does the work f zd on the chain (returned as ``wall``) and
-    dissipates -f (v - zd). ``closes``: the springs subtract the consolidation law's
-    closure (its own phases run before and after this pass). Returns (dissipation,
-    kinetic, elastic, settlement, wall work) sums of the step.
-    """
-    c, s, sc = b.const, b.state, b.scratch
-    x, v, fs = s.x, s.v, sc.fs
-    n = x.size
-    h = b.params.dt
-    inv_h = 1.0 / h
-    closing = closes
-    zdk = drive.zd[k]
-    dz = zk - b.acc.zprev[0]
-    wall = 0.0
-    damped = V.damping != NONE and (not V.quadrature or V.dashpot)
-    tracked = V.energy and (damped or V.quadrature)
-    friction = V.damping == FRICTION and not V.quadrature
-    alpha = est_alpha(b.params, h, w) if estimating else 0.0
-    if V.quadrature:
-        jq = int(drive.qrow[k])
-        bq = drive.qblend[k]
-    diss = 0.0
-    ke = 0.0
-    el = 0.0
-    settle = 0.0
-    above = 0.0
-    xi = x[0]
-    for i in range(n):
-        xb = x[i + 1] if i + 1 < n else zk
-        f = spring_force(c.preload[i], s.stiff[i], xb - xi, s.closure[i] if closing else 0.0, V.unilateral)
-        fs[i] = f
-        fnet = f - above - c.weight[i]
-        vi = v[i]
-        if V.quadrature:
-            # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
-            # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
-            # velocity relative to the recurrence's steady motion Im(X e^{i phi})
-            t = b.tables
-            dq = t.quad_force[jq, i] + bq * (t.quad_force[jq + 1, i] - t.quad_force[jq, i])
-            xr = t.quad_re[jq, i] + bq * (t.quad_re[jq + 1, i] - t.quad_re[jq, i])
-            xq = t.quad_im[jq, i] + bq * (t.quad_im[jq + 1, i] - t.quad_im[jq, i])
-            fnet_t = fnet + (-dq * cph + s.coef[i] * w * (xr * cph - xq * sph))
-        else:
-            fnet_t = fnet
-        if damped and V.container:
-            vn = vi * sc.fa[i] + (fnet_t + s.coef[i] * zdk) * sc.fb[i]
-        elif damped:
-            vn = vi * sc.fa[i] + fnet_t * sc.fb[i]
-        else:
-            vn = vi + h * fnet_t * c.invm[i]
-        if tracked:
-            fdi = c.mass[i] * (vn - vi) * inv_h - fnet
-            if started:
-                if V.container:
-                    diss -= 0.5 * (h * vi - dz) * (s.fd[i] + fdi)
-                    wall += 0.5 * dz * (s.fd[i] + fdi)
-                else:
-                    diss -= 0.5 * h * vi * (s.fd[i] + fdi)
-            s.fd[i] = fdi
-        if recording:
-            if V.energy:
-                ke += 0.5 * c.mass[i] * vi * vn
-                el += spring_energy(f, c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * xi
-            if closing:
-                settle += s.closure[i]
-            record_layers(b.params.record, b.records.layer, row, i, xi, 0.5 * (vi + vn), f, s.closure[i], s.theta[i])
-        if V.est_abs and estimating:
-            if V.container:
-                estimate(xi - zk, 0.5 * (vi + vn) - zdk, w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
-            else:
-                estimate(xi, 0.5 * (vi + vn), w, sph, cph, alpha, s.mean, s.re, s.im, s.amp, i)
-            if friction:
-                s.coef[i] = coefficient(b.params.friction_form, c.capacity[i], c.mass[i], c.cap[i], s.amp[i], w)
-                damper_factor(h, s.coef, c.invm, sc.fa, sc.fb, i)
-        v[i] = vn
-        x[i] = xi + h * vn
-        above = f
-        xi = xb
-    return diss, ke, el, settle, wall
-
-@jit(inline="always")
-def spring_pass(b, zk, V, closes):
-    """Spring forces at step n into ``scratch.fs`` (``closes``: less the consolidation law's closures)."""
-    x, s, c, fs = b.state.x, b.state, b.const, b.scratch.fs
-    n = x.size
-    closing = closes
-    for i in range(n):
-        xb = x[i + 1] if i + 1 < n else zk
-        f = spring_force(c.preload[i], s.stiff[i], xb - x[i], s.closure[i] if closing else 0.0, V.unilateral)
-        fs[i] = f
-
-@jit(inline="always")
 def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V, closes):
     """Damper-force bookkeeping, record, estimators, friction update and drift after a general update.
 
@@ -414,17 +330,139 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
 
 
 @jit(inline="always")
-def floor_work(acc, zk, f_floor, fdfl, diss, started):
-    """Work of the floor on the chain over the step (trapezoidal), and the step's dissipation."""
-    if started:
-        dz = zk - acc.zprev[0]
-        acc.work[0] += 0.5 * (acc.ffl[0] + f_floor) * dz + 0.5 * (acc.fdfl[0] + fdfl) * dz
-        diss += 0.5 * (acc.fdfl[0] + fdfl) * dz
-    acc.diss[0] += diss
-    acc.ffl[0] = f_floor
-    acc.fdfl[0] = fdfl
-    acc.zprev[0] = zk
+def floor_work(acc, zk, f_floor, fdfl, diss, started, energy):
+    """Work of the floor on the chain over the step (trapezoidal), and the step's dissipation
+    (without ``energy`` only that a step was taken)."""
+    if energy:
+        if started:
+            dz = zk - acc.zprev[0]
+            acc.work[0] += 0.5 * (acc.ffl[0] + f_floor) * dz + 0.5 * (acc.fdfl[0] + fdfl) * dz
+            diss += 0.5 * (acc.fdfl[0] + fdfl) * dz
+        acc.diss[0] += diss
+        acc.ffl[0] = f_floor
+        acc.fdfl[0] = fdfl
+        acc.zprev[0] = zk
     acc.started[0] = 1.0
+
+
+@jit(inline="always")
+def drift(x, v, vnew, h):
+    """x_{n+1} = x_n + h v_{n+1/2}, after the passes that read step n."""
+    for i in range(x.size):
+        v[i] = vnew[i]
+        x[i] += h * vnew[i]
+
+
+@jit(inline="always")
+def total(a):
+    """Sum of the array ``a`` in four interleaved partial sums (no chain of dependent additions)."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    n4 = a.size - a.size % 4
+    for i in range(0, n4, 4):
+        s0 += a[i]
+        s1 += a[i + 1]
+        s2 += a[i + 2]
+        s3 += a[i + 3]
+    for i in range(n4, a.size):
+        s0 += a[i]
+    return (s0 + s1) + (s2 + s3)
+
+
+@jit(inline="always")
+def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, t, jq, bq, w, sph, cph, zdk, dz, h,
+                  started, observing, V):
+    """The velocity update of a diagonal damper from the springs' forces ``fs``, and the damper's
+    work, each layer its own sum (``dsum``, ``wsum``: no chain of additions across the layers, so
+    the pass vectorizes). With ``observing`` the new velocities go to ``vnew`` (the record and the
+    estimate read step n), else the layers drift at once."""
+    damped = V.damping != NONE and (not V.quadrature or V.dashpot)
+    tracked = V.energy and (damped or V.quadrature)
+    inv_h = 1.0 / h
+    for i in range(x.size):
+        fnet = fs[i] - (fs[i - 1] if i > 0 else 0.0) - weight[i]
+        vi = v[i]
+        if V.quadrature:
+            # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
+            # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
+            # velocity relative to the recurrence's steady motion Im(X e^{i phi})
+            dq = t.quad_force[jq, i] + bq * (t.quad_force[jq + 1, i] - t.quad_force[jq, i])
+            xr = t.quad_re[jq, i] + bq * (t.quad_re[jq + 1, i] - t.quad_re[jq, i])
+            xq = t.quad_im[jq, i] + bq * (t.quad_im[jq + 1, i] - t.quad_im[jq, i])
+            fnet_t = fnet + (-dq * cph + coef[i] * w * (xr * cph - xq * sph))
+        else:
+            fnet_t = fnet
+        if damped and V.container:
+            vn = vi * fa[i] + (fnet_t + coef[i] * zdk) * fb[i]
+        elif damped:
+            vn = vi * fa[i] + fnet_t * fb[i]
+        else:
+            vn = vi + h * fnet_t * invm[i]
+        if tracked:
+            fdi = mass[i] * (vn - vi) * inv_h - fnet
+            if started:
+                if V.container:
+                    dsum[i] -= 0.5 * (h * vi - dz) * (fd[i] + fdi)
+                    wsum[i] += 0.5 * dz * (fd[i] + fdi)
+                else:
+                    dsum[i] -= 0.5 * h * vi * (fd[i] + fdi)
+            fd[i] = fdi
+        if observing:
+            vnew[i] = vn
+        else:
+            v[i] = vn
+            x[i] += h * vn
+
+
+@jit(inline="always")
+def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vbar, ekin, epot, kinds, layer, row, V,
+                closes):
+    """The record of step n (before the drift; ``vnew``: v_{n+1/2}): the per-layer rows, and the
+    kinetic and elastic energy and the settlement, returned."""
+    n = x.size
+    for i in range(n):
+        vbar[i] = 0.5 * (v[i] + vnew[i])
+        if V.energy:
+            ekin[i] = 0.5 * mass[i] * v[i] * vnew[i]
+            epot[i] = spring_energy(fs[i], preload[i], stiff[i], V.unilateral) + weight[i] * x[i]
+    ke = total(ekin) if V.energy else 0.0
+    el = total(epot) if V.energy else 0.0
+    settle = 0.0
+    if closes:  # in order over the springs, as the history has always summed the settlement
+        for i in range(n):
+            settle += closure[i]
+    record_rows(kinds, layer, row, x, vbar, fs, closure, theta)
+    return ke, el, settle
+
+
+@jit(inline="always")
+def estimate_pass(x, v, vnew, zk, zdk, w, sph, cph, alpha, mean, re, im, amp, coef, capacity, mass, cap, invm, fa, fb,
+                  h, form, V, friction):
+    """Each layer's lock-in amplitude at step n (before the drift; relative to the container with
+    ``V.container``), and with ``friction`` its equivalent coefficient and damper factors."""
+    for i in range(x.size):
+        u, du = x[i], 0.5 * (v[i] + vnew[i])
+        if V.container:
+            u, du = u - zk, du - zdk
+        mean[i], re[i], im[i], a = lock_in(u, du, w, sph, cph, alpha, mean[i], re[i], im[i])
+        amp[i] = a
+        if friction:
+            ci = coefficient(form, capacity[i], mass[i], cap[i], a, w)
+            coef[i] = ci
+            fa[i], fb[i] = damper_factors(h, ci, invm[i])
+
+
+@jit(inline="always")
+def _fold_sums(acc, dsum, wsum, V):
+    """The layers' damper sums since the last fold into the running totals, and restart them."""
+    if V.energy:
+        acc.diss[0] += total(dsum)
+        dsum[:] = 0.0
+        if V.container:
+            acc.work[0] += total(wsum)
+            wsum[:] = 0.0
 
 
 @jit(inline="always")
@@ -454,13 +492,145 @@ def kernel_for(variant, law):
 
 
 def _build(V, law):
-    diagonal = not V.relative and V.damping in (NONE, VISCOUS, FRICTION)
-    # numba closes over the law's jitted phases one by one (not over the Law object); a phase
-    # the law does not have is a constant False branch and drops out of the compiled code
-    law_pre, law_post, law_fold, law_update = law.pre, law.post, law.fold, law.update
-    has_pre, has_post, has_fold = law_pre is not None, law_post is not None, law_fold is not None
-    per_cycle, per_steps = law.update_every == "cycle", law.update_every == "steps"
-    closes = law.closes
+    if not V.relative and V.damping in (NONE, VISCOUS, FRICTION):
+        return _build_diagonal(V, law)
+    return _build_general(V, law)
+
+
+def _law_phases(law):
+    """The law's phases as inlined closures (numba closes over its jitted phases one by one; one
+    the law does not have is a constant False branch and drops out): ``forces`` (the springs'
+    forces at step n with ``pre`` before and ``post`` after them, per spring where the law has
+    ``pre_at`` / ``post_at``: the pass stays one loop); ``due`` (the update is due after step k;
+    counts a once-per-cycle law's cycles); ``tick`` (the update, with the bundles, only when due:
+    an inlined function handed the bundles pays reference counting on each of their arrays;
+    returns the step of the next); ``fold`` (the released energy into ``acc.cons``) and
+    ``record`` (the fold, then the scalar record ``row``; returns the next row).
+    """
+    law_pre, law_post, law_update, law_fold, law_pre_at, law_post_at = (
+        law.pre, law.post, law.update, law.fold, law.pre_at, law.post_at)
+    pre_at, post_at, has_fold = law_pre_at is not None, law_post_at is not None, law.fold is not None
+    has_pre, has_post = law_pre is not None and not pre_at, law_post is not None and not post_at
+    per_cycle, per_steps, closes = law.update_every == "cycle", law.update_every == "steps", law.closes
+
+    @jit(inline="always")
+    def forces(x, fs, preload, stiff, closure, zk, rows, crows, lp, dn, unilateral):
+        if has_pre:
+            law_pre(rows, crows, lp, closure, dn)
+        n = x.size
+        for i in range(n):
+            if pre_at:
+                law_pre_at(rows, crows, lp, closure, dn, i)
+            xb = x[i + 1] if i + 1 < n else zk
+            f = spring_force(preload[i], stiff[i], xb - x[i], closure[i] if closes else 0.0, unilateral)
+            fs[i] = f
+            if post_at:
+                law_post_at(rows, crows, lp, f, stiff[i], i)
+        if has_post:
+            law_post(rows, crows, lp, fs, stiff)
+
+    @jit(inline="always")
+    def due(acc, k, next_update, dn):
+        if per_cycle:
+            acc.ncyc[0] += dn
+            return acc.ncyc[0] >= 1.0
+        return per_steps and k == next_update
+
+    @jit(inline="always")
+    def tick(b, acc, next_update, unilateral):
+        law_update(b, 1.0 if per_steps else acc.ncyc[0], unilateral)
+        acc.ncyc[0] = 0.0
+        return next_update + (b.law.params.every if per_steps else 0)
+
+    @jit(inline="always")
+    def fold(rows, cons):
+        if has_fold:
+            law_fold(rows, cons)
+
+    @jit(inline="always")
+    def record(rows, acc, scalar, row, zk, top, ke, el, settle):
+        fold(rows, acc.cons)
+        scalar_record(scalar[row], acc, zk, top, ke, el, settle)
+        return row + 1
+
+    return forces, due, tick, fold, record
+
+
+@jit(inline="always")
+def _due(k, next_rec, next_est, p):
+    """Whether step k records and estimates, and the next step of each grid."""
+    recording, estimating = k == next_rec, k == next_est
+    return (recording, estimating, next_rec + (p.rec_every if recording else 0),
+            next_est + (p.est_every if estimating else 0))
+
+
+@jit(inline="always")
+def _start(step0, p, lp, V, n_steps, per_steps):
+    """The first record, estimate and law update of a chunk from global step ``step0``."""
+    next_rec = _first(step0, p.rec_every)
+    next_est = _first(step0, p.est_every) if (V.est_abs or V.est_rel) else n_steps
+    next_update = _first(step0 + 1, lp.every) if per_steps else n_steps
+    return next_rec, next_est, next_update
+
+
+def _build_diagonal(V, law):
+    """The kernel of an absolute (diagonal) damper, in passes over the layers that vectorize
+    (module doc); the arrays are taken out of the bundles once per chunk."""
+    forces, due, tick, fold, record = _law_phases(law)
+    per_steps, closes = law.update_every == "steps", law.closes
+    damped = V.damping != NONE and (not V.quadrature or V.dashpot)
+    friction = V.damping == FRICTION and not V.quadrature
+
+    @jit(cache=law.module.__name__.startswith("sim."))
+    def run_chunk(n_steps, step0, rec_count, b, drive):
+        """As :func:`_build_general`'s ``run_chunk``: the same arguments and returns."""
+        p, s, acc, c, sc, lp = b.params, b.state, b.acc, b.const, b.scratch, b.law.params
+        n, h, rows, crows = s.x.size, p.dt, b.law.rows, b.law.crows
+        x, v, fd, coef, stiff, closure = s.x, s.v, s.fd, s.coef, s.stiff, s.closure
+        preload, weight, invm, mass = c.preload, c.weight, c.invm, c.mass
+        fs, fa, fb, vnew, dsum, wsum = sc.fs, sc.fa, sc.fb, sc.vnew, sc.dsum, sc.wsum
+        if damped:
+            for i in range(n):
+                fa[i], fb[i] = damper_factors(h, coef[i], invm[i])
+        next_rec, next_est, next_update = _start(step0, p, lp, V, n_steps, per_steps)
+        k = 0
+        while k < n_steps and not (k == next_rec and rec_count >= b.records.scalar.shape[0]):
+            recording, estimating, next_rec, next_est = _due(k, next_rec, next_est, p)
+            zk, zdk, w, sph, cph = drive.z[k], drive.zd[k], drive.omega[k], drive.sin[k], drive.cos[k]
+            started, top = acc.started[0] > 0.0, x[0]
+            dn = w * h / (2.0 * math.pi)  # drive cycles in this step
+            forces(x, fs, preload, stiff, closure, zk, rows, crows, lp, dn, V.unilateral)
+            jq, bq = (int(drive.qrow[k]), drive.qblend[k]) if V.quadrature else (0, 0.0)
+            velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, b.tables, jq, bq, w, sph,
+                          cph, zdk, zk - acc.zprev[0], h, started, recording or estimating, V)
+            ke, el, settle = 0.0, 0.0, 0.0
+            if recording:  # the passes that read step n, then the drift
+                ke, el, settle = record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, s.theta, sc.vbar,
+                                             sc.ekin, sc.epot, p.record, b.records.layer, rec_count, V, closes)
+            if estimating:
+                estimate_pass(x, v, vnew, zk, zdk, w, sph, cph, est_alpha(p, h, w), s.mean, s.re, s.im, s.amp, coef,
+                              c.capacity, mass, c.cap, invm, fa, fb, h, p.friction_form, V, friction)
+            if recording or estimating:
+                drift(x, v, vnew, h)
+            floor_work(acc, zk, fs[n - 1], 0.0, 0.0, started, V.energy)
+            if recording:
+                _fold_sums(acc, dsum, wsum, V)
+                rec_count = record(rows, acc, b.records.scalar, rec_count, zk, top, ke, el, settle)
+            if due(acc, k, next_update, dn):
+                next_update = tick(b, acc, next_update, V.unilateral)
+            k += 1
+        _fold_sums(acc, dsum, wsum, V)
+        fold(rows, acc.cons)
+        return k, rec_count
+
+    return run_chunk
+
+
+def _build_general(V, law):
+    """The kernel of the relative, Coulomb and modal dampers: the springs, the damper's velocity
+    update (:func:`general_velocity`), then the bookkeeping and the drift (:func:`post_pass`)."""
+    forces, due, tick, fold, record = _law_phases(law)
+    per_steps, closes = law.update_every == "steps", law.closes
 
     # cached on disk only for the package's own laws: a cache index names the types of every
     # kernel it holds, and one whose law lives in a module other processes cannot import
@@ -482,72 +652,26 @@ def _build(V, law):
         -------
         (steps_taken, rec_count) ; steps_taken < n_steps when the record buffer is full
         """
-        p, s, acc = b.params, b.state, b.acc
-        n = s.x.size
-        h = p.dt
-        # the law's phases take its packed rows, not the bundles (module doc)
-        rows, crows, lp = b.law.rows, b.law.crows, b.law.params
-        closure, fs, stiff = s.closure, b.scratch.fs, s.stiff
-        if diagonal and V.damping != NONE:
-            for i in range(n):
-                damper_factor(h, s.coef, b.const.invm, b.scratch.fa, b.scratch.fb, i)
-        n_rec_max = b.records.scalar.shape[0]
-        next_rec = _first(step0, p.rec_every)
-        next_est = _first(step0, p.est_every) if (V.est_abs or V.est_rel) else n_steps
-        next_update = _first(step0 + 1, lp.every) if per_steps else n_steps
+        p, s, acc, c, lp = b.params, b.state, b.acc, b.const, b.law.params
+        n, h, rows, crows, fs = s.x.size, p.dt, b.law.rows, b.law.crows, b.scratch.fs
+        next_rec, next_est, next_update = _start(step0, p, lp, V, n_steps, per_steps)
         k = 0
-        while k < n_steps:
-            recording = k == next_rec
-            if recording:
-                if rec_count >= n_rec_max:
-                    if has_fold:
-                        law_fold(rows, acc.cons)
-                    return k, rec_count
-                next_rec += p.rec_every
-            estimating = k == next_est
-            if estimating:
-                next_est += p.est_every
-            zk = drive.z[k]
-            w = drive.omega[k]
-            sph, cph = drive.sin[k], drive.cos[k]
-            started = acc.started[0] > 0.0
-            top = s.x[0]
+        while k < n_steps and not (k == next_rec and rec_count >= b.records.scalar.shape[0]):
+            recording, estimating, next_rec, next_est = _due(k, next_rec, next_est, p)
+            zk, w = drive.z[k], drive.omega[k]
+            started, top = acc.started[0] > 0.0, s.x[0]
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
-            if has_pre:
-                law_pre(rows, crows, lp, closure, dn)
-            if diagonal:
-                diss, ke, el, settle, wall = diagonal_pass(b, k, zk, w, sph, cph, drive, recording, rec_count,
-                                                           estimating, started, V, closes)
-                fdfl = 0.0
-            else:
-                spring_pass(b, zk, V, closes)
-                fdfl = general_velocity(b, h, drive.zd[k], V)
-                diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, sph, cph, recording, rec_count,
-                                                       estimating, started, V, closes)
-            if has_post:
-                law_post(rows, crows, lp, fs, stiff)
-            if V.energy:
-                if V.container:
-                    acc.work[0] += wall
-                floor_work(acc, zk, fs[n - 1], fdfl, diss, started)
-            else:
-                acc.started[0] = 1.0
+            forces(s.x, fs, c.preload, s.stiff, s.closure, zk, rows, crows, lp, dn, V.unilateral)
+            fdfl = general_velocity(b, h, drive.zd[k], V)
+            diss, ke, el, settle, _wall = post_pass(b, k, zk, drive.zd[k], w, drive.sin[k], drive.cos[k], recording,
+                                                    rec_count, estimating, started, V, closes)
+            floor_work(acc, zk, fs[n - 1], fdfl, diss, started, V.energy)
             if recording:
-                if has_fold:
-                    law_fold(rows, acc.cons)
-                scalar_record(b.records.scalar[rec_count], acc, zk, top, ke, el, settle)
-                rec_count += 1
-            if per_steps and k == next_update:
-                next_update += lp.every
-                law_update(b, 1.0, V.unilateral)
-            if per_cycle:
-                acc.ncyc[0] += dn
-                if acc.ncyc[0] >= 1.0:
-                    law_update(b, acc.ncyc[0], V.unilateral)
-                    acc.ncyc[0] = 0.0
+                rec_count = record(rows, acc, b.records.scalar, rec_count, zk, top, ke, el, settle)
+            if due(acc, k, next_update, dn):
+                next_update = tick(b, acc, next_update, V.unilateral)
             k += 1
-        if has_fold:
-            law_fold(rows, acc.cons)
+        fold(rows, acc.cons)
         return k, rec_count
 
     return run_chunk

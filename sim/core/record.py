@@ -37,3 +37,16 @@ def record_scalars(r, settle, zk, top, ke, el, lost, work):
     values = scalar_values(settle, zk, top, ke, el, lost, work)
     for m in range(len(values)):
         r[m] = values[m]
+
+
+@jit(inline="always")
+def record_rows(kinds, layer, row, x, vbar, f, closure, theta):
+    """Every element's per-layer values into record ``row`` at once, from arrays over the
+    elements (the values of :func:`layer_values` taken on arrays): one contiguous copy per
+    recorded observable."""
+    values = layer_values(x, vbar, f, closure, theta)
+    j = 0
+    for m in range(len(values)):
+        if kinds[m]:
+            layer[j, row, :] = values[m]
+            j += 1

@@ -110,6 +110,11 @@ Scratch = namedtuple("Scratch", [
     "rhs",      # Thomas sweep: right-hand sides, then time-centred velocities (relative dampers)
     "upper",    # Thomas sweep: modified upper coefficients
     "impulse",  # N s/m^2, Coulomb impulses of the relative elements in this step
+    "dsum",     # J/m^2, each layer's damper dissipation since the last record (diagonal dampers)
+    "wsum",     # J/m^2, each layer's damper work on the chain from the container since then
+    "vbar",     # m/s, time-centred velocities at a recorded step
+    "ekin",     # J/m^2, each layer's kinetic energy at a recorded step
+    "epot",     # J/m^2, each spring's elastic and each layer's gravity energy at a recorded step
 ])
 
 Records = namedtuple("Records", [

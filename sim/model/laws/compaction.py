@@ -86,14 +86,20 @@ def fill(ctx):
 
 
 @jit(inline="always")
+def pre_at(rows, crows, lp, closure, dn, i):
+    """Spring i's closure increment of the step, applied (and kept in row ``DQ`` for :func:`post_at`)."""
+    cvel = rows[CVEL, i] + (rows[CRATE, i] - rows[CVEL, i]) * dn
+    rows[CVEL, i] = cvel
+    dq = cvel * dn
+    rows[DQ, i] = dq
+    closure[i] += dq
+
+
+@jit(inline="always")
 def pre(rows, crows, lp, closure, dn):
-    """The step's closure increments, applied (and kept in row ``DQ`` for :func:`post`)."""
+    """The step's closure increments, applied (:func:`pre_at` over the springs)."""
     for i in range(closure.size):
-        cvel = rows[CVEL, i] + (rows[CRATE, i] - rows[CVEL, i]) * dn
-        rows[CVEL, i] = cvel
-        dq = cvel * dn
-        rows[DQ, i] = dq
-        closure[i] += dq
+        pre_at(rows, crows, lp, closure, dn, i)
 
 
 @jit(inline="always")
@@ -108,15 +114,20 @@ def released(dq, f, stiff):
 
 
 @jit(inline="always")
+def post_at(rows, crows, lp, f, stiffness, i):
+    """Spring i's released energy and force extremes, with its new force ``f``."""
+    rows[FREED, i] += released(rows[DQ, i], f, stiffness)
+    if f > rows[FMAX, i]:
+        rows[FMAX, i] = f
+    if f < rows[FMIN, i]:
+        rows[FMIN, i] = f
+
+
+@jit(inline="always")
 def post(rows, crows, lp, fs, stiff):
-    """Each spring's released energy and force extremes, with its new force ``fs``."""
+    """Each spring's released energy and force extremes, with its new force ``fs`` (:func:`post_at`)."""
     for i in range(fs.size):
-        f = fs[i]
-        rows[FREED, i] += released(rows[DQ, i], f, stiff[i])
-        if f > rows[FMAX, i]:
-            rows[FMAX, i] = f
-        if f < rows[FMIN, i]:
-            rows[FMIN, i] = f
+        post_at(rows, crows, lp, fs[i], stiff[i], i)
 
 
 @jit(inline="always")

@@ -22,6 +22,11 @@ contact and the damper of a scene. A law declares
   - ``pre(rows, crows, lp, closure, dn)`` before the springs' forces: the step's closure
     increments, applied to ``closure`` (``dn``: drive cycles in the step);
   - ``post(rows, crows, lp, fs, stiff)`` after them (``fs``: the springs' forces);
+  - optionally their per-spring forms ``pre_at(rows, crows, lp, closure, dn, i)`` and
+    ``post_at(rows, crows, lp, f, stiffness, i)`` (spring i, its force ``f``), which the
+    kernel of the absolute dampers calls inside its loop over the springs (one pass over
+    the layers instead of three); a law that has them has the loops too (the other kernel
+    calls those), and the two must do the same arithmetic;
   - ``update(b, cycles, unilateral)`` when due, with the bundles: every ``lp.every``
     steps (``UPDATE_EVERY = "steps"``) or once per drive cycle (``"cycle"``);
   - ``fold(rows, cons)`` before every record and at the end of a chunk (``cons``: the
@@ -83,6 +88,8 @@ class Law:
     fill: Callable
     pre: Any = None
     post: Any = None
+    pre_at: Any = None
+    post_at: Any = None
     update: Any = None
     fold: Any = None
     ref_pre: Callable | None = None
@@ -112,12 +119,15 @@ def updates_every(f_drive, dt, per_period):
 def law_from_module(module, **flags):
     """A :class:`Law` from a module that defines the names of the module doc (``NAME``, ``fill``;
     any of the phases and their twins; ``UPDATE_EVERY`` with ``update``; ``KEYS``)."""
-    names = ("pre", "post", "update", "fold", "ref_pre", "ref_post", "ref_update", "ref_fold")
+    names = ("pre", "post", "pre_at", "post_at", "update", "fold", "ref_pre", "ref_post", "ref_update", "ref_fold")
     law = Law(name=module.NAME, module=module, fill=module.fill, **{n: getattr(module, n, None) for n in names},
               update_every=getattr(module, "UPDATE_EVERY", None), keys=getattr(module, "KEYS", {}), **flags)
     for phase in ("pre", "post", "update", "fold"):
         if (getattr(law, phase) is None) != (getattr(law, "ref_" + phase) is None):
             raise ValueError(f"law {law.name!r}: `{phase}` and `ref_{phase}` go together (the kernel and its twin)")
+    for phase in ("pre", "post"):
+        if getattr(law, phase + "_at") is not None and getattr(law, phase) is None:
+            raise ValueError(f"law {law.name!r}: `{phase}_at` (one spring) needs `{phase}` (the loop over them)")
     if (law.update is None) != (law.update_every is None):
         raise ValueError(f"law {law.name!r}: `update` needs UPDATE_EVERY (\"steps\" or \"cycle\") and back")
     return law

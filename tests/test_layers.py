@@ -50,15 +50,9 @@ ALLOWED_IMPORTS = {}
 
 #: longest function allowed (lines from ``def`` to its last line, docstring included)
 MAX_FUNCTION_LINES = 60
-#: (file, qualified name) -> why it may be longer for now: the kernel's compiled loops, being
-#: rewritten (one update path composed of the components' phases)
-ALLOWED_LONG = {
-    ("sim/core/kernel.py", "diagonal_pass"): "the fused update pass, being split into the components' phases",
-    ("sim/core/kernel.py", "_build"): "the kernel factory, being rewritten to compose the phases",
-    ("sim/core/kernel.py", "_build.run_chunk"): "the compiled chunk loop, being rewritten with the factory",
-    ("sim/core/rk.py", "_build"): "the Runge-Kutta kernel factory, being rewritten to share the phases",
-    ("sim/core/rk.py", "_build.rk_chunk"): "the compiled Runge-Kutta loop, being rewritten with the factory",
-}
+#: (file, qualified name) -> why it may be longer for now; empty (the kernels' compiled loops were
+#: the last, now split into their passes)
+ALLOWED_LONG = {}
 
 
 def _module_name(path):

@@ -85,6 +85,59 @@ def rk_kernel_for(relative, container, damped, n_stages):
 _KERNELS = {}
 
 
+@jit(inline="always")
+def _rk_record(c, s, acc, p, records, row, z0):
+    """Record ``row`` at a whole step: the per-layer values, the energies, the work and dissipation."""
+    x, v = s.x, s.v
+    n = x.size
+    ke = 0.0
+    el = 0.0
+    for i in range(n):
+        xb = x[i + 1] if i + 1 < n else z0
+        f = c.preload[i] + s.stiff[i] * (xb - x[i])
+        ke += 0.5 * c.mass[i] * v[i] * v[i]
+        el += spring_energy(f, c.preload[i], s.stiff[i], False) + c.weight[i] * x[i]
+        record_layers(p.record, records.layer, row, i, x[i], v[i], f, 0.0, s.theta[i])
+    record_scalars(records.scalar[row], 0.0, z0, x[0], ke, el, acc.diss[0], acc.work[0])
+    if ke + el > acc.maxe[0]:
+        acc.maxe[0] = ke + el
+
+
+@jit(inline="always")
+def _rk_stage_state(x, v, a, kx, kv, yx, yv, h, j):
+    """The state of stage j: y = (x, v) + h sum_m a[j, m] k_m."""
+    for i in range(x.size):
+        sx = x[i]
+        sv = v[i]
+        for m in range(j):
+            if a[j, m] != 0.0:
+                sx += h * a[j, m] * kx[m, i]
+                sv += h * a[j, m] * kv[m, i]
+        yx[i] = sx
+        yv[i] = sv
+
+
+@jit(inline="always")
+def _rk_combine(x, v, bw, kx, kv, kws, kds, acc, h):
+    """The step: (x, v) += h sum_j bw[j] k_j, and the work and dissipation by the same weights."""
+    S = bw.size
+    for i in range(x.size):
+        dx = 0.0
+        dv = 0.0
+        for j in range(S):
+            dx += bw[j] * kx[j, i]
+            dv += bw[j] * kv[j, i]
+        x[i] += h * dx
+        v[i] += h * dv
+    dw = 0.0
+    dd = 0.0
+    for j in range(S):
+        dw += bw[j] * kws[j]
+        dd += bw[j] * kds[j]
+    acc.work[0] += h * dw
+    acc.diss[0] += h * dd
+
+
 def _build(relative, container, damped, S):
 
     @jit()
@@ -105,8 +158,7 @@ def _build(relative, container, damped, S):
         (steps_taken, rec_count) ; steps_taken < n_steps when the record buffer is full
         """
         c, s, acc, p = b.const, b.state, b.acc, b.params
-        x, v = s.x, s.v
-        n = x.size
+        x, v, stiff, coef = s.x, s.v, s.stiff, s.coef
         h = p.dt
         n_rec_max = b.records.scalar.shape[0]
         next_rec = (-step0) % p.rec_every
@@ -114,50 +166,17 @@ def _build(relative, container, damped, S):
         kds = kx[:, 0].copy()
         k = 0
         while k < n_steps:
-            z0 = zs[k * S]
             if k == next_rec:
                 if rec_count >= n_rec_max:
                     return k, rec_count
                 next_rec += p.rec_every
-                ke = 0.0
-                el = 0.0
-                for i in range(n):
-                    xb = x[i + 1] if i + 1 < n else z0
-                    f = c.preload[i] + s.stiff[i] * (xb - x[i])
-                    ke += 0.5 * c.mass[i] * v[i] * v[i]
-                    el += spring_energy(f, c.preload[i], s.stiff[i], False) + c.weight[i] * x[i]
-                    record_layers(p.record, b.records.layer, rec_count, i, x[i], v[i], f, 0.0, s.theta[i])
-                record_scalars(b.records.scalar[rec_count], 0.0, z0, x[0], ke, el, acc.diss[0], acc.work[0])
-                if ke + el > acc.maxe[0]:
-                    acc.maxe[0] = ke + el
+                _rk_record(c, s, acc, p, b.records, rec_count, zs[k * S])
                 rec_count += 1
             for j in range(S):
-                for i in range(n):
-                    sx = x[i]
-                    sv = v[i]
-                    for m in range(j):
-                        if a[j, m] != 0.0:
-                            sx += h * a[j, m] * kx[m, i]
-                            sv += h * a[j, m] * kv[m, i]
-                    yx[i] = sx
-                    yv[i] = sv
-                kws[j], kds[j] = _rates(c, s.stiff, s.coef, yx, yv, zs[k * S + j], zds[k * S + j], kx[j], kv[j],
+                _rk_stage_state(x, v, a, kx, kv, yx, yv, h, j)
+                kws[j], kds[j] = _rates(c, stiff, coef, yx, yv, zs[k * S + j], zds[k * S + j], kx[j], kv[j],
                                         relative, container, damped)
-            for i in range(n):
-                dx = 0.0
-                dv = 0.0
-                for j in range(S):
-                    dx += bw[j] * kx[j, i]
-                    dv += bw[j] * kv[j, i]
-                x[i] += h * dx
-                v[i] += h * dv
-            dw = 0.0
-            dd = 0.0
-            for j in range(S):
-                dw += bw[j] * kws[j]
-                dd += bw[j] * kds[j]
-            acc.work[0] += h * dw
-            acc.diss[0] += h * dd
+            _rk_combine(x, v, bw, kx, kv, kws, kds, acc, h)
             k += 1
         return k, rec_count
 

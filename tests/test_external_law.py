@@ -8,6 +8,7 @@ closed form: each closure is min(rate h N, q_max) after N cycles.
 """
 
 import sys
+import types
 from collections import namedtuple
 
 import numpy as np
@@ -56,6 +57,24 @@ def ref_pre(b, dn):
 
 LAW = law_from_module(sys.modules[__name__], closes=True, amplitude=False)
 
+
+@jit(inline="always")
+def pre_at(rows, crows, lp, closure, dn, i):
+    """The same law per spring, as the kernel of the absolute dampers calls it inside its loop."""
+    rows[CYCLES, i] += dn
+    closure[i] = min(crows[RATE_ROW, i] * rows[CYCLES, i], crows[QMAX, i])
+
+
+def _per_spring_module():
+    """A second module holding the law with its per-spring phase as well (same keys, new name)."""
+    mod = types.ModuleType("steady_creep_per_spring")
+    mod.__dict__.update(NAME="steady-creep-at", KEYS={}, State=State, Acc=Acc, Const=Const, Params=Params,
+                        Tables=Tables, fill=fill, pre=pre, pre_at=pre_at, ref_pre=ref_pre)
+    return mod
+
+
+LAW_AT = law_from_module(_per_spring_module(), closes=True, amplitude=False)
+
 RATE = 2e-4  # layer thicknesses per cycle: a 0.6 s run at 30 Hz closes 0.36 % of each layer
 SETS = ['model.consolidation="steady-creep"', f"model.creep_rate={RATE}", "run.duration=0.6",
         'run.record=["displacement", "consolidation"]']
@@ -64,10 +83,35 @@ SETS = ['model.consolidation="steady-creep"', f"model.creep_rate={RATE}", "run.d
 @pytest.fixture(scope="module")
 def registered():
     register(LAW)
+    register(LAW_AT)
     assert "model.creep_rate" in ALL_KEYS
     yield LAW
+    unregister(LAW_AT.name)
     unregister(NAME)
-    assert NAME not in LAWS and "model.creep_rate" not in ALL_KEYS
+    assert NAME not in LAWS and LAW_AT.name not in LAWS and "model.creep_rate" not in ALL_KEYS
+
+
+@pytest.mark.parametrize("reference", ["absolute", "relative"])
+def test_a_per_spring_phase_does_what_its_loop_does(registered, reference):
+    """``pre_at`` (called inside the springs' loop of the absolute dampers' kernel) and ``pre``
+    (the loop the other kernel calls) give the same history, and the reference's."""
+    sets = SETS + [f'model.damping_reference="{reference}"']
+    _, rec_loop = simulate(load_scene("wheat-model-bin", sets))
+    at = [x.replace('"steady-creep"', f'"{LAW_AT.name}"') for x in sets]
+    sim_at, rec_at = simulate(load_scene("wheat-model-bin", at))
+    _, rec_ref = simulate(load_scene("wheat-model-bin", at), backend="numpy")
+    assert sim_at.law is LAW_AT
+    for name in ("settlement", "top_displacement", "displacement", "consolidation"):
+        scale = np.max(np.abs(rec_ref[name])) or 1.0
+        assert np.max(np.abs(rec_at[name] - rec_loop[name])) <= 1e-12 * scale, name
+        assert np.max(np.abs(rec_at[name] - rec_ref[name])) <= 1e-12 * scale, name
+
+
+def test_a_per_spring_phase_needs_its_loop():
+    mod = _per_spring_module()
+    del mod.pre, mod.ref_pre
+    with pytest.raises(ValueError, match="pre_at"):
+        law_from_module(mod, closes=True, amplitude=False)
 
 
 def test_an_outside_law_runs_in_the_compiled_kernel_and_the_reference(registered):

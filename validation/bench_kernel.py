@@ -8,14 +8,16 @@ default scene and a few component combinations, their ratio, and the driver's st
 rate (kernel plus drive sampling). With ``--before`` each case is also timed with REV
 (checked out into a temporary git worktree), alternating the two in separate processes
 and keeping the best of ``--rounds`` each, and the speed-up after/before is printed.
-Goals: the default scene (friction + wedge-in) >= 1.5x the kernel before the redesign
-of the kernel state, the linear undamped chain >= 3e8 layer-steps/s.
+Goals: the default scene (friction + wedge-in) and the default compaction scene (``--set
+model.consolidation="compaction"``) each >= 1.5x the kernel before the components' redesign
+(``--before c318ea2``), the linear undamped chain >= 3e8 layer-steps/s.
 
 ``--law-cost`` does the same for the default compaction scene (``--set
 model.consolidation="compaction"``): the calibrated law's share of its time, and wedge-in's
 in its place.
 
-``--breakdown`` measures where the default scene's time goes: in one process, the
+``--breakdown`` measures where the default scene's time goes (with ``--before``, REV's too,
+measured first): in one process, the
 default scene and the same scene with one piece of work left out are timed in turn
 (``--rounds`` x 4 alternations, best of each), and the share of the time that piece
 costs is printed (1 - t_without / t_with). These are the scene's own choices (energy
@@ -34,6 +36,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 CASES = [
     ("default: friction + wedge-in", []),
+    ("compaction law", ['model.consolidation="compaction"']),
     ("linear, no damping", ['model.contact="linear"', 'model.damping="none"', 'model.consolidation="none"']),
     ("viscous, no consolidation", ['model.damping="viscous"', "model.damping_ratio=0.05",
                                    'model.consolidation="none"']),
@@ -55,7 +58,8 @@ print(json.dumps(bench(load_scene(sys.argv[1], json.loads(sys.argv[2])), kernel_
 
 
 def _measure(tree, scene, sets, steps):
-    r = subprocess.run([sys.executable, "-c", _PROBE, scene, json.dumps(sets), str(steps)],
+    # run in the tree: ``python -c`` puts the working folder first on sys.path, ahead of PYTHONPATH
+    r = subprocess.run([sys.executable, "-c", _PROBE, scene, json.dumps(sets), str(steps)], cwd=tree,
                        env=dict(os.environ, PYTHONPATH=tree), capture_output=True, text=True, check=True)
     return json.loads(r.stdout.strip().splitlines()[-1])
 
@@ -74,48 +78,80 @@ COMPACTION_BREAKDOWN = [("the compaction law (consolidation none)", ['model.cons
                         ("wedge-in instead of the law", ['model.consolidation="wedge-in"'])]
 
 
-def _breakdown(rounds, steps, base=(), pieces=BREAKDOWN, title="left out of the default scene"):
-    """Per piece: the scene (``base`` on the default scene) with and without it, and the piece's share."""
-    import time
+#: the breakdown, run in a fresh process on this checkout or on REV's (``--before``), so that it
+#: imports what an older revision has too: per piece, the scene (base sets on the default scene)
+#: with and without it, timed in turn in one process (best of each), and the piece's share
+_BREAKDOWN_PROBE = """
+import json, sys, time
+import numpy as np
+from sim.core.state import Drive
+from sim.integrate import Simulation
+from sim.scene import load_scene
+base, pieces, steps, rounds, title = json.loads(sys.argv[1])
 
-    import numpy as np
+def prepared(sets):
+    sim = Simulation(load_scene("wheat-model-bin", list(base) + list(sets)))
+    sim.set_initial()
+    z, zd, om, ph = sim.excitation.sample(np.arange(steps + 1) * sim.dt)
+    rec = sim.make_recorder(capacity=steps // sim.rec_every + 2)
+    return sim, sim.bundles._replace(records=rec.records), Drive(z, zd, om, *ph), sim.state_block.copy()
 
-    from sim.api import Drive, Simulation, load_scene
+def timed(run):
+    sim, bundles, drive, state0 = run
+    sim.state_block[...] = state0
+    sim.acc_block[...] = 0.0
+    t0 = time.perf_counter()
+    sim.kernel(steps, 0, 0, bundles, drive)
+    return time.perf_counter() - t0
 
-    def prepared(sets):
-        sim = Simulation(load_scene("wheat-model-bin", list(base) + list(sets)))
-        sim.set_initial()
-        z, zd, om, ph = sim.excitation.sample(np.arange(steps + 1) * sim.dt)
-        rec = sim.make_recorder(capacity=steps // sim.rec_every + 2)
-        return sim, sim.bundles._replace(records=rec.records), Drive(z, zd, om, *ph), sim.state_block.copy()
-
-    def timed(run):
-        sim, bundles, drive, state0 = run
-        sim.state_block[...] = state0
-        sim.acc_block[...] = 0.0
-        t0 = time.perf_counter()
-        sim.kernel(steps, 0, 0, bundles, drive)
-        return time.perf_counter() - t0
-
-    print(f"{title:40s} {'with':>10s} {'without':>10s} {'share':>6s}")
-    for label, sets in pieces:
-        runs = (prepared([]), prepared(sets))
-        best = [min(timed(r) for _ in range(2)) for r in runs]  # compiles and warms both
-        for _ in range(4 * rounds):
-            best = [min(b, timed(r)) for b, r in zip(best, runs)]
-        n = runs[0][0].chain.n
-        print(f"{label:40s} {n * steps / best[0]:10.3e} {n * steps / best[1]:10.3e} {1 - best[1] / best[0]:6.0%}",
-              flush=True)
+print(f"{title:40s} {'with':>10s} {'without':>10s} {'share':>6s}")
+for label, sets in pieces:
+    runs = (prepared([]), prepared(sets))
+    best = [min(timed(r) for _ in range(2)) for r in runs]  # compiles and warms both
+    for _ in range(4 * rounds):
+        best = [min(b, timed(r)) for b, r in zip(best, runs)]
+    n = runs[0][0].chain.n
+    print(f"{label:40s} {n * steps / best[0]:10.3e} {n * steps / best[1]:10.3e} {1 - best[1] / best[0]:6.0%}",
+          flush=True)
+"""
 
 
-def _law_cost(rounds, steps):
+def _breakdown(tree, rounds, steps, base=(), pieces=BREAKDOWN, title="left out of the default scene"):
+    """The breakdown on ``tree`` (this checkout: ROOT), in its own process (see _BREAKDOWN_PROBE)."""
+    spec = json.dumps([list(base), [list(p) for p in pieces], steps, rounds, title])
+    subprocess.run([sys.executable, "-c", _BREAKDOWN_PROBE, spec], cwd=tree, env=dict(os.environ, PYTHONPATH=tree),
+                   check=True)
+
+
+def _law_cost(tree, rounds, steps):
     """The compaction law's cost on the default compaction scene: with it, without it, wedge-in instead."""
     from sim.api import load_scene
 
     scene = load_scene("wheat-model-bin", COMPACTION)
     # the chain the law runs on, said explicitly, so that leaving the law out changes nothing else
     same = [f'model.{k}="{scene.get("model." + k)}"' for k in ("contact", "damping", "damping_reference")]
-    _breakdown(rounds, steps, COMPACTION + same, COMPACTION_BREAKDOWN, "left out of the compaction scene")
+    _breakdown(tree, rounds, steps, COMPACTION + same, COMPACTION_BREAKDOWN, "left out of the compaction scene")
+
+
+def _worktree(rev):
+    """REV checked out into a temporary git worktree (removed by the caller)."""
+    tree = os.path.join(tempfile.mkdtemp(prefix="bench-before-"), "tree")
+    subprocess.run(["git", "-C", ROOT, "worktree", "add", "--detach", tree, rev], check=True, capture_output=True)
+    return tree
+
+
+def _breakdowns(args, tree):
+    """The breakdown (or the law's cost) of this checkout, and with ``--before`` of REV first."""
+    run = _breakdown if args.breakdown else _law_cost
+    try:
+        if tree:
+            print(f"before ({args.before}):", flush=True)
+            run(tree, args.rounds, args.steps // 2)
+            print("after (this checkout):", flush=True)
+        run(ROOT, args.rounds, args.steps // 2)
+    finally:
+        if tree:
+            subprocess.run(["git", "-C", ROOT, "worktree", "remove", "--force", tree], capture_output=True)
 
 
 def main(argv=None):
@@ -127,15 +163,9 @@ def main(argv=None):
     p.add_argument("--law-cost", action="store_true",
                    help="only the compaction law's share of the default compaction scene's time")
     args = p.parse_args(argv)
-    if args.breakdown:
-        return _breakdown(args.rounds, args.steps // 2)
-    if args.law_cost:
-        return _law_cost(args.rounds, args.steps // 2)
-    tree = None
-    if args.before:
-        tree = os.path.join(tempfile.mkdtemp(prefix="bench-before-"), "tree")
-        subprocess.run(["git", "-C", ROOT, "worktree", "add", "--detach", tree, args.before], check=True,
-                       capture_output=True)
+    tree = _worktree(args.before) if args.before else None
+    if args.breakdown or args.law_cost:
+        return _breakdowns(args, tree)
     head = f"{'case':30s} {'kernel':>10s} {'reference':>10s} {'ratio':>6s} {'stepping':>10s}"
     print(head + (f" {'before':>10s} {'speed-up':>8s}" if tree else ""))
     try:

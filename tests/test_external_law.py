@@ -43,10 +43,16 @@ QMAX, RATE_ROW = range(len(Const._fields))
 
 
 @jit(inline="always")
+def pre_at(rows, crows, lp, closure, dn, i):
+    """Spring i's step (the per-spring form, which the absolute dampers' kernel calls inside its loop)."""
+    rows[CYCLES, i] += dn
+    closure[i] = min(crows[RATE_ROW, i] * rows[CYCLES, i], crows[QMAX, i])
+
+
+@jit(inline="always")
 def pre(rows, crows, lp, closure, dn):
     for i in range(closure.size):
-        rows[CYCLES, i] += dn
-        closure[i] = min(crows[RATE_ROW, i] * rows[CYCLES, i], crows[QMAX, i])
+        pre_at(rows, crows, lp, closure, dn, i)
 
 
 def ref_pre(b, dn):
@@ -55,14 +61,9 @@ def ref_pre(b, dn):
     b.state.closure[:] = np.minimum(lc.rate * ls.cycles, lc.closure_max)
 
 
+#: the law with its loop only (this module's ``pre_at`` is not handed over)
 LAW = law_from_module(sys.modules[__name__], closes=True, amplitude=False)
-
-
-@jit(inline="always")
-def pre_at(rows, crows, lp, closure, dn, i):
-    """The same law per spring, as the kernel of the absolute dampers calls it inside its loop."""
-    rows[CYCLES, i] += dn
-    closure[i] = min(crows[RATE_ROW, i] * rows[CYCLES, i], crows[QMAX, i])
+LAW.pre_at = None
 
 
 def _per_spring_module():

@@ -45,7 +45,7 @@ class Assembly:
     law_blocks: tuple
 
 
-def _variant(scene, damping, quadrature, law):
+def _variant(scene, chain, damping, quadrature, law):
     m = scene.section("model")
     friction_abs = damping.kind == "friction" and not damping.relative
     transient = quadrature and scene.get("excitation.type") != "none" and m["transient_damping"] > 0.0
@@ -59,6 +59,7 @@ def _variant(scene, damping, quadrature, law):
         est_rel=damping.kind == "friction" and damping.relative,
         energy=scene.get("run.energy", True),
         container=damping.container and damping.kind != "none",
+        wall=chain.ground is not None,
         law=law.name,
     )
 
@@ -143,12 +144,14 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
     n = chain.n
     quadrature = is_quadrature(damping)
     law = law_for(m["consolidation"])
-    variant = _variant(scene, damping, quadrature, law)
+    variant = _variant(scene, chain, damping, quadrature, law)
     const_block, const = packed(Const, n)
     const.mass[:] = chain.mass
     const.invm[:] = 1.0 / chain.mass
     const.weight[:] = chain.weight
     const.preload[:] = chain.preload
+    if chain.ground is not None:
+        const.ground[:] = chain.ground
     if damping.kind in ("friction", "coulomb"):
         const.capacity[:] = damping.capacity
         const.cap[:] = damping.cap

@@ -101,7 +101,7 @@ def stability_limit(chain, damping=None, scheme=None):
     lie in the tableau's region, which holds a left half-disk of radius ``scheme.radius``.
     """
     scheme = scheme or CentralDifference
-    rate = gershgorin_omega_max(chain.mass, chain.stiffness_max)
+    rate = gershgorin_omega_max(chain.mass, chain.stiffness_max, chain.ground)
     if scheme.explicit_damping and damping is not None and damping.coefficient is not None:
         c = damping.coefficient / chain.mass
         if damping.reference == "relative":
@@ -114,7 +114,7 @@ def stability_limit(chain, damping=None, scheme=None):
 def needed_dt(chain, excitation, run, unilateral=False, limit=None):
     """The step ``dt = "auto"`` needs before it is fitted to ``record_interval`` (s); ``limit``:
     the scheme's stability limit (:func:`stability_limit`, default the central difference's)."""
-    w_max = gershgorin_omega_max(chain.mass, chain.stiffness_max)
+    w_max = gershgorin_omega_max(chain.mass, chain.stiffness_max, chain.ground)
     dt = run["dt_safety"] * (stability_limit(chain) if limit is None else limit)
     if unilateral:
         # impacts must be resolved: a contact lasts at least pi / w_max; give it
@@ -353,7 +353,7 @@ class Simulation:
                                            stability_limit(chain, self.damping, scheme))
         if run["dt"] != "auto" and self.dt >= self.dt_limit and not allow_unstable:
             raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s of {scheme.name} "
-                             f"(w_max = {gershgorin_omega_max(chain.mass, chain.stiffness_max):.6g} rad/s), got "
+                             f"(w_max = {gershgorin_omega_max(chain.mass, chain.stiffness_max, chain.ground):.6g} rad/s), got "
                              f"{self.dt:g}; use --allow-unstable to run anyway", key="run.dt", source=scene.source)
         self.rec_every = max(1, round(run["record_interval"] / self.dt))
         self.n_steps = int(round(run["duration"] / self.dt))

@@ -49,7 +49,7 @@ def harmonic_ratio(chain, frequency, xi, i_arch):
     from sim.modes import natural_modes
 
     w = 2.0 * math.pi * frequency
-    found = natural_modes(chain.mass, chain.stiffness)
+    found = natural_modes(chain.mass, chain.stiffness, ground=chain.ground)
     mphi = chain.mass[:, None] * found.shapes.T
     c = mphi @ np.diag(2.0 * xi * np.sqrt(np.maximum(found.omega2, 0.0))) @ mphi.T
     rhs = np.zeros(chain.n, complex)

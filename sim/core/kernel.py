@@ -139,17 +139,27 @@ def est_alpha(params, h, w):
 
 
 @jit(inline="always")
-def _net(fs, weight, i):
+def _net(fs, weight, fw, i, wall):
+    """Net elastic and gravity force on layer i: the springs', and with ``wall`` its wall spring's ``fw``."""
     above = fs[i - 1] if i > 0 else 0.0
+    if wall:
+        return fs[i] - above - weight[i] + fw[i]
     return fs[i] - above - weight[i]
 
 
 @jit(inline="always")
-def coulomb_absolute(b, h):
+def wall_forces(x, ground, zk, fw):
+    """Each layer's wall spring force g (z - x) at step n (sim.model.wall)."""
+    for i in range(x.size):
+        fw[i] = ground[i] * (zk - x[i])
+
+
+@jit(inline="always")
+def coulomb_absolute(b, h, V):
     """Each layer's Coulomb element: the impulse never reverses the velocity it acts on."""
     c, v, vnew, fs = b.const, b.state.v, b.scratch.vnew, b.scratch.fs
     for i in range(v.size):
-        vt = v[i] + h * _net(fs, c.weight, i) / c.mass[i]
+        vt = v[i] + h * _net(fs, c.weight, b.scratch.fw, i, V.wall) / c.mass[i]
         limit = h * c.capacity[i] / c.mass[i]
         if vt > limit:
             vnew[i] = vt - limit
@@ -160,7 +170,7 @@ def coulomb_absolute(b, h):
 
 
 @jit(inline="always")
-def coulomb_relative(b, h, zdk):
+def coulomb_relative(b, h, zdk, V):
     """Relative Coulomb elements: projected Gauss-Seidel on the impulses p_i.
 
     Element i acts +p on layer i and -p on layer i+1 (the floor is kinematic). Returns
@@ -171,7 +181,7 @@ def coulomb_relative(b, h, zdk):
     n = v.size
     limmax = 0.0
     for i in range(n):
-        vnew[i] = v[i] + h * _net(fs, c.weight, i) / mass[i]
+        vnew[i] = v[i] + h * _net(fs, c.weight, b.scratch.fw, i, V.wall) / mass[i]
         p[i] = 0.0
         if h * c.capacity[i] > limmax:
             limmax = h * c.capacity[i]
@@ -206,12 +216,12 @@ def coulomb_relative(b, h, zdk):
 
 
 @jit(inline="always")
-def modal_update(b):
+def modal_update(b, V):
     """Modal damping: v+ = A v- + B F with the dense operators of sim.model.damping."""
     a, bb, v, vnew, fs, net = b.tables.modal_a, b.tables.modal_b, b.state.v, b.scratch.vnew, b.scratch.fs, b.scratch.net
     n = v.size
     for i in range(n):
-        net[i] = _net(fs, b.const.weight, i)
+        net[i] = _net(fs, b.const.weight, b.scratch.fw, i, V.wall)
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -247,7 +257,7 @@ def relative_viscous(b, h, zdk, V):
         ci = _acting(coef[i], fs[i], V.unilateral)
         ca = _acting(coef[i - 1], fs[i - 1], V.unilateral) if i > 0 else 0.0
         diag = 2.0 * c.mass[i] / h + ca + ci
-        r = 2.0 * c.mass[i] * v[i] / h + _net(fs, c.weight, i)
+        r = 2.0 * c.mass[i] * v[i] / h + _net(fs, c.weight, b.scratch.fw, i, V.wall)
         if i + 1 == n:
             r += ci * zdk
         if i > 0:
@@ -271,12 +281,12 @@ def relative_viscous(b, h, zdk, V):
 def general_velocity(b, h, zdk, V):
     """Velocity update of the relative, Coulomb and modal dampers; returns the floor damper force."""
     if V.damping == COULOMB and not V.relative:
-        coulomb_absolute(b, h)
+        coulomb_absolute(b, h, V)
         return 0.0
     if V.damping == COULOMB:
-        return coulomb_relative(b, h, zdk)
+        return coulomb_relative(b, h, zdk, V)
     if V.damping == MODAL:
-        modal_update(b)
+        modal_update(b, V)
         return 0.0
     return relative_viscous(b, h, zdk, V)
 
@@ -285,7 +295,8 @@ def general_velocity(b, h, zdk, V):
 def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V, closes):
     """Damper-force bookkeeping, record, estimators, friction update and drift after a general update.
 
-    Returns (dissipation, kinetic, elastic, settlement, wall work = 0) sums of the step.
+    Returns (dissipation, kinetic, elastic, settlement, wall work) sums of the step: the wall
+    work is the container's through the wall springs (``V.wall``, trapezoidal), else 0.
     """
     c, s, sc = b.const, b.state, b.scratch
     x, v, vnew, fs = s.x, s.v, sc.vnew, sc.fs
@@ -295,9 +306,14 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
     ke = 0.0
     el = 0.0
     settle = 0.0
+    wall = 0.0
+    dz = zk - b.acc.zprev[0]
     for i in range(n):
+        if V.wall and V.energy and started:
+            fw_prev = c.ground[i] * (zk - dz - x[i] + h * v[i])
+            wall += 0.5 * dz * (sc.fw[i] + fw_prev)
         if V.energy:
-            fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, i)
+            fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, b.scratch.fw, i, V.wall)
             if started:
                 diss -= 0.5 * h * v[i] * (s.fd[i] + fdi)
             s.fd[i] = fdi
@@ -305,6 +321,8 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
             if V.energy:
                 ke += 0.5 * c.mass[i] * v[i] * vnew[i]
                 el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
+                if V.wall:
+                    el += 0.5 * c.ground[i] * (x[i] - zk) * (x[i] - zk)
             if closes:
                 settle += s.closure[i]
             record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
@@ -326,7 +344,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
     for i in range(n):
         v[i] = vnew[i]
         x[i] += h * vnew[i]
-    return diss, ke, el, settle, 0.0
+    return diss, ke, el, settle, wall
 
 
 @jit(inline="always")
@@ -372,18 +390,24 @@ def total(a):
 
 
 @jit(inline="always")
-def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, t, jq, bq, w, sph, cph, zdk, dz, h,
-                  started, observing, V):
-    """The velocity update of a diagonal damper from the springs' forces ``fs``, and the damper's
-    work, each layer its own sum (``dsum``, ``wsum``: no chain of additions across the layers, so
-    the pass vectorizes). With ``observing`` the new velocities go to ``vnew`` (the record and the
-    estimate read step n), else the layers drift at once."""
+def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, t, jq, bq, w, sph, cph, zk, zdk,
+                  dz, h, ground, started, observing, V):
+    """The velocity update of a diagonal damper from the springs' forces ``fs`` (and with
+    ``V.wall`` each layer's wall spring ``ground``, a force g (z - x)), and the damper's and the
+    wall's work, each layer its own sum (``dsum``, ``wsum``: no chain of additions across the
+    layers, so the pass vectorizes). With ``observing`` the new velocities go to ``vnew`` (the
+    record and the estimate read step n), else the layers drift at once."""
     damped = V.damping != NONE and (not V.quadrature or V.dashpot)
     tracked = V.energy and (damped or V.quadrature)
     inv_h = 1.0 / h
     for i in range(x.size):
         fnet = fs[i] - (fs[i - 1] if i > 0 else 0.0) - weight[i]
         vi = v[i]
+        if V.wall:
+            fw = ground[i] * (zk - x[i])
+            fnet += fw
+            if V.energy and started:  # the container's work through the wall spring, trapezoidal
+                wsum[i] += 0.5 * dz * (fw + ground[i] * (zk - dz - x[i] + h * vi))
         if V.quadrature:
             # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
             # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
@@ -418,15 +442,17 @@ def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, ws
 
 @jit(inline="always")
 def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vbar, ekin, epot, kinds, layer, row, V,
-                closes):
+                closes, ground, zk):
     """The record of step n (before the drift; ``vnew``: v_{n+1/2}): the per-layer rows, and the
-    kinetic and elastic energy and the settlement, returned."""
+    kinetic and elastic energy (the wall springs' included) and the settlement, returned."""
     n = x.size
     for i in range(n):
         vbar[i] = 0.5 * (v[i] + vnew[i])
         if V.energy:
             ekin[i] = 0.5 * mass[i] * v[i] * vnew[i]
             epot[i] = spring_energy(fs[i], preload[i], stiff[i], V.unilateral) + weight[i] * x[i]
+            if V.wall:
+                epot[i] += 0.5 * ground[i] * (x[i] - zk) * (x[i] - zk)
     ke = total(ekin) if V.energy else 0.0
     el = total(epot) if V.energy else 0.0
     settle = 0.0
@@ -460,7 +486,7 @@ def _fold_sums(acc, dsum, wsum, V):
     if V.energy:
         acc.diss[0] += total(dsum)
         dsum[:] = 0.0
-        if V.container:
+        if V.container or V.wall:
             acc.work[0] += total(wsum)
             wsum[:] = 0.0
 
@@ -587,7 +613,7 @@ def _build_diagonal(V, law):
         p, s, acc, c, sc, lp = b.params, b.state, b.acc, b.const, b.scratch, b.law.params
         n, h, rows, crows = s.x.size, p.dt, b.law.rows, b.law.crows
         x, v, fd, coef, stiff, closure = s.x, s.v, s.fd, s.coef, s.stiff, s.closure
-        preload, weight, invm, mass = c.preload, c.weight, c.invm, c.mass
+        preload, weight, invm, mass, ground = c.preload, c.weight, c.invm, c.mass, c.ground
         fs, fa, fb, vnew, dsum, wsum = sc.fs, sc.fa, sc.fb, sc.vnew, sc.dsum, sc.wsum
         if damped:
             for i in range(n):
@@ -602,11 +628,12 @@ def _build_diagonal(V, law):
             forces(x, fs, preload, stiff, closure, zk, rows, crows, lp, dn, V.unilateral)
             jq, bq = (int(drive.qrow[k]), drive.qblend[k]) if V.quadrature else (0, 0.0)
             velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, b.tables, jq, bq, w, sph,
-                          cph, zdk, zk - acc.zprev[0], h, started, recording or estimating, V)
+                          cph, zk, zdk, zk - acc.zprev[0], h, ground, started, recording or estimating, V)
             ke, el, settle = 0.0, 0.0, 0.0
             if recording:  # the passes that read step n, then the drift
                 ke, el, settle = record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, s.theta, sc.vbar,
-                                             sc.ekin, sc.epot, p.record, b.records.layer, rec_count, V, closes)
+                                             sc.ekin, sc.epot, p.record, b.records.layer, rec_count, V, closes,
+                                             ground, zk)
             if estimating:
                 estimate_pass(x, v, vnew, zk, zdk, w, sph, cph, est_alpha(p, h, w), s.mean, s.re, s.im, s.amp, coef,
                               c.capacity, mass, c.cap, invm, fa, fb, h, p.friction_form, V, friction)
@@ -662,9 +689,12 @@ def _build_general(V, law):
             started, top = acc.started[0] > 0.0, s.x[0]
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
             forces(s.x, fs, c.preload, s.stiff, s.closure, zk, rows, crows, lp, dn, V.unilateral)
+            if V.wall:
+                wall_forces(s.x, c.ground, zk, b.scratch.fw)
             fdfl = general_velocity(b, h, drive.zd[k], V)
-            diss, ke, el, settle, _wall = post_pass(b, k, zk, drive.zd[k], w, drive.sin[k], drive.cos[k], recording,
+            diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, drive.sin[k], drive.cos[k], recording,
                                                     rec_count, estimating, started, V, closes)
+            acc.work[0] += wall
             floor_work(acc, zk, fs[n - 1], fdfl, diss, started, V.energy)
             if recording:
                 rec_count = record(rows, acc, b.records.scalar, rec_count, zk, top, ke, el, settle)

@@ -67,11 +67,17 @@ def _coulomb_relative(vt, mass, lim, zd):
     return v, p
 
 
+def _elastic(V, b, f, zk):
+    """Net elastic and gravity force on each layer: the springs, and with ``V.wall`` the wall's g (z - x)."""
+    force = net(f, b.const.weight)
+    return force + b.const.ground * (zk - b.state.x) if V.wall else force
+
+
 def _velocity(V, b, f, k, drive):
     """New velocities v_{n+1/2} and the force of a relative floor element (phase 1)."""
     c, s, h = b.const, b.state, b.params.dt
     mass, invm, v, coef = c.mass, c.invm, s.v, s.coef
-    force = net(f, c.weight)
+    force = _elastic(V, b, f, drive.z[k])
     w = drive.omega[k]
     if V.quadrature:
         # Appendix A: force amplitude in quadrature with the drive phase, and the dashpot
@@ -112,9 +118,12 @@ def _velocity(V, b, f, k, drive):
 def _energy_sums(V, b, f, vn, fdfl, zk):
     """Damper-force bookkeeping and the floor's work over the step (trapezoidal sums)."""
     c, s, acc, h = b.const, b.state, b.acc, b.params.dt
-    fd = c.mass * (vn - s.v) / h - net(f, c.weight) if V.damping != NONE else np.zeros(s.v.size)
+    fd = c.mass * (vn - s.v) / h - _elastic(V, b, f, zk) if V.damping != NONE else np.zeros(s.v.size)
     if acc.started[0]:
         dz = zk - acc.zprev[0]
+        if V.wall:  # the container's work through the wall springs (trapezoidal)
+            x_prev = s.x - h * s.v
+            acc.work[0] += 0.5 * dz * np.sum(c.ground * (zk - s.x) + c.ground * (acc.zprev[0] - x_prev))
         moved = h * s.v - dz if V.container else h * s.v
         acc.diss[0] += -0.5 * np.sum(moved * (s.fd + fd)) + 0.5 * (acc.fdfl[0] + fdfl) * dz
         wall = 0.5 * dz * np.sum(s.fd + fd) if V.container else 0.0
@@ -126,6 +135,8 @@ def _energy_sums(V, b, f, vn, fdfl, zk):
 def _record(V, b, f, vn, zk, row, closes):
     c, s, acc = b.const, b.state, b.acc
     ke, el = energies(s.x, s.v, vn, f, c.mass, c.weight, c.preload, s.stiff, V.unilateral) if V.energy else (0, 0)
+    if V.energy and V.wall:
+        el += np.sum(0.5 * c.ground * (s.x - zk) ** 2)
     r = b.records.scalar[row]
     r[:] = (sum(s.closure.tolist()) if closes else 0.0, zk, s.x[0], ke, el, acc.diss[0] + acc.cons[0], acc.work[0])  # left to right
     acc.maxe[0] = max(acc.maxe[0], ke + el)

@@ -42,6 +42,7 @@ Const = namedtuple("Const", [
     "preload",      # Pa, static compressive force of the spring below each layer
     "capacity",     # Pa, friction capacity (friction/coulomb dampers), else 0
     "cap",          # N s/m per m^2, upper bound of the equivalent friction coefficient
+    "ground",       # N/m per m^2, each layer's spring to the container (the wall, sim.model.wall), else 0
 ])
 
 State = namedtuple("State", [
@@ -110,6 +111,7 @@ Scratch = namedtuple("Scratch", [
     "rhs",      # Thomas sweep: right-hand sides, then time-centred velocities (relative dampers)
     "upper",    # Thomas sweep: modified upper coefficients
     "impulse",  # N s/m^2, Coulomb impulses of the relative elements in this step
+    "fw",       # Pa, each layer's wall spring force at step n (general kernel with a wall)
     "dsum",     # J/m^2, each layer's damper dissipation since the last record (diagonal dampers)
     "wsum",     # J/m^2, each layer's damper work on the chain from the container since then
     "vbar",     # m/s, time-centred velocities at a recorded step
@@ -139,6 +141,7 @@ Variant = namedtuple("Variant", [
     "est_rel",        # lock-in estimator of each spring's relative amplitude
     "energy",         # energy bookkeeping (work, dissipation, kinetic and elastic energy)
     "container",      # absolute dampers act on the velocity relative to the container (floor and walls)
+    "wall",           # each layer held to the container by a spring (sim.model.wall)
     "law",            # str, the consolidation law (its phases: the Law handed to the kernel factory)
 ])
 

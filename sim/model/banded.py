@@ -72,12 +72,14 @@ def check_options(tol, max_iter, relaxation):
             check_number("--relaxation", relaxation, lo=0.0, hi=1.0, lo_open=True))
 
 
-def floor_driven(mass, stiffness, omega, c_abs, z=1.0, container=False):
+def floor_driven(mass, stiffness, omega, c_abs, z=1.0, container=False, ground=None):
     """Layer amplitudes (complex (n,)) for floor amplitude ``z`` (the tridiagonal solve).
 
     stiffness : ndarray, shape (n,)  complex springs ``k_i`` (relative dampers included)
     c_abs : ndarray, shape (n,)  absolute dampers; with ``container`` they resist the
         velocity relative to the floor, i w c (X_i - Z), so each also loads its layer by i w c Z
+    ground : ndarray, shape (n,) or None  each layer's spring to the container (the wall,
+        :mod:`sim.model.wall`): g_i (X_i - Z), so each also loads its layer by g_i Z
     """
     n = mass.size
     k = np.asarray(stiffness, complex)
@@ -89,6 +91,9 @@ def floor_driven(mass, stiffness, omega, c_abs, z=1.0, container=False):
     rhs = np.zeros(n, complex)
     if container:
         rhs += 1j * omega * np.asarray(c_abs) * z
+    if ground is not None:
+        ab[1] += ground
+        rhs += ground * z
     rhs[-1] += k[-1] * z
     return solve_banded((1, 1), ab, rhs, check_finite=False)
 
@@ -134,7 +139,7 @@ def solve(chain, damping, omega, amplitude, applied_at="floor", tol=1e-9, max_it
 
     def respond(c):
         c_abs, k = (np.zeros(chain.n), s + 1j * omega * c) if damping.relative else (c, s.astype(complex))
-        x1 = floor_driven(chain.mass, k, omega, c_abs, container=damping.container)
+        x1 = floor_driven(chain.mass, k, omega, c_abs, container=damping.container, ground=chain.ground)
         if applied_at == "floor":
             return amplitude * x1, complex(amplitude)
         if x1[0] == 0 or not np.isfinite(x1[0]):

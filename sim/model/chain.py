@@ -27,6 +27,7 @@ from sim.core.vector import net_forces, spring_forces  # noqa: F401  (the chain'
 from sim.errors import SceneError
 from sim.model.packing import (RATIO_DENSEST, THETA_DENSEST, density_ratio, spring_stiffness,
                                structure_angle_from_ratio)
+from sim.model.wall import wall_springs
 from sim.model.twin import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_fill, twin_rigidity
 
 
@@ -43,6 +44,8 @@ class Chain:
         preload differences so that the static state is exactly balanced
     thickness, height : ndarray, shape (n,)  m; layer thickness, centre above floor
     theta : ndarray, shape (n,) or None  deg, structure angle
+    ground : ndarray, shape (n,) or None  N/m per m^2; each layer's spring to the container
+        (the wall, :mod:`sim.model.wall`), None without a wall
     """
 
     mass: np.ndarray
@@ -55,6 +58,7 @@ class Chain:
     theta: np.ndarray | None = None
     overburden: np.ndarray | None = None
     per_area: bool = True
+    ground: np.ndarray | None = None
     material: dict = field(default_factory=dict)
 
     @property
@@ -74,8 +78,9 @@ class Chain:
         return "Pa" if self.per_area else "N"
 
     def stiffness_matrix(self):
-        """Dense fixed-free stiffness matrix (tests, small chains)."""
-        return laplacian_dense(self.stiffness)
+        """Dense fixed-free stiffness matrix (tests, small chains), with the wall springs on its diagonal."""
+        k = laplacian_dense(self.stiffness)
+        return k + np.diag(self.ground) if self.ground is not None else k
 
     def model_arrays(self):
         """name -> (array, unit) written to /model of a history."""
@@ -89,6 +94,8 @@ class Chain:
             out["height"] = (self.height, "m")
         if self.theta is not None:
             out["structure_angle"] = (self.theta, "deg")
+        if self.ground is not None:
+            out["wall_stiffness"] = (self.ground, self.stiffness_unit)
         return out
 
 
@@ -105,16 +112,18 @@ def tridiagonal(s):
     return diag, -s[:-1]
 
 
-def gershgorin_omega_max(mass, stiffness):
+def gershgorin_omega_max(mass, stiffness, ground=None):
     """Upper bound (rad/s) of the chain's highest natural frequency.
 
     Gershgorin's theorem on M^-1 K (similar to M^-1/2 K M^-1/2): every eigenvalue
-    lies below max_i (|K_ii| + sum_j |K_ij|) / m_i = 2 (s_{i-1} + s_i) / m_i. It is
-    exact in the limit for a uniform chain (2 sqrt(s/m)) and stays a valid bound
-    however much the stiffness varies from layer to layer.
+    lies below max_i (|K_ii| + sum_j |K_ij|) / m_i = (2 (s_{i-1} + s_i) + g_i) / m_i,
+    ``g_i`` a spring to the container (the wall, on the diagonal only). It is exact in
+    the limit for a uniform chain (2 sqrt(s/m)) and stays a valid bound however much
+    the stiffness varies from layer to layer.
     """
     above = np.concatenate(([0.0], stiffness[:-1]))
-    return float(np.sqrt(np.max(2.0 * (above + stiffness) / mass)))
+    diag = 2.0 * (above + stiffness) + (ground if ground is not None else 0.0)
+    return float(np.sqrt(np.max(diag / mass)))
 
 
 def _structure_angle(mat, source):
@@ -184,7 +193,7 @@ def build_chain(scene):
     }
     return Chain(mass, stiff, stiff_max, preload, _weights(preload), thickness=thickness, height=centre,
                  theta=np.full(n, theta), overburden=model["g"] * np.cumsum(mass), per_area=True,
-                 material=material)
+                 material=material, ground=wall_springs(scene, thickness))
 
 
 def _weights(preload):

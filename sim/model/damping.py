@@ -123,7 +123,7 @@ def friction_capacity(chain, form):
 
 def omega_first(chain):
     """Fundamental angular frequency of the chain (rad/s), from :func:`sim.model.eigen.natural_modes`."""
-    return float(math.sqrt(max(natural_modes(chain.mass, chain.stiffness, count=1, vectors=False).omega2[0], 0.0)))
+    return float(math.sqrt(max(natural_modes(chain.mass, chain.stiffness, count=1, vectors=False, ground=chain.ground).omega2[0], 0.0)))
 
 
 def build_damping(scene, chain):
@@ -151,7 +151,7 @@ def build_damping(scene, chain):
             coef = 2.0 * ratio * w1 * chain.mass if ref == "absolute" else 2.0 * ratio * chain.stiffness / w1
         return Damping("viscous", ref, coefficient=coef, ratio=ratio, mass=chain.mass)
     form = m["friction_form"] if kind == "friction" else "eq-4-3"
-    cap = chain.mass * gershgorin_omega_max(chain.mass, chain.stiffness_max)
+    cap = chain.mass * gershgorin_omega_max(chain.mass, chain.stiffness_max, chain.ground)
     return Damping(kind, ref, capacity=friction_capacity(chain, form), cap=cap, form=form, mass=chain.mass)
 
 
@@ -161,7 +161,7 @@ def modal_operators(chain, ratio, dt):
     Every mode j gets the damping ratio ``ratio``. Returns A, B (n, n) with
     v_{n+1/2} = A v_{n-1/2} + B F_n, from (M/h + C/2) v+ = (M/h - C/2) v- + F.
     """
-    modes = natural_modes(chain.mass, chain.stiffness)
+    modes = natural_modes(chain.mass, chain.stiffness, ground=chain.ground)
     mphi = chain.mass[:, None] * modes.shapes.T
     c = mphi @ np.diag(2.0 * ratio * np.sqrt(np.maximum(modes.omega2, 0.0))) @ mphi.T
     m = np.diag(chain.mass)

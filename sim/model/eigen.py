@@ -61,29 +61,34 @@ def check_count(count, n):
     return check_int("--count", count, 1, n, "the number of layers")
 
 
-def scaled_tridiagonal(mass, stiffness):
-    """Diagonal and off-diagonal of ``M^-1/2 K M^-1/2``."""
+def scaled_tridiagonal(mass, stiffness, ground=None):
+    """Diagonal and off-diagonal of ``M^-1/2 K M^-1/2`` (``ground``: springs to the container, on the diagonal)."""
     d, e = tridiagonal(np.asarray(stiffness, float))
+    if ground is not None:
+        d = d + ground
     r = 1.0 / np.sqrt(np.asarray(mass, float))
     return d * r * r, e * r[:-1] * r[1:]
 
 
-def stretch_quotient(mass, stiffness, vectors):
-    """Rayleigh quotient ``phi^T K phi / phi^T M phi`` from spring stretches.
+def stretch_quotient(mass, stiffness, vectors, ground=None):
+    """Rayleigh quotient ``phi^T K phi / phi^T M phi`` from spring stretches (and the wall springs' own).
 
     vectors : ndarray, shape (k, n)  displacement shapes (any normalisation), top first
     """
     x = np.atleast_2d(vectors)
     below = np.concatenate((x[:, 1:], np.zeros((x.shape[0], 1))), axis=1)
     stretch = x - below
-    return np.sum(stiffness * stretch**2, axis=1) / np.sum(mass * x**2, axis=1)
+    energy = np.sum(stiffness * stretch**2, axis=1)
+    if ground is not None:
+        energy = energy + np.sum(ground * x**2, axis=1)
+    return energy / np.sum(mass * x**2, axis=1)
 
 
-def shoot(mass, stiffness, omega2):
+def shoot(mass, stiffness, omega2, ground=None):
     """Free-vibration shapes for trial eigenvalues, marched down from the free top.
 
-    Spring i carries the inertia force of layers 0..i, ``T_i = w^2 sum m_j x_j``,
-    and stretches by ``T_i / s_i``: the march works on stretches, never on
+    Spring i carries the inertia force of layers 0..i less their wall springs' pull,
+    ``T_i = sum (w^2 m_j - g_j) x_j``, and stretches by ``T_i / s_i``: the march works on stretches, never on
     differences of large terms, so a low mode keeps its relative accuracy.
     omega2 : ndarray, shape (k,)  returns ndarray, shape (k, n), top first
     """
@@ -93,7 +98,7 @@ def shoot(mass, stiffness, omega2):
     tension = np.zeros_like(w2)
     for i in range(mass.size):
         x[:, i] = xi
-        tension += w2 * mass[i] * xi
+        tension += (w2 * mass[i] - (ground[i] if ground is not None else 0.0)) * xi
         xi = xi - tension / stiffness[i]
     return x
 
@@ -104,7 +109,7 @@ def sign_bottom_positive(shapes):
     return shapes * sign[:, None]
 
 
-def natural_modes(mass, stiffness, count=None, vectors=True):
+def natural_modes(mass, stiffness, count=None, vectors=True, ground=None):
     """Lowest ``count`` natural modes of the fixed-free chain.
 
     Parameters
@@ -113,6 +118,8 @@ def natural_modes(mass, stiffness, count=None, vectors=True):
     stiffness : ndarray, shape (n,)  N/m per m^2 (raw chain: N/m); spring below each layer
     count : int or None  number of modes (default: all)
     vectors : bool  also compute the mass-normalised shapes
+    ground : ndarray, shape (n,) or None  each layer's spring to the container (the wall,
+        :mod:`sim.model.wall`); None: the thesis' chain
 
     Returns
     -------
@@ -122,7 +129,7 @@ def natural_modes(mass, stiffness, count=None, vectors=True):
     stiffness = np.asarray(stiffness, float)
     n = mass.size
     count = check_count(count, n)
-    d, e = scaled_tridiagonal(mass, stiffness)
+    d, e = scaled_tridiagonal(mass, stiffness, ground)
     select = "a" if count == n else "i"
     rng = None if count == n else (0, count - 1)
     if not vectors:
@@ -131,8 +138,8 @@ def natural_modes(mass, stiffness, count=None, vectors=True):
         k = int(np.searchsorted(lam, np.finfo(float).eps * norm / REFINE_BELOW))
         if k:
             lam = lam.copy()
-            lam[:k] = stretch_quotient(mass, stiffness, shoot(mass, stiffness, lam[:k]))
+            lam[:k] = stretch_quotient(mass, stiffness, shoot(mass, stiffness, lam[:k], ground), ground)
         return Modes(lam, None)
     _, v = eigh_tridiagonal(d, e, select=select, select_range=rng)
     shapes = (v / np.sqrt(mass)[:, None]).T  # phi = M^-1/2 v is mass-normalised
-    return Modes(stretch_quotient(mass, stiffness, shapes), sign_bottom_positive(shapes))
+    return Modes(stretch_quotient(mass, stiffness, shapes, ground), sign_bottom_positive(shapes))

@@ -8,6 +8,7 @@ checked here so that Python callers and the command line share one set of errors
 import numpy as np
 
 from sim.checks import check_choice, check_int, check_tol
+from sim.errors import InputError
 from sim.model.chain import build_chain
 from sim.model.eigen import check_count, natural_modes
 from sim.modes.checks import as_scene
@@ -61,6 +62,11 @@ def modes(scene, count=3, method="lapack", tol=THESIS_TOL, max_iter=THESIS_MAX_I
     chain = build_chain(scene)
     count = check_count(count, chain.n)
     options = {"tol": tol, "max_iter": max_iter} if method in ITERATIVE else {}
+    if chain.ground is not None:
+        if method != "lapack":
+            raise InputError(f"--method {method} solves the thesis' chain (Appendix C); a scene with "
+                             '`model.wall` = "elastic" needs --method lapack')
+        options["ground"] = chain.ground
     found = METHODS[method](chain.mass, chain.stiffness, count, **options)
     out = {"scene": scene.name, "method": method, "n_layers": chain.n, "frequencies": found.frequencies,
            "shapes": found.shapes, "peaks": [np.asarray(p) for p in peak_heights(chain, found.shapes)],

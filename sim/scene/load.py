@@ -376,6 +376,22 @@ def _check_chain(s, source):
                              key="chain.count", source=source)
 
 
+def _check_wall(s, source):
+    """The wall spring (sim.model.wall) needs the bin's diameter and the leapfrog kernels."""
+    m = s["model"]
+    if m.get("wall", "none") == "none":
+        return
+    if "chain" in s:
+        raise SceneError('`model.wall` = "elastic" needs [material] and [bin] (the wall area per layer), not a raw '
+                         "[chain]", key="model.wall", source=source)
+    if "diameter" not in s.get("bin", {}):
+        raise SceneError('`model.wall` = "elastic" needs `bin.diameter` (each layer\'s wall area is pi D le)',
+                         key="bin.diameter", source=source)
+    if s["run"]["integrator"] != "central-difference":
+        raise SceneError('`model.wall` = "elastic" is stepped by run.integrator = "central-difference" only, got '
+                         f'"{s["run"]["integrator"]}"', key="run.integrator", source=source)
+
+
 def _check_model(s, source):
     """The [model] options that need or exclude each other (dampers, integrator, consolidation)."""
     m = s["model"]
@@ -390,6 +406,7 @@ def _check_model(s, source):
     if m["damping_reference"] == "container" and m["damping"] not in ("none", "viscous", "friction"):
         raise SceneError(f'damping_reference = "container" applies to viscous and friction dampers, got damping = '
                          f'"{m["damping"]}"', key="model.damping_reference", source=source)
+    _check_wall(s, source)
     integrator = s["run"]["integrator"]
     if integrator != "central-difference":
         rough = [f"{k} = \"{m[k]}\"" for k, smooth in (("contact", ("linear",)), ("damping", ("none", "viscous")),

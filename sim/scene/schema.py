@@ -121,6 +121,11 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "max_bulk_density": Key("float", "kg/m^3", "densest bulk density vibration can reach; it caps the wedge-in "
                                 "closure (default: Eq. 4-26 at theta = 60 deg; measured 890.6 for wheat, Sec. 4.5)",
                                 lo=0, lo_open=True),
+        "wall_stiffness": Key("float", "Pa/m", "shear stiffness of the grain's contact with the bin wall before it "
+                              "slips: wall shear stress per metre of displacement relative to the wall; each layer "
+                              "is held to the container by 4 le k / D per m^2 of cross-section (sim.model.wall)",
+                              lo=0, lo_open=True, required=_is("model.wall", "elastic"),
+                              needs='`model.wall` = "elastic" (with `bin.diameter`)'),
         "wall_friction": Key("float", "", "coefficient of friction mu of the bulk solid on the bin wall, for the "
                              "lateral pressure (Eq. 5-1; Table 5-1: 0.43 for wheat); default tan(friction_angle)",
                              lo=0),
@@ -195,6 +200,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                        "dependent dashpot, Eq. 4-3); coulomb (a true stick-slip friction element of the same "
                        "capacity); modal (every natural mode damped by damping_ratio)", choices=DAMPING,
                        default="none"),
+        "wall": Key("str", "", "the bin wall: none (the thesis' chain); elastic, each layer held to the container "
+                    "by the grain's elastic contact with the wall, a spring of `material.wall_stiffness` "
+                    "(sim.model.wall)", choices=("none", "elastic"), default="none"),
         "damping_reference": Key("str", "", "what a damper resists: absolute, each layer's own velocity (the thesis' "
                                  "diagonal damping matrix, Eq. 4-13); relative, the velocity of a layer against "
                                  "the one below (a dashpot beside each spring); container, each layer's velocity relative to "

@@ -1,0 +1,51 @@
+"""The bin wall as a component: each layer's elastic contact with the wall, a spring to the container.
+
+Physics (``model.wall = "elastic"``). The thesis' bin moved with the shaker (Sec. 4.4, 6.5),
+and the grain touches its wall over ``pi D le`` per layer. Before the grain slips on the
+wall, that contact is elastic: a shear stiffness ``k_ws`` (``material.wall_stiffness``,
+Pa/m: wall shear stress per metre of the grain's displacement relative to the wall). Per
+unit cross-section (the chain's form, ``pi D^2 / 4``) layer i is held to the container by
+
+    k_w,i = 4 le_i k_ws / D          (N/m per m^2),
+
+a force ``k_w,i (z - x_i)`` on the layer (z: the container's, i.e. the floor's,
+displacement). The chain's static state is unchanged (the springs carry the weight as
+before; the wall spring is the contact's incremental stiffness about it).
+
+What it changes. With a uniform ``k_ws`` every eigenvalue rises by ``w_w^2 = 4 k_ws /
+(rho D)``: ``f_j^2 = f_chain,j^2 + f_w^2``. A uniform fixed-free chain has ``1 : 3 : 5``;
+the measured wheat column 3.5 / 7.0 / 11.0 Hz (Table 6-2), ``1 : 2 : 3.14``, is what a
+chain of about 2.1 Hz held to its wall at about 2.8 Hz gives (3.6 / 7.0 / 11.0 Hz). The
+wall's frictional loss when the grain slips is not in this element; the container friction
+dampers (``model.damping_reference = "container"``) carry it.
+
+Where it acts: :func:`wall_springs` builds the per-layer array (``Chain.ground``); the
+modes (:func:`sim.model.eigen.natural_modes`), the steady solve
+(:func:`sim.model.banded.floor_driven`), the stability bound
+(:func:`sim.model.chain.gershgorin_omega_max`) and the leapfrog kernels (``Variant.wall``:
+the force joins each layer's net force, its energy the elastic energy, its work the
+container's) take it. The thesis' scenes have no wall (``"none"``, the default): nothing
+is built, compiled or written for them.
+"""
+
+import numpy as np
+
+#: the wall models ``model.wall`` names
+WALLS = ("none", "elastic")
+
+
+def wall_springs(scene, thickness):
+    """Per-layer spring to the container (N/m per m^2), or None without a wall.
+
+    thickness : ndarray, shape (n,)  m, the layers' thicknesses
+    """
+    if scene.get("model.wall", "none") == "none":
+        return None
+    k_ws = scene.get("material.wall_stiffness")
+    diameter = scene.get("bin.diameter")
+    return 4.0 * np.asarray(thickness, float) * k_ws / diameter
+
+
+def wall_frequency(wall_stiffness, bulk_density, diameter):
+    """Frequency (Hz) at which a layer alone vibrates on its wall spring: sqrt(4 k_ws / (rho D)) / 2 pi."""
+    return float(np.sqrt(4.0 * wall_stiffness / (bulk_density * diameter)) / (2.0 * np.pi))

@@ -1,0 +1,173 @@
+"""The wall spring (sim.model.wall) against independent references.
+
+References: the exact eigenvalues of a uniform fixed-free chain shifted by the wall's
+4 k_ws / (rho D) (a uniform spring to the container adds the same stiffness to every
+mode), a dense complex solve of the floor-driven chain written here, the numpy reference
+kernel, and the energy balance of the leapfrog scheme.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.errors import InputError, SceneError
+from sim.integrate import simulate
+from sim.model.banded import solve as steady_solve
+from sim.model.chain import build_chain
+from sim.model.damping import build_damping
+from sim.modes import modes
+from sim.scene.load import scene_from_dict
+
+K_WS = 9.0e3  # Pa/m
+
+
+def bin_scene(n=12, wall=True, model=None, excitation=None, run=None, height=0.1):
+    d = {
+        "bin": {"height": height, "diameter": 0.15},
+        "material": {"particle_density": 1439.0, "bulk_density": 798.0, "unit_area_rigidity": 6.63e5,
+                     "friction_angle": 25.0, **({"wall_stiffness": K_WS} if wall else {})},
+        "layers": {"count": n},
+        "model": {"wall": "elastic" if wall else "none", **(model or {})},
+        "excitation": excitation or {"type": "sine", "frequency": 8.0, "amplitude": 0.3e-3},
+        "run": {"duration": 1.0, **(run or {})},
+    }
+    return scene_from_dict(d)
+
+
+def exact_omegas(s, m, n, g, count=3):
+    """Uniform fixed-free chain (w_j = 2 sqrt(s/m) sin((2j-1) pi / (2(2n+1)))) plus a uniform spring g."""
+    j = np.arange(1, count + 1)
+    chain = 2.0 * math.sqrt(s / m) * np.sin((2 * j - 1) * math.pi / (2 * (2 * n + 1)))
+    return np.sqrt(chain**2 + g / m)
+
+
+def dense_floor_response(mass, stiff, ground, coef, omega, container):
+    """Complex layer amplitudes per unit floor amplitude: springs, wall springs to the container, absolute
+    dashpots (to the ground, or to the container), by a dense solve written here."""
+    n = mass.size
+    a = np.zeros((n, n), complex)
+    for i in range(n):
+        a[i, i] += stiff[i]
+        if i + 1 < n:
+            a[i + 1, i + 1] += stiff[i]
+            a[i, i + 1] -= stiff[i]
+            a[i + 1, i] -= stiff[i]
+    a += np.diag(ground - omega**2 * mass + 1j * omega * coef)
+    rhs = ground + (1j * omega * coef if container else 0.0)
+    rhs = rhs.astype(complex)
+    rhs[-1] += stiff[-1]
+    return np.linalg.solve(a, rhs)
+
+
+def test_wall_raises_every_mode_by_the_wall_frequency():
+    sc = bin_scene(n=60, height=0.292)
+    ch = build_chain(sc)
+    g = 4.0 * ch.thickness[0] * K_WS / 0.15
+    assert np.allclose(ch.ground, g)
+    exact = exact_omegas(ch.stiffness[0], ch.mass[0], ch.n, g) / (2 * math.pi)
+    out = modes(sc, count=3)
+    assert np.allclose(out["frequencies"], exact, rtol=1e-10), (out["frequencies"], exact)
+    # and the wall's own frequency sqrt(4 k_ws / (rho D)) is the shift: f^2 - f_chain^2
+    bare = modes(bin_scene(n=60, height=0.292, wall=False), count=3)["frequencies"]
+    fw2 = out["frequencies"] ** 2 - bare**2
+    assert np.allclose(fw2, 4 * K_WS / (798.0 * 0.15) / (2 * math.pi) ** 2, rtol=1e-9)
+
+
+def test_inverse_superposition_refuses_a_wall():
+    with pytest.raises(InputError, match="--method lapack"):
+        modes(bin_scene(), method="inverse-superposition")
+
+
+@pytest.mark.parametrize("reference", ["absolute", "container"])
+def test_steady_solve_with_wall_matches_dense_solve(reference):
+    sc = bin_scene(model={"damping": "viscous", "damping_coefficient": 20.0, "damping_reference": reference})
+    ch, d = build_chain(sc), build_damping(sc, build_chain(sc))
+    for f in (3.0, 8.0, 20.0):
+        w = 2 * math.pi * f
+        got = steady_solve(ch, d, w, 1e-3)
+        ref = 1e-3 * dense_floor_response(ch.mass, ch.stiffness, ch.ground, d.coefficient, w, reference == "container")
+        assert np.allclose(got.x, ref, rtol=1e-10, atol=0), f
+
+
+@pytest.mark.parametrize("reference", ["absolute", "container"])
+def test_time_domain_steady_amplitude_matches_dense_solve(reference):
+    f = 8.0
+    sc = bin_scene(n=8, model={"damping": "viscous", "damping_coefficient": 40.0, "damping_reference": reference,
+                               "gravity": False},
+                   run={"duration": 6.0, "dt": 2e-5, "record_interval": 2e-5, "record": ["displacement"]})
+    _, out = simulate(sc)
+    ch = build_chain(sc)
+    last = out["time"] > out["time"][-1] - 5.0 / f
+    amp = (out["displacement"][last].max(axis=0) - out["displacement"][last].min(axis=0)) / 2
+    ref = np.abs(dense_floor_response(ch.mass, ch.stiffness, ch.ground, np.full(ch.n, 40.0), 2 * math.pi * f,
+                                      reference == "container")) * 0.3e-3
+    assert np.all(np.abs(amp - ref) / ref < 5e-3), (amp, ref)
+
+
+def test_energy_balance_with_wall():
+    sc = bin_scene(n=30, model={"damping": "viscous", "damping_ratio": 0.05},
+                   excitation={"type": "sine", "frequency": 30.0, "amplitude": 0.2e-3}, run={"duration": 1.0})
+    _, out = simulate(sc)
+    w = out["work_input"]
+    e = out["energy_kinetic"] + out["energy_elastic"] + out["energy_dissipated"]
+    assert w[-1] > 0
+    assert np.max(np.abs(w - e)) < 1e-4 * w[-1]
+
+
+_MODELS = [
+    {"damping": "none"},
+    {"damping": "viscous", "damping_ratio": 0.05},
+    {"damping": "viscous", "damping_ratio": 0.05, "damping_reference": "container"},
+    {"damping": "friction"},
+    {"damping": "friction", "damping_reference": "container"},
+    {"damping": "friction", "consolidation": "wedge-in", "contact": "unilateral"},
+    {"consolidation": "compaction", "contact": "unilateral"},
+    {"damping": "viscous", "damping_ratio": 0.05, "damping_reference": "relative"},
+    {"damping": "friction", "damping_reference": "relative"},
+    {"damping": "coulomb"},
+    {"damping": "coulomb", "damping_reference": "relative"},
+    {"damping": "modal", "damping_ratio": 0.05},
+]
+
+
+@pytest.mark.parametrize("model", _MODELS, ids=lambda m: "-".join(str(v) for v in m.values()))
+def test_kernel_with_wall_matches_numpy_reference(model):
+    sc = bin_scene(n=8, height=0.05, model=model,
+                   excitation={"type": "sine", "frequency": 30.0, "amplitude": 0.5e-3, "ramp_time": 0.02},
+                   run={"record_interval": 1e-3, "record": ["displacement", "velocity", "contact_force"]})
+    a_sim, a = simulate(sc, n_steps=6_000, backend="numba")
+    b_sim, b = simulate(sc, n_steps=6_000, backend="numpy")
+    assert a_sim.variant.wall and b_sim.variant.wall
+    for name in ["displacement", "velocity", "work_input", "energy_dissipated", "energy_elastic", "settlement"]:
+        scale = np.max(np.abs(b[name])) + 1e-300
+        assert np.max(np.abs(a[name] - b[name])) <= 1e-11 * scale, name
+
+
+def test_no_wall_builds_and_writes_nothing():
+    sc = bin_scene(wall=False)
+    ch = build_chain(sc)
+    assert ch.ground is None and "wall_stiffness" not in ch.model_arrays()
+    sim, _ = simulate(sc, n_steps=10)
+    assert not sim.variant.wall
+    assert "wall_stiffness" in build_chain(bin_scene()).model_arrays()
+
+
+@pytest.mark.parametrize("model,run,match", [
+    ({}, {"integrator": "rk4"}, "central-difference"),
+])
+def test_wall_refuses_what_its_kernel_does_not_step(model, run, match):
+    with pytest.raises(SceneError, match=match):
+        bin_scene(model=model, run=run)
+
+
+def test_wall_needs_its_stiffness_and_the_diameter():
+    d = {"bin": {"height": 0.1}, "material": {"particle_density": 1439.0, "bulk_density": 798.0,
+                                              "unit_area_rigidity": 6.63e5, "wall_stiffness": K_WS},
+         "layers": {"count": 5}, "model": {"wall": "elastic"}, "run": {"duration": 1.0}}
+    with pytest.raises(SceneError, match="bin.diameter"):
+        scene_from_dict(d)
+    d["bin"]["diameter"] = 0.15
+    del d["material"]["wall_stiffness"]
+    with pytest.raises(SceneError, match="wall_stiffness"):
+        scene_from_dict(d)

@@ -209,6 +209,7 @@ SURFACE = {
     "settlement": ("sim.steady", "settlement", "settlement(chain, x, ...): the settlement of complex layer amplitudes"),
     "max_settlement_amplitude": ("sim.steady", "max_settlement_amplitude",
                                  "the smallest amplitude whose settlement reaches a target (bisection)"),
+    "modes": ("sim.modes", "modes", "modes(scene, count=, method=) -> dict: ``sim modes``"),
     "natural_modes": ("sim.modes", "natural_modes", "natural_modes(mass, stiffness, count) -> Modes (LAPACK)"),
     "inverse_superposition": ("sim.modes", "inverse_superposition", "the thesis' modes by inverse superposition (Sec. 6.3)"),
     "thesis_normalised": ("sim.modes", "thesis_normalised", "mode shapes scaled to 1 at the bottom layer (Table 6-1)"),

@@ -9,7 +9,10 @@ times; residuals are ``(model - data) / scale``, scale = the history's largest
 least squares (scipy) within the bounds, in units of the start values. A ``*.csv``
 file with header ``amplitude,settlement`` (m, m) is a table of protocol points
 (Sec. 4.4) and needs a steps scene: the model settlement at the end of each
-amplitude step is compared.
+amplitude step is compared. A ``*.csv`` table of the column's dynamics, header
+``mode,frequency`` (Hz) or ``frequency,base,top`` (Hz, m, m; Table 6-2), is compared
+with ``sim modes`` or with the top / floor amplitude ratio of ``sim steady`` (no
+time-domain run), in logarithms: residual ``ln(model / measured)``.
 
 Conditions: each history gives the model its own conditions from its stored scene
 (``/scene`` attr ``toml``, from ``sim run`` or the YADE scripts): the ``[excitation]``
@@ -42,7 +45,7 @@ import time
 
 from sim.cli import add_set_option, json_line
 from sim.errors import InputError
-from sim.fit import DEFAULT_MAX_RUNS, FitError, fit, fragment_toml
+from sim.fit import DEFAULT_MAX_RUNS, DYNAMICS_TABLES, FitError, fit, fragment_toml
 from sim.scene.load import load_scene
 
 #: seconds of wall time between progress lines on stderr (and before the first)
@@ -53,7 +56,9 @@ EPILOG = ("Conditions: each history gives the model its own conditions, from its
           "toml, written by `sim run` and the YADE scripts): the [excitation] keys it states (frequency, amplitude, "
           "or gamma as A = gamma g / (2 pi f)^2, ...) and run.duration replace the SCENE's; bin, material, layers "
           "and model stay the SCENE's; records after run.duration are not compared. A .csv protocol table "
-          "(amplitude,settlement in m) needs a steps scene and gives its amplitudes as the steps. --no-match runs "
+          "(amplitude,settlement in m) needs a steps scene and gives its amplitudes as the steps; a .csv table of "
+          "modes (mode,frequency in Hz) or of transmissibility (frequency,base,top in Hz, m, m) is compared with "
+          "sim modes / sim steady in logarithms. --no-match runs "
           "the SCENE as is. Exit codes: 0 converged, 2 bad input (before any model run), 3 no convergence within "
           "--max-runs or a model run failed (--json still prints the best point; -o is not written).")
 
@@ -62,7 +67,8 @@ def add_args(p):
     p.epilog = EPILOG
     p.add_argument("scene", help="named scene (see `sim scenes`) or path to a .toml file: the model")
     p.add_argument("data", nargs="*", metavar="HISTORY.h5",
-                   help="settlement histories (HDF5), or protocol tables (.csv, header amplitude,settlement in m)")
+                   help="settlement histories (HDF5), protocol tables (.csv, header amplitude,settlement in m), or "
+                        "tables of modes (mode,frequency) or transmissibility (frequency,base,top)")
     p.add_argument("--params", action="append", metavar="KEY,KEY...",
                    help="dotted scene keys to fit, comma-separated (repeatable), e.g. "
                         "material.unit_area_rigidity,model.relaxation_time")
@@ -165,10 +171,11 @@ def _summary(result, args):
         lines.append("  correlation: " + "; ".join(pairs))
     res = result["residual"]
     lines.append(f"  residual: cost {res['cost']:.4g}, rms {res['rms']:.4g} (in units of each file's largest "
-                 "settlement)")
+                 "settlement; ln(model / measured) for a table of modes or transmissibility)")
     for h in result["histories"]:
         cond = ", ".join(f"{k} {_condition(v)}" for k, v in h["conditions"].items())
-        lines.append(f"  {h['path']}: {h['points']} points, rms {h['rms']:.4g}, scale {h['scale'] * 1e3:.4g} mm"
+        scale = "ln(model / measured)" if h["kind"] in DYNAMICS_TABLES else f"scale {h['scale'] * 1e3:.4g} mm"
+        lines.append(f"  {h['path']}: {h['points']} points, rms {h['rms']:.4g}, {scale}"
                      + (f"; {cond}" if cond else ""))
     lines.append(f"  optimiser: {result['message']}")
     lines += [f"  warning: {w}" for w in result["warnings"]]

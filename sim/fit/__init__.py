@@ -29,9 +29,15 @@ scene's frequency, ramp and hold) and its settlement at the end of each step is
 compared. ``match=False`` (``--no-match``) runs the scene as is: histories are
 compared where the scene's run covers them, and a table by interpolating the scene's
 per-step settlement in amplitude.
+
+The column's measured dynamics are targets too: a ``*.csv`` table of natural
+frequencies (``mode,frequency``, Hz) or of transmissibility (``frequency,base,top``,
+Hz, m, m, as Table 6-2) is compared with ``sim modes`` / the top / floor amplitude
+ratio of ``sim steady`` (method banded), in logarithms (:mod:`sim.fit.targets`).
 """
 
 from sim.fit.fragment import fragment_toml
 from sim.fit.solve import DEFAULT_MAX_RUNS, FitError, fit
+from sim.fit.targets import DYNAMICS_TABLES
 
-__all__ = ["DEFAULT_MAX_RUNS", "FitError", "fit", "fragment_toml"]
+__all__ = ["DEFAULT_MAX_RUNS", "DYNAMICS_TABLES", "FitError", "fit", "fragment_toml"]

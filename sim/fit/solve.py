@@ -25,7 +25,7 @@ from sim import api
 from sim.errors import InputError, NumericalError, SceneError
 from sim.excitation import build_excitation
 from sim.fit.parameters import resolve
-from sim.fit.targets import G_DEFAULT, OBSERVABLE, conditions, read_target
+from sim.fit.targets import DYNAMICS_TABLES, G_DEFAULT, OBSERVABLE, conditions, read_target
 
 #: model runs a fit may make unless told otherwise (``--max-runs``)
 DEFAULT_MAX_RUNS = 200
@@ -107,6 +107,8 @@ class Problem:
     def _prepare(self, target):
         """(scene of this target, mask of the data points compared)."""
         scene = self.scene
+        if target.kind in DYNAMICS_TABLES:  # the frequency-domain model at the table's own points
+            return scene, np.ones(target.x.size, bool)
         if target.kind == "protocol":
             kind = scene.get("excitation.type")
             if kind != "steps":
@@ -163,6 +165,12 @@ class Problem:
         if self.runs >= self.max_runs:
             raise _Budget()
         self.runs += 1
+        if target.kind in DYNAMICS_TABLES:
+            try:
+                return dynamics(target, scene)
+            except (NumericalError, InputError) as exc:
+                raise FitError(f"model {self.runs} for {target.path} at {_point(self.params, values)} "
+                               f"failed: {exc}") from None
         try:
             result = api.run(scene, quiet=True)
         except NumericalError as exc:
@@ -175,6 +183,8 @@ class Problem:
     def _model(self, k, result):
         """The model's settlement at target ``k``'s points (m)."""
         target = self.targets[k]
+        if target.kind in DYNAMICS_TABLES:
+            return np.log(result)
         if target.kind == "history":
             return np.interp(target.x[self.select[k]], result.time, result.values[OBSERVABLE])
         table = result.protocol
@@ -201,9 +211,10 @@ class Problem:
         runs = {} if runs is None else dict(runs)  # targets with the same scene share one run
         parts = []
         for k, (target, scene, text) in enumerate(self.scenes(values)):
-            if text not in runs:
-                runs[text] = self._run(target, scene, values)
-            parts.append((self._model(k, runs[text]) - target.data[self.select[k]]) / target.scale)
+            key = (target.path, text) if target.kind in DYNAMICS_TABLES else text
+            if key not in runs:
+                runs[key] = self._run(target, scene, values)
+            parts.append((self._model(k, runs[key]) - target.data[self.select[k]]) / target.scale)
         r = np.concatenate(parts)
         if not np.all(np.isfinite(r)):
             raise FitError(f"the model's settlement is not finite at {_point(self.params, values)}")
@@ -250,6 +261,20 @@ class _Result:
     def __init__(self, time, settlement, protocol):
         self.time, self.values, self.protocol = time, {OBSERVABLE: settlement}, protocol
         self.status = "complete"
+
+
+def dynamics(target, scene):
+    """The frequency-domain model at a dynamics table's points (sim.fit.targets): the natural
+    frequencies (Hz) of its modes, or the top / floor amplitude ratio at each frequency and floor
+    amplitude (``sim steady``, method banded, the floor driven)."""
+    if target.kind == "modes":
+        count = int(target.x.max())
+        return np.asarray(api.modes(scene, count=count)["frequencies"])[target.x.astype(int) - 1]
+    out = []
+    for f, base in zip(target.x, target.base):
+        r = api.steady(scene, frequency=float(f), amplitude=float(base), method="banded")["results"][0]
+        out.append(r["top_amplitude"] / r["floor_amplitude"])
+    return np.asarray(out)
 
 
 def run_models(batch):
@@ -313,7 +338,7 @@ class ParallelJacobian:
         """The residuals at ``values`` with the targets' model runs side by side (kept as f(x)
         for the Jacobian the optimiser asks for next, at the same point)."""
         p = self.problem
-        texts = list(dict.fromkeys(text for _t, _s, text in p.scenes(values)))
+        texts = list(dict.fromkeys(text for t, _s, text in p.scenes(values) if t.kind not in DYNAMICS_TABLES))
         r = p.residuals(values, self._run_all(texts) if len(texts) > 1 else None)
         self.last = (np.array(values, float), r)
         return r
@@ -329,7 +354,8 @@ class ParallelJacobian:
             xj = x.copy()
             xj[j] += h[j]
             values = xj * self.scales
-            points.append((values, list(dict.fromkeys(text for _t, _s, text in p.scenes(values)))))
+            points.append((values, list(dict.fromkeys(text for t, _s, text in p.scenes(values)
+                                                      if t.kind not in DYNAMICS_TABLES))))
         results = self._run_all(list(dict.fromkeys(t for _v, texts in points for t in texts)))
         jac = np.empty((f0.size, x.size))
         for j, (values, texts) in enumerate(points):

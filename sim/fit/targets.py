@@ -8,10 +8,18 @@ A *target* is one data file, read and checked once, before any model run:
 * a ``*.csv`` table of measured protocol points (Sec. 4.4: the settlement reached at
   the end of each amplitude step), header ``amplitude,settlement`` (m, m; a `` [m]``
   unit suffix is accepted, other columns are ignored, so ``sim export``'s
-  ``protocol.csv`` reads as is).
+  ``protocol.csv`` reads as is);
+* a ``*.csv`` table of the column's measured dynamics, compared with the
+  frequency-domain model (no time-domain run): natural frequencies, header
+  ``mode,frequency`` (mode number 1, 2, ...; Hz), compared with ``sim modes``; or a
+  transmissibility table, header ``frequency,base,top`` (Hz, m, m: Table 6-2's floor and
+  top amplitudes), compared with the top / floor amplitude ratio of ``sim steady``
+  (method banded) at each frequency and floor amplitude.
 
 Residuals are ``(model - data) / scale`` with ``scale`` the largest ``|settlement|``
-of the target, so that targets of different size weigh alike.
+of the target, so that targets of different size weigh alike. The dynamics tables are
+compared in logarithms, ``ln(model / measured)`` (scale 1: a relative error), so a
+frequency and an amplitude ratio weigh alike.
 """
 
 import csv
@@ -30,6 +38,11 @@ from sim.scene.schema import ALL_KEYS
 OBSERVABLE = "settlement"
 #: the columns a protocol table must have (SI: m)
 TABLE_COLUMNS = ("amplitude", "settlement")
+#: the tables of the column's dynamics: kind -> {column: unit}, compared in logarithms
+DYNAMICS_TABLES = {
+    "modes": {"mode": "", "frequency": "Hz"},
+    "transmissibility": {"frequency": "Hz", "base": "m", "top": "m"},
+}
 #: g when neither the history's scene nor the fit's scene states ``model.g``
 G_DEFAULT = ALL_KEYS["model.g"].default
 
@@ -39,10 +52,13 @@ class Target:
     """One data file of a fit.
 
     path : str  the file as given
-    kind : "history" | "protocol"
-    x : ndarray, shape (m,)  record times, s (history) or step amplitudes, m (protocol)
-    data : ndarray, shape (m,)  measured settlement, m
-    scale : float  m, largest |data|: the residuals' unit
+    kind : "history" | "protocol" | "modes" | "transmissibility"
+    x : ndarray, shape (m,)  record times, s (history), step amplitudes, m (protocol), mode
+        numbers (modes) or frequencies, Hz (transmissibility)
+    data : ndarray, shape (m,)  measured settlement, m; for the dynamics tables the logarithm
+        of the measured frequency (Hz) or top / base ratio
+    scale : float  m, largest |data|: the residuals' unit (1 for the dynamics tables)
+    base : ndarray, shape (m,) or None  m, floor amplitudes of a transmissibility table
     conditions : dict  dotted scene key -> value the model takes from this file
     scene_toml : str or None  a history's stored scene (``/scene`` attr ``toml``)
     """
@@ -54,6 +70,7 @@ class Target:
     scale: float
     conditions: dict = field(default_factory=dict)
     scene_toml: str | None = None
+    base: np.ndarray | None = None
 
 
 def read_target(path):
@@ -109,6 +126,9 @@ def _read_table(path):
         raise InputError(f"{path}: empty; a protocol table needs the header `amplitude,settlement` (m, m)")
     header = [_column(cell) for cell in rows[0]]
     names = [name for name, _ in header]
+    for kind, columns in DYNAMICS_TABLES.items():
+        if all(col in names for col in columns) and "settlement" not in names:
+            return _read_dynamics(path, kind, columns, rows, header, names)
     index = {}
     for col in TABLE_COLUMNS:
         if col not in names:
@@ -136,6 +156,34 @@ def _read_table(path):
         raise InputError(f"{path}: the protocol table has a header but no rows")
     data = np.asarray(values["settlement"])
     return Target(path, "protocol", np.asarray(values["amplitude"]), data, _scale(path, data))
+
+
+def _read_dynamics(path, kind, columns, rows, header, names):
+    """A table of natural frequencies or of transmissibility (module doc), every cell checked."""
+    values = {col: [] for col in columns}
+    for col, unit in columns.items():
+        got = header[names.index(col)][1]
+        if got not in ("", unit):
+            raise InputError(f"{path}: column `{col}` must be in {unit or 'no unit'}, got [{got}]")
+    for line, row in enumerate(rows[1:], start=2):
+        for col, unit in columns.items():
+            k = names.index(col)
+            cell = row[k].strip() if k < len(row) else ""
+            try:
+                v = float(cell)
+            except ValueError:
+                v = math.nan
+            whole = col != "mode" or (v == int(v) if math.isfinite(v) else False)
+            if not (math.isfinite(v) and v > 0.0 and whole):
+                what = "a whole number >= 1" if col == "mode" else f"a positive finite number ({unit})"
+                raise InputError(f"{path}: line {line}: `{col}` must be {what}, got {cell!r}")
+            values[col].append(v)
+    if not values["frequency"]:
+        raise InputError(f"{path}: the {kind} table has a header but no rows")
+    if kind == "modes":
+        return Target(path, kind, np.asarray(values["mode"]), np.log(values["frequency"]), 1.0)
+    ratio = np.asarray(values["top"]) / np.asarray(values["base"])
+    return Target(path, kind, np.asarray(values["frequency"]), np.log(ratio), 1.0, base=np.asarray(values["base"]))
 
 
 def _number(path, key, value):

@@ -148,7 +148,7 @@ def build_damping(scene, chain):
             coef = np.full(chain.n, float(m["damping_coefficient"]))
         else:
             w1 = omega_first(chain)
-            coef = 2.0 * ratio * w1 * chain.mass if ref == "absolute" else 2.0 * ratio * chain.stiffness / w1
+            coef = 2.0 * ratio * w1 * chain.mass if ref != "relative" else 2.0 * ratio * chain.stiffness / w1
         return Damping("viscous", ref, coefficient=coef, ratio=ratio, mass=chain.mass)
     form = m["friction_form"] if kind == "friction" else "eq-4-3"
     cap = chain.mass * gershgorin_omega_max(chain.mass, chain.stiffness_max, chain.ground)

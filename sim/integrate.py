@@ -32,6 +32,7 @@ import numpy as np
 from sim.assemble import assemble
 from sim.core.observables import ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
 from sim.core.state import Bundles, Drive, Records
+from sim.cycles import fit_dt_to_period, make_jumper
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.excitation import build_excitation
 from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces
@@ -355,6 +356,7 @@ class Simulation:
             raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s of {scheme.name} "
                              f"(w_max = {gershgorin_omega_max(chain.mass, chain.stiffness_max, chain.ground):.6g} rad/s), got "
                              f"{self.dt:g}; use --allow-unstable to run anyway", key="run.dt", source=scene.source)
+        self.dt = fit_dt_to_period(scene, self.excitation, self.dt)
         self.rec_every = max(1, round(run["record_interval"] / self.dt))
         self.n_steps = int(round(run["duration"] / self.dt))
         #: things the user should know before the run starts (printed by the CLI)
@@ -372,6 +374,8 @@ class Simulation:
         self.integrator = scheme(self)
         self._bounds()
         self.step = 0
+        #: the cycle-jumping loop of long holds (sim.cycles), or None: every step is taken
+        self.jumper = make_jumper(self)
 
     @property
     def kernel(self):
@@ -458,10 +462,18 @@ class Simulation:
         self.integrator.record_current(recorder)
 
     def advance(self, n_steps, recorder):
-        """Take n_steps steps; raise NumericalError on blow-up. Adds the stepping time to ``wall_time``."""
+        """Advance by n_steps steps (with a cycle-jumper, jumping where it may: the simulated time
+        advances by n_steps, fewer are computed); raise NumericalError on blow-up. Adds the
+        stepping time to ``wall_time``."""
         t0 = time.perf_counter()
-        ok = self.integrator.step(n_steps, recorder)
-        self.wall_time += time.perf_counter() - t0
+        try:
+            if self.jumper is not None:
+                self.jumper.advance(n_steps, recorder)  # raises NumericalError itself
+                ok = True
+            else:
+                ok = self.integrator.step(n_steps, recorder)
+        finally:
+            self.wall_time += time.perf_counter() - t0
         if not ok:
             raise NumericalError(self.integrator.message)
 

@@ -401,11 +401,21 @@ def _step_to_end(sim, writer, quiet, wall_before, t_start):
     return status, code, message
 
 
+def _jumped_steps(sim):
+    """Steps the cycle-jumper extrapolated over in this process (0 without one)."""
+    return 0 if sim.jumper is None else sim.jumper.cycles * sim.jumper.p
+
+
 def _statistics(summary, sim, message):
     """The ``/run`` attributes: the summary's numbers and what else a reader wants to know."""
     stats = {k: v for k, v in summary.items()
-             if k not in ("output", "protocol", "complete", "status", "warnings") and v is not None}
+             if k not in ("output", "protocol", "complete", "status", "warnings", "cycle_jumps", "cycles_jumped",
+                          "cycles") and v is not None}
     stats.update(record_interval=sim.rec_every * sim.dt, n_layers=sim.chain.n, integrator=sim.integrator.name)
+    if sim.jumper is not None:  # cycle-jumping (sim.cycles): what was extrapolated rather than stepped
+        j = sim.jumper
+        stats.update(cycle_jumps=j.jumps, cycles_jumped=j.cycles, cycle_jumps_rejected=j.rejected,
+                     cycle_jumping_tol=j.rtol)
     if sim.warnings:
         stats["warnings"] = "; ".join(sim.warnings)
     if sim.record_phase_warning:  # apart, for `sim plot` to repeat beside the floor motion
@@ -444,10 +454,14 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "dt_limit": sim.dt_limit,
         "integrator": sim.integrator.name,
         "wall_time": wall_before + elapsed,
-        "layer_steps_per_s": (sim.step - steps_start) * sim.chain.n / max(elapsed, 1e-9),
+        # steps computed, not those a cycle-jump extrapolated over
+        "layer_steps_per_s": (sim.step - steps_start - _jumped_steps(sim)) * sim.chain.n / max(elapsed, 1e-9),
         "compile_time": compile_time,
         "warnings": list(sim.warnings),
     }
+    if sim.jumper is not None:
+        summary.update(cycle_jumps=sim.jumper.jumps, cycles_jumped=sim.jumper.cycles,
+                       cycles=sim.step * sim.dt * sim.excitation.frequency)
     if status == "complete" and sim.excitation.kind == "steps":
         summary["protocol"], summary["max_settlement_amplitude"] = _write_protocol(writer, sim)
     writer.keep_open = writer.keep_open or keep_open

@@ -68,6 +68,9 @@ def _summary(scene, s, message):
         f"wall {s['wall_time']:.3g} s, "
         f"{s['layer_steps_per_s']:.3g} layer-steps/s",
     ]
+    if s.get("cycles_jumped") is not None:
+        lines.append(f"  cycle-jumping: {s['cycles_jumped']} of {s['cycles']:.0f} drive cycles extrapolated in "
+                     f"{s['cycle_jumps']} jumps (run.cycle_jumping; no records inside the jumps)")
     if message:
         lines.append(f"  {message}")
     for row in s.get("protocol", []):

@@ -329,6 +329,15 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                           "smooth scenes only (linear contact, no or viscous damping, no consolidation): they reach "
                           "1e-4 to 1e-8 relative error at a fraction of the central difference's cost",
                           choices=("central-difference", "rk4", "dop853"), default="central-difference"),
+        "cycle_jumping": Key("str", "", "long holds by cycle-jumping (sim.cycles): step a few cycles of a steady "
+                             "drive, extrapolate the slow state (closures, structure angle, stiffness, energy sums) "
+                             "over many cycles, verify on the next cycle; valid for a sine or steps drive whose "
+                             "period is a whole number of steps, a consolidation law and the central difference; "
+                             "auto: in the holds of 1000 cycles or more where it is valid; on: in every hold long "
+                             "enough, refused with the reason where it is not valid; off: every cycle stepped. No "
+                             "record is written for the jumped cycles", choices=("auto", "on", "off"), default="auto"),
+        "cycle_jumping_tol": Key("float", "", "cycle-jumping: the largest error estimate of one jump, relative to "
+                                 "the settlement (sim.cycles)", lo=0, lo_open=True, hi=0.5, default=3e-4),
         "contact_steps": Key("int", "", "with unilateral contact, dt = auto resolves each landing of a layer with at "
                               "least this many steps",
                              lo=2, hi=1000, default=8),

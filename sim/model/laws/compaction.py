@@ -53,6 +53,9 @@ Tables = namedtuple("Tables", [])
 FMAX, FMIN, CRATE, CVEL, FREED, DQ = range(len(State._fields))
 QMAX, THICKNESS, SREF = range(len(Const._fields))
 UPDATE_EVERY = "cycle"
+#: the closure accumulates from cycle to cycle at a rate that changes slowly: long holds may be
+#: cycle-jumped (sim.cycles)
+CYCLE_JUMPING = True
 
 
 def compaction_strain(scene):

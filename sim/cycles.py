@@ -68,17 +68,21 @@ def fit_dt_to_period(scene, excitation, dt):
     """``dt = "auto"`` shortened (by less than one step per period) so that the drive period is a
     whole number of steps, wherever cycle-jumping could run (whatever ``run.cycle_jumping``
     says, so that a run with and one without it step the same chain): a sine or steps drive,
-    a consolidation law, and a record interval that is a whole number of periods (the step
-    then still divides it). Otherwise ``dt`` as given."""
+    a consolidation law, and a record interval that is a simple fraction of periods (p / q
+    periods, q <= 64: the step then divides it too). Otherwise ``dt`` as given."""
     run = scene.section("run")
     f = excitation.frequency
     if (run["dt"] != "auto" or excitation.kind not in ("sine", "steps")
             or scene.get("model.consolidation") == "none" or f <= 0.0):
         return dt
+    # the record interval and the period as whole multiples of one unit T / q (0.5 s at 23 Hz is
+    # 11.5 periods: q = 2); the step divides the unit, so it divides both
     periods = run["record_interval"] * f
-    if abs(periods - round(periods)) > 1e-9 * max(periods, 1.0) or round(periods) < 1:
-        return dt
-    return 1.0 / f / math.ceil(1.0 / (f * dt) - 1e-9)
+    for q in range(1, 65):
+        if abs(periods * q - round(periods * q)) <= 1e-9 * max(periods * q, 1.0):
+            unit = 1.0 / (f * q)
+            return unit / math.ceil(unit / dt - 1e-9)
+    return dt
 
 
 def period_steps(sim):

@@ -8,37 +8,45 @@ High-cycle accumulation models treat such a process in the cycle count N instead
 (Niemunis, Wichtmann & Triantafyllidis 2005): the cycles are resolved only where needed
 and the slow state is integrated in N between them. Here:
 
-1. at the same drive phase once per cycle (a *cycle boundary*), the whole kernel state
-   (:meth:`slow` of the Simulation's blocks: displacements, velocities, closures, the
-   law's state, the estimators, the work and dissipation sums; not the bookkeeping of the
-   previous step) is sampled: sampled at one phase, a periodic state is constant and
-   only the slow drift remains;
-2. its change over one fully stepped cycle is the rate r_a (per cycle);
-3. a jump of N cycles adds N r_a to the state and advances the step counter by N periods
-   (the drive is a function of the step, so it continues at the same phase);
-4. one cycle is then stepped in full: its rate r_b gives the error estimate of the jump,
-   ``e = N |r_b - r_a| / 2`` (explicit Euler against the trapezoidal rule, measured on the
-   settlement). ``e <= rtol max(|settlement|, 1 nm)`` (``run.cycle_jumping_tol``) accepts
-   the jump and applies the trapezoidal correction ``N (r_b - r_a) / 2``; otherwise the
-   state before the jump is restored and N shrinks (a rejected jump of the fewest cycles,
-   :data:`MIN_CYCLES`, is followed by :data:`HOLD_OFF_CYCLES` cycles stepped in full: the
-   fast start of a hold is stepped, not jumped). N grows or shrinks by
-   ``0.9 sqrt(tol / e)`` within [0.2, 2] per jump (at most :data:`MAX_CYCLES`).
+1. at the same drive phase once per cycle (a *cycle boundary*) the slow state is sampled:
+   each spring's closure, structure angle and stiffness, and the work, dissipation and
+   consolidation energy sums (:meth:`CycleJumper.slow`). The fast state (displacements,
+   velocities, damper forces, estimators, the law's per-cycle extremes) is periodic at
+   a fixed phase and is not extrapolated; it is shifted by the settlement the
+   extrapolated closures give each layer, so every spring keeps its force;
+2. its change over :data:`MEASURE_CYCLES` fully stepped cycles, per cycle, is the rate
+   r_a (several cycles: the settlement of a bed whose layers lift off and land grows by
+   uneven steps from one cycle to the next);
+3. a jump of N cycles adds N r_a to the slow state and advances the step counter by N
+   periods (the drive is a function of the step, so it continues at the same phase);
+4. :data:`MEASURE_CYCLES` cycles are then stepped in full: their rate r_b gives the
+   error estimate of the jump, ``e = N |r_b - r_a| / 2`` (explicit Euler against the
+   trapezoidal rule, on the settlement). ``e <= rtol N |r_a| + ATOL`` (``rtol`` =
+   ``run.cycle_jumping_tol``, relative to what the jump added) accepts it and applies
+   the trapezoidal correction ``N (r_b - r_a) / 2``; otherwise the state before the jump
+   is restored and N shrinks (a rejected jump of the fewest cycles, :data:`MIN_CYCLES`,
+   is followed by :data:`HOLD_OFF_CYCLES` boundaries stepped in full: the fast start of
+   a hold is stepped, not jumped). N changes by ``0.9 sqrt(tol / e)`` within [0.2, 2]
+   per jump, at most :data:`MAX_CYCLES` (longer jumps let the error estimate miss the
+   slow change of the fast state).
 
 Where it is valid: a drive of constant amplitude and frequency (a sine after its ramp, a
 step of a ``steps`` protocol after its ramp), a consolidation law whose closure accumulates
 over cycles (its module sets ``CYCLE_JUMPING = True``: the compaction law; the wedge-in
 closure relaxes to its amplitude's target within ``model.relaxation_time`` and has
-nothing left to extrapolate in a long hold), the central difference, and a period that is a whole number of steps
-(``run.steps_per_period``), so that a jump lands on the same phase. Each hold keeps fully
+nothing left to extrapolate in a long hold), the central difference, and a period that
+is a whole number of steps (``dt = "auto"`` is fitted to it, :func:`fit_dt_to_period`),
+so that a jump lands on the same phase. Each hold keeps fully
 stepped cycles at its start (:data:`SETTLE_CYCLES`, the ramp's transient) and at its end
 (one record interval and a cycle), so that the record at the end of each step of a
 protocol is a stepped one. No record is written for the jumped cycles: a jumped history
 has gaps in time, and its /run attrs say how many cycles were jumped.
 
-Error: the jump is first order in N with the correction of step 4 (second order); the
-control bounds the local error of each jump. Measured against full stepping in
-``validation/bench_cycles.py``.
+Error: the jump is first order in N, second order with the correction of step 4; the
+control bounds the local error estimate of each jump relative to what it adds, so the
+accumulated error stays a small fraction of the settlement (measured against full
+stepping by ``validation/bench_cycles.py``: 0.2 % on a 120 s hold, 0.01 % on a
+13,500 s protocol at the default tolerance).
 """
 
 import math
@@ -49,10 +57,15 @@ from sim.errors import NumericalError, SceneError
 
 #: fully stepped cycles at the start of each hold before the first measured cycle
 SETTLE_CYCLES = 5
+#: fully stepped cycles over which a rate is measured (before a jump, and after it to verify it):
+#: the settlement of a bed whose layers lift off and land grows by uneven steps from cycle to cycle
+MEASURE_CYCLES = 4
 #: the fewest cycles a jump may take (below this stepping is cheaper than the control)
 MIN_CYCLES = 2
+#: m, the error estimate of a jump accepted whatever its relative size (a hold that hardly settles)
+ATOL = 1e-12
 #: the most cycles one jump may take
-MAX_CYCLES = 20000
+MAX_CYCLES = 400
 #: cycles stepped in full after the smallest jump was rejected, before trying again
 HOLD_OFF_CYCLES = 10
 #: cycles of the first jump of a hold
@@ -144,7 +157,7 @@ def make_jumper(sim):
         p = period_steps(sim)
         spans = windows(sim, p, AUTO_MIN_CYCLES if mode == "auto" else 0)
         if spans:
-            return CycleJumper(sim, spans, p, sim.scene.get("run.cycle_jumping_tol", 3e-4))
+            return CycleJumper(sim, spans, p, sim.scene.get("run.cycle_jumping_tol", 0.1))
         reason = "no hold is long enough (each keeps its first and last cycles stepped)"
         if mode == "auto":
             return None
@@ -267,15 +280,15 @@ class CycleJumper:
             if not self._verify(y, recorder):
                 return
             y = self.slow()
-        elif self.base is not None and self.base_step == s.step - p:
-            self.rate = _change(y, self.base)
+        elif self.base is not None and self.base_step == s.step - MEASURE_CYCLES * p:
+            self.rate = _change(y, self.base) / MEASURE_CYCLES
         self.base, self.base_step = y, s.step
-        room = (end - s.step) // p - 1  # a jump leaves one cycle to verify it
+        room = (end - s.step) // p - MEASURE_CYCLES  # a jump leaves the cycles that verify it
         if self.hold_off > 0:
             self.hold_off -= 1
             self.rate = None
         if self.rate is None or room < MIN_CYCLES:
-            self._step(min(p, end - s.step), recorder)
+            self._step(min(MEASURE_CYCLES * p, end - s.step), recorder)
             return
         n = int(min(self.n, room, MAX_CYCLES))
         snap = self._snapshot()
@@ -285,17 +298,17 @@ class CycleJumper:
         self.jumps += 1
         self.cycles += n
         # the verifying cycle's records are kept only if the jump is accepted
-        probe = s.make_recorder(capacity=p // s.rec_every + 2)
-        self._step(p, probe)
+        probe = s.make_recorder(capacity=MEASURE_CYCLES * p // s.rec_every + 2)
+        self._step(MEASURE_CYCLES * p, probe)
         self.pending = (snap, self.rate, n, probe)
 
     def _verify(self, y, recorder):
         """Accept (with its correction) or reject the pending jump; False when it was rejected."""
         snap, r_a, n, probe = self.pending
         self.pending = None
-        r_b = _change(y, self.base)
+        r_b = _change(y, self.base) / MEASURE_CYCLES
         e = 0.5 * n * abs(self._settlement(r_b) - self._settlement(r_a))
-        tol = self.rtol * max(abs(self._settlement(y)), 1e-9)
+        tol = self.rtol * n * abs(self._settlement(r_a)) + ATOL
         factor = 0.9 * math.sqrt(tol / e) if e > 0.0 else 2.0
         if e > tol:
             # rejected: back to the state before the jump; a smaller jump, or (already the

@@ -100,7 +100,7 @@ def wait_for_records(path, timeout=900):
     raise AssertionError("no records flushed")
 
 
-def make_history(path, scene="wheat-model-bin", *sets):
+def make_history(path, scene="wheat-model-bin-thesis", *sets):
     """Run ``scene`` with ``--set`` values into ``path`` (quiet); return the path."""
     argv = ["run", scene, "-o", str(path), "--quiet"]
     for s in sets:
@@ -112,13 +112,13 @@ def make_history(path, scene="wheat-model-bin", *sets):
 @pytest.fixture(scope="session")
 def short_history(tmp_path_factory):
     """0.2 s of the default scene (complete, with a checkpoint, no per-layer records)."""
-    return make_history(tmp_path_factory.mktemp("short") / "s.h5", "wheat-model-bin", "run.duration=0.2")
+    return make_history(tmp_path_factory.mktemp("short") / "s.h5", "wheat-model-bin-thesis", "run.duration=0.2")
 
 
 @pytest.fixture(scope="session")
 def layered(tmp_path_factory):
     """0.2 s of the default scene recording displacement and consolidation per layer."""
-    return make_history(tmp_path_factory.mktemp("layered") / "r.h5", "wheat-model-bin", "run.duration=0.2",
+    return make_history(tmp_path_factory.mktemp("layered") / "r.h5", "wheat-model-bin-thesis", "run.duration=0.2",
                         'run.record=["displacement", "consolidation"]')
 
 

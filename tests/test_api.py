@@ -11,7 +11,7 @@ from sim.errors import HistoryError, NumericalError, SceneError
 
 
 def test_load_scene_overrides_by_keyword_and_dict():
-    a = sim.load_scene("wheat-model-bin", run__duration=0.5, overrides={"layers.count": 30})
+    a = sim.load_scene("wheat-model-bin-thesis", run__duration=0.5, overrides={"layers.count": 30})
     assert a.get("run.duration") == 0.5 and a.get("layers.count") == 30
     b = sim.load_scene(a, excitation__frequency=23.0)
     assert b.get("excitation.frequency") == 23.0 and b.get("run.duration") == 0.5
@@ -23,7 +23,7 @@ def test_load_scene_overrides_by_keyword_and_dict():
                                        ({"run__durashun": 1.0}, "did you mean `run.duration`")])
 def test_load_scene_refuses_bad_keys(kw, needle):
     with pytest.raises(SceneError, match=needle):
-        sim.load_scene("wheat-model-bin", **kw)
+        sim.load_scene("wheat-model-bin-thesis", **kw)
 
 
 def test_run_in_memory_equals_the_cli_history(tmp_path, capsys):
@@ -47,11 +47,11 @@ def test_run_in_memory_equals_the_cli_history(tmp_path, capsys):
 
 def test_run_to_a_file_and_refusal_of_an_existing_one(tmp_path):
     path = tmp_path / "a.h5"
-    r = sim.run("wheat-model-bin", path, run__duration=0.2)
+    r = sim.run("wheat-model-bin-thesis", path, run__duration=0.2)
     assert r.path == str(path) and r.values["settlement"][-1] == r.settlement
     with pytest.raises(HistoryError, match="exists"):
-        sim.run("wheat-model-bin", path, run__duration=0.2)
-    assert sim.run("wheat-model-bin", path, force=True, run__duration=0.1).summary["duration"] == pytest.approx(0.1)
+        sim.run("wheat-model-bin-thesis", path, run__duration=0.2)
+    assert sim.run("wheat-model-bin-thesis", path, force=True, run__duration=0.1).summary["duration"] == pytest.approx(0.1)
 
 
 def test_protocol_table_in_memory():
@@ -72,8 +72,8 @@ def test_blow_up_raises_with_what_was_recorded():
 
 
 @pytest.mark.parametrize("call, builtin, needle", [
-    (lambda tmp: sim.load_scene("wheat-model-bin", run__durashun=1.0), KeyError, "did you mean `run.duration`"),
-    (lambda tmp: sim.load_scene("wheat-model-bin", run__duration=-1.0), ValueError, "`run.duration` must be"),
+    (lambda tmp: sim.load_scene("wheat-model-bin-thesis", run__durashun=1.0), KeyError, "did you mean `run.duration`"),
+    (lambda tmp: sim.load_scene("wheat-model-bin-thesis", run__duration=-1.0), ValueError, "`run.duration` must be"),
     (lambda tmp: sim.load_scene(str(tmp / "none.toml")), FileNotFoundError, "cannot read scene file: No such file"),
     (lambda tmp: sim.load_scene("no-such-scene"), FileNotFoundError, "no scene file or named scene"),
     (lambda tmp: sim.open_history(tmp / "none.h5"), FileNotFoundError, "none.h5: no such file"),

@@ -333,13 +333,13 @@ def test_bench_against_times_both_scenes(capsys):
 
     from sim.cli.main import main
 
-    assert main(["bench", "wheat-model-bin", "--steps", "2000", "--set", "run.duration=0.5", "--against",
+    assert main(["bench", "wheat-model-bin-thesis", "--steps", "2000", "--set", "run.duration=0.5", "--against",
                  'model.consolidation="none"', "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["against"] == ['model.consolidation="none"']
     assert out["scene_layer_steps_per_s"] > 0 and out["against_layer_steps_per_s"] > 0
     assert out["cost"] == pytest.approx(1 - out["scene_layer_steps_per_s"] / out["against_layer_steps_per_s"])
-    assert main(["bench", "wheat-model-bin", "--steps", "2000", "--against", "model.nope=1"]) == 2
+    assert main(["bench", "wheat-model-bin-thesis", "--steps", "2000", "--against", "model.nope=1"]) == 2
 
 
 # ----------------------------------------------------------------------------- densest state, measured fill

@@ -244,7 +244,7 @@ def test_thin_unilateral_layers_stay_stable_at_auto_dt():
     """1000 layers of 0.29 mm at 1.6 g: impacts resolved by run.contact_steps (was unstable at 3 steps)."""
     from sim.scene import load_scene
 
-    sc = load_scene("wheat-model-bin", ["layers.count=1000", 'model.damping="none"', 'model.consolidation="none"',
+    sc = load_scene("wheat-model-bin-thesis", ["layers.count=1000", 'model.damping="none"', 'model.consolidation="none"',
                                         "run.duration=20", "run.record_interval=0.01"])
     sim, out = simulate(sc)
     assert sim.dt <= math.pi / (2.0 / sim.dt_limit) / 8 * (1 + 1e-12)

@@ -103,4 +103,4 @@ def test_history_says_what_was_jumped(tmp_path, capsys):
 
     with h5py.File(out) as f:
         attrs = dict(f["run"].attrs)
-    assert attrs["cycles_jumped"] > 0 and attrs["cycle_jumps"] > 0 and attrs["cycle_jumping_tol"] == 3e-4
+    assert attrs["cycles_jumped"] > 0 and attrs["cycle_jumps"] > 0 and attrs["cycle_jumping_tol"] == 0.1

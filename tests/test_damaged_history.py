@@ -21,7 +21,7 @@ CODES = (0, 2)
 def real_history(tmp_path_factory):
     """A short real run of the default scene (complete, with a checkpoint)."""
     path = tmp_path_factory.mktemp("real") / "s.h5"
-    assert main(["run", "wheat-model-bin", "--set", "run.duration=0.2", "-o", str(path), "--quiet"]) == 0
+    assert main(["run", "wheat-model-bin-thesis", "--set", "run.duration=0.2", "-o", str(path), "--quiet"]) == 0
     return path
 
 
@@ -108,7 +108,7 @@ def test_truncated_to_half(capsys, tmp_path, real_history):
 def test_second_writer_over_a_running_first(capsys, tmp_path, real_history):
     """A new history started at the same path over the first run's bytes."""
     fresh = tmp_path / "fresh.h5"
-    assert main(["run", "wheat-model-bin", "--set", "run.duration=0.01", "-o", str(fresh), "--quiet"]) == 0
+    assert main(["run", "wheat-model-bin-thesis", "--set", "run.duration=0.01", "-o", str(fresh), "--quiet"]) == 0
     data = bytearray(real_history.read_bytes())
     head = fresh.read_bytes()
     data[: len(head)] = head

@@ -63,7 +63,7 @@ def test_top_prescribed_reaches_the_top_amplitude(kind):
         ex.update({"excitation.f_start": 29.0, "excitation.f_end": 31.0, "run.duration": 20.0})
     else:
         ex.update({"excitation.frequency": 30.0, "run.duration": 6.0})
-    sc = load_scene("wheat-model-bin", [f"{k}={v}" for k, v in ex.items()] + [
+    sc = load_scene("wheat-model-bin-thesis", [f"{k}={v}" for k, v in ex.items()] + [
         'model.damping="viscous"', "model.damping_ratio=0.2", 'model.consolidation="none"',
         'model.contact="linear"', "layers.count=20"])
     _, out = simulate(sc)

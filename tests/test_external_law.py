@@ -97,10 +97,10 @@ def test_a_per_spring_phase_does_what_its_loop_does(registered, reference):
     """``pre_at`` (called inside the springs' loop of the absolute dampers' kernel) and ``pre``
     (the loop the other kernel calls) give the same history, and the reference's."""
     sets = SETS + [f'model.damping_reference="{reference}"']
-    _, rec_loop = simulate(load_scene("wheat-model-bin", sets))
+    _, rec_loop = simulate(load_scene("wheat-model-bin-thesis", sets))
     at = [x.replace('"steady-creep"', f'"{LAW_AT.name}"') for x in sets]
-    sim_at, rec_at = simulate(load_scene("wheat-model-bin", at))
-    _, rec_ref = simulate(load_scene("wheat-model-bin", at), backend="numpy")
+    sim_at, rec_at = simulate(load_scene("wheat-model-bin-thesis", at))
+    _, rec_ref = simulate(load_scene("wheat-model-bin-thesis", at), backend="numpy")
     assert sim_at.law is LAW_AT
     for name in ("settlement", "top_displacement", "displacement", "consolidation"):
         scale = np.max(np.abs(rec_ref[name])) or 1.0
@@ -116,7 +116,7 @@ def test_a_per_spring_phase_needs_its_loop():
 
 
 def test_an_outside_law_runs_in_the_compiled_kernel_and_the_reference(registered):
-    scene = load_scene("wheat-model-bin", SETS)
+    scene = load_scene("wheat-model-bin-thesis", SETS)
     sim_c, rec_c = simulate(scene)
     sim_r, rec_r = simulate(scene, backend="numpy")
     assert sim_c.variant.law == NAME and sim_c.law is registered
@@ -130,7 +130,7 @@ def test_an_outside_law_runs_in_the_compiled_kernel_and_the_reference(registered
 
 
 def test_an_outside_law_follows_its_closed_form(registered):
-    sim, rec = simulate(load_scene("wheat-model-bin", SETS))
+    sim, rec = simulate(load_scene("wheat-model-bin-thesis", SETS))
     cycles = sim.bundles.law.state.cycles
     # every spring has seen the drive's cycles (the ramp's frequency is the drive's)
     np.testing.assert_allclose(cycles, 30.0 * sim.step * sim.dt, rtol=1e-9)
@@ -149,4 +149,4 @@ def test_an_outside_law_declares_its_keys(registered):
     from sim.errors import SceneError
 
     with pytest.raises(SceneError, match="creep_rate"):
-        load_scene("wheat-model-bin", ['model.consolidation="steady-creep"', "model.creep_rate=2.0"])
+        load_scene("wheat-model-bin-thesis", ['model.consolidation="steady-creep"', "model.creep_rate=2.0"])

@@ -40,8 +40,8 @@ def _starts():
 def histories(tmp_path_factory):
     """Two synthetic histories of the true parameters: 30 Hz 0.44 mm (the scene's drive) and 25 Hz 0.30 mm."""
     d = tmp_path_factory.mktemp("fit")
-    a = make_history(d / "a.h5", "wheat-model-bin", *CHEAP)
-    b = make_history(d / "b.h5", "wheat-model-bin", *CHEAP, "excitation.frequency=25.0",
+    a = make_history(d / "a.h5", "wheat-model-bin-thesis", *CHEAP)
+    b = make_history(d / "b.h5", "wheat-model-bin-thesis", *CHEAP, "excitation.frequency=25.0",
                      "excitation.amplitude=3e-4")
     return a, b
 
@@ -59,7 +59,7 @@ def no_model_runs(monkeypatch):
 def test_recovers_two_parameters_from_histories_of_their_own_conditions(histories, tmp_path, capsys):
     a, b = histories
     out = tmp_path / "fit.toml"
-    code, stdout, err = run_cli(capsys, "wheat-model-bin", a, b, "--params", KEYS, *_sets(*CHEAP), *_starts(),
+    code, stdout, err = run_cli(capsys, "wheat-model-bin-thesis", a, b, "--params", KEYS, *_sets(*CHEAP), *_starts(),
                                 "--json", "-o", out)
     assert code == 0, err
     assert "Traceback" not in err
@@ -86,13 +86,13 @@ def test_recovers_two_parameters_from_histories_of_their_own_conditions(historie
     assert frag["material"]["unit_area_rigidity"] == r["parameters"]["material.unit_area_rigidity"]["value"]
     assert frag["model"]["relaxation_time"] == r["parameters"]["model.relaxation_time"]["value"]
     merged = {f"{table}.{k}": v for table, values in frag.items() for k, v in values.items()}
-    scene = sim.load_scene("wheat-model-bin", overrides=merged)
+    scene = sim.load_scene("wheat-model-bin-thesis", overrides=merged)
     assert scene.get("model.relaxation_time") == frag["model"]["relaxation_time"]
 
 
 def test_no_match_runs_the_scene_as_is(histories, capsys):
     # b was driven at 25 Hz, 0.30 mm; the fit's scene drives at 30 Hz, 0.44 mm
-    args = ["wheat-model-bin", histories[1], "--params", "model.relaxation_time", *_sets(*CHEAP),
+    args = ["wheat-model-bin-thesis", histories[1], "--params", "model.relaxation_time", *_sets(*CHEAP),
             "--set", "model.relaxation_time=0.3", "--json"]
     code, stdout, err = run_cli(capsys, *args)
     matched = json.loads(stdout)
@@ -201,7 +201,7 @@ BAD = {
 @pytest.mark.parametrize("case", list(BAD))
 def test_bad_option_is_one_line_exit_2(case, histories, no_model_runs, capsys):
     args, message = BAD[case]
-    code, out, err = run_cli(capsys, "wheat-model-bin", histories[0], *args, *_sets(*CHEAP))
+    code, out, err = run_cli(capsys, "wheat-model-bin-thesis", histories[0], *args, *_sets(*CHEAP))
     assert code == 2
     assert out == ""
     assert re.search(message, one_error_line(err))
@@ -221,14 +221,14 @@ BAD_FILES = {
 @pytest.mark.parametrize("case", list(BAD_FILES))
 def test_bad_data_file_is_one_line_exit_2(case, odd_files, tmp_path, no_model_runs, capsys):
     make, message = BAD_FILES[case]
-    code, out, err = run_cli(capsys, "wheat-model-bin", make(odd_files, tmp_path), "--params",
+    code, out, err = run_cli(capsys, "wheat-model-bin-thesis", make(odd_files, tmp_path), "--params",
                              "model.relaxation_time", *_sets(*CHEAP))
     assert code == 2 and out == ""
     assert re.search(message, one_error_line(err))
 
 
 def test_no_data_is_one_line_exit_2(no_model_runs, capsys):
-    code, out, err = run_cli(capsys, "wheat-model-bin", "--params", "model.relaxation_time")
+    code, out, err = run_cli(capsys, "wheat-model-bin-thesis", "--params", "model.relaxation_time")
     assert code == 2 and "no data: give at least one HISTORY.h5" in one_error_line(err)
 
 
@@ -238,7 +238,7 @@ def test_no_data_is_one_line_exit_2(no_model_runs, capsys):
 ])
 def test_output_is_refused_before_any_run(extra, message, histories, odd_files, no_model_runs, capsys):
     extra = [str(histories[0]) if x == "HISTORY" else x for x in extra]
-    code, out, err = run_cli(capsys, "wheat-model-bin", histories[0], "--params", "model.relaxation_time",
+    code, out, err = run_cli(capsys, "wheat-model-bin-thesis", histories[0], "--params", "model.relaxation_time",
                              "-o", odd_files["exists"], *extra, *_sets(*CHEAP))
     assert code == 2
     assert re.search(message, one_error_line(err))
@@ -247,7 +247,7 @@ def test_output_is_refused_before_any_run(extra, message, histories, odd_files, 
 
 def test_run_budget_exhausted_is_exit_3_with_the_best_point(histories, tmp_path, capsys):
     out = tmp_path / "fit.toml"
-    args = ["wheat-model-bin", histories[0], "--params", KEYS, *_sets(*CHEAP), *_starts(), "--max-runs", "3",
+    args = ["wheat-model-bin-thesis", histories[0], "--params", KEYS, *_sets(*CHEAP), *_starts(), "--max-runs", "3",
             "-o", out]
     code, stdout, err = run_cli(capsys, *args)
     assert code == 3 and stdout == ""
@@ -266,7 +266,7 @@ def test_model_blow_up_is_exit_3(histories, monkeypatch, capsys):
         raise NumericalError("non-finite state at t = 0.1 s")
 
     monkeypatch.setattr(sim.api, "run", blow_up)
-    code, stdout, err = run_cli(capsys, "wheat-model-bin", histories[0], "--params", "model.relaxation_time",
+    code, stdout, err = run_cli(capsys, "wheat-model-bin-thesis", histories[0], "--params", "model.relaxation_time",
                                 *_sets(*CHEAP), "--json")
     assert code == 3 and stdout == ""  # no run completed: no best point to print
     assert "model run 1 for" in one_error_line(err) and "failed: non-finite state" in err
@@ -279,7 +279,7 @@ def test_parallel_jacobian_gives_the_serial_fit(histories, capsys, executor):
     iterations of the two wander differently, so the values agree to 1e-8 and both standard
     errors are round-off)."""
     a, b = histories
-    args = ["wheat-model-bin", a, b, "--params", KEYS, *_sets(*CHEAP), *_starts(), "--json"]
+    args = ["wheat-model-bin-thesis", a, b, "--params", KEYS, *_sets(*CHEAP), *_starts(), "--json"]
     code, stdout, err = run_cli(capsys, *args)
     assert code == 0, err
     serial = json.loads(stdout)

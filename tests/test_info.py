@@ -196,7 +196,7 @@ def test_killed_real_run(capsys, tmp_path, monkeypatch):
     path = tmp_path / "killed.h5"
     env = {k: v for k, v in os.environ.items() if k != "HDF5_USE_FILE_LOCKING"}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "sim.cli.main", "run", "wheat-model-bin", "--set", "run.duration=1000",
+        [sys.executable, "-m", "sim.cli.main", "run", "wheat-model-bin-thesis", "--set", "run.duration=1000",
          "--set", "run.flush_interval=0.05", "-o", str(path), "--quiet"],
         stderr=subprocess.PIPE, text=True, env=env)
     try:
@@ -342,7 +342,7 @@ def test_final_settlement_without_run_statistics(capsys, tmp_path):
 
 def test_final_settlement_of_a_real_run(capsys, tmp_path):
     path = tmp_path / "s.h5"
-    assert main(["run", "wheat-model-bin", "--set", "run.duration=0.2", "-o", str(path), "--quiet"]) == 0
+    assert main(["run", "wheat-model-bin-thesis", "--set", "run.duration=0.2", "-o", str(path), "--quiet"]) == 0
     capsys.readouterr()
     final = _json(capsys, path)["final_settlement"]
     with h5py.File(path, "r") as f:

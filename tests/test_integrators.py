@@ -110,7 +110,7 @@ def test_records_are_the_central_differences_at_small_steps():
     ('model.consolidation="wedge-in"', "consolidation")])
 def test_non_smooth_scenes_are_refused(override, component):
     with pytest.raises(SceneError, match=f"run.integrator.*{component}"):
-        load_scene("wheat-model-bin", ['model.contact="linear"', 'model.damping="none"', 'model.consolidation="none"',
+        load_scene("wheat-model-bin-thesis", ['model.contact="linear"', 'model.damping="none"', 'model.consolidation="none"',
                                        override, 'run.integrator="rk4"'])
 
 
@@ -164,7 +164,7 @@ def test_cli_run_with_rk4_names_its_integrator(tmp_path, capsys):
 def test_cli_refuses_rk4_on_the_model_bin(tmp_path, capsys):
     from sim.cli.main import main
 
-    code = main(["run", "wheat-model-bin", "--set", 'run.integrator="rk4"', "-o", str(tmp_path / "x.h5")])
+    code = main(["run", "wheat-model-bin-thesis", "--set", 'run.integrator="rk4"', "-o", str(tmp_path / "x.h5")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "run.integrator" in err[0]
     assert not (tmp_path / "x.h5").exists()

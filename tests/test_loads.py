@@ -108,13 +108,13 @@ def test_sim_pressure_hao_bin(capsys):
 
 
 def test_sim_pressure_en1991_raises_k(capsys):
-    rankine = _json(capsys, ["pressure", "wheat-model-bin", "--json"])
-    en = _json(capsys, ["pressure", "wheat-model-bin", "--json", "--set", 'loads.k_method="en1991-4"'])
+    rankine = _json(capsys, ["pressure", "wheat-model-bin-thesis", "--json"])
+    en = _json(capsys, ["pressure", "wheat-model-bin-thesis", "--json", "--set", 'loads.k_method="en1991-4"'])
     k_en = 1.1 * (1 - math.sin(math.radians(25.0)))
     assert en["k"] == pytest.approx(k_en, rel=1e-14)
     # the top layer (2.4 mm deep) is shallow: Janssen is rho g K y to within K mu y / (2 R) < 0.5 %
     assert en["janssen"][0] / rankine["janssen"][0] == pytest.approx(k_en / rankine["k"], rel=5e-3)
-    given = _json(capsys, ["pressure", "wheat-model-bin", "--json", "--set", "loads.lateral_ratio=0.403"])
+    given = _json(capsys, ["pressure", "wheat-model-bin-thesis", "--json", "--set", "loads.lateral_ratio=0.403"])
     assert (given["k"], given["k_method"]) == (0.403, "given")
 
 
@@ -122,7 +122,7 @@ def test_sim_pressure_en1991_raises_k(capsys):
 def consolidated(tmp_path_factory):
     """A short run of the model bin recording the per-layer consolidation (read-only here)."""
     path = tmp_path_factory.mktemp("consolidated") / "run.h5"
-    assert main(["run", "wheat-model-bin", "-o", str(path), "--quiet", "--set", "run.duration=0.05",
+    assert main(["run", "wheat-model-bin-thesis", "-o", str(path), "--quiet", "--set", "run.duration=0.05",
                  "--set", 'run.record=["consolidation"]']) == 0
     path.chmod(0o444)
     return path
@@ -211,7 +211,7 @@ def test_sim_pressure_raw_chain_exit_2(capsys):
 
 def test_sim_pressure_history_without_consolidation_exit_2(tmp_path, capsys):
     path = tmp_path / "run.h5"
-    assert main(["run", "wheat-model-bin", "-o", str(path), "--quiet", "--set", "run.duration=0.02"]) == 0
+    assert main(["run", "wheat-model-bin-thesis", "-o", str(path), "--quiet", "--set", "run.duration=0.02"]) == 0
     capsys.readouterr()
     assert main(["pressure", str(path)]) == 2
     assert "consolidation" in capsys.readouterr().err

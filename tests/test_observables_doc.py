@@ -35,7 +35,7 @@ def test_energy_elastic_reference_state_is_documented():
 
 def test_energy_elastic_is_the_documented_potential_from_the_initial_static_state():
     """Without consolidation: 0 at rest, the formula of the doc at every record, never below W z (floor at z)."""
-    r = sim.run("wheat-model-bin", run__duration=0.3, model__consolidation="none",
+    r = sim.run("wheat-model-bin-thesis", run__duration=0.3, model__consolidation="none",
                 run__record=["displacement", "contact_force"])
     e = r.values["energy_elastic"]
     expected = f_potential(r.values["displacement"], r.values["contact_force"], r.model["preload"],
@@ -49,7 +49,7 @@ def test_energy_elastic_is_the_documented_potential_from_the_initial_static_stat
 
 def test_energy_elastic_goes_negative_as_the_bed_settles():
     """Wedge-in: the settled layers sit below their initial heights; the potential is that of the doc."""
-    r = sim.run("wheat-model-bin", run__duration=1.0, run__record=["displacement", "contact_force"])
+    r = sim.run("wheat-model-bin-thesis", run__duration=1.0, run__record=["displacement", "contact_force"])
     e = r.values["energy_elastic"]
     expected = f_potential(r.values["displacement"], r.values["contact_force"], r.model["preload"],
                            r.model["stiffness"])

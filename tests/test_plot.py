@@ -342,11 +342,11 @@ def test_every_second_record_is_said_so(tmp_path):
 
 
 def test_time_series_figure_is_titled_with_the_scene_names(tmp_path):
-    a = write_history(tmp_path / "a.h5", scene='name = "wheat-model-bin"\n')
+    a = write_history(tmp_path / "a.h5", scene='name = "wheat-model-bin-thesis"\n')
     b = write_history(tmp_path / "b.h5", scene='name = "hao-bin"\n')
     nameless = write_history(tmp_path / "c.h5", scene=None)
-    assert plot(str(a))._suptitle.get_text() == "wheat-model-bin"
-    assert plot([a, b, a, nameless])._suptitle.get_text() == "wheat-model-bin, hao-bin, c.h5"
+    assert plot(str(a))._suptitle.get_text() == "wheat-model-bin-thesis"
+    assert plot([a, b, a, nameless])._suptitle.get_text() == "wheat-model-bin-thesis, hao-bin, c.h5"
 
 
 def test_every_axis_of_a_history_figure_has_a_unit_or_is_a_count(tmp_path, layered):

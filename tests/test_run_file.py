@@ -37,7 +37,7 @@ def test_run_json_and_layout(tmp_path, capsys):
         assert "displacement" not in f["observables"]  # not asked for: not written
 
 
-ARGS = ["wheat-model-bin", *LONG, "--quiet"]
+ARGS = ["wheat-model-bin-thesis", *LONG, "--quiet"]
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +122,7 @@ def test_blow_up_exit_3_keeps_the_history(tmp_path, capsys):
 
 # a component set of its own (Coulomb friction against the layer above, no energy
 # bookkeeping), run with an empty numba cache: its first run compiles
-FIRST_COMPILE = ["wheat-model-bin", "--set", "run.energy=false", "--set", 'model.damping="coulomb"',
+FIRST_COMPILE = ["wheat-model-bin-thesis", "--set", "run.energy=false", "--set", 'model.damping="coulomb"',
                  "--set", 'model.damping_reference="relative"', "--set", "run.duration=0.05"]
 
 

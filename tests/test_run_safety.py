@@ -33,7 +33,7 @@ def _one_error_line(err):
 
 
 def _long_run(path):
-    args = ["run", "wheat-model-bin", "--set", "run.duration=100", "--set", "layers.count=1000",
+    args = ["run", "wheat-model-bin-thesis", "--set", "run.duration=100", "--set", "layers.count=1000",
             "--set", "run.flush_interval=0.2", "--quiet", "-o", str(path)]
     return sim_process(args)
 
@@ -44,7 +44,7 @@ def test_second_writer_leaves_a_running_history_alone(tmp_path, capsys):
     try:
         wait_for_records(path)
         for extra in ([], ["--force"]):
-            assert main(["run", "wheat-model-bin", "-o", str(path), *QUICK, *extra]) == 2
+            assert main(["run", "wheat-model-bin-thesis", "-o", str(path), *QUICK, *extra]) == 2
             assert "another run is writing" in _one_error_line(capsys.readouterr().err)
         assert main(["run", "--resume", str(path), "--quiet"]) == 2
         assert "another run is writing" in _one_error_line(capsys.readouterr().err)
@@ -62,7 +62,7 @@ def test_second_writer_leaves_a_running_history_alone(tmp_path, capsys):
 @pytest.mark.parametrize("extra", [[], ["--force"]])
 def test_the_scene_being_read_is_never_overwritten(tmp_path, capsys, extra):
     scene = tmp_path / "v.toml"
-    scene.write_text((load_scene("wheat-model-bin").to_toml()))
+    scene.write_text((load_scene("wheat-model-bin-thesis").to_toml()))
     before = scene.read_bytes()
     assert main(["run", str(scene), "-o", str(scene), *QUICK, *extra]) == 2
     assert "scene being read" in _one_error_line(capsys.readouterr().err)
@@ -151,7 +151,7 @@ def test_long_runs_print_their_estimate(tmp_path, capsys, monkeypatch):
     import sim.runner
 
     monkeypatch.setattr(sim.runner, "NOMINAL_RATE", {"numba": 1e3, "numpy": 1e3})  # 1e3 layer-steps/s: "long"
-    scene = load_scene("wheat-model-bin", ["run.duration=1.0"])
+    scene = load_scene("wheat-model-bin-thesis", ["run.duration=1.0"])
     summary = run_to_file(scene, tmp_path / "a.h5")
     err = capsys.readouterr().err
     assert summary["status"] == "complete"
@@ -162,10 +162,10 @@ def test_long_runs_print_their_estimate(tmp_path, capsys, monkeypatch):
 
 
 def test_record_interval_below_the_step_is_said():
-    sim = Simulation(load_scene("wheat-model-bin", ["run.record_interval=1e-9", "run.duration=1e-6"]))
+    sim = Simulation(load_scene("wheat-model-bin-thesis", ["run.record_interval=1e-9", "run.duration=1e-6"]))
     assert sim.dt == pytest.approx(1e-9)
     assert any("record_interval" in w and "shortened" in w for w in sim.warnings)
-    assert not Simulation(load_scene("wheat-model-bin")).warnings
+    assert not Simulation(load_scene("wheat-model-bin-thesis")).warnings
 
 
 def test_user_dt_that_does_not_divide_the_record_interval_is_said(tmp_path, capsys):
@@ -181,7 +181,7 @@ def test_user_dt_that_does_not_divide_the_record_interval_is_said(tmp_path, caps
 
 
 def test_absurd_floor_acceleration_is_warned():
-    sim = Simulation(load_scene("wheat-model-bin", ["excitation.amplitude=1.0"]))
+    sim = Simulation(load_scene("wheat-model-bin-thesis", ["excitation.amplitude=1.0"]))
     gamma = 1.0 * (2 * 3.141592653589793 * 30.0) ** 2 / 9.81
     assert gamma > GAMMA_WARN
     assert any(f"{gamma:.3g} g" in w for w in sim.warnings)
@@ -222,7 +222,7 @@ def test_a_run_beyond_the_wall_time_limit_is_refused(tmp_path, capsys):
     assert main(["run", "-o", str(out), "--set", "material.unit_area_rigidity=1e30"]) == 2
     line = _one_error_line(capsys.readouterr().err)
     assert "`run.wall_time_limit`" in line and "= 86400 s (24 h)" in line and "days of wall time" in line
-    sim = Simulation(load_scene("wheat-model-bin", ["material.unit_area_rigidity=1e30"]))
+    sim = Simulation(load_scene("wheat-model-bin-thesis", ["material.unit_area_rigidity=1e30"]))
     days = sim.n_steps * sim.chain.n / 5e7 / 86400  # steps x layers at the nominal 5e7 layer-steps/s
     assert f"about {days:.3g} days" in line
     assert not os.listdir(tmp_path)
@@ -238,7 +238,7 @@ def test_the_wall_time_limit_is_a_scene_key(tmp_path, capsys, monkeypatch):
     assert "about 3 min of wall time" in line and "above `run.wall_time_limit` = 100 s (0.0278 h)" in line
     assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=1", "--set", "run.wall_time_limit=200"]) == 0
     with pytest.raises(SceneError, match=r"`run.wall_time_limit` must be in \(0, inf\] s, got 0"):
-        load_scene("wheat-model-bin", ["run.wall_time_limit=0"])
+        load_scene("wheat-model-bin-thesis", ["run.wall_time_limit=0"])
 
 
 def _storage(group):
@@ -258,7 +258,7 @@ def test_the_disk_estimate_holds_the_checkpoints(tmp_path, monkeypatch):
     monkeypatch.setattr(sim.runner, "check_resources", lambda s, est, path: (seen.update(est), check(s, est, path)))
     out = tmp_path / "big.h5"
     # k_A stiff enough for layers this thin (the overburden check), a short run for the stiffer chain's steps
-    scene = load_scene("wheat-model-bin", ["layers.count=200000", "material.unit_area_rigidity=2.3e9", "run.duration=1e-4",
+    scene = load_scene("wheat-model-bin-thesis", ["layers.count=200000", "material.unit_area_rigidity=2.3e9", "run.duration=1e-4",
                                            "run.record_interval=2e-5",
                                            'run.record=["displacement"]'])
     assert run_to_file(scene, out, quiet=True)["complete"]
@@ -323,10 +323,10 @@ def test_the_stiffness_range_ends_at_ten_layer_thicknesses_of_compression():
     """The bound: a bottom spring compressed by 10 layer thicknesses (4.87 mm each) is the softest accepted."""
     layer = 0.292 / 60
     k_min = 6.63e5 * exact_bottom_compression(6.63e5) / (10 * layer)
-    Simulation(load_scene("wheat-model-bin", [f"material.unit_area_rigidity={1.01 * k_min}"]))
+    Simulation(load_scene("wheat-model-bin-thesis", [f"material.unit_area_rigidity={1.01 * k_min}"]))
     with pytest.raises(SceneError, match=r"`material.unit_area_rigidity` = .* at most 10 is meaningful; give at "
                                         + re.escape(f"least {k_min:.2g} N/m per m^2")):
-        Simulation(load_scene("wheat-model-bin", [f"material.unit_area_rigidity={0.99 * k_min}"]))
+        Simulation(load_scene("wheat-model-bin-thesis", [f"material.unit_area_rigidity={0.99 * k_min}"]))
 
 
 @pytest.mark.parametrize("interval, gap", [(0.1, 1.0), (0.05, 0.5), (1 / 120, 0.25), (0.01, 0.1), (1e-3, 0.01)])
@@ -361,5 +361,5 @@ def test_records_in_phase_with_the_drive_are_warned_and_plotted_with_a_note(tmp_
 
 
 def test_a_run_shorter_than_a_period_is_not_warned():
-    sim = Simulation(load_scene("wheat-model-bin", ["run.duration=0.02", "run.record_interval=0.01"]))
+    sim = Simulation(load_scene("wheat-model-bin-thesis", ["run.duration=0.02", "run.record_interval=0.01"]))
     assert sim.record_phase_warning is None and not sim.warnings

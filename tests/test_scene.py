@@ -8,7 +8,7 @@ from sim.model.chain import build_chain
 from sim.scene import load_scene
 from sim.scene.load import scene_from_dict
 
-BASE = ["wheat-model-bin"]
+BASE = ["wheat-model-bin-thesis"]
 
 
 @pytest.mark.parametrize("override,match", [
@@ -57,7 +57,7 @@ def test_only_needed_keys_are_required():
 
 
 def test_set_overrides_and_round_trip():
-    sc = load_scene("wheat-model-bin", ["excitation.frequency=48", "layers.count=30"])
+    sc = load_scene("wheat-model-bin-thesis", ["excitation.frequency=48", "layers.count=30"])
     assert sc.get("excitation.frequency") == 48.0 and build_chain(sc).n == 30
     again = load_scene(sc.source, ["excitation.frequency=48", "layers.count=30"])
     assert again.to_toml() == sc.to_toml()
@@ -80,7 +80,7 @@ def test_named_scenes_all_load():
     from sim.scene import named_scenes
 
     names = named_scenes()
-    assert "wheat-model-bin" in names
+    assert "wheat-model-bin-thesis" in names
     for name in names:
         build_chain(load_scene(name))
 

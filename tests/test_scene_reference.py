@@ -134,8 +134,8 @@ def test_write_regenerates(tmp_path, capsys):
 # ----------------------------------------------------------------------------- the notes' claims
 def test_bin_diameter_does_not_enter_the_chain():
     """docs/keys.md: the per-unit-area chain is the same for any bin diameter."""
-    narrow = build_chain(load_scene("wheat-model-bin", ["bin.diameter=0.05"]))
-    wide = build_chain(load_scene("wheat-model-bin", ["bin.diameter=4.0"]))
+    narrow = build_chain(load_scene("wheat-model-bin-thesis", ["bin.diameter=0.05"]))
+    wide = build_chain(load_scene("wheat-model-bin-thesis", ["bin.diameter=4.0"]))
     for name in ("mass", "stiffness", "stiffness_max", "preload", "weight", "thickness", "overburden"):
         assert np.array_equal(getattr(narrow, name), getattr(wide, name)), name
 
@@ -145,7 +145,7 @@ def test_layer_count_is_physical():
     from sim.modes import natural_modes
 
     def f1(count):
-        ch = build_chain(load_scene("wheat-model-bin", [f"layers.count={count}"]))
+        ch = build_chain(load_scene("wheat-model-bin-thesis", [f"layers.count={count}"]))
         return float(np.sqrt(natural_modes(ch.mass, ch.stiffness, count=1, vectors=False).omega2[0]))
 
     assert f1(60) / f1(240) == pytest.approx(2.0, rel=1e-2)

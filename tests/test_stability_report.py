@@ -161,14 +161,14 @@ TOP_ABOVE_CUTOFF = ["--set", 'model.contact="linear"', "--set", 'model.consolida
 
 def test_top_prescribed_above_the_cutoff_is_refused(capsys, tmp_path):
     """It used to run to exit 0 with a floor of 3.7e63 m and a top nowhere near the prescribed one."""
-    code, err = _cli(capsys, "run", "wheat-model-bin", *TOP_ABOVE_CUTOFF, "-o", str(tmp_path / "a.h5"), "--json")
+    code, err = _cli(capsys, "run", "wheat-model-bin-thesis", *TOP_ABOVE_CUTOFF, "-o", str(tmp_path / "a.h5"), "--json")
     assert code == 3
     assert re.search(r"error: `excitation.applied_at` = \"top\": .*above the chain's cut-off frequency 154.4 Hz", err)
     assert "Traceback" not in err and not (tmp_path / "a.h5").exists()
 
 
 def test_top_prescribed_above_the_cutoff_from_python(tmp_path):
-    scene = sim.load_scene("wheat-model-bin", model__contact="linear", model__consolidation="none",
+    scene = sim.load_scene("wheat-model-bin-thesis", model__contact="linear", model__consolidation="none",
                            model__damping="viscous", model__damping_ratio=0.2, excitation__applied_at="top",
                            excitation__frequency=300.0, run__duration=0.05)
     with pytest.raises(NumericalError, match="cut-off") as info:
@@ -178,7 +178,7 @@ def test_top_prescribed_above_the_cutoff_from_python(tmp_path):
 
 def test_top_prescribed_below_the_cutoff_still_runs(capsys, tmp_path):
     argv = [a.replace("300.0", "100.0") for a in TOP_ABOVE_CUTOFF]
-    code, _err = _cli(capsys, "run", "wheat-model-bin", *argv, "-o", str(tmp_path / "b.h5"), "--json")
+    code, _err = _cli(capsys, "run", "wheat-model-bin-thesis", *argv, "-o", str(tmp_path / "b.h5"), "--json")
     assert code == 0
 
 
@@ -186,7 +186,7 @@ def test_top_prescribed_below_the_cutoff_still_runs(capsys, tmp_path):
                                                       (1e-15, "true", 0)])
 def test_an_amplitude_below_the_force_resolution_is_refused(capsys, tmp_path, amplitude, gravity, code):
     """1e-30 m used to give exactly zero motion (exit 0); the static preload's round-off is 5.6e-19 m."""
-    got, err = _cli(capsys, "run", "wheat-model-bin", "--set", f"excitation.amplitude={amplitude!r}", "--set",
+    got, err = _cli(capsys, "run", "wheat-model-bin-thesis", "--set", f"excitation.amplitude={amplitude!r}", "--set",
                     f"model.gravity={gravity}", "--set", "run.duration=0.05", "-o", str(tmp_path / "c.h5"), "--json")
     assert got == code
     if code == 2:

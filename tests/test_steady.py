@@ -184,7 +184,7 @@ def test_cli_json_thesis(capsys):
 
 
 def test_cli_json_banded_defaults_from_scene(capsys):
-    assert main(["steady", "wheat-model-bin", "--json", "--amplitude", "0.1e-3", "--amplitude", "0.2e-3"]) == 0
+    assert main(["steady", "wheat-model-bin-thesis", "--json", "--amplitude", "0.1e-3", "--amplitude", "0.2e-3"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [r["amplitude"] for r in out["results"]] == [1e-4, 2e-4]
     assert all(r["frequency"] == 30.0 and r["floor_amplitude"] == r["amplitude"] for r in out["results"])
@@ -200,7 +200,7 @@ def test_cli_json_banded_defaults_from_scene(capsys):
     (["--set", "model.damping_ratio=0.05", "--set", 'model.damping="modal"', "--relaxation", "2"], "modal"),
 ])
 def test_cli_errors(capsys, argv, match):
-    assert main(["steady", "wheat-model-bin", *argv]) == 2
+    assert main(["steady", "wheat-model-bin-thesis", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert match in err and len(err.splitlines()) == 1
 
@@ -258,7 +258,7 @@ def test_cli_explicit_banded_on_appendix_a_warns(capsys):
 
 
 def test_cli_default_method_banded_for_floor_drive(capsys):
-    code, out, _ = _cli(capsys, "wheat-model-bin", "--json")
+    code, out, _ = _cli(capsys, "wheat-model-bin-thesis", "--json")
     assert code == 0
     assert json.loads(out)["method"] == "banded" and json.loads(out)["warnings"] == []
 
@@ -276,7 +276,7 @@ def test_cli_default_method_banded_for_floor_drive(capsys):
     (["--amplitude", "inf"], "`--amplitude` must be a finite number in [0, 1] m, got inf"),
     (["--frequency", "0"], "`--frequency` must be a finite number > 0 Hz, got 0"),
 ])
-@pytest.mark.parametrize("scene", ["wheat-model-bin", THESIS_30])
+@pytest.mark.parametrize("scene", ["wheat-model-bin-thesis", THESIS_30])
 def test_cli_bad_options_exit_2(capsys, scene, argv, expected):
     code, out, err = _cli(capsys, scene, *argv)
     assert code == 2 and out == ""
@@ -318,11 +318,11 @@ def exact_validity(ch, x, z):
 def test_an_impossible_steady_solution_is_warned(capsys):
     """wheat-model-bin undamped at 2 Hz, 1 mm floor: a 296 mm top in a 292 mm column, layers passing
     through each other and every unilateral spring pulling: two warnings, on stderr too."""
-    ch, _ = model("wheat-model-bin", UNDAMPED_2HZ)
+    ch, _ = model("wheat-model-bin-thesis", UNDAMPED_2HZ)
     x, z = dense_response(ch, np.zeros(ch.n), 2 * math.pi * 2.0, 1e-3, top=False)
     cross, pull = exact_validity(ch, x, z)
     assert abs(x[0]) > 0.292 and cross.max() > 1 and np.all(pull > 1)
-    res = steady(load_scene("wheat-model-bin", UNDAMPED_2HZ), frequency=2.0, amplitude=1e-3)
+    res = steady(load_scene("wheat-model-bin-thesis", UNDAMPED_2HZ), frequency=2.0, amplitude=1e-3)
     crossing, separation = res["warnings"]
     assert crossing.startswith(f"2 Hz: two adjacent layers move {cross.max():.3g} times their spacing against each "
                                f"other (layer {int(np.argmax(cross))}, top = 0, against the floor")
@@ -330,27 +330,27 @@ def test_an_impossible_steady_solution_is_warned(capsys):
     assert separation.startswith("2 Hz: with unilateral contact the steady solution pulls on the springs: the "
                                  f"dynamic force exceeds the static preload in 60 of 60 springs, up to "
                                  f"{pull.max():.3g} times it (below layer {int(np.argmax(pull))}, top = 0")
-    code, out, err = _cli(capsys, "wheat-model-bin", "--frequency", "2", "--amplitude", "1e-3", "--set",
+    code, out, err = _cli(capsys, "wheat-model-bin-thesis", "--frequency", "2", "--amplitude", "1e-3", "--set",
                           'model.damping="none"')
     assert code == 0 and err.count("sim steady: warning: 2 Hz:") == 2
 
 
 def test_linear_contact_may_pull_but_not_cross():
     """Linear springs pull (no separation warning); 0.1 mm at 2 Hz keeps the layers apart (no warning at all)."""
-    sc = load_scene("wheat-model-bin", UNDAMPED_2HZ + ['model.contact="linear"'])
+    sc = load_scene("wheat-model-bin-thesis", UNDAMPED_2HZ + ['model.contact="linear"'])
     (w,) = steady(sc, frequency=2.0, amplitude=1e-3)["warnings"]
     assert "spacing" in w and "unilateral" not in w
-    ch, _ = model("wheat-model-bin", UNDAMPED_2HZ)
+    ch, _ = model("wheat-model-bin-thesis", UNDAMPED_2HZ)
     x, z = dense_response(ch, np.zeros(ch.n), 2 * math.pi * 2.0, 1e-4, top=False)
     cross, pull = exact_validity(ch, x, z)
     assert cross.max() < 1 and pull.max() < 1
-    assert steady(load_scene("wheat-model-bin", UNDAMPED_2HZ), frequency=2.0, amplitude=1e-4)["warnings"] == []
+    assert steady(load_scene("wheat-model-bin-thesis", UNDAMPED_2HZ), frequency=2.0, amplitude=1e-4)["warnings"] == []
 
 
 @pytest.mark.parametrize("unilateral", [True, False])
 def test_validity_measures(unilateral):
     """validity() against exact_validity on a response of the dense solve."""
-    ch, _ = model("wheat-model-bin", UNDAMPED_2HZ)
+    ch, _ = model("wheat-model-bin-thesis", UNDAMPED_2HZ)
     x, z = dense_response(ch, np.zeros(ch.n), 2 * math.pi * 3.0, 2e-4, top=False)
     cross, pull = exact_validity(ch, x, z)
     v = validity(ch, x, z, unilateral)

@@ -68,7 +68,7 @@ def test_bad_dist_specs(spec, match):
 
 def test_every_point_is_checked_before_any_run():
     with pytest.raises(Exception, match=r"point 1 \(excitation.amplitude=-1\)"):
-        resolve("wheat-model-bin", SHORT, [{"excitation.amplitude": 1e-4}, {"excitation.amplitude": -1}])
+        resolve("wheat-model-bin-thesis", SHORT, [{"excitation.amplitude": 1e-4}, {"excitation.amplitude": -1}])
 
 
 # ----------------------------------------------------------------------------- CLI input errors
@@ -80,7 +80,7 @@ def test_every_point_is_checked_before_any_run():
 ])
 def test_bad_sweep_exits_2_with_one_line_before_running(tmp_path, capsys, grid, match):
     out = tmp_path / "s.h5"
-    assert main(["sweep", "wheat-model-bin", "--grid", grid, "-o", str(out)]) == 2
+    assert main(["sweep", "wheat-model-bin-thesis", "--grid", grid, "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and match in err[0]
     assert not out.exists() and not (tmp_path / "s.points").exists()
@@ -88,7 +88,7 @@ def test_bad_sweep_exits_2_with_one_line_before_running(tmp_path, capsys, grid, 
 
 def test_unreachable_scheduler_exits_2(tmp_path, capsys):
     """Refused with one line (how fast is the executor's connect timeout, not asserted here)."""
-    code = main(["sweep", "wheat-model-bin", "--grid", "excitation.amplitude=1e-4", "--set", "run.duration=0.1",
+    code = main(["sweep", "wheat-model-bin-thesis", "--grid", "excitation.amplitude=1e-4", "--set", "run.duration=0.1",
                  "--executor", "dask", "--scheduler", "tcp://127.0.0.1:9", "-o", str(tmp_path / "s.h5")])
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -99,7 +99,7 @@ def test_unreachable_scheduler_exits_2(tmp_path, capsys):
 def test_an_existing_file_is_never_overwritten(tmp_path, capsys):
     out = tmp_path / "mine.h5"
     out.write_bytes(b"my data")
-    assert main(["sweep", "wheat-model-bin", "--grid", "excitation.amplitude=1e-4", "-o", str(out)]) == 2
+    assert main(["sweep", "wheat-model-bin-thesis", "--grid", "excitation.amplitude=1e-4", "-o", str(out)]) == 2
     assert "not a sweep index" in capsys.readouterr().err
     assert out.read_bytes() == b"my data"
 
@@ -110,36 +110,36 @@ def _grid():
 
 
 def test_serial_points_equal_standalone_runs(tmp_path):
-    res = sweep("wheat-model-bin", tmp_path / "s.h5", grids=_grid(), sets=SHORT)
+    res = sweep("wheat-model-bin-thesis", tmp_path / "s.h5", grids=_grid(), sets=SHORT)
     assert [p["status"] for p in res["points"]] == ["complete"] * 4
-    _, texts = resolve("wheat-model-bin", SHORT, [p["parameters"] for p in res["points"]])
+    _, texts = resolve("wheat-model-bin-thesis", SHORT, [p["parameters"] for p in res["points"]])
     for p, text in zip(res["points"], texts):
         alone = tmp_path / f"alone-{len(os.listdir(tmp_path))}.h5"
-        summary = run_to_file(scene_from_text(text, "wheat-model-bin"), str(alone), quiet=True)
+        summary = run_to_file(scene_from_text(text, "wheat-model-bin-thesis"), str(alone), quiet=True)
         assert p["settlement"] == summary["settlement"]
         assert identical(p["history"], str(alone))
 
 
 def test_rerun_resumes_and_another_sweep_is_refused(tmp_path, capsys):
     out = tmp_path / "s.h5"
-    first = sweep("wheat-model-bin", out, grids=_grid(), sets=SHORT)
+    first = sweep("wheat-model-bin-thesis", out, grids=_grid(), sets=SHORT)
     import h5py
 
     with h5py.File(out, "r+") as f:  # as an interrupted sweep leaves it: two points not finished
         f["points/status"][1] = "pending"
         f["points/status"][3] = "pending"
         f.attrs["status"] = "interrupted"
-    again = sweep("wheat-model-bin", out, grids=_grid(), sets=SHORT)
+    again = sweep("wheat-model-bin-thesis", out, grids=_grid(), sets=SHORT)
     assert again["run"] == 2 and again["skipped"] == 2
     assert [p["settlement"] for p in again["points"]] == [p["settlement"] for p in first["points"]]
     assert read_sweep(out)["attrs"]["status"] == "complete"
-    code = main(["sweep", "wheat-model-bin", "--grid", "excitation.amplitude=1e-4", "-o", str(out)])
+    code = main(["sweep", "wheat-model-bin-thesis", "--grid", "excitation.amplitude=1e-4", "-o", str(out)])
     assert code == 2 and "index of another sweep" in capsys.readouterr().err
 
 
 def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     out = tmp_path / "s.h5"
-    code = main(["sweep", "wheat-model-bin", "--grid", "run.memory_limit=10.0,1e-9,10.0", "--set", "run.duration=0.3",
+    code = main(["sweep", "wheat-model-bin-thesis", "--grid", "run.memory_limit=10.0,1e-9,10.0", "--set", "run.duration=0.3",
                  "-o", str(out), "-q"])
     assert code == 3
     t = read_sweep(out)
@@ -150,7 +150,7 @@ def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
 
 def test_json_lists_every_point(tmp_path, capsys):
     out = tmp_path / "s.h5"
-    assert main(["sweep", "wheat-model-bin", "--grid", "excitation.amplitude=1e-4,2e-4", "--set", "run.duration=0.3",
+    assert main(["sweep", "wheat-model-bin-thesis", "--grid", "excitation.amplitude=1e-4,2e-4", "--set", "run.duration=0.3",
                  "--set", "excitation.frequency=25", "-o", str(out), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert [p["parameters"] for p in d["points"]] == [{"excitation.amplitude": 1e-4}, {"excitation.amplitude": 2e-4}]
@@ -166,7 +166,7 @@ def test_json_lists_every_point(tmp_path, capsys):
 
 def test_info_and_plot_read_the_index(tmp_path, capsys):
     out = tmp_path / "s.h5"
-    sweep("wheat-model-bin", out, grids=_grid(), sets=SHORT)
+    sweep("wheat-model-bin-thesis", out, grids=_grid(), sets=SHORT)
     assert is_sweep(out)
     assert main(["info", str(out), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
@@ -177,8 +177,8 @@ def test_info_and_plot_read_the_index(tmp_path, capsys):
 
 
 def test_local_pool_equals_serial(tmp_path):
-    a = sweep("wheat-model-bin", tmp_path / "a.h5", grids=_grid(), sets=SHORT)
-    b = sweep("wheat-model-bin", tmp_path / "b.h5", grids=_grid(), sets=SHORT, executor="local", workers=2)
+    a = sweep("wheat-model-bin-thesis", tmp_path / "a.h5", grids=_grid(), sets=SHORT)
+    b = sweep("wheat-model-bin-thesis", tmp_path / "b.h5", grids=_grid(), sets=SHORT, executor="local", workers=2)
     for p, q in zip(a["points"], b["points"]):
         assert identical(p["history"], q["history"], rtol=0.0, atol=0.0)
 
@@ -221,7 +221,7 @@ def test_a_killed_worker_loses_only_its_point(tmp_path, executor):
     grid = "excitation.amplitude=1e-4,2e-4,3e-4,4e-4,5e-4,6e-4"
     sets = ["--set", "run.duration=40"]
     out = tmp_path / "k.h5"
-    cmd = [sys.executable, "-m", "sim.cli.main", "sweep", "wheat-model-bin", "--grid", grid, *sets, "-o", str(out),
+    cmd = [sys.executable, "-m", "sim.cli.main", "sweep", "wheat-model-bin-thesis", "--grid", grid, *sets, "-o", str(out),
            "--executor", executor, "--workers", "2", "-q"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     points = tmp_path / "k.points"
@@ -241,7 +241,7 @@ def test_a_killed_worker_loses_only_its_point(tmp_path, executor):
     assert list(t["status"]) == ["complete"] * 6
     if executor == "local":  # the pool knows which point the dead worker held: that one ran twice
         assert sorted(t["attempts"]) == [1, 1, 1, 1, 1, 2]
-    ref = sweep("wheat-model-bin", tmp_path / "serial.h5", grids=[parse_grid(grid)], sets=["run.duration=40"])
+    ref = sweep("wheat-model-bin-thesis", tmp_path / "serial.h5", grids=[parse_grid(grid)], sets=["run.duration=40"])
     for i, q in enumerate(ref["points"]):
         assert identical(t["history"][i], q["history"], rtol=0.0, atol=0.0), i
 
@@ -252,7 +252,7 @@ def test_ctrl_c_leaves_a_consistent_index_that_resumes(tmp_path):
     grid = "excitation.amplitude=1e-4,2e-4,3e-4,4e-4,5e-4,6e-4,7e-4,8e-4"
     out = tmp_path / "c.h5"
     # the default handling of Ctrl-C, as a terminal gives it (conftest.sim_process)
-    args = ["sweep", "wheat-model-bin", "--grid", grid, "--set", "run.duration=20", "-o", str(out),
+    args = ["sweep", "wheat-model-bin-thesis", "--grid", grid, "--set", "run.duration=20", "-o", str(out),
             "--executor", "local", "--workers", "2", "-q"]
     p = sim_process(args, start_new_session=True)
     deadline = time.time() + 900

@@ -25,7 +25,7 @@ def _labels(fig):
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory):
     out = tmp_path_factory.mktemp("grid") / "map.h5"
-    sweep("wheat-model-bin", out, grids=[("excitation.amplitude", [2e-4, 4e-4]), ("excitation.frequency", [25.0, 30.0])],
+    sweep("wheat-model-bin-thesis", out, grids=[("excitation.amplitude", [2e-4, 4e-4]), ("excitation.frequency", [25.0, 30.0])],
           sets=SHORT)
     return out
 
@@ -33,7 +33,7 @@ def grid(tmp_path_factory):
 @pytest.fixture(scope="module")
 def samples(tmp_path_factory):
     out = tmp_path_factory.mktemp("samples") / "band.h5"
-    sweep("wheat-model-bin", out, samples=6,
+    sweep("wheat-model-bin-thesis", out, samples=6,
           dists=[("material.unit_area_rigidity", "normal", 6.63e5, 5e4),
                  ("material.friction_angle", "uniform", 22.0, 28.0)],
           sets=SHORT)

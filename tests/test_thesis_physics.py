@@ -35,7 +35,7 @@ def exact_den_hartog(f0, k, m, friction, omega):
 
 
 def _wheat(overrides):
-    return load_scene("wheat-model-bin", overrides)
+    return load_scene("wheat-model-bin-thesis", overrides)
 
 
 @pytest.mark.slow

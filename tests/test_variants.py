@@ -17,7 +17,7 @@ from sim.scene.schema import RECORDABLE
 
 
 def _sim(*sets):
-    return Simulation(load_scene("wheat-model-bin", list(sets)))
+    return Simulation(load_scene("wheat-model-bin-thesis", list(sets)))
 
 
 def test_variant_follows_the_scene():
@@ -51,8 +51,8 @@ def test_unused_components_allocate_nothing():
 
 
 def test_energy_off_changes_nothing_else_and_writes_no_energy(tmp_path):
-    on = load_scene("wheat-model-bin", ["run.duration=1.0", 'run.record=["displacement", "consolidation"]'])
-    off = load_scene("wheat-model-bin", ["run.duration=1.0", 'run.record=["displacement", "consolidation"]',
+    on = load_scene("wheat-model-bin-thesis", ["run.duration=1.0", 'run.record=["displacement", "consolidation"]'])
+    off = load_scene("wheat-model-bin-thesis", ["run.duration=1.0", 'run.record=["displacement", "consolidation"]',
                                          "run.energy=false"])
     s_on, a = simulate(on)
     s_off, b = simulate(off)
@@ -63,7 +63,7 @@ def test_energy_off_changes_nothing_else_and_writes_no_energy(tmp_path):
     from sim.cli.main import main
 
     out = tmp_path / "off.h5"
-    assert main(["run", "wheat-model-bin", "-o", str(out), "--quiet", "--set", "run.duration=0.2",
+    assert main(["run", "wheat-model-bin-thesis", "-o", str(out), "--quiet", "--set", "run.duration=0.2",
                  "--set", "run.energy=false"]) == 0
     with h5py.File(out, "r") as f:
         assert not set(ENERGY_OBSERVABLES) & set(f["observables"])

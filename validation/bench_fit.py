@@ -3,7 +3,7 @@
     python3 validation/bench_fit.py                 # 600 s histories: model runs of about 0.7 s, 2 workers
     python3 validation/bench_fit.py --duration 4    # short model runs (about 0.02 s): the pool does not pay
 
-Two synthetic settlement histories of ``wheat-model-bin`` (the true k_A and relaxation
+Two synthetic settlement histories of ``wheat-model-bin-thesis`` (the true k_A and relaxation
 time, 30 Hz 0.44 mm and 25 Hz 0.30 mm, ``--duration`` s each) are fitted from start values
 25 % off, once with the model runs in turn and once with each finite-difference Jacobian's
 runs on the local pool (``--executor local``). Printed: the wall time of each, the model
@@ -36,10 +36,10 @@ def main(argv=None):
         for name, extra in (("a", []), ("b", ["excitation.frequency=25.0", "excitation.amplitude=3e-4"])):
             path = os.path.join(d, name + ".h5")
             t0 = time.perf_counter()
-            run_to_file(load_scene("wheat-model-bin", base + extra), path, quiet=True)
+            run_to_file(load_scene("wheat-model-bin-thesis", base + extra), path, quiet=True)
             paths.append(path)
         one_run = time.perf_counter() - t0
-        scene = load_scene("wheat-model-bin", base + [f"{k}={v!r}" for k, v in START.items()])
+        scene = load_scene("wheat-model-bin-thesis", base + [f"{k}={v!r}" for k, v in START.items()])
         rows = {}
         for label in ("serial", "local"):
             ex = None if label == "serial" else make_executor("local", args.workers)

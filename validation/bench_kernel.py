@@ -33,6 +33,9 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+#: the default case's scene: the thesis' model bin (wheat-model-bin before it became the physical model
+#: of the measured bin), as a file that an older revision (``--before``) loads too
+THESIS_BIN = os.path.join(ROOT, "sim", "scene", "scenes", "wheat-model-bin-thesis.toml")
 
 CASES = [
     ("default: friction + wedge-in", []),
@@ -87,10 +90,10 @@ import numpy as np
 from sim.core.state import Drive
 from sim.integrate import Simulation
 from sim.scene import load_scene
-base, pieces, steps, rounds, title = json.loads(sys.argv[1])
+base, pieces, steps, rounds, title, scene = json.loads(sys.argv[1])
 
 def prepared(sets):
-    sim = Simulation(load_scene("wheat-model-bin", list(base) + list(sets)))
+    sim = Simulation(load_scene(scene, list(base) + list(sets)))
     sim.set_initial()
     z, zd, om, ph = sim.excitation.sample(np.arange(steps + 1) * sim.dt)
     rec = sim.make_recorder(capacity=steps // sim.rec_every + 2)
@@ -118,7 +121,7 @@ for label, sets in pieces:
 
 def _breakdown(tree, rounds, steps, base=(), pieces=BREAKDOWN, title="left out of the default scene"):
     """The breakdown on ``tree`` (this checkout: ROOT), in its own process (see _BREAKDOWN_PROBE)."""
-    spec = json.dumps([list(base), [list(p) for p in pieces], steps, rounds, title])
+    spec = json.dumps([list(base), [list(p) for p in pieces], steps, rounds, title, THESIS_BIN])
     subprocess.run([sys.executable, "-c", _BREAKDOWN_PROBE, spec], cwd=tree, env=dict(os.environ, PYTHONPATH=tree),
                    check=True)
 
@@ -127,7 +130,7 @@ def _law_cost(tree, rounds, steps):
     """The compaction law's cost on the default compaction scene: with it, without it, wedge-in instead."""
     from sim.api import load_scene
 
-    scene = load_scene("wheat-model-bin", COMPACTION)
+    scene = load_scene(THESIS_BIN, COMPACTION)
     # the chain the law runs on, said explicitly, so that leaving the law out changes nothing else
     same = [f'model.{k}="{scene.get("model." + k)}"' for k in ("contact", "damping", "damping_reference")]
     _breakdown(tree, rounds, steps, COMPACTION + same, COMPACTION_BREAKDOWN, "left out of the compaction scene")
@@ -170,7 +173,7 @@ def main(argv=None):
     print(head + (f" {'before':>10s} {'speed-up':>8s}" if tree else ""))
     try:
         for label, sets in CASES:
-            scene = SCENES.get(label, "wheat-model-bin")
+            scene = SCENES.get(label, THESIS_BIN)
             after, before = [], []
             for _ in range(args.rounds):
                 after.append(_measure(ROOT, scene, sets, args.steps))

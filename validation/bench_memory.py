@@ -14,7 +14,7 @@ from sim.api import load_scene, run_to_file
 
 if __name__ == "__main__":
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(tempfile.mkdtemp(), "memory.h5")
-    scene = load_scene("wheat-model-bin", [
+    scene = load_scene("wheat-model-bin-thesis", [
         "layers.count=1000", 'model.contact="linear"', "run.dt=1e-4", "run.duration=10.0",
         "run.record_interval=1e-2", 'run.record=["displacement", "velocity", "contact_force"]',
     ])

@@ -43,7 +43,7 @@ def main(argv=None):
         p, wall = timed([sys.executable, os.path.join(HERE, "run_all.py"), "--quick", "--out",
                          os.path.join(tmp, "report")], cwd=os.path.dirname(HERE))
         rows["run_all_quick"] = {"wall": wall, "exit": p.returncode, "expected_exit": 0}
-        p, wall = timed([sys.executable, "-m", "sim.cli.main", "sweep", "wheat-model-bin", "--grid",
+        p, wall = timed([sys.executable, "-m", "sim.cli.main", "sweep", "wheat-model-bin-thesis", "--grid",
                          "excitation.amplitude=1e-4", "--set", "run.duration=0.1", "--executor", "dask",
                          "--scheduler", "tcp://127.0.0.1:9", "-o", os.path.join(tmp, "s.h5")])
         rows["dask_refusal"] = {"wall": wall, "exit": p.returncode, "expected_exit": 2}

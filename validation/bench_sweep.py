@@ -4,7 +4,7 @@
     python3 validation/bench_sweep.py --points 100    # a smaller grid
     python3 validation/bench_sweep.py --json
 
-One grid of the default scene (``wheat-model-bin``, 5 s of shaking: amplitude x
+One grid of the default scene (``wheat-model-bin-thesis``, 5 s of shaking: amplitude x
 frequency) is swept three times in one run: ``serial``, ``local`` with 2 workers and
 ``dask`` on a 2-worker ``LocalCluster`` (started by the sweep, as ``--executor dask``
 without ``--scheduler`` does). Printed:
@@ -41,7 +41,7 @@ def grid(points):
 def one(executor, g, folder, workers):
     out = os.path.join(folder, f"{executor}.h5")
     t0 = time.perf_counter()
-    res = sweep("wheat-model-bin", out, grids=g, executor=executor, workers=workers, quiet=True)
+    res = sweep("wheat-model-bin-thesis", out, grids=g, executor=executor, workers=workers, quiet=True)
     wall = time.perf_counter() - t0
     pts = res["points"]
     assert all(p["status"] == "complete" for p in pts), executor
@@ -58,7 +58,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     g = grid(args.points)
     with tempfile.TemporaryDirectory() as folder:
-        sweep("wheat-model-bin", os.path.join(folder, "warm.h5"), grids=[("excitation.amplitude", [1e-4])])
+        sweep("wheat-model-bin-thesis", os.path.join(folder, "warm.h5"), grids=[("excitation.amplitude", [1e-4])])
         rows = {ex: one(ex, g, folder, args.workers) for ex in ("serial", "local", "dask")}
     s = rows["serial"]
     overhead = s["wall"] / s["points"] - s["task"]
@@ -72,7 +72,7 @@ def main(argv=None):
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"{s['points']} points of wheat-model-bin (5 s each), {args.workers} workers, {os.cpu_count()} cores")
+    print(f"{s['points']} points of wheat-model-bin-thesis (5 s each), {args.workers} workers, {os.cpu_count()} cores")
     print(f"serial, per point: sweep {1e3 * s['wall'] / s['points']:.1f} ms; the point's own run "
           f"{1e3 * s['task']:.1f} ms, of which stepping {1e3 * s['kernel']:.1f} ms")
     print(f"sweep overhead (validation, dispatch, index): {1e3 * overhead:.2f} ms per point = "

@@ -19,37 +19,40 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+#: the thesis' model bin (wheat-model-bin before it became the physical model of the measured bin), as
+#: a file that an older revision loads too
+THESIS_BIN = os.path.join(ROOT, "sim", "scene", "scenes", "wheat-model-bin-thesis.toml")
 ALL = '["displacement", "velocity", "contact_force", "consolidation", "structure_angle"]'
 MECH = '["displacement", "velocity", "contact_force"]'
-NAMED = ["wheat-model-bin", "wheat-protocol-23hz", "wheat-protocol-30hz", "wheat-protocol-48hz",
+NAMED = ["wheat-protocol-23hz", "wheat-protocol-30hz", "wheat-protocol-48hz",
          "wheat-protocol-23hz-thesis", "wheat-protocol-30hz-thesis", "wheat-protocol-48hz-thesis",
          "three-dof", "wheat-column"]
 SHORT = ["run.duration=2.0"]
 #: case name -> (scene, --set values)
-CASES = {name: (name, []) for name in NAMED}
+CASES = {"wheat-model-bin-thesis": (THESIS_BIN, []), **{name: (name, []) for name in NAMED}}
 CASES.update({
-    "linear-undamped": ("wheat-model-bin", SHORT + ['model.contact="linear"', 'model.damping="none"',
+    "linear-undamped": (THESIS_BIN, SHORT + ['model.contact="linear"', 'model.damping="none"',
                                                     'model.consolidation="none"']),
-    "viscous-absolute": ("wheat-model-bin", SHORT + ['model.damping="viscous"', "model.damping_ratio=0.05"]),
-    "viscous-relative": ("wheat-model-bin", SHORT + ['model.damping="viscous"', "model.damping_ratio=0.05",
+    "viscous-absolute": (THESIS_BIN, SHORT + ['model.damping="viscous"', "model.damping_ratio=0.05"]),
+    "viscous-relative": (THESIS_BIN, SHORT + ['model.damping="viscous"', "model.damping_ratio=0.05",
                                                      'model.damping_reference="relative"']),
-    "friction-relative": ("wheat-model-bin", SHORT + ['model.damping_reference="relative"']),
-    "appendix-a-dashpot": ("wheat-model-bin", SHORT + ['model.friction_form="appendix-a"',
+    "friction-relative": (THESIS_BIN, SHORT + ['model.damping_reference="relative"']),
+    "appendix-a-dashpot": (THESIS_BIN, SHORT + ['model.friction_form="appendix-a"',
                                                        'excitation.applied_at="top"', "excitation.amplitude=1e-4",
                                                        "model.transient_damping=0.05"]),
-    "coulomb-absolute": ("wheat-model-bin", SHORT + ['model.damping="coulomb"']),
-    "coulomb-relative": ("wheat-model-bin", SHORT + ['model.damping="coulomb"',
+    "coulomb-absolute": (THESIS_BIN, SHORT + ['model.damping="coulomb"']),
+    "coulomb-relative": (THESIS_BIN, SHORT + ['model.damping="coulomb"',
                                                      'model.damping_reference="relative"']),
-    "modal": ("wheat-model-bin", SHORT + ['model.damping="modal"', "model.damping_ratio=0.05",
+    "modal": (THESIS_BIN, SHORT + ['model.damping="modal"', "model.damping_ratio=0.05",
                                           'model.consolidation="none"']),
-    "theta-contact": ("wheat-model-bin", SHORT + ['model.theta_relation="contact"', "model.relaxation_time=0.1"]),
-    "theta-fixed": ("wheat-model-bin", SHORT + ['model.theta_relation="fixed"', "model.relaxation_time=0.1"]),
-    "sweep": ("wheat-model-bin", SHORT + ['excitation.type="sweep"', "excitation.f_start=5.0",
+    "theta-contact": (THESIS_BIN, SHORT + ['model.theta_relation="contact"', "model.relaxation_time=0.1"]),
+    "theta-fixed": (THESIS_BIN, SHORT + ['model.theta_relation="fixed"', "model.relaxation_time=0.1"]),
+    "sweep": (THESIS_BIN, SHORT + ['excitation.type="sweep"', "excitation.f_start=5.0",
                                           "excitation.f_end=60.0", "excitation.amplitude=2e-4"]),
-    "top-prescribed": ("wheat-model-bin", SHORT + ['excitation.applied_at="top"', "excitation.amplitude=1e-4"]),
-    "compaction": ("wheat-model-bin", SHORT + ['model.consolidation="compaction"']),
+    "top-prescribed": (THESIS_BIN, SHORT + ['excitation.applied_at="top"', "excitation.amplitude=1e-4"]),
+    "compaction": (THESIS_BIN, SHORT + ['model.consolidation="compaction"']),
     "compaction-protocol": ("wheat-protocol-30hz-compaction", ["run.duration=3.0"]),
-    "viscous-unilateral": ("wheat-model-bin", SHORT + ['model.damping="viscous"', "model.damping_ratio=0.05",
+    "viscous-unilateral": (THESIS_BIN, SHORT + ['model.damping="viscous"', "model.damping_ratio=0.05",
                                                        'model.consolidation="none"']),
 })
 

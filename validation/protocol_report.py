@@ -48,7 +48,7 @@ TOP_AMPLITUDE = 0.44e-3                                # m, Table 4-2 at 30 Hz, 
 
 # --- this report's choices
 PROTOCOL = "wheat-protocol-{f}hz{kind}"                # kind "" (physical defaults) or "-thesis" (twin)
-AGREEMENT_SCENE = "wheat-model-bin"
+AGREEMENT_SCENE = "wheat-model-bin-thesis"
 AGREEMENT_AMPLITUDES = (0.02e-3, 0.05e-3, 0.1e-3, 0.2e-3, 0.44e-3)  # m
 AGREEMENT_DURATION = 3.0                               # s of a single sine
 AGREEMENT_CAP = 1400.0                                 # kg/m^3, a densest packing the closures never reach
@@ -261,6 +261,8 @@ REPORT = [
     "# Thesis physics in the time domain (Ch. 4 protocol, Table 4-2)",
     HEADER,
     "Amplitudes in mm.",
+    "The measured tables (modes, Table 6-2, Table 4-2, Hao's bin) beside the physical model of the measured "
+    "bin, with its wall and calibrated dynamics: wheat_bin.md.",
     "## Table 4-2: amplitude of maximum settlement",
     table(("f (Hz)", "measured", "thesis predicted", "steady port (Appendix A)", "time domain, thesis twin",
            "vs predicted", "time domain, physical defaults"), "{t42_rows}"),

@@ -38,6 +38,7 @@ PAGES = (
     ("pressure.md", "pressure_report.py", False, False),
     ("yade.md", "yade_crosscheck.py", False, False),
     ("compaction.md", "compaction_report.py", True, False),
+    ("wheat_bin.md", "wheat_report.py", True, False),
     ("sweep.md", "sweep_report.py", True, True),
     ("performance.md", "performance_report.py", True, True),
 )

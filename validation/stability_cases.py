@@ -18,7 +18,7 @@ from sim.api import ALL_KEYS, build_chain, gershgorin_omega_max, laplacian_dense
 
 COMMAND = "python3 validation/stability_report.py"
 PAGE = "stability.md"
-SCENE = "wheat-model-bin"
+SCENE = "wheat-model-bin-thesis"
 G = 9.81
 #: a smooth wheat chain: linear contact, no consolidation (the exact references are linear)
 LINEAR = ['model.contact="linear"', 'model.consolidation="none"']

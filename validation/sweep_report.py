@@ -6,7 +6,7 @@
 Three things a designer asks of ``sim sweep``, each run here with the local process pool
 (:data:`WORKERS` workers):
 
-1. the final settlement of the model bin (``wheat-model-bin``) over a grid of floor
+1. the final settlement of the model bin (``wheat-model-bin-thesis``) over a grid of floor
    amplitude x frequency, as a map;
 2. the spread of the Sec. 4.4 protocol curve (settlement after each amplitude step, scene
    ``wheat-protocol-30hz-thesis``) when the inter-layer rigidity k_A and the friction angle
@@ -36,7 +36,7 @@ from sim.api import TASK_SECONDS, load_scene, open_history, plot_sweep, points_p
 COMMAND = "python3 validation/sweep_report.py"
 PAGE = report_path("sweep.md")
 FIG_MAP, FIG_BAND = "sweep_map.png", "sweep_band.png"
-MAP_SCENE = "wheat-model-bin"
+MAP_SCENE = "wheat-model-bin-thesis"
 BAND_SCENE = "wheat-protocol-30hz-thesis"
 WORKERS = 2
 AMPLITUDES = tuple(float(v) for v in np.linspace(1e-4, 8e-4, 8))    # m

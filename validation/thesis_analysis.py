@@ -25,7 +25,7 @@ from thesis_values import *  # noqa: F403  (the thesis' values and the page's ch
 def closed_form():
     """Eq. 4-24..4-26 and the Sec. 4.5 densities."""
     rho_twin = load_scene(TWIN.format(f=30)).get("material.max_bulk_density")
-    chain = build_chain(load_scene("wheat-model-bin"))
+    chain = build_chain(load_scene("wheat-model-bin-thesis"))
     return {"theta": structure_angle_from_ratio(PARTICLE_DENSITY / BULK_DENSITY),
             "theta_rounded": structure_angle_from_ratio(RATIO_PRINTED),
             "ratio_578": density_ratio(THETA_SEC_6_5), "ratio_60": RATIO_DENSEST,

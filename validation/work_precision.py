@@ -13,7 +13,7 @@ dt = dt_crit x {0.9, 0.5, 0.25, ..., 1/256}; the compiled ``rk4`` and ``dop853``
     :data:`DAMPING_RATIO` (absolute dashpots), floor drive at :data:`FREQUENCY`, :data:`DURATION`
     simulated; reference: the exact steady state (dense complex solve of the frequency
     response), reached to 1e-10 by then (every mode decays at c/2m);
-(b) the full model: the ``wheat-model-bin`` scene (unilateral contact, Eq. 4-3 friction
+(b) the full model: the ``wheat-model-bin-thesis`` scene (unilateral contact, Eq. 4-3 friction
     with the lock-in amplitude estimate, wedge-in consolidation); reference: the same run at
     dt_crit / :data:`REFERENCE_DIVISOR`. Its friction coefficient and closures are updated
     step-wise from the amplitude estimate, so it has no ODE form that ``solve_ivp`` could

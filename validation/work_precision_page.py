@@ -144,7 +144,7 @@ REPORT = [
     table(("method", "setting", "steps (scipy: evaluations)", "top error", "wall (s)"), "{c_pkg}\n{c_sci}"),
     table(("error", "package", "wall (s)", "best scipy", "wall (s)", "scipy / package"), "{c_targets}"),
     "## (b) Full model: unilateral contact, friction, wedge-in",
-    "The `wheat-model-bin` scene for {full_duration:g} s; reference: the same run at dt = {b_ref_dt:.3g} s "
+    "The `wheat-model-bin-thesis` scene for {full_duration:g} s; reference: the same run at dt = {b_ref_dt:.3g} s "
     "(dt_crit / {divisor:d}, {b_ref_steps:d} steps; settlement {b_ref_settle_mm:.4f} mm); dt_crit = "
     "{b_dt_crit:.4g} s.",
     table(("method", "setting", "steps", "top error", "settlement error", "wall (s)"), "{b_pkg}"),

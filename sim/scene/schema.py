@@ -336,8 +336,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                              "auto: in the holds of 1000 cycles or more where it is valid; on: in every hold long "
                              "enough, refused with the reason where it is not valid; off: every cycle stepped. No "
                              "record is written for the jumped cycles", choices=("auto", "on", "off"), default="auto"),
-        "cycle_jumping_tol": Key("float", "", "cycle-jumping: the largest error estimate of one jump, relative to "
-                                 "the settlement (sim.cycles)", lo=0, lo_open=True, hi=0.5, default=3e-4),
+        "cycle_jumping_tol": Key("float", "", "cycle-jumping: the largest error estimate of one jump (from the "
+                                 "change of the settlement rate across it), relative to the settlement the jump "
+                                 "adds (sim.cycles)", lo=0, lo_open=True, hi=0.5, default=0.1),
         "contact_steps": Key("int", "", "with unilateral contact, dt = auto resolves each landing of a layer with at "
                               "least this many steps",
                              lo=2, hi=1000, default=8),

@@ -1,0 +1,282 @@
+"""The measured wheat bin beside the physical model: modes, Table 6-2, Table 4-2, Hao's bin.
+
+    python3 validation/wheat_report.py [--quick]    # writes validation/report/wheat_bin.md + a figure
+
+The physical wheat scenes (``wheat-model-bin``, ``wheat-protocol-{23,30,48}hz-compaction``,
+``hao-bin-physical``) hold the wheat column to its bin wall (``model.wall = "elastic"``,
+sim.model.wall) with the stiffness and wall stiffness fitted to the measured modes, and the
+model bin's damping (a dashpot on the velocity relative to the container, the wall's loss)
+fitted to Table 6-2. This page refits them with ``sim fit`` (the calibration is reproduced,
+not copied), compares each measured table with the shipped scenes, runs the three Sec. 4.4
+protocols (cycle-jumped, ``run.cycle_jumping``) for Table 4-2, and Hao's bin (Sec. 5.3) for
+its consolidation and wall pressure. Every number of the prose is a field of
+:func:`numbers`; the thesis' values are the named constants below and in thesis_values.py.
+"""
+
+import math
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+
+from report_template import (HEADER, HEADER_ITEMS, Seq, Templates, each, provenance, pyplot,  # noqa: E402
+                             report_path, save_figure, summary_line, table, write_page)
+from thesis_values import TABLE_6_2, WHEAT_MEASURED, WHEAT_PREDICTED  # noqa: E402
+
+from sim.api import damping_from_amplitude_ratio, fit, load_scene, modes, pressure, run_to_file, steady  # noqa: E402
+
+COMMAND = "python3 validation/wheat_report.py"
+PAGE = report_path("wheat_bin.md")
+DATA = os.path.join(HERE, "data", "wheat")
+MODES_TABLE = os.path.join(DATA, "table_6_2_modes.csv")
+T62_TABLE = os.path.join(DATA, "table_6_2_transmissibility.csv")
+
+# --- the thesis' values
+MEASURED_AMPLITUDE = {23: 0.78, 30: 0.44, 48: 0.39}   # mm, Table 4-2 (floor amplitudes, Sec. 4.4)
+MEASURED_MAX_MM = 30.0                                # mm, Sec. 4.5
+STATIC_RIGIDITY = 6.63e5                              # N/m per m^2, k_A of Sec. 4.5 (Table 4-1)
+HAO_CONSOLIDATION_MM = 50.0                           # mm, Sec. 5.3 (20 min at 30 Hz)
+HAO_PRESSURE = 2541.7                                 # Pa, measured average over 6 points, Sec. 5.3
+HAO_THESIS = 2736.9                                   # Pa, the thesis model's average, Sec. 5.3
+
+# --- the issue's goals and this page's choices
+MODE_TOL = 0.05            # relative, each mode
+T62_TOL = 0.25             # relative, each of Table 6-2's nine ratios
+T42_AMP_TOL = 0.25         # relative, amplitude of maximum settlement
+T42_MAX_TOL = 0.15         # relative, maximum settlement
+AT_MAXIMUM = 0.95          # the settlement counts as at its maximum from this fraction of the protocol's last
+SCENE = "wheat-model-bin"
+PROTOCOL = "wheat-protocol-{f}hz-compaction"
+HAO = "hao-bin-physical"
+FREQS = (23, 30, 48)
+FIT_START = {"material.wall_stiffness": 5e3, "model.damping_ratio": 0.1}  # the fit's start besides the static k_A
+
+
+def calibrate():
+    """The dynamics refitted as the scenes were: (k_A, k_ws) on the modes, then the damping ratio on Table 6-2."""
+    start = load_scene(SCENE, [f"material.unit_area_rigidity={STATIC_RIGIDITY!r}",
+                               *(f"{k}={v!r}" for k, v in FIT_START.items())])
+    stiff = fit(start, [MODES_TABLE], ["material.unit_area_rigidity", "material.wall_stiffness"])
+    fitted = {k: v["value"] for k, v in stiff["parameters"].items()}
+    damp = fit(load_scene(SCENE, [f"{k}={v!r}" for k, v in fitted.items()] + ["model.damping_ratio=0.1"]),
+               [T62_TABLE], ["model.damping_ratio"])
+    return {"stiffness": stiff, "damping": damp}
+
+
+def transmissibility(scene):
+    return np.array([steady(scene, frequency=f, amplitude=1e-3 * base, method="banded")["results"][0]["top_amplitude"]
+                     / (1e-3 * base) for f, base, _top, _r in TABLE_6_2])
+
+
+def sdof_evidence():
+    """One resonance at the measured fundamental with the damping its measured peak implies (Eq. 7-17):
+    its transmissibility at the table's neighbours of the peak."""
+    peak = max(TABLE_6_2, key=lambda r: r[3] if r[0] < 5.0 else 0.0)
+    xi = damping_from_amplitude_ratio(peak[3])
+    out = []
+    for f, base, top, _r in TABLE_6_2:
+        if abs(f - peak[0]) < 0.75 and f != peak[0]:
+            r = f / peak[0]
+            t = math.sqrt((1 + (2 * xi * r) ** 2) / ((1 - r * r) ** 2 + (2 * xi * r) ** 2))
+            out.append({"f": f, "measured": top / base, "sdof": t})
+    return {"xi": xi, "f": peak[0], "peak": peak[3], "rows": out}
+
+
+def protocol(f, tmp):
+    path = os.path.join(tmp, f"p{f}.h5")
+    s = run_to_file(load_scene(PROTOCOL.format(f=f)), path, quiet=True)
+    amps = np.array([p["amplitude"] for p in s["protocol"]])
+    settle = np.array([p["settlement"] for p in s["protocol"]])
+    k = int(np.argmax(settle >= AT_MAXIMUM * settle[-1]))
+    return {"amplitudes": amps, "settlement": settle, "at_max": amps[k], "max": settle[-1],
+            "wall": s["wall_time"], "cycles_jumped": s.get("cycles_jumped", 0), "cycles": s.get("cycles", 0.0)}
+
+
+def hao(tmp, duration=None):
+    path = os.path.join(tmp, "hao.h5")
+    sets = [f"run.duration={duration!r}"] if duration else []
+    sc = load_scene(HAO, sets)
+    s = run_to_file(sc, path, quiet=True)
+    p = pressure(path)
+    return {"consolidation": s["settlement"], "average": p["average"]["total"], "janssen": p["average"]["janssen"],
+            "duration": sc.get("run.duration"), "amplitude": sc.get("excitation.amplitude"),
+            "frequency": sc.get("excitation.frequency"), "wall": s["wall_time"]}
+
+
+def analyse(quick=False):
+    import tempfile
+
+    cal = calibrate()
+    shipped = load_scene(SCENE)
+    with tempfile.TemporaryDirectory() as tmp:
+        prot = {f: protocol(f, tmp) for f in (FREQS[1:2] if quick else FREQS)}
+        hao_run = hao(tmp, 60.0 if quick else None)
+    return {"calibration": cal, "modes": modes(shipped, count=3)["frequencies"],
+            "thesis_modes": modes(load_scene(SCENE, ['model.wall="none"',
+                                                     f"material.unit_area_rigidity={STATIC_RIGIDITY!r}"]),
+                                  count=3)["frequencies"],
+            "t62": transmissibility(shipped), "sdof": sdof_evidence(), "protocols": prot, "hao": hao_run,
+            "shipped": {k: shipped.get(k) for k in ("material.unit_area_rigidity", "material.wall_stiffness",
+                                                   "model.damping_ratio")}}
+
+
+FIGURE = "wheat_protocol_settlement.png"
+
+
+def figure(res):
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for f, p in res["protocols"].items():
+        ax.plot(1e3 * p["amplitudes"], 1e3 * p["settlement"], "o-", ms=3, label=f"{f} Hz, physical model")
+        ax.plot([MEASURED_AMPLITUDE[f]], [MEASURED_MAX_MM], "s", ms=7, mfc="none", label=f"{f} Hz, measured maximum")
+    ax.set_xscale("log")
+    ax.set_xlabel("floor amplitude of the step (mm)")
+    ax.set_ylabel("settlement at the end of the step (mm)")
+    ax.set_title("Sec. 4.4 protocols with the physical model (cf. Figs. 4-5..4-7)", fontsize=9)
+    ax.legend(fontsize=7)
+    save_figure(fig, report_path(os.path.join("figures", FIGURE)), 100)
+    return FIGURE
+
+
+def numbers(res, figure_name=FIGURE):
+    N = provenance(COMMAND)
+    cal = res["calibration"]
+    sp, dp = cal["stiffness"]["parameters"], cal["damping"]["parameters"]
+    N["k_a"], N["k_a_se"] = sp["material.unit_area_rigidity"]["value"], sp["material.unit_area_rigidity"]["stderr"]
+    N["k_ws"], N["k_ws_se"] = sp["material.wall_stiffness"]["value"], sp["material.wall_stiffness"]["stderr"]
+    N["xi"], N["xi_se"] = dp["model.damping_ratio"]["value"], dp["model.damping_ratio"]["stderr"]
+    N["k_a_ratio"] = N["k_a"] / STATIC_RIGIDITY
+    N["static"] = STATIC_RIGIDITY
+    N["corr"] = cal["stiffness"]["correlation"][0][1]
+    N["fit_rms"] = 100 * cal["damping"]["residual"]["rms"]
+    shipped = res["shipped"]
+    N["shipped_dev"] = 100 * max(abs(shipped["material.unit_area_rigidity"] / N["k_a"] - 1),
+                                 abs(shipped["material.wall_stiffness"] / N["k_ws"] - 1),
+                                 abs(shipped["model.damping_ratio"] / N["xi"] - 1))
+    N["mode_rows"] = each(({"j": j + 1, "measured": WHEAT_MEASURED[j], "thesis": WHEAT_PREDICTED[j],
+                            "chain": res["thesis_modes"][j], "model": res["modes"][j],
+                            "err": 100 * (res["modes"][j] / WHEAT_MEASURED[j] - 1)} for j in range(3)), "mode_row")
+    N["mode_worst"] = 100 * max(abs(res["modes"][j] / WHEAT_MEASURED[j] - 1) for j in range(3))
+    N["mode_tol"] = 100 * MODE_TOL
+    t = res["t62"]
+    errs = [100 * (t[i] / (r[2] / r[1]) - 1) for i, r in enumerate(TABLE_6_2)]
+    N["t62_rows"] = each(({"f": r[0], "base": r[1], "measured": r[2] / r[1], "model": t[i], "err": errs[i]}
+                          for i, r in enumerate(TABLE_6_2)), "t62_row")
+    N["t62_tol"] = 100 * T62_TOL
+    N["t62_within"] = sum(abs(e) <= 100 * T62_TOL for e in errs)
+    N["t62_n"] = len(errs)
+    N["t62_worst"] = max(abs(e) for e in errs)
+    sd = res["sdof"]
+    N["sd_xi"], N["sd_f"], N["sd_peak"] = sd["xi"], sd["f"], sd["peak"]
+    N["sd_rows"] = each(({"f": r["f"], "measured": r["measured"], "sdof": r["sdof"]} for r in sd["rows"]), "sd_row",
+                        "; ")
+    prot = res["protocols"]
+    N["t42_rows"] = each(({"f": f, "measured": MEASURED_AMPLITUDE[f], "model": 1e3 * p["at_max"],
+                           "amp_err": 100 * (1e3 * p["at_max"] / MEASURED_AMPLITUDE[f] - 1),
+                           "max_measured": MEASURED_MAX_MM, "max": 1e3 * p["max"],
+                           "max_err": 100 * (1e3 * p["max"] / MEASURED_MAX_MM - 1)} for f, p in prot.items()),
+                         "t42_row")
+    N["at_maximum"] = 100 * AT_MAXIMUM
+    N["amp_tol"], N["max_tol"] = 100 * T42_AMP_TOL, 100 * T42_MAX_TOL
+    N["max_share"] = Seq((100 * p["max"] / (1e-3 * MEASURED_MAX_MM) for p in prot.values()), sep=" / ")
+    N["prot_wall"] = Seq((p["wall"] for p in prot.values()), sep=" / ")
+    N["prot_jumped"] = Seq((100 * p["cycles_jumped"] / max(p["cycles"], 1.0) for p in prot.values()), sep=" / ")
+    h = res["hao"]
+    N["hao_duration"], N["hao_amp"], N["hao_f"] = h["duration"], 1e3 * h["amplitude"], h["frequency"]
+    N["hao_cons"], N["hao_measured"] = 1e3 * h["consolidation"], HAO_CONSOLIDATION_MM
+    N["hao_p"], N["hao_p_measured"], N["hao_p_thesis"] = h["average"], HAO_PRESSURE, HAO_THESIS
+    N["hao_janssen"] = h["janssen"]
+    N["hao_p_err"] = 100 * (h["average"] / HAO_PRESSURE - 1)
+    N["hao_wall"] = h["wall"]
+    N["figure"] = figure_name
+    return N
+
+
+REPORT = [
+    "# The measured wheat bin beside the physical model",
+    HEADER,
+    "The physical wheat scenes (`wheat-model-bin`, `wheat-protocol-{{23,30,48}}hz-compaction`, `hao-bin-physical`) "
+    "hold the column to its bin wall (`model.wall = \"elastic\"`: each layer on a spring to the container, the "
+    "grain's elastic contact with the wall, sim.model.wall). The thesis' own scenes (`wheat-column`, the "
+    "`-thesis` protocols, `hao-bin`) keep the thesis' values.",
+    "## Calibration (what was fitted to what)",
+    "`sim fit` on the measured modes (validation/data/wheat/table_6_2_modes.csv) from the static k_A "
+    "{static:.4g} N/m per m^2: k_A = {k_a:.4g} +- {k_a_se:.2g} N/m per m^2 ({k_a_ratio:.3f} times the static "
+    "value) and the wall's shear stiffness k_ws = {k_ws:.4g} +- {k_ws_se:.2g} Pa/m (correlation {corr:+.2f}). "
+    "Then, with these fixed, the damping ratio of the dashpot on the velocity relative to the container (the "
+    "wall's loss, linearised) on Table 6-2's nine ratios (table_6_2_transmissibility.csv): {xi:.3f} +- "
+    "{xi_se:.2g}, residual rms {fit_rms:.0f} % (of ln ratio). The shipped scenes hold these values to "
+    "{shipped_dev:.2g} %. Fitting targets: the three modes (k_A, k_ws) and Table 6-2 (the damping ratio); "
+    "nothing else below was fitted.",
+    "## Natural frequencies (Table 6-2's resonances)",
+    table(("mode", "measured (Hz)", "thesis (Sec. 6.5)", "thesis chain, static k_A", "physical model",
+           "error"), "{mode_rows}"),
+    "Worst mode error {mode_worst:.2f} % (goal {mode_tol:g} %). A uniform fixed-free chain has its modes at "
+    "1 : 3 : 5; a uniform spring to the wall raises every eigenvalue by the same amount, which brings the "
+    "ratios to the measured ones.",
+    "## Table 6-2: top / base amplitude ratio at the measured base amplitudes",
+    table(("f (Hz)", "base (mm)", "measured", "physical model", "error"), "{t62_rows}"),
+    "{t62_within:d} of {t62_n:d} within {t62_tol:g} % (worst {t62_worst:.0f} %): not met. Why no setting of this "
+    "model gets there: the measured ratios around the fundamental cannot come from one resonance. The peak of "
+    "{sd_peak:.2f} at {sd_f:g} Hz needs a damping ratio of {sd_xi:.2f} (Eq. 7-17), and a single resonance "
+    "so damped gives at its neighbours: {sd_rows}. The measured column falls from its peak faster than any "
+    "damped resonance can, and is below 1 between resonances, where a column driven at its base and held to "
+    "a wall that moves with the base stays above 1 unless it is heavily damped; the amplitudes differ from "
+    "point to point (the table's base amplitudes span a factor of ten), so part of this is amplitude "
+    "dependence that a linear dashpot does not have.",
+    "## Table 4-2 from the physics: the three protocols (15 holds of 900 s)",
+    table(("f (Hz)", "measured amplitude of max. (mm)", "model (mm)", "error", "measured max. (mm)",
+           "model max. (mm)", "error"), "{t42_rows}"),
+    "The amplitude of maximum settlement is where the settlement first reaches {at_maximum:g} % of the "
+    "protocol's last (goals: {amp_tol:g} % and {max_tol:g} %): not met. The DEM-calibrated compaction law "
+    "(validation/report/compaction.md), run with the wheat's measured densest state and the calibrated "
+    "dynamics, reaches {max_share:.0f} % of the measured 30 mm and still grows at the largest amplitude: its "
+    "kinetics were fitted to glass spheres shaken for seconds, and over 900 s holds they add a few per cent "
+    "of strain where the wheat lost 10 %. Nothing was retuned here to close the gap.",
+    "Each protocol (13,500 s of shaking) took {prot_wall:.1f} s of wall time, cycle-jumped "
+    "(`run.cycle_jumping`: {prot_jumped:.1f} % of the cycles extrapolated; validation/bench_cycles.py "
+    "measures the error against full stepping).",
+    "![{figure}](figures/{figure})",
+    "## Hao's bin (Sec. 5.3) with the same physics",
+    "`hao-bin-physical`: the 1.0 m x 1.5 m bin, the calibrated k_A and wall, the compaction law, {hao_duration:g} "
+    "s at {hao_f:g} Hz. Hao et al. give the consolidation, not the amplitude; the scene assumes the floor "
+    "amplitude of the model bin's measured maximum at that frequency ({hao_amp:.2f} mm). Predicted "
+    "consolidation {hao_cons:.1f} mm (measured {hao_measured:g} mm); wall pressure averaged over the six "
+    "points {hao_p:.0f} Pa (measured {hao_p_measured:g} Pa, {hao_p_err:+.0f} %; the thesis' model "
+    "{hao_p_thesis:g} Pa; Janssen alone {hao_janssen:.0f} Pa). Wall time {hao_wall:.1f} s.",
+]
+
+ITEMS = dict(HEADER_ITEMS, **{
+    "mode_row": "| {j:d} | {measured:.1f} | {thesis:.3f} | {chain:.3f} | {model:.3f} | {err:+.2f} % |",
+    "t62_row": "| {f:g} | {base:.2f} | {measured:.2f} | {model:.2f} | {err:+.0f} % |",
+    "sd_row": "{sdof:.2f} at {f:g} Hz (measured {measured:.2f})",
+    "t42_row": "| {f:d} | {measured:.2f} | {model:.3f} | {amp_err:+.0f} % | {max_measured:g} | {max:.2f} | "
+               "{max_err:+.0f} % |",
+})
+
+TEMPLATES = Templates(REPORT, ITEMS)
+
+
+def main(argv=None):
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one protocol, a one-minute Hao run")
+    args = ap.parse_args(argv)
+    res = analyse(args.quick)
+    N = numbers(res, figure(res))
+    text = TEMPLATES.render(N)
+    write_page(PAGE, text)
+    print(text)
+    ok = N["mode_worst"] <= 100 * MODE_TOL
+    print(summary_line("wheat_bin.md", f"modes within {N['mode_worst']:.2g} % of Table 6-2's; Table 6-2 "
+                       f"{N['t62_within']}/{N['t62_n']} within {T62_TOL:.0%}; Table 4-2 and Hao's bin reported", ok))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

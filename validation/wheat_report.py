@@ -27,7 +27,8 @@ from report_template import (HEADER, HEADER_ITEMS, Seq, Templates, each, provena
                              report_path, save_figure, summary_line, table, write_page)
 from thesis_values import TABLE_6_2, WHEAT_MEASURED, WHEAT_PREDICTED  # noqa: E402
 
-from sim.api import damping_from_amplitude_ratio, fit, load_scene, modes, pressure, run_to_file, steady  # noqa: E402
+from sim.api import (build_chain, damping_from_amplitude_ratio, fit, load_scene, modes, open_history, pressure,  # noqa: E402
+                     run_to_file, steady)
 
 COMMAND = "python3 validation/wheat_report.py"
 PAGE = report_path("wheat_bin.md")
@@ -102,7 +103,14 @@ def hao(tmp, duration=None):
     sc = load_scene(HAO, sets)
     s = run_to_file(sc, path, quiet=True)
     p = pressure(path)
-    return {"consolidation": s["settlement"], "average": p["average"]["total"], "janssen": p["average"]["janssen"],
+    with open_history(path) as h:
+        cons = np.asarray(h.value("consolidation")[-1], float)  # per spring, top first
+    from_bottom = np.cumsum(cons[::-1])
+    k = int(np.argmax(from_bottom >= 0.9 * from_bottom[-1])) if from_bottom[-1] > 0 else len(cons) - 1
+    ch = build_chain(sc)
+    wave = ch.thickness[0] * math.sqrt(ch.stiffness[0] / ch.mass[0]) / sc.get("excitation.frequency")
+    return {"consolidation": s["settlement"], "bottom_90": (k + 1) * sc.get("layers.thickness"), "wavelength": wave,
+            "height": sc.get("bin.height"), "average": p["average"]["total"], "janssen": p["average"]["janssen"],
             "duration": sc.get("run.duration"), "amplitude": sc.get("excitation.amplitude"),
             "frequency": sc.get("excitation.frequency"), "wall": s["wall_time"]}
 
@@ -188,6 +196,8 @@ def numbers(res, figure_name=FIGURE):
     h = res["hao"]
     N["hao_duration"], N["hao_amp"], N["hao_f"] = h["duration"], 1e3 * h["amplitude"], h["frequency"]
     N["hao_cons"], N["hao_measured"] = 1e3 * h["consolidation"], HAO_CONSOLIDATION_MM
+    N["hao_bottom"], N["hao_height"] = 1e3 * h["bottom_90"], h["height"]
+    N["hao_wave"] = 1e3 * h["wavelength"]
     N["hao_p"], N["hao_p_measured"], N["hao_p_thesis"] = h["average"], HAO_PRESSURE, HAO_THESIS
     N["hao_janssen"] = h["janssen"]
     N["hao_p_err"] = 100 * (h["average"] / HAO_PRESSURE - 1)
@@ -245,7 +255,11 @@ REPORT = [
     "`hao-bin-physical`: the 1.0 m x 1.5 m bin, the calibrated k_A and wall, the compaction law, {hao_duration:g} "
     "s at {hao_f:g} Hz. Hao et al. give the consolidation, not the amplitude; the scene assumes the floor "
     "amplitude of the model bin's measured maximum at that frequency ({hao_amp:.2f} mm). Predicted "
-    "consolidation {hao_cons:.1f} mm (measured {hao_measured:g} mm); wall pressure averaged over the six "
+    "consolidation {hao_cons:.2g} mm (measured {hao_measured:g} mm), nine tenths of it in the bottom "
+    "{hao_bottom:.0f} mm of the {hao_height:g} m: the column the measured modes give is soft (a wave at the "
+    "drive frequency is {hao_wave:.0f} mm long) and its contact dashpots damp the drive within the lowest "
+    "layers, where the overburden is large against the cyclic stress, so the law's stress ratio stays below its "
+    "activation. Wall pressure averaged over the six "
     "points {hao_p:.0f} Pa (measured {hao_p_measured:g} Pa, {hao_p_err:+.0f} %; the thesis' model "
     "{hao_p_thesis:g} Pa; Janssen alone {hao_janssen:.0f} Pa). Wall time {hao_wall:.1f} s.",
 ]

@@ -190,7 +190,6 @@ class CycleJumper:
         self.base_step = -1
         self.rate = None   # per-cycle rate of the slow state
         self.n = FIRST_CYCLES
-        self.pending = None  # (snapshot, rate used, cycles, probe) of a jump not yet verified
         self.hold_off = 0    # cycles to step in full before the next jump (after a rejected smallest jump)
 
     # -- the slow state ------------------------------------------------------------------
@@ -273,14 +272,10 @@ class CycleJumper:
             self._boundary(min(target, s1), recorder)
 
     def _boundary(self, end, recorder):
-        """At a cycle boundary: verify a pending jump, measure, or jump; never past ``end``."""
+        """At a cycle boundary: measure, or jump and verify the jump at once; never past ``end``."""
         s, p = self.sim, self.p
         y = self.slow()
-        if self.pending is not None:
-            if not self._verify(y, recorder):
-                return
-            y = self.slow()
-        elif self.base is not None and self.base_step == s.step - MEASURE_CYCLES * p:
+        if self.base is not None and self.base_step == s.step - MEASURE_CYCLES * p:
             self.rate = _change(y, self.base) / MEASURE_CYCLES
         self.base, self.base_step = y, s.step
         room = (end - s.step) // p - MEASURE_CYCLES  # a jump leaves the cycles that verify it
@@ -297,16 +292,15 @@ class CycleJumper:
         self.base, self.base_step = self.slow(), s.step
         self.jumps += 1
         self.cycles += n
-        # the verifying cycle's records are kept only if the jump is accepted
+        # the verifying cycles' records are kept only if the jump is accepted
         probe = s.make_recorder(capacity=MEASURE_CYCLES * p // s.rec_every + 2)
         self._step(MEASURE_CYCLES * p, probe)
-        self.pending = (snap, self.rate, n, probe)
+        self._verify(snap, self.rate, n, probe, recorder)
 
-    def _verify(self, y, recorder):
-        """Accept (with its correction) or reject the pending jump; False when it was rejected."""
-        snap, r_a, n, probe = self.pending
-        self.pending = None
-        r_b = _change(y, self.base) / MEASURE_CYCLES
+    def _verify(self, snap, r_a, n, probe, recorder):
+        """Accept the jump just made (with its correction, keeping the verifying cycles' records) or
+        reject it (back to ``snap``); True when it was accepted."""
+        r_b = _change(self.slow(), self.base) / MEASURE_CYCLES
         e = 0.5 * n * abs(self._settlement(r_b) - self._settlement(r_a))
         tol = self.rtol * n * abs(self._settlement(r_a)) + ATOL
         factor = 0.9 * math.sqrt(tol / e) if e > 0.0 else 2.0
@@ -325,6 +319,7 @@ class CycleJumper:
             return False
         self._add(0.5 * n * (r_b - r_a))
         _transfer(probe, recorder)
+        self.base, self.base_step = self.slow(), self.sim.step
         self.rate = r_b
         self.n = max(MIN_CYCLES, int(n * max(0.5, min(factor, 2.0))))
         return True

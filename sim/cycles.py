@@ -16,7 +16,8 @@ and the slow state is integrated in N between them. Here:
    extrapolated closures give each layer, so every spring keeps its force;
 2. its change over :data:`MEASURE_CYCLES` fully stepped cycles, per cycle, is the rate
    r_a (several cycles: the settlement of a bed whose layers lift off and land grows by
-   uneven steps from one cycle to the next);
+   uneven steps from one cycle to the next; a hold whose rate stays noisier than the
+   tolerance doubles its window, up to :data:`MAX_MEASURE_CYCLES`);
 3. a jump of N cycles adds N r_a to the slow state and advances the step counter by N
    periods (the drive is a function of the step, so it continues at the same phase);
 4. :data:`MEASURE_CYCLES` cycles are then stepped in full: their rate r_b gives the
@@ -60,6 +61,8 @@ SETTLE_CYCLES = 5
 #: fully stepped cycles over which a rate is measured (before a jump, and after it to verify it):
 #: the settlement of a bed whose layers lift off and land grows by uneven steps from cycle to cycle
 MEASURE_CYCLES = 4
+#: the most cycles a rate is measured over (a hold whose rate stays noisy doubles its window up to this)
+MAX_MEASURE_CYCLES = 64
 #: the fewest cycles a jump may take (below this stepping is cheaper than the control)
 MIN_CYCLES = 2
 #: m, the error estimate of a jump accepted whatever its relative size (a hold that hardly settles)
@@ -191,6 +194,8 @@ class CycleJumper:
         self.rate = None   # per-cycle rate of the slow state
         self.n = FIRST_CYCLES
         self.hold_off = 0    # cycles to step in full before the next jump (after a rejected smallest jump)
+        self.measure = MEASURE_CYCLES  # cycles a rate is measured over in this hold
+        self.stalls = 0      # smallest jumps rejected in this hold
 
     # -- the slow state ------------------------------------------------------------------
     # What is extrapolated: the consolidation's own variables (each spring's closure, structure
@@ -275,15 +280,15 @@ class CycleJumper:
         """At a cycle boundary: measure, or jump and verify the jump at once; never past ``end``."""
         s, p = self.sim, self.p
         y = self.slow()
-        if self.base is not None and self.base_step == s.step - MEASURE_CYCLES * p:
-            self.rate = _change(y, self.base) / MEASURE_CYCLES
+        if self.base is not None and self.base_step == s.step - self.measure * p:
+            self.rate = _change(y, self.base) / self.measure
         self.base, self.base_step = y, s.step
-        room = (end - s.step) // p - MEASURE_CYCLES  # a jump leaves the cycles that verify it
+        room = (end - s.step) // p - self.measure  # a jump leaves the cycles that verify it
         if self.hold_off > 0:
             self.hold_off -= 1
             self.rate = None
         if self.rate is None or room < MIN_CYCLES:
-            self._step(min(MEASURE_CYCLES * p, end - s.step), recorder)
+            self._step(min(self.measure * p, end - s.step), recorder)
             return
         n = int(min(self.n, room, MAX_CYCLES))
         snap = self._snapshot()
@@ -293,14 +298,14 @@ class CycleJumper:
         self.jumps += 1
         self.cycles += n
         # the verifying cycles' records are kept only if the jump is accepted
-        probe = s.make_recorder(capacity=MEASURE_CYCLES * p // s.rec_every + 2)
-        self._step(MEASURE_CYCLES * p, probe)
+        probe = s.make_recorder(capacity=self.measure * p // s.rec_every + 2)
+        self._step(self.measure * p, probe)
         self._verify(snap, self.rate, n, probe, recorder)
 
     def _verify(self, snap, r_a, n, probe, recorder):
         """Accept the jump just made (with its correction, keeping the verifying cycles' records) or
         reject it (back to ``snap``); True when it was accepted."""
-        r_b = _change(self.slow(), self.base) / MEASURE_CYCLES
+        r_b = _change(self.slow(), self.base) / self.measure
         e = 0.5 * n * abs(self._settlement(r_b) - self._settlement(r_a))
         tol = self.rtol * n * abs(self._settlement(r_a)) + ATOL
         factor = 0.9 * math.sqrt(tol / e) if e > 0.0 else 2.0
@@ -313,7 +318,13 @@ class CycleJumper:
             self.rejected += 1
             self.base, self.base_step = None, -1
             if n <= MIN_CYCLES:
+                # step a while; a second such rejection in the hold means that the rate is noisier
+                # than the tolerance (a bed whose layers bounce unevenly): from then on each rate
+                # is measured over twice as many cycles
                 self.rate, self.n, self.hold_off = None, MIN_CYCLES, HOLD_OFF_CYCLES
+                self.stalls += 1
+                if self.stalls >= 2:
+                    self.measure = min(2 * self.measure, MAX_MEASURE_CYCLES)
             else:
                 self.rate, self.n = r_a, max(MIN_CYCLES, int(n * max(0.2, min(factor, 0.9))))
             return False

@@ -115,17 +115,14 @@ def test_energy_balance_with_wall():
     assert np.max(np.abs(w - e)) < 1e-4 * w[-1]
 
 
+#: one of each kernel path the wall passes through (each set compiles a kernel of its own):
+#: the diagonal kernel without and with dampers, to the ground and to the container, with a law;
+#: the general kernel's relative dashpots (the compaction law's), relative Coulomb and modal
 _MODELS = [
     {"damping": "none"},
-    {"damping": "viscous", "damping_ratio": 0.05},
     {"damping": "viscous", "damping_ratio": 0.05, "damping_reference": "container"},
-    {"damping": "friction"},
-    {"damping": "friction", "damping_reference": "container"},
     {"damping": "friction", "consolidation": "wedge-in", "contact": "unilateral"},
     {"consolidation": "compaction", "contact": "unilateral"},
-    {"damping": "viscous", "damping_ratio": 0.05, "damping_reference": "relative"},
-    {"damping": "friction", "damping_reference": "relative"},
-    {"damping": "coulomb"},
     {"damping": "coulomb", "damping_reference": "relative"},
     {"damping": "modal", "damping_ratio": 0.05},
 ]

@@ -36,7 +36,7 @@ step of a ``steps`` protocol after its ramp), a consolidation law whose closure 
 over cycles (its module sets ``CYCLE_JUMPING = True``: the compaction law; the wedge-in
 closure relaxes to its amplitude's target within ``model.relaxation_time`` and has
 nothing left to extrapolate in a long hold), the central difference, and a period that
-is a whole number of steps (``dt = "auto"`` is fitted to it, :func:`fit_dt_to_period`),
+is a whole number of steps (``dt = "auto"`` is fitted to it, :func:`dt_unit`),
 so that a jump lands on the same phase. Each hold keeps fully
 stepped cycles at its start (:data:`SETTLE_CYCLES`, the ramp's transient) and at its end
 (one record interval and a cycle), so that the record at the end of each step of a
@@ -80,25 +80,22 @@ AUTO_MIN_CYCLES = 1000
 ACC_SLOW = ("work", "diss", "cons")
 
 
-def fit_dt_to_period(scene, excitation, dt):
-    """``dt = "auto"`` shortened (by less than one step per period) so that the drive period is a
-    whole number of steps, wherever cycle-jumping could run (whatever ``run.cycle_jumping``
-    says, so that a run with and one without it step the same chain): a sine or steps drive,
-    a consolidation law, and a record interval that is a simple fraction of periods (p / q
-    periods, q <= 64: the step then divides it too). Otherwise ``dt`` as given."""
-    run = scene.section("run")
+def dt_unit(scene, excitation):
+    """The time that ``dt = "auto"`` is made a whole fraction of (:func:`sim.integrate.choose_dt`):
+    the record interval, or, wherever cycle-jumping could run (whatever ``run.cycle_jumping``
+    says, so that a run with and one without it step the same chain: a sine or steps drive and a
+    consolidation law), a unit T / q that both the drive period T and the record interval are
+    whole multiples of (0.5 s at 23 Hz is 11.5 periods: q = 2; q <= 64), so that a jump lands on
+    the same phase. Without such a unit, the record interval."""
+    ri = scene.get("run.record_interval")
     f = excitation.frequency
-    if (run["dt"] != "auto" or excitation.kind not in ("sine", "steps")
-            or scene.get("model.consolidation") == "none" or f <= 0.0):
-        return dt
-    # the record interval and the period as whole multiples of one unit T / q (0.5 s at 23 Hz is
-    # 11.5 periods: q = 2); the step divides the unit, so it divides both
-    periods = run["record_interval"] * f
+    if excitation.kind not in ("sine", "steps") or scene.get("model.consolidation") == "none" or f <= 0.0:
+        return ri
+    periods = ri * f
     for q in range(1, 65):
         if abs(periods * q - round(periods * q)) <= 1e-9 * max(periods * q, 1.0):
-            unit = 1.0 / (f * q)
-            return unit / math.ceil(unit / dt - 1e-9)
-    return dt
+            return 1.0 / (f * q)
+    return ri
 
 
 def period_steps(sim):

@@ -32,7 +32,7 @@ import numpy as np
 from sim.assemble import assemble
 from sim.core.observables import ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
 from sim.core.state import Bundles, Drive, Records
-from sim.cycles import fit_dt_to_period, make_jumper
+from sim.cycles import dt_unit, make_jumper
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.excitation import build_excitation
 from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces
@@ -128,14 +128,16 @@ def needed_dt(chain, excitation, run, unilateral=False, limit=None):
     return dt
 
 
-def choose_dt(chain, excitation, run, unilateral=False, limit=None):
+def choose_dt(chain, excitation, run, unilateral=False, limit=None, unit=None):
     """Return (dt, dt_limit) in seconds for a scene's run section (``limit``: the scheme's
-    stability limit, see :func:`stability_limit`; default the central difference's)."""
+    stability limit, see :func:`stability_limit`; default the central difference's). ``dt =
+    "auto"`` is shortened to a whole fraction of ``unit`` (default the record interval; a unit of
+    the record interval and the drive period, :func:`sim.cycles.dt_unit`)."""
     limit = stability_limit(chain) if limit is None else limit
     if run["dt"] == "auto":
-        ri = run["record_interval"]
+        unit = run["record_interval"] if unit is None else unit
         dt = needed_dt(chain, excitation, run, unilateral, limit)
-        dt = ri / math.ceil(ri / dt - 1e-9)
+        dt = unit / math.ceil(unit / dt - 1e-9)
     else:
         dt = float(run["dt"])
     return dt, limit
@@ -351,12 +353,11 @@ class Simulation:
             raise SceneError(f'the {backend} reference implements the central difference only, not run.integrator = '
                              f'"{scheme.name}"', key="run.integrator", source=scene.source)
         self.dt, self.dt_limit = choose_dt(chain, self.excitation, run, self.unilateral,
-                                           stability_limit(chain, self.damping, scheme))
+                                           stability_limit(chain, self.damping, scheme), dt_unit(scene, self.excitation))
         if run["dt"] != "auto" and self.dt >= self.dt_limit and not allow_unstable:
             raise SceneError(f"`run.dt` must be below the stability limit {self.dt_limit:.6g} s of {scheme.name} "
                              f"(w_max = {gershgorin_omega_max(chain.mass, chain.stiffness_max, chain.ground):.6g} rad/s), got "
                              f"{self.dt:g}; use --allow-unstable to run anyway", key="run.dt", source=scene.source)
-        self.dt = fit_dt_to_period(scene, self.excitation, self.dt)
         self.rec_every = max(1, round(run["record_interval"] / self.dt))
         self.n_steps = int(round(run["duration"] / self.dt))
         #: things the user should know before the run starts (printed by the CLI)

@@ -45,7 +45,3 @@ def wall_springs(scene, thickness):
     diameter = scene.get("bin.diameter")
     return 4.0 * np.asarray(thickness, float) * k_ws / diameter
 
-
-def wall_frequency(wall_stiffness, bulk_density, diameter):
-    """Frequency (Hz) at which a layer alone vibrates on its wall spring: sqrt(4 k_ws / (rho D)) / 2 pi."""
-    return float(np.sqrt(4.0 * wall_stiffness / (bulk_density * diameter)) / (2.0 * np.pi))

@@ -86,7 +86,8 @@ def _general():
     g3 = ["--duration", CAMPAIGN_DURATION]
     hold = ["--duration", "20", "--record-interval", "0.01"]
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
-            "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": []}
+            "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
+            "general-grain": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -125,13 +126,23 @@ def _general():
                                           ["--frequency", "30", "--gamma", g] + g3))
     runs["general-stiffness"].append(("r27y5e7_30hz_gamma1", "r27-y5e7", "1", ["--frequency", "30", "--gamma", "1"] + g3))
     runs["general-stiffness"].append(("r20y5e7_60hz_gamma1", "r20-y5e7", "1", ["--frequency", "60", "--gamma", "1"] + g3))
+    # a third grain size (6 mm, D/d 12) at two frequencies a factor 2 apart, below and above lift-off,
+    # and held 20 s below it (the slow creep at Gamma 0.7); the stiff beds' third packings at Gamma 1
+    for f, g in (("50", "0.7"), ("25", "0.7"), ("50", "1.5"), ("25", "1.5")):
+        runs["general-grain"].append((f"r36d6_{f}hz_gamma{g}", "r36-d6", "1", ["--frequency", f, "--gamma", g] + g3))
+    for mat in ("y1e8", "y5e7"):
+        runs["general-grain"].append((f"r20{mat}_30hz_gamma1_seed3", f"r20-{mat}", "3",
+                                      ["--frequency", "30", "--gamma", "1"] + g3))
+    runs["general-grain"].append(("r36d6_25hz_gamma0.7_hold20s", "r36-d6", "1",
+                                  ["--frequency", "25", "--gamma", "0.7"] + hold))
     return runs
 
 
 GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
-                       "general-seeds", "general-bins", "general-more", "general-stiffness") for r in GENERAL_SUBSETS[k]]
+                       "general-seeds", "general-bins", "general-more", "general-stiffness",
+                       "general-grain") for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 
 

@@ -168,3 +168,23 @@ def test_wall_needs_its_stiffness_and_the_diameter():
     del d["material"]["wall_stiffness"]
     with pytest.raises(SceneError, match="wall_stiffness"):
         scene_from_dict(d)
+
+
+def test_settled_layers_rest_on_the_wall_where_they_settled():
+    # static equilibrium about the settled state: the closures move each layer's rest position down
+    # by the closures below it, and the wall spring rests there. Over the last drive cycles of a
+    # compacting bed below lift-off (Gamma 0.5, so the chain is linear about its mean) the mean wall
+    # force is then nearly zero; anchored at the start it would hold the bed up by sum g r
+    f = 30.0
+    sc = bin_scene(n=10, height=0.08, model={"consolidation": "compaction", "contact": "unilateral"},
+                   excitation={"type": "sine", "frequency": f, "gamma": 0.5},
+                   run={"duration": 1.0, "record_interval": 1.0 / (f * 20),
+                        "record": ["displacement", "consolidation"]})
+    _, out = simulate(sc)
+    ground = build_chain(sc).ground
+    rest = np.cumsum(out["consolidation"][:, ::-1], axis=1)[:, ::-1]
+    last = out["time"] > out["time"][-1] - 5.0 / f
+    held = ground * rest[-1]
+    assert out["settlement"][-1] > 1e-4 and held.sum() > 0
+    fw = ground * (out["floor_displacement"][last, None] - rest[last] - out["displacement"][last])
+    assert abs(fw.sum(axis=1).mean()) < 0.05 * held.sum()

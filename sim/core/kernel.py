@@ -148,10 +148,21 @@ def _net(fs, weight, fw, i, wall):
 
 
 @jit(inline="always")
-def wall_forces(x, ground, zk, fw):
-    """Each layer's wall spring force g (z - x) at step n (sim.model.wall)."""
+def wall_rest(closure, wrest):
+    """Each layer's wall-spring rest position below its start: the sum of the closures of the
+    springs below it (spring i is under layer i, layer 0 on top), so that a settled layer rests on
+    its wall as it did before it settled (sim.model.wall)."""
+    below = 0.0
+    for i in range(closure.size - 1, -1, -1):
+        below += closure[i]
+        wrest[i] = below
+
+
+@jit(inline="always")
+def wall_forces(x, ground, zk, wrest, fw):
+    """Each layer's wall spring force g (z - r - x) at step n, r its rest position (sim.model.wall)."""
     for i in range(x.size):
-        fw[i] = ground[i] * (zk - x[i])
+        fw[i] = ground[i] * (zk - wrest[i] - x[i])
 
 
 @jit(inline="always")
@@ -310,7 +321,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
     dz = zk - b.acc.zprev[0]
     for i in range(n):
         if V.wall and V.energy and started:
-            fw_prev = c.ground[i] * (zk - dz - x[i] + h * v[i])
+            fw_prev = c.ground[i] * (zk - dz - sc.wrest[i] - x[i] + h * v[i])
             wall += 0.5 * dz * (sc.fw[i] + fw_prev)
         if V.energy:
             fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, b.scratch.fw, i, V.wall)
@@ -322,7 +333,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
                 ke += 0.5 * c.mass[i] * v[i] * vnew[i]
                 el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
                 if V.wall:
-                    el += 0.5 * c.ground[i] * (x[i] - zk) * (x[i] - zk)
+                    el += 0.5 * c.ground[i] * (x[i] + sc.wrest[i] - zk) ** 2
             if closes:
                 settle += s.closure[i]
             record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
@@ -391,9 +402,10 @@ def total(a):
 
 @jit(inline="always")
 def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, t, jq, bq, w, sph, cph, zk, zdk,
-                  dz, h, ground, started, observing, V):
+                  dz, h, ground, wrest, started, observing, V):
     """The velocity update of a diagonal damper from the springs' forces ``fs`` (and with
-    ``V.wall`` each layer's wall spring ``ground``, a force g (z - x)), and the damper's and the
+    ``V.wall`` each layer's wall spring ``ground``, a force g (z - r - x) about its rest position
+    ``wrest``), and the damper's and the
     wall's work, each layer its own sum (``dsum``, ``wsum``: no chain of additions across the
     layers, so the pass vectorizes). With ``observing`` the new velocities go to ``vnew`` (the
     record and the estimate read step n), else the layers drift at once."""
@@ -404,10 +416,10 @@ def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, ws
         fnet = fs[i] - (fs[i - 1] if i > 0 else 0.0) - weight[i]
         vi = v[i]
         if V.wall:
-            fw = ground[i] * (zk - x[i])
+            fw = ground[i] * (zk - wrest[i] - x[i])
             fnet += fw
             if V.energy and started:  # the container's work through the wall spring, trapezoidal
-                wsum[i] += 0.5 * dz * (fw + ground[i] * (zk - dz - x[i] + h * vi))
+                wsum[i] += 0.5 * dz * (fw + ground[i] * (zk - dz - wrest[i] - x[i] + h * vi))
         if V.quadrature:
             # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
             # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
@@ -442,7 +454,7 @@ def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, ws
 
 @jit(inline="always")
 def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vbar, ekin, epot, kinds, layer, row, V,
-                closes, ground, zk):
+                closes, ground, wrest, zk):
     """The record of step n (before the drift; ``vnew``: v_{n+1/2}): the per-layer rows, and the
     kinetic and elastic energy (the wall springs' included) and the settlement, returned."""
     n = x.size
@@ -452,7 +464,7 @@ def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vb
             ekin[i] = 0.5 * mass[i] * v[i] * vnew[i]
             epot[i] = spring_energy(fs[i], preload[i], stiff[i], V.unilateral) + weight[i] * x[i]
             if V.wall:
-                epot[i] += 0.5 * ground[i] * (x[i] - zk) * (x[i] - zk)
+                epot[i] += 0.5 * ground[i] * (x[i] + wrest[i] - zk) ** 2
     ke = total(ekin) if V.energy else 0.0
     el = total(epot) if V.energy else 0.0
     settle = 0.0
@@ -626,14 +638,17 @@ def _build_diagonal(V, law):
             started, top = acc.started[0] > 0.0, x[0]
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
             forces(x, fs, preload, stiff, closure, zk, rows, crows, lp, dn, V.unilateral)
+            if V.wall and closes:
+                wall_rest(closure, sc.wrest)
             jq, bq = (int(drive.qrow[k]), drive.qblend[k]) if V.quadrature else (0, 0.0)
             velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, b.tables, jq, bq, w, sph,
-                          cph, zk, zdk, zk - acc.zprev[0], h, ground, started, recording or estimating, V)
+                          cph, zk, zdk, zk - acc.zprev[0], h, ground, sc.wrest, started, recording or estimating,
+                          V)
             ke, el, settle = 0.0, 0.0, 0.0
             if recording:  # the passes that read step n, then the drift
                 ke, el, settle = record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, s.theta, sc.vbar,
                                              sc.ekin, sc.epot, p.record, b.records.layer, rec_count, V, closes,
-                                             ground, zk)
+                                             ground, sc.wrest, zk)
             if estimating:
                 estimate_pass(x, v, vnew, zk, zdk, w, sph, cph, est_alpha(p, h, w), s.mean, s.re, s.im, s.amp, coef,
                               c.capacity, mass, c.cap, invm, fa, fb, h, p.friction_form, V, friction)
@@ -690,7 +705,9 @@ def _build_general(V, law):
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
             forces(s.x, fs, c.preload, s.stiff, s.closure, zk, rows, crows, lp, dn, V.unilateral)
             if V.wall:
-                wall_forces(s.x, c.ground, zk, b.scratch.fw)
+                if closes:
+                    wall_rest(s.closure, b.scratch.wrest)
+                wall_forces(s.x, c.ground, zk, b.scratch.wrest, b.scratch.fw)
             fdfl = general_velocity(b, h, drive.zd[k], V)
             diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, drive.sin[k], drive.cos[k], recording,
                                                     rec_count, estimating, started, V, closes)

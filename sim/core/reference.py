@@ -68,9 +68,10 @@ def _coulomb_relative(vt, mass, lim, zd):
 
 
 def _elastic(V, b, f, zk):
-    """Net elastic and gravity force on each layer: the springs, and with ``V.wall`` the wall's g (z - x)."""
+    """Net elastic and gravity force on each layer: the springs, and with ``V.wall`` the wall's
+    g (z - r - x), r the layer's settlement by the closures below it (its rest position)."""
     force = net(f, b.const.weight)
-    return force + b.const.ground * (zk - b.state.x) if V.wall else force
+    return force + b.const.ground * (zk - b.scratch.wrest - b.state.x) if V.wall else force
 
 
 def _velocity(V, b, f, k, drive):
@@ -123,7 +124,8 @@ def _energy_sums(V, b, f, vn, fdfl, zk):
         dz = zk - acc.zprev[0]
         if V.wall:  # the container's work through the wall springs (trapezoidal)
             x_prev = s.x - h * s.v
-            acc.work[0] += 0.5 * dz * np.sum(c.ground * (zk - s.x) + c.ground * (acc.zprev[0] - x_prev))
+            r = b.scratch.wrest
+            acc.work[0] += 0.5 * dz * np.sum(c.ground * (zk - r - s.x) + c.ground * (acc.zprev[0] - r - x_prev))
         moved = h * s.v - dz if V.container else h * s.v
         acc.diss[0] += -0.5 * np.sum(moved * (s.fd + fd)) + 0.5 * (acc.fdfl[0] + fdfl) * dz
         wall = 0.5 * dz * np.sum(s.fd + fd) if V.container else 0.0
@@ -136,7 +138,7 @@ def _record(V, b, f, vn, zk, row, closes):
     c, s, acc = b.const, b.state, b.acc
     ke, el = energies(s.x, s.v, vn, f, c.mass, c.weight, c.preload, s.stiff, V.unilateral) if V.energy else (0, 0)
     if V.energy and V.wall:
-        el += np.sum(0.5 * c.ground * (s.x - zk) ** 2)
+        el += np.sum(0.5 * c.ground * (s.x + b.scratch.wrest - zk) ** 2)
     r = b.records.scalar[row]
     r[:] = (sum(s.closure.tolist()) if closes else 0.0, zk, s.x[0], ke, el, acc.diss[0] + acc.cons[0], acc.work[0])  # left to right
     acc.maxe[0] = max(acc.maxe[0], ke + el)
@@ -183,6 +185,8 @@ def run_chunk_reference(V, law, n_steps, step0, rec_count, b, drive):
         _phase(law.ref_pre, b, dn)
         closure = s.closure if law.closes else np.zeros(s.x.size)
         f = forces(s.x, drive.z[k], b.const.preload, s.stiff, closure, V.unilateral)
+        if V.wall:  # each layer's wall-spring rest position: the closures below it, summed from the floor
+            b.scratch.wrest[:] = np.cumsum(closure[::-1])[::-1]
         _phase(law.ref_post, b, f)
         vn, fdfl = _velocity(V, b, f, k, drive)
         if V.energy:

@@ -112,6 +112,8 @@ Scratch = namedtuple("Scratch", [
     "upper",    # Thomas sweep: modified upper coefficients
     "impulse",  # N s/m^2, Coulomb impulses of the relative elements in this step
     "fw",       # Pa, each layer's wall spring force at step n (general kernel with a wall)
+    "wrest",    # m, each layer's settlement by the closures of the springs below it: its wall
+                #   spring's rest position sits that far below the start (a wall and a law that closes)
     "dsum",     # J/m^2, each layer's damper dissipation since the last record (diagonal dampers)
     "wsum",     # J/m^2, each layer's damper work on the chain from the container since then
     "vbar",     # m/s, time-centred velocities at a recorded step

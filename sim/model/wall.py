@@ -8,9 +8,14 @@ unit cross-section (the chain's form, ``pi D^2 / 4``) layer i is held to the con
 
     k_w,i = 4 le_i k_ws / D          (N/m per m^2),
 
-a force ``k_w,i (z - x_i)`` on the layer (z: the container's, i.e. the floor's,
-displacement). The chain's static state is unchanged (the springs carry the weight as
-before; the wall spring is the contact's incremental stiffness about it).
+a force ``k_w,i (z - r_i - x_i)`` on the layer (z: the container's, i.e. the floor's,
+displacement; r_i: the layer's settlement, the closures of the springs below it). The chain's
+static state is unchanged (the springs carry the weight as before; the wall spring is the
+contact's incremental stiffness about it). The rest position follows the settlement because a
+layer that has settled rests against the wall where it now is: the grain slid down the wall
+while it compacted, in the slips that the elastic element leaves out. Anchored at the start
+instead, the spring would hold a settled bed up by ``k_w,i`` times its settlement (about a third
+of a layer's weight after 11 mm in the wheat bin) and resist the compaction it should not see.
 
 What it changes. With a uniform ``k_ws`` every eigenvalue rises by ``w_w^2 = 4 k_ws /
 (rho D)``: ``f_j^2 = f_chain,j^2 + f_w^2``. A uniform fixed-free chain has ``1 : 3 : 5``;

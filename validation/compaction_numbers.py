@@ -14,7 +14,7 @@ from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GA
                                  MEASURED_MAX, MEASURED_WHEAT_F1, SEED_CASES, SENS_DELTA, SENS_TOL, dem_runs,
                                  final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
                                  structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
-from report_template import Pick, Seq, each, header, optional, span
+from report_template import Pick, Seq, each, header, one, optional, span
 
 #: the cross-validation's acceptance (reported, met or not): final settlement mean and worst, the
 #: settlement curve's RMS over the DEM's final, the long holds at 25 / 50 / 100 % of their duration,
@@ -264,6 +264,38 @@ def braced_numbers(rows, runs):
                   "lay_frozen": 1e3 * float(frozen["settlement"][-1])}], "braced")
 
 
+def prediction_numbers(rows, runs):
+    """The runs predicted before they existed (validation/predict_dem_runs.py) beside their DEM runs."""
+    from predict_dem_runs import load
+
+    stored = load()
+    by = {r["name"]: r for r in rows}
+    out, pending = [], []
+    for name, p in sorted(stored.items()):
+        run, row = runs.get(name), by.get(name)
+        if run is None or row is None:
+            pending.append(name)
+            continue
+        cyc, s = per_cycle_max(run)
+        dem = [float(np.interp(q * run["duration"], cyc / run["frequency"], s)) for q in p["fractions"][:-1]]
+        dem.append(run["final"])
+        err = [a / b - 1.0 for a, b in zip(p["settlement"], dem)]
+        out.append({"name": name, "commit": p["commit"], "frequency": run["frequency"], "gamma": run["gamma"],
+                    "d_mm": 1e3 * run["particle_diameter"], "dem": Seq((f"{1e3 * x:.2f}" for x in dem), sep=" / "),
+                    "pred": Seq((f"{1e3 * x:.2f}" for x in p["settlement"]), sep=" / "), "e_end": err[-1],
+                    "e_worst": max(err, key=abs), "lay_mm": 1e3 * row["layered_settlement"],
+                    "cv_bin": _cv_cell(row, "bin"),
+                    "same_bed": p["count"] == run["count"] and abs(p["fill"] - run["fill"]) <= 1e-9})
+    waiting = one("pending", names=Seq(pending)) if pending else ""
+    if not out:
+        return one("no_predicted", pending=waiting)
+    ends = [abs(r["e_end"]) for r in out]
+    return one("predicted", n=len(out), within=sum(e <= CV_WORST_TOL for e in ends), tol=CV_WORST_TOL,
+               mean=float(np.mean(ends)), worst=float(max(ends)), points=Seq(
+                   (f"{100 * q:g}" for q in stored[out[0]["name"]]["fractions"]), sep=" / "),
+               same=Pick(all(r["same_bed"] for r in out)), rows=each(out, "predicted_row"), pending=waiting)
+
+
 def evidence_numbers(runs):
     rows = law_evidence(runs)
     if not rows:
@@ -324,7 +356,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "seed_text": seed_sentences(rows), "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
-        "braced_text": braced_numbers(rows, runs),
+        "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
         "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
         "tau0": CALIBRATION["tau0"], **_refs(),

@@ -48,6 +48,8 @@ REPORT = [
            "layered t1/2 (s)"), "{case_table}"),
     "![settlement against time](figures/compaction_time.png)\n\n"
     "![final settlement, layered against DEM](figures/compaction_parity.png)",
+    "## Predicted before the run",
+    "{predicted_text}",
     "## What drives it: cycles, time or stroke",
     "At the same Gamma the r27 bin was shaken at {evidence_freqs} Hz. If compaction went with the number of "
     "cycles, the three runs would agree after the same number of cycles; with time, at the same time; with the "
@@ -201,6 +203,20 @@ ITEMS.update({
               "(`model.damping = \"friction\"`, `damping_reference = \"container\"`) the same twin moves "
               "with the bin and settles {lay_frozen:.2f} mm. The DEM lies between the two: a wall-friction "
               "component calibrated on the DEM's wall load is what the twin needs, not a change of the law.",
+    "predicted": "These DEM runs were predicted before they existed: each twin was run from the run's deposit alone "
+                 "(its sphere count and settled fill) with the law as shipped at the commit named "
+                 "(validation/predict_dem_runs.py; validation/data/yade/general/predictions.json), and "
+                 "{same:each DEM run then had that count and fill|some DEM run's count or fill differs from its "
+                 "deposit's}. {n:d} are stored: {within:d} within {tol:.0%} of the DEM's final settlement, mean "
+                 "|error| {mean:.1%}, worst {worst:.1%}. The settlement at {points} % of the shaking (the DEM's "
+                 "per-cycle maximum, its final at rest), the shipped law's now and the prediction with the run's "
+                 "bin left out:{pending}\n\n"
+                 "| run | predicted at | f (Hz) | Gamma | d (mm) | DEM (mm) | predicted (mm) | error at the end | "
+                 "worst error | shipped law now (mm) | bin out |\n|---|---|---|---|---|---|---|---|---|---|---|\n{rows}",
+    "predicted_row": "| {name} | {commit} | {frequency:g} | {gamma:g} | {d_mm:g} | {dem} | {pred} | {e_end:+.1%} | "
+                     "{e_worst:+.1%} | {lay_mm:.2f} | {cv_bin} |",
+    "no_predicted": "No DEM run predicted before it existed is stored yet (validation/predict_dem_runs.py).{pending}",
+    "pending": " Predicted, their DEM runs not stored yet: {names}.",
     "no_fails": "Every material the DEM campaign holds is within the stiffness the law was fitted on.",
     "evidence": "| {gamma:g} | {cycles} | {sp_cycles:.0%} | {time} | {sp_time:.0%} | {travel} | {sp_travel:.0%} |",
     "evidence_text": "The travel is refuted at every Gamma (spread {travel_lo:.0%}-{travel_hi:.0%}). Below Gamma "

@@ -285,7 +285,7 @@ def prediction_numbers(rows, runs):
                     "pred": Seq((f"{1e3 * x:.2f}" for x in p["settlement"]), sep=" / "), "e_end": err[-1],
                     "e_worst": max(err, key=abs), "lay_mm": 1e3 * row["layered_settlement"],
                     "cv_bin": _cv_cell(row, "bin"),
-                    "same_bed": p["count"] == run["count"] and abs(p["fill"] - run["fill"]) <= 1e-9})
+                    "same_bed": p["count"] == run["count"] and abs(p["fill"] - run["fill"]) <= 1e-6})
     waiting = one("pending", names=Seq(pending)) if pending else ""
     if not out:
         return one("no_predicted", pending=waiting)

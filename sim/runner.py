@@ -447,7 +447,9 @@ def run_to_file(scene, path, quiet=False, allow_unstable=False, resume=False, ba
         "output": None if path is None else str(path),
         "complete": status == "complete",
         "status": status,
-        "settlement": float(np.sum(sim.state.closure)),
+        # summed left to right over the springs, as the kernels record it (np.sum's pairwise
+        # order can differ in the last bit from the history's final value)
+        "settlement": float(sum(sim.state.closure.tolist())),
         "duration": sim.step * sim.dt,
         "steps": sim.step,
         "dt": sim.dt,

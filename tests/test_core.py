@@ -122,7 +122,11 @@ def _combos():
     ]
     cons = [{"consolidation": "none"}, {"consolidation": "wedge-in", "closure_cap": "column"},
             {"consolidation": "wedge-in", "relaxation_time": 0.05}]
-    return list(itertools.product(contacts, range(len(dampers)), range(len(cons)))), dampers, cons
+    # a covering array of strength 2 (every pair of a contact, a damper and a consolidation runs at
+    # least once; the contact alternates with damper + consolidation): each kernel path compiles a
+    # variant of its own, and the full product's 54 runs were most of the suite's compile time
+    combos = [(contacts[(d + c) % 2], d, c) for d, c in itertools.product(range(len(dampers)), range(len(cons)))]
+    return combos, dampers, cons
 
 
 _COMBOS, _DAMPERS, _CONS = _combos()

@@ -23,6 +23,7 @@ import numpy as np
 from scipy.linalg import eigh_tridiagonal
 
 from sim.checks import check_int
+from sim.core.jit import jit
 from sim.model.chain import tridiagonal
 
 #: refine every eigenvalue whose LAPACK relative error may exceed this
@@ -94,13 +95,22 @@ def shoot(mass, stiffness, omega2, ground=None):
     """
     w2 = np.asarray(omega2, float)
     x = np.empty((w2.size, mass.size))
-    xi = np.ones_like(w2)
-    tension = np.zeros_like(w2)
-    for i in range(mass.size):
-        x[:, i] = xi
-        tension += (w2 * mass[i] - (ground[i] if ground is not None else 0.0)) * xi
-        xi = xi - tension / stiffness[i]
+    wall = ground is not None
+    _march(np.asarray(mass, float), np.asarray(stiffness, float), w2,
+           np.asarray(ground, float) if wall else np.zeros(1), wall, x)
     return x
+
+
+@jit()
+def _march(mass, stiffness, w2, ground, wall, x):
+    """:func:`shoot`'s march, compiled: a loop over the layers in Python took a minute at 1e7 layers
+    (the Rayleigh refinement of a long chain's lowest modes, before a run's own checks)."""
+    for j in range(w2.size):
+        xi, tension = 1.0, 0.0
+        for i in range(mass.size):
+            x[j, i] = xi
+            tension += (w2[j] * mass[i] - (ground[i] if wall else 0.0)) * xi
+            xi = xi - tension / stiffness[i]
 
 
 def sign_bottom_positive(shapes):

@@ -97,7 +97,9 @@ def seed_sentences(rows):
         first = seeds[0]
         out.append({"n": len(seeds), "case": f"{first['name'].split('_')[0]}, {first['frequency']:g} Hz, Gamma "
                                              f"{first['gamma']:g}",
-                    "names": Seq(r["name"] for r in seeds), "spread": float(np.std(vals) / np.mean(vals))})
+                    "names": Seq(r["name"] for r in seeds), "spread": float(np.std(vals) / np.mean(vals)),
+                    "err_mean": float(np.mean([r["layered_settlement"] for r in seeds]) / np.mean(vals) - 1.0),
+                    "err_lo": min(r["rel_error"] for r in seeds), "err_hi": max(r["rel_error"] for r in seeds)})
     if not out:
         return each([{"case": Seq(SEED_CASES), "names": Seq(r["name"] for r in rows if r["name"] in SEED_CASES)}],
                     "no_seeds")
@@ -163,6 +165,26 @@ def _base_twin(row, rows):
 LIFTOFF_GAMMA = 1.0
 
 
+def _stiffness_verdict(by):
+    """Whether the DEM's settlement falls with the stiffness at one drive ({young: [settlements]}), rises
+    beyond the packings' scatter (the means of two stiffnesses out of order by more than twice their
+    combined standard error) or is out of order within it."""
+    ys = sorted(by)
+    means = [float(np.mean(by[y])) for y in ys]
+    if all(b <= a for a, b in zip(means, means[1:])):
+        return one("mono_falling")
+    sem = [float(np.std(by[y], ddof=1) / math.sqrt(len(by[y]))) if len(by[y]) > 1 else math.inf for y in ys]
+    beyond = any(means[j] - means[i] > 2.0 * math.hypot(sem[i], sem[j])
+                 for i in range(len(ys)) for j in range(i + 1, len(ys)))
+    if beyond:
+        return one("mono_rising", liftoff=LIFTOFF_GAMMA)
+    stiff = [y for y in ys[1:] if len(by[y]) > 1]
+    return one("mono_scatter", liftoff=LIFTOFF_GAMMA,
+               spread_hi=max(max(by[y]) / min(by[y]) for y in stiff),
+               cv_hi=max(float(np.std(by[y], ddof=1) / np.mean(by[y])) for y in stiff),
+               ratio_lo=min(means[1:]) / means[0], ratio_hi=max(means[1:]) / means[0])
+
+
 def fails_numbers(rows, runs):
     """The stiffer materials' runs against the base bed at the same drive, without and with the strain factor."""
     import compaction_fit
@@ -190,9 +212,9 @@ def fails_numbers(rows, runs):
             drives.setdefault((r["frequency"], r["gamma"]), {}).setdefault(r["young"], []).append(r["dem_settlement"])
     (f, g), by = max(drives.items(), key=lambda kv: (len(kv[1]), -kv[0][0]))
     ys = sorted(by)
-    means = [float(np.mean(by[y])) for y in ys]
-    mono = each([{"f": f, "gamma": g, "liftoff": LIFTOFF_GAMMA, "by_young": Seq(f"{1e3 * m:.2f} mm at {y:g} Pa" for y, m in zip(ys, means)),
-                  "monotone": Pick(all(b <= a for a, b in zip(means, means[1:])))}], "mono") if len(ys) >= 3 else ""
+    mono = each([{"f": f, "gamma": g, "by_young": Seq(
+        f"{1e3 * np.mean(by[y]):.2f} +- {1e3 * np.std(by[y], ddof=1) if len(by[y]) > 1 else 0.0:.2f} mm at {y:g} Pa "
+        f"({len(by[y])} packings)" for y in ys), "verdict": _stiffness_verdict(by)}], "mono") if len(ys) >= 3 else ""
     return each([{"young_base": base_young, "liftoff": LIFTOFF_GAMMA, "stiff_rows": each(table, "stiff_row"), "mono_text": mono,
                   "robust": compaction_fit.ROBUST_SCALE,
                   "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each(

@@ -159,7 +159,8 @@ ITEMS.update({
             "{sens_tol:.0%}: {moved}): the chain's bouncing (layers that lift off and land) is not smooth in its "
             "parameters, but this scatter is small beside the errors above.",
     "seeds": "The DEM's own scatter over {n:d} packings of one case ({case}: {names}): {spread:.1%} (standard "
-             "deviation over mean of the final settlement), beside the errors above.",
+             "deviation over mean of the final settlement); the shipped law, one value for the case, is "
+             "{err_mean:+.1%} from the packings' mean and {err_lo:+.1%} to {err_hi:+.1%} from each packing.",
     "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
     "profile": "{name}: bands at {heights} mm, DEM strain {dem}, layered {lay}.",
     "fails": "The stiffer beds. The chain sees stiffer contacts only through its dynamics, and at these drives "
@@ -176,10 +177,19 @@ ITEMS.update({
              "follow does not set the parameters of every other; every case is kept in every figure.",
     "stiff_row": "| {name} | {young:g} | {frequency:g} | {gamma:g} | {seed:d} | {dem:.2f} | {dem_base} | {lay_off:.2f} | "
                  "{lay:.2f} | {err:+.0%} | {err_cv} |",
-    "mono": "At {f:g} Hz, Gamma {gamma:g}, r20, the DEM settles {by_young} (mean over the packings stored): "
-            "{monotone:falling with the stiffness, as a factor of the strain amplitude has it|not monotone in the "
-            "stiffness, which no factor of the strain amplitude (monotone in the stiffness at one drive) can follow: "
-            "at Gamma {liftoff:g} a bed is at the edge of lift-off, where small differences decide whether its layers fly}.",
+    "mono": "At {f:g} Hz, Gamma {gamma:g}, r20, the DEM settles {by_young} (mean +- standard deviation over the "
+            "packings stored): {verdict}",
+    "mono_falling": "falling with the stiffness, as a factor of the strain amplitude has it.",
+    "mono_rising": "not monotone in the stiffness, beyond the packings' scatter, which no factor of the strain "
+                   "amplitude (monotone in the stiffness at one drive) can follow: at Gamma {liftoff:g} a bed is at "
+                   "the edge of lift-off, where small differences decide whether its layers fly.",
+    "mono_scatter": "the stiffer beds' means are not in the order of their stiffness, but they differ by less than "
+                    "twice their standard error: one packing of a stiff bed settles up to {spread_hi:.1f} times "
+                    "another's at this drive (standard deviation {cv_hi:.0%} of the mean), so at Gamma {liftoff:g}, "
+                    "the edge of lift-off, the packing decides about as much as the stiffness. What the DEM does "
+                    "show is that every stiffer bed settles less: {ratio_lo:.0%}-{ratio_hi:.0%} of the base bed's on "
+                    "average. A law driven by the drive and the material predicts one value per bed, so its error on "
+                    "a single packing there is at least that scatter.",
     "fails_term": "The shipped law scales B by that factor with eps_ref {eps_ref:g}.",
     "fails_noterm": "The strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.",
     "collapse": "The slowest drive: {name} (Gamma {gamma:g}; {err:+.0%} with the shipped fit, {err_cv:+.0%} at worst "
@@ -208,9 +218,9 @@ ITEMS.update({
                  "(validation/predict_dem_runs.py; validation/data/yade/general/predictions.json), and "
                  "{same:each DEM run then had that count and fill|some DEM run's count or fill differs from its "
                  "deposit's}. {n:d} are stored: {within:d} within {tol:.0%} of the DEM's final settlement, mean "
-                 "|error| {mean:.1%}, worst {worst:.1%}. The settlement at {points} % of the shaking (the DEM's "
+                 "|error| {mean:.1%}, worst {worst:.1%}.{pending} The settlement at {points} % of the shaking (the DEM's "
                  "per-cycle maximum, its final at rest), the shipped law's now and the prediction with the run's "
-                 "bin left out:{pending}\n\n"
+                 "bin left out:\n\n"
                  "| run | predicted at | f (Hz) | Gamma | d (mm) | DEM (mm) | predicted (mm) | error at the end | "
                  "worst error | shipped law now (mm) | bin out |\n|---|---|---|---|---|---|---|---|---|---|---|\n{rows}",
     "predicted_row": "| {name} | {commit} | {frequency:g} | {gamma:g} | {d_mm:g} | {dem} | {pred} | {e_end:+.1%} | "

@@ -67,10 +67,10 @@ HELD_OUT_MEAN_TOL, HELD_OUT_WORST_TOL = 0.20, 0.35
 #: worst case leaves them out (they stay in every figure and table of the page); the test fails once
 #: one of them is followed within the tolerance, so that the list cannot outlive its reason, and when
 #: one of them is outside the kinds of :data:`MISS_KINDS`, so that the list cannot grow beyond them
-_STIFF = ("a stiffer material near lift-off: the DEM's settlement does not fall monotonically with the stiffness "
-          "(30 Hz, Gamma 1: E 5e7 Pa settles a quarter of the base bed's, E 1e8 Pa about half), so the strain "
-          "factor, monotone in the stiffness, follows one stiff bed at the others' expense and a fold without it "
-          "cannot learn it")
+_STIFF = ("a stiffer material near lift-off: at 30 Hz, Gamma 1 three packings of one stiff bed settle up to "
+          "about three times one another (E 5e7 Pa: 1.4-3.0 mm; E 1e8 Pa: 1.4-4.0 mm), while the base bed's two "
+          "agree within 4 %; a law that predicts one value per bed and drive misses single packings by that scatter, "
+          "and the strain factor, fitted where the packings scatter so, is poorly told by a fold without them")
 _COLLAPSE = ("the poured bed collapses in its first cycles at Gamma 0.3 and then stops (both packings stored): a "
              "one-time collapse of the poured structure, which a law driven by the drive, damped by the strain "
              "factor at so weak a drive, does not have")
@@ -85,6 +85,7 @@ KNOWN_MISSES = {
     "r20y5e7_60hz_gamma1.5": _STIFF,
     "r20y1e8_30hz_gamma1": _STIFF,
     "r20y1e8_30hz_gamma1_seed2": _STIFF,
+    "r20y1e8_30hz_gamma1_seed3": _STIFF,
     "r27y5e7_30hz_gamma1": _STIFF,
     "r20_30hz_gamma0.3": _COLLAPSE,
     "r20_30hz_gamma0.3_seed2": _COLLAPSE,

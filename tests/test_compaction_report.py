@@ -170,3 +170,15 @@ def test_a_twin_from_its_scene_file_alone_predicts_its_dem_run(tmp_path, capsys)
         assert main(["run", str(scene), "-o", str(tmp_path / f"{gamma:g}.h5"), "--json"]) == 0
         layered = json.loads(capsys.readouterr().out)["settlement"]
         assert abs(layered / dem - 1.0) <= 0.25, (gamma, layered, dem)
+
+
+def test_the_stiffness_verdict_weighs_the_packings_scatter():
+    from conftest import validation_script
+
+    numbers = validation_script("compaction_numbers")
+    falling = numbers._stiffness_verdict({1e7: [6.0, 6.2], 5e7: [3.0, 3.1], 1e8: [1.0, 1.1]})
+    rising = numbers._stiffness_verdict({1e7: [6.0, 6.2], 5e7: [1.0, 1.1, 1.05], 1e8: [3.0, 3.1, 3.05]})
+    within = numbers._stiffness_verdict({1e7: [6.0, 6.2], 5e7: [1.4, 1.5, 3.0], 1e8: [4.0, 2.7, 1.4]})
+    assert [v.item for v in (falling, rising, within)] == ["mono_falling", "mono_rising", "mono_scatter"]
+    fields = within.rows[0]
+    assert fields["spread_hi"] == pytest.approx(4.0 / 1.4) and 0 < fields["ratio_lo"] < fields["ratio_hi"] < 1

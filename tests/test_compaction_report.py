@@ -175,7 +175,8 @@ def test_a_twin_from_its_scene_file_alone_predicts_its_dem_run(tmp_path, capsys)
 def test_the_stiffness_verdict_weighs_the_packings_scatter():
     from conftest import validation_script
 
-    numbers = validation_script("compaction_numbers")
+    validation_script("compaction_report")  # puts validation/ on the path
+    import compaction_numbers as numbers
     falling = numbers._stiffness_verdict({1e7: [6.0, 6.2], 5e7: [3.0, 3.1], 1e8: [1.0, 1.1]})
     rising = numbers._stiffness_verdict({1e7: [6.0, 6.2], 5e7: [1.0, 1.1, 1.05], 1e8: [3.0, 3.1, 3.05]})
     within = numbers._stiffness_verdict({1e7: [6.0, 6.2], 5e7: [1.4, 1.5, 3.0], 1e8: [4.0, 2.7, 1.4]})

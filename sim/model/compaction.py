@@ -160,18 +160,18 @@ def reference_stress(scene, chain):
 CALIBRATION = {
     "kinetics": "knight-rate",
     "tau0": 1.0,
-    "x0": 0.1,
-    "shape": 0.3,
+    "x0": 0.2,
+    "shape": 0.2,
     "x1": 0.8,
-    "strain_ref": 3e-05,
+    "strain_ref": 2e-05,
     "janssen": False,
 }
 
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.60202, "friction_slope": 0.017295,
-           "restitution_ref": 0.5, "restitution_slope": -0.035894}
+DENSEST = {"fraction": 0.63141, "friction_slope": 0.040043,
+           "restitution_ref": 0.5, "restitution_slope": -0.046813}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

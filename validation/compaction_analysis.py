@@ -364,5 +364,6 @@ def wheat_f1():
     from sim.api import build_chain, load_scene, natural_modes
 
     chain = build_chain(load_scene("wheat-protocol-30hz-compaction"))
-    return math.sqrt(natural_modes(chain.mass, chain.stiffness, count=1, vectors=False).omega2[0]) / (2 * math.pi)
+    modes = natural_modes(chain.mass, chain.stiffness, count=1, vectors=False, ground=chain.ground)
+    return math.sqrt(modes.omega2[0]) / (2 * math.pi)
 

@@ -90,18 +90,18 @@ REPORT = [
     table(("f (Hz)", "amplitude at maximum, ours (mm)", "measured (mm)", "difference", "floor Gamma there",
            "maximum settlement (mm)", "thesis (mm)", "wall time (s)"), "{protocol_table}"),
     "{protocol_text}",
-    "Why the protocol fails where the DEM runs agree: with the thesis' static k_A the wheat column's "
-    "fundamental is {wheat_f1:.2f} Hz (the thesis measured {wheat_f1_measured:g} Hz, Table 6-2), so at "
-    "{f_lo:d}-{f_hi:d} Hz it is driven far above its resonance: the floor shakes under a column that barely "
-    "moves, and the stress ratio that drives compaction stays below the floor's Gamma except near the floor. "
-    "The DEM beds ring at {dem_f1:.0f} Hz and move with the floor, so X is close to Gamma there. The law, "
-    "fitted where the two agree, then needs several times the measured amplitude in the soft wheat column, "
-    "and its settlement is still rising at the last step. The measured compaction at a floor Gamma near "
-    "{gamma_meas:.1f} says that the real bin did not behave as that soft column: what is missing is not the "
-    "rate law but the way the bin's shaking reaches the grain (a stiffer dynamic bed, or the walls that move "
-    "with the floor and shear the grain beside them; damping_reference = \"container\" with wall friction "
-    "alone does not supply it). The rate law is therefore shipped as the twins' and the `-compaction` "
-    "scenes' consolidation; the physical wheat scenes keep wedge-in until this is resolved.",
+    "Why the protocol fails where the DEM runs agree: the protocol scenes carry the measured bin's dynamics "
+    "(validation/report/wheat_bin.md: k_A and the wall spring fitted to Table 6-2's modes), whose fundamental is "
+    "{wheat_f1:.2f} Hz (measured {wheat_f1_measured:g} Hz), so at {f_lo:d}-{f_hi:d} Hz the column is driven far above "
+    "its resonance: the floor shakes under a column that barely moves, and the stress ratio that drives compaction "
+    "stays below the floor's Gamma except near the floor. The DEM beds ring at {dem_f1:.0f} Hz and move with the "
+    "floor, so X is close to Gamma there. The law, fitted where the two agree, then needs several times the "
+    "measured amplitude in the soft wheat column, and its settlement is still rising at the last step; its "
+    "kinetics were fitted on spheres shaken for seconds, and over holds of {hold:g} s they add a few per cent of "
+    "strain where the wheat lost ten. The measured compaction at a floor Gamma near {gamma_meas:.1f} says that "
+    "the real bin did not behave as that soft column: what is missing is the way the bin's shaking reaches the "
+    "grain (the walls that move with the floor and shear the grain beside them), not a retuned constant. The "
+    "physical wheat bin (`wheat-model-bin`) keeps wedge-in until this is resolved.",
     "![protocol](figures/compaction_protocol.png)",
     "## Cost",
     "The twin runs took {twin_wall:.2f} s in all ({n_cases} runs); the DEM runs they reproduce took "

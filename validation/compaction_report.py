@@ -86,7 +86,6 @@ KNOWN_MISSES = {
     "r20y1e8_30hz_gamma1": _STIFF,
     "r20y1e8_30hz_gamma1_seed2": _STIFF,
     "r20y1e8_30hz_gamma1_seed3": _STIFF,
-    "r27y5e7_30hz_gamma1": _STIFF,
     "r20_30hz_gamma0.3": _COLLAPSE,
     "r20_30hz_gamma0.3_seed2": _COLLAPSE,
     "r20deep_30hz_gamma1": _BRACED,

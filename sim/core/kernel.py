@@ -159,10 +159,30 @@ def wall_rest(closure, wrest):
 
 
 @jit(inline="always")
+def wall_force(g, z, r, x):
+    """One layer's wall spring force g (z - r - x): container at z, rest position r below the start,
+    layer at x (sim.model.wall)."""
+    return g * (z - r - x)
+
+
+@jit(inline="always")
+def wall_work(g, fw, zk, dz, r, x, hv):
+    """The container's work on one layer through its wall spring over the step (trapezoidal): the
+    force ``fw`` at step n and the force at step n-1 (container at zk - dz, layer at x - h v)."""
+    return 0.5 * dz * (fw + wall_force(g, zk - dz, r, x - hv))
+
+
+@jit(inline="always")
+def wall_energy(g, x, r, zk):
+    """One wall spring's elastic energy 0.5 g (x + r - z)^2."""
+    return 0.5 * g * (x + r - zk) ** 2
+
+
+@jit(inline="always")
 def wall_forces(x, ground, zk, wrest, fw):
-    """Each layer's wall spring force g (z - r - x) at step n, r its rest position (sim.model.wall)."""
+    """Each layer's wall spring force at step n (:func:`wall_force`)."""
     for i in range(x.size):
-        fw[i] = ground[i] * (zk - wrest[i] - x[i])
+        fw[i] = wall_force(ground[i], zk, wrest[i], x[i])
 
 
 @jit(inline="always")
@@ -321,8 +341,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
     dz = zk - b.acc.zprev[0]
     for i in range(n):
         if V.wall and V.energy and started:
-            fw_prev = c.ground[i] * (zk - dz - sc.wrest[i] - x[i] + h * v[i])
-            wall += 0.5 * dz * (sc.fw[i] + fw_prev)
+            wall += wall_work(c.ground[i], sc.fw[i], zk, dz, sc.wrest[i], x[i], h * v[i])
         if V.energy:
             fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, b.scratch.fw, i, V.wall)
             if started:
@@ -333,7 +352,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
                 ke += 0.5 * c.mass[i] * v[i] * vnew[i]
                 el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
                 if V.wall:
-                    el += 0.5 * c.ground[i] * (x[i] + sc.wrest[i] - zk) ** 2
+                    el += wall_energy(c.ground[i], x[i], sc.wrest[i], zk)
             if closes:
                 settle += s.closure[i]
             record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
@@ -416,10 +435,10 @@ def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, ws
         fnet = fs[i] - (fs[i - 1] if i > 0 else 0.0) - weight[i]
         vi = v[i]
         if V.wall:
-            fw = ground[i] * (zk - wrest[i] - x[i])
+            fw = wall_force(ground[i], zk, wrest[i], x[i])
             fnet += fw
-            if V.energy and started:  # the container's work through the wall spring, trapezoidal
-                wsum[i] += 0.5 * dz * (fw + ground[i] * (zk - dz - wrest[i] - x[i] + h * vi))
+            if V.energy and started:
+                wsum[i] += wall_work(ground[i], fw, zk, dz, wrest[i], x[i], h * vi)
         if V.quadrature:
             # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
             # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
@@ -464,7 +483,7 @@ def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vb
             ekin[i] = 0.5 * mass[i] * v[i] * vnew[i]
             epot[i] = spring_energy(fs[i], preload[i], stiff[i], V.unilateral) + weight[i] * x[i]
             if V.wall:
-                epot[i] += 0.5 * ground[i] * (x[i] + wrest[i] - zk) ** 2
+                epot[i] += wall_energy(ground[i], x[i], wrest[i], zk)
     ke = total(ekin) if V.energy else 0.0
     el = total(epot) if V.energy else 0.0
     settle = 0.0

@@ -59,7 +59,7 @@ def test_a_prediction_is_written_whole(predict, tmp_path, monkeypatch):
     monkeypatch.setattr(predict, "PREDICTIONS", str(path))
     monkeypatch.setattr(predict, "predict", lambda name: {"count": 1, "fill": 0.1, "fractions": [1.0],
                                                           "settlement": [1e-3]})
-    monkeypatch.setattr(predict.os.path, "exists", lambda p: p == str(path) and path.exists())
+    monkeypatch.setattr(predict, "stored_run", lambda name: False)
     assert predict.main(["r36d6_25hz_gamma0.7_hold20s"]) == 0
     data = json.loads(path.read_text())
     assert set(data) == {"r36d6_25hz_gamma0.7_hold20s"} and not (tmp_path / "p.json.part").exists()

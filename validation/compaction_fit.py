@@ -106,12 +106,13 @@ def groups_of(run):
     return out
 
 
-def dem_curve(run):
-    """The DEM's settlement at :data:`CURVE_POINTS` of its shaking: the per-cycle maximum (bed on the floor)."""
+def dem_curve(run, points=CURVE_POINTS):
+    """The DEM's settlement at ``points`` (fractions, default :data:`CURVE_POINTS`) of its shaking: the
+    per-cycle maximum (bed on the floor)."""
     from compaction_analysis import per_cycle_max
 
     cyc, s = per_cycle_max(run)
-    return np.interp(CURVE_POINTS * run["duration"], cyc / run["frequency"], s)
+    return np.interp(np.asarray(points) * run["duration"], cyc / run["frequency"], s)
 
 
 # ----------------------------------------------------------------------------- grid runs

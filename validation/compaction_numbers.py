@@ -288,6 +288,7 @@ def braced_numbers(rows, runs):
 
 def prediction_numbers(rows, runs):
     """The runs predicted before they existed (validation/predict_dem_runs.py) beside their DEM runs."""
+    import compaction_fit
     from predict_dem_runs import load
 
     stored = load()
@@ -298,9 +299,7 @@ def prediction_numbers(rows, runs):
         if run is None or row is None:
             pending.append(name)
             continue
-        cyc, s = per_cycle_max(run)
-        dem = [float(np.interp(q * run["duration"], cyc / run["frequency"], s)) for q in p["fractions"][:-1]]
-        dem.append(run["final"])
+        dem = [float(x) for x in compaction_fit.dem_curve(run, p["fractions"][:-1])] + [run["final"]]
         err = [a / b - 1.0 for a, b in zip(p["settlement"], dem)]
         out.append({"name": name, "commit": p["commit"], "frequency": run["frequency"], "gamma": run["gamma"],
                     "d_mm": 1e3 * run["particle_diameter"], "dem": Seq((f"{1e3 * x:.2f}" for x in dem), sep=" / "),

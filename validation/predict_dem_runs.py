@@ -18,7 +18,6 @@ predicted once stays predicted by the law of its day); ``--force`` redoes it.
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tomllib
 
@@ -29,6 +28,7 @@ if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
 from make_yade_runs import DATA, GENERAL_BY_NAME, GENERAL_SUBSETS, ROOT, SCENES  # noqa: E402
+from report_template import git_commit  # noqa: E402
 
 PREDICTIONS = os.path.join(DATA, "general", "predictions.json")
 FRACTIONS = (0.25, 0.5, 1.0)
@@ -80,12 +80,9 @@ def predict(name):
     return {"count": run["count"], "fill": run["fill"], "fractions": list(FRACTIONS), "settlement": at}
 
 
-def commit():
-    try:
-        return subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+def stored_run(name):
+    """True when the DEM run ``name`` is stored already (a prediction now would not be one)."""
+    return os.path.exists(os.path.join(DATA, "general", f"{name}.h5"))
 
 
 def load():
@@ -110,11 +107,11 @@ def main(argv=None):
             print(f"predict_dem_runs.py: not a run or subset of the second campaign: {sel}", file=sys.stderr)
             return 2
     stored = load()
-    rev = commit()
+    rev = git_commit()
     for name in names:
         if name in stored and not args.force:
             continue
-        if os.path.exists(os.path.join(DATA, "general", f"{name}.h5")) and not args.force:
+        if stored_run(name) and not args.force:
             print(f"{name}: its DEM run is already stored; a prediction now would not be one (--force)",
                   file=sys.stderr)
             continue

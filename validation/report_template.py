@@ -263,6 +263,11 @@ def cpu_model():
     return platform.processor() or platform.machine() or "unknown CPU"
 
 
+def git_commit():
+    """The checkout's commit, 12 hex digits ("unknown" outside a git checkout)."""
+    return (_git("rev-parse", "--short=12", "HEAD") or "unknown").strip()
+
+
 def provenance(command, quick=False):
     """The fields of :data:`HEADER`: ``command`` (what regenerates the page, with ``--quick``
     appended when ``quick``), the package version, the git commit (and the files of the package
@@ -270,7 +275,7 @@ def provenance(command, quick=False):
     cores."""
     from sim.api import __version__
 
-    commit = (_git("rev-parse", "--short=12", "HEAD") or "unknown").strip()
+    commit = git_commit()
     status = _git("status", "--porcelain", "--", "sim", "validation", ":(exclude)validation/report") or ""
     files = Seq((f"`{line[3:]}`" for line in status.splitlines() if line.strip()), sep=", ")
     return {"command": command + (" --quick" if quick else ""), "version": __version__, "commit": commit,

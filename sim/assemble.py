@@ -60,6 +60,7 @@ def _variant(scene, chain, damping, quadrature, law):
         energy=scene.get("run.energy", True),
         container=damping.container and damping.kind != "none",
         wall=chain.ground is not None,
+        slip=chain.wall_capacity is not None,
         law=law.name,
     )
 
@@ -152,6 +153,8 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
     const.preload[:] = chain.preload
     if chain.ground is not None:
         const.ground[:] = chain.ground
+    if chain.wall_capacity is not None:
+        const.wcap[:] = chain.wall_capacity
     if damping.kind in ("friction", "coulomb"):
         const.capacity[:] = damping.capacity
         const.cap[:] = damping.cap

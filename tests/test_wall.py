@@ -188,3 +188,79 @@ def test_settled_layers_rest_on_the_wall_where_they_settled():
     assert out["settlement"][-1] > 1e-4 and held.sum() > 0
     fw = ground * (out["floor_displacement"][last, None] - rest[last] - out["displacement"][last])
     assert abs(fw.sum(axis=1).mean()) < 0.05 * held.sum()
+
+
+# ----------------------------------------------------------------------------- the Jenkins wall
+def jenkins_scene(k_ws=1.0e7, mu=None, n=8, height=0.05, model=None, amplitude=0.5e-3, record=()):
+    """The bin of :func:`bin_scene` with a Jenkins wall (``k_ws`` Pa/m; ``mu`` the wall friction)."""
+    d = bin_scene(n=n, height=height, model={"wall": "jenkins", **(model or {})},
+                  excitation={"type": "sine", "frequency": 30.0, "amplitude": amplitude, "ramp_time": 0.02},
+                  run={"record_interval": 1e-3, "record": list(record)}).data
+    d["material"]["wall_stiffness"] = k_ws
+    if mu is not None:
+        d["material"]["wall_friction"] = mu
+    return scene_from_dict(d)
+
+
+def test_jenkins_capacity_is_janssens_wall_shear_per_layer():
+    # C_i = 4 le mu p_h(y_i) / D with Janssen's p_h at mid-depth, written out here
+    sc = jenkins_scene(n=10, height=0.3)
+    ch = build_chain(sc)
+    le, rho, d, mu = ch.thickness[0], 798.0, 0.15, math.tan(math.radians(25.0))
+    k = (1 - math.sin(math.radians(25.0))) / (1 + math.sin(math.radians(25.0)))
+    y = (np.arange(10) + 0.5) * le
+    p_h = rho * 9.81 * (d / 4) / mu * (1 - np.exp(-k * mu * y / (d / 4)))
+    assert np.allclose(ch.wall_capacity, 4 * le * mu * p_h / d, rtol=1e-12)
+    # the wall can carry at most the column's weight, and carries most of it deep in a narrow bin
+    assert ch.wall_capacity.sum() < ch.weight.sum()
+    assert "wall_capacity" in ch.model_arrays() and "wall_capacity" not in build_chain(bin_scene()).model_arrays()
+
+
+@pytest.mark.parametrize("model", _MODELS, ids=lambda m: "-".join(str(v) for v in m.values()))
+def test_kernel_with_jenkins_wall_matches_numpy_reference(model):
+    sc = jenkins_scene(model=model, record=("displacement", "velocity", "contact_force"))
+    a_sim, a = simulate(sc, n_steps=6_000, backend="numba")
+    b_sim, b = simulate(sc, n_steps=6_000, backend="numpy")
+    assert a_sim.variant.slip and b_sim.variant.slip
+    assert np.max(np.abs(a_sim.state.wslip)) > 1e-6  # the sliders did slip
+    assert np.allclose(a_sim.state.wslip, b_sim.state.wslip, rtol=1e-9, atol=1e-15)
+    for name in ["displacement", "velocity", "work_input", "energy_dissipated", "energy_elastic", "settlement"]:
+        scale = np.max(np.abs(b[name])) + 1e-300
+        assert np.max(np.abs(a[name] - b[name])) <= 1e-11 * scale, name
+
+
+@pytest.mark.parametrize("k_ws", [9.0e3, 1.0e7, 1.0e9])
+def test_jenkins_wall_closes_the_energy_balance_and_never_exceeds_its_capacity(k_ws):
+    # the slips' loss at the step's mean force closes the spring's energy exactly, so the balance
+    # holds to round-off however stiff the wall (a stiff wall slips within every step)
+    sc = jenkins_scene(k_ws=k_ws)
+    sim, out = simulate(sc, n_steps=6_000)
+    w = out["work_input"]
+    e = out["energy_kinetic"] + out["energy_elastic"] + out["energy_dissipated"]
+    assert out["energy_dissipated"][-1] > 0.01 * w[-1]  # the wall friction took a share
+    assert np.max(np.abs(w - e)) < 1e-10 * w[-1]
+    assert np.all(np.abs(sim.state.wforce) <= sim.const.wcap * (1 + 1e-12))
+
+
+def test_jenkins_wall_that_never_slips_is_the_elastic_wall():
+    # below its capacity everywhere (a soft wall and a small drive) the slider never moves, and the
+    # run is the elastic wall's to the last bit
+    sc = jenkins_scene(k_ws=K_WS, amplitude=0.05e-3, record=("displacement",))
+    el = bin_scene(n=8, height=0.05, excitation={"type": "sine", "frequency": 30.0, "amplitude": 0.05e-3,
+                                                 "ramp_time": 0.02},
+                   run={"record_interval": 1e-3, "record": ["displacement"]})
+    a_sim, a = simulate(sc, n_steps=3_000)
+    _, b = simulate(el, n_steps=3_000)
+    assert np.all(a_sim.state.wslip == 0.0)
+    assert np.array_equal(a["displacement"], b["displacement"])
+
+
+def test_jenkins_wall_without_friction_is_no_wall():
+    # a vanishing wall friction leaves a vanishing capacity: the layers move as with no wall at all
+    sc = jenkins_scene(mu=1e-12, record=("displacement",))
+    _, a = simulate(sc, n_steps=3_000)
+    _, b = simulate(bin_scene(n=8, height=0.05, wall=False, excitation={"type": "sine", "frequency": 30.0,
+                                                                       "amplitude": 0.5e-3, "ramp_time": 0.02},
+                              run={"record_interval": 1e-3, "record": ["displacement"]}), n_steps=3_000)
+    scale = np.max(np.abs(b["displacement"]))
+    assert np.max(np.abs(a["displacement"] - b["displacement"])) < 1e-8 * scale

@@ -87,7 +87,7 @@ def _general():
     hold = ["--duration", "20", "--record-interval", "0.01"]
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
-            "general-grain": []}
+            "general-grain": [], "general-walls": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -135,6 +135,11 @@ def _general():
                                       ["--frequency", "30", "--gamma", "1"] + g3))
     runs["general-grain"].append(("r36d6_25hz_gamma0.7_hold20s", "r36-d6", "1",
                                   ["--frequency", "25", "--gamma", "0.7"] + hold))
+    # the deep bed, whose walls carry most of its weight: its second packing (the DEM's scatter
+    # beside the twin's wall friction)
+    for g in ("1", "2"):
+        runs["general-walls"].append((f"r20deep_30hz_gamma{g}_seed2", "r20-deep", "2",
+                                      ["--frequency", "30", "--gamma", g] + g3))
     return runs
 
 
@@ -142,7 +147,7 @@ GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
-                       "general-grain") for r in GENERAL_SUBSETS[k]]
+                       "general-grain", "general-walls") for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 
 

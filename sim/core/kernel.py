@@ -179,10 +179,55 @@ def wall_energy(g, x, r, zk):
 
 
 @jit(inline="always")
-def wall_forces(x, ground, zk, wrest, fw):
-    """Each layer's wall spring force at step n (:func:`wall_force`)."""
+def wall_slide(g, cap, z, r, x, slip, i):
+    """A Jenkins wall's force on layer i: the spring's trial force g (z - r - p - x), returned to
+    +-``cap`` by a slip of the slider (``slip[i]``, p, updated; return mapping) when it exceeds it.
+    Returns (force, slip of this step) (sim.model.wall)."""
+    f = g * (z - r - slip[i] - x)
+    if f > cap:
+        dp = (f - cap) / g
+        slip[i] += dp
+        return cap, dp
+    if f < -cap:
+        dp = (f + cap) / g
+        slip[i] += dp
+        return -cap, dp
+    return f, 0.0
+
+
+@jit(inline="always")
+def slide_step(f, fprev, dp, dz):
+    """A Jenkins wall's (loss, container's work) over one step, trapezoidal in its force: the slip
+    at the step's mean force, 0.5 (f_n + f_n-1) dp, which closes the spring's energy exactly
+    (E_n - E_n-1 = 0.5 (f_n + f_n-1) (dz - dx - dp)), and 0.5 (f_n + f_n-1) dz."""
+    mean = 0.5 * (f + fprev)
+    return mean * dp, mean * dz
+
+
+@jit(inline="always")
+def wall_at(r, slip, i, V):
+    """Layer i's wall rest position below its start: its settlement ``r[i]``, and with a slider its slip."""
+    return r[i] + slip[i] if V.slip else r[i]
+
+
+@jit(inline="always")
+def wall_forces(x, ground, wcap, zk, dz, wrest, wslip, wforce, fw, tracked, V):
+    """Each layer's wall force at step n (:func:`wall_force`; with a slider :func:`wall_slide`);
+    returns the slips' (loss, container's work) of the step when ``tracked`` (:func:`slide_step`)."""
+    loss = 0.0
+    work = 0.0
     for i in range(x.size):
-        fw[i] = wall_force(ground[i], zk, wrest[i], x[i])
+        if V.slip:
+            f, dp = wall_slide(ground[i], wcap[i], zk, wrest[i], x[i], wslip, i)
+            if tracked:
+                d, wk = slide_step(f, wforce[i], dp, dz)
+                loss += d
+                work += wk
+            wforce[i] = f
+            fw[i] = f
+        else:
+            fw[i] = wall_force(ground[i], zk, wrest[i], x[i])
+    return loss, work
 
 
 @jit(inline="always")
@@ -340,8 +385,8 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
     wall = 0.0
     dz = zk - b.acc.zprev[0]
     for i in range(n):
-        if V.wall and V.energy and started:
-            wall += wall_work(c.ground[i], sc.fw[i], zk, dz, sc.wrest[i], x[i], h * v[i])
+        if V.wall and not V.slip and V.energy and started:
+            wall += wall_work(c.ground[i], sc.fw[i], zk, dz, wall_at(sc.wrest, s.wslip, i, V), x[i], h * v[i])
         if V.energy:
             fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, b.scratch.fw, i, V.wall)
             if started:
@@ -352,7 +397,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
                 ke += 0.5 * c.mass[i] * v[i] * vnew[i]
                 el += spring_energy(fs[i], c.preload[i], s.stiff[i], V.unilateral) + c.weight[i] * x[i]
                 if V.wall:
-                    el += wall_energy(c.ground[i], x[i], sc.wrest[i], zk)
+                    el += wall_energy(c.ground[i], x[i], wall_at(sc.wrest, s.wslip, i, V), zk)
             if closes:
                 settle += s.closure[i]
             record_layers(b.params.record, b.records.layer, row, i, x[i], 0.5 * (v[i] + vnew[i]), fs[i], s.closure[i],
@@ -421,24 +466,34 @@ def total(a):
 
 @jit(inline="always")
 def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, t, jq, bq, w, sph, cph, zk, zdk,
-                  dz, h, ground, wrest, started, observing, V):
+                  dz, h, walls, started, observing, V):
     """The velocity update of a diagonal damper from the springs' forces ``fs`` (and with
-    ``V.wall`` each layer's wall spring ``ground``, a force g (z - r - x) about its rest position
-    ``wrest``), and the damper's and the
+    ``V.wall`` each layer's wall spring, ``walls`` = (ground, wrest, wcap, wslip, wforce): a force
+    g (z - r - x) about its rest position r; with ``V.slip`` its slider of capacity ``wcap``, slip
+    ``wslip`` and previous force ``wforce``, whose loss joins ``dsum``), and the damper's and the
     wall's work, each layer its own sum (``dsum``, ``wsum``: no chain of additions across the
     layers, so the pass vectorizes). With ``observing`` the new velocities go to ``vnew`` (the
     record and the estimate read step n), else the layers drift at once."""
     damped = V.damping != NONE and (not V.quadrature or V.dashpot)
     tracked = V.energy and (damped or V.quadrature)
     inv_h = 1.0 / h
+    ground, wrest, wcap, wslip, wforce = walls
     for i in range(x.size):
         fnet = fs[i] - (fs[i - 1] if i > 0 else 0.0) - weight[i]
         vi = v[i]
         if V.wall:
-            fw = wall_force(ground[i], zk, wrest[i], x[i])
+            if V.slip:
+                fw, dp = wall_slide(ground[i], wcap[i], zk, wrest[i], x[i], wslip, i)
+                if V.energy and started:
+                    d, wk = slide_step(fw, wforce[i], dp, dz)
+                    dsum[i] += d
+                    wsum[i] += wk
+                wforce[i] = fw
+            else:
+                fw = wall_force(ground[i], zk, wrest[i], x[i])
+                if V.energy and started:
+                    wsum[i] += wall_work(ground[i], fw, zk, dz, wrest[i], x[i], h * vi)
             fnet += fw
-            if V.energy and started:
-                wsum[i] += wall_work(ground[i], fw, zk, dz, wrest[i], x[i], h * vi)
         if V.quadrature:
             # Appendix A friction: force amplitude D_i(t) (blended between drive levels) in
             # quadrature with the top motion, -D_i cos(phi), plus the optional dashpot on the
@@ -473,7 +528,7 @@ def velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, ws
 
 @jit(inline="always")
 def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vbar, ekin, epot, kinds, layer, row, V,
-                closes, ground, wrest, zk):
+                closes, ground, wrest, wslip, zk):
     """The record of step n (before the drift; ``vnew``: v_{n+1/2}): the per-layer rows, and the
     kinetic and elastic energy (the wall springs' included) and the settlement, returned."""
     n = x.size
@@ -483,7 +538,7 @@ def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vb
             ekin[i] = 0.5 * mass[i] * v[i] * vnew[i]
             epot[i] = spring_energy(fs[i], preload[i], stiff[i], V.unilateral) + weight[i] * x[i]
             if V.wall:
-                epot[i] += wall_energy(ground[i], x[i], wrest[i], zk)
+                epot[i] += wall_energy(ground[i], x[i], wall_at(wrest, wslip, i, V), zk)
     ke = total(ekin) if V.energy else 0.0
     el = total(epot) if V.energy else 0.0
     settle = 0.0
@@ -646,6 +701,7 @@ def _build_diagonal(V, law):
         x, v, fd, coef, stiff, closure = s.x, s.v, s.fd, s.coef, s.stiff, s.closure
         preload, weight, invm, mass, ground = c.preload, c.weight, c.invm, c.mass, c.ground
         fs, fa, fb, vnew, dsum, wsum = sc.fs, sc.fa, sc.fb, sc.vnew, sc.dsum, sc.wsum
+        walls = (ground, sc.wrest, c.wcap, s.wslip, s.wforce)
         if damped:
             for i in range(n):
                 fa[i], fb[i] = damper_factors(h, coef[i], invm[i])
@@ -661,13 +717,12 @@ def _build_diagonal(V, law):
                 wall_rest(closure, sc.wrest)
             jq, bq = (int(drive.qrow[k]), drive.qblend[k]) if V.quadrature else (0, 0.0)
             velocity_pass(x, v, vnew, fs, weight, fa, fb, invm, mass, coef, fd, dsum, wsum, b.tables, jq, bq, w, sph,
-                          cph, zk, zdk, zk - acc.zprev[0], h, ground, sc.wrest, started, recording or estimating,
-                          V)
+                          cph, zk, zdk, zk - acc.zprev[0], h, walls, started, recording or estimating, V)
             ke, el, settle = 0.0, 0.0, 0.0
             if recording:  # the passes that read step n, then the drift
                 ke, el, settle = record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, s.theta, sc.vbar,
                                              sc.ekin, sc.epot, p.record, b.records.layer, rec_count, V, closes,
-                                             ground, sc.wrest, zk)
+                                             ground, sc.wrest, s.wslip, zk)
             if estimating:
                 estimate_pass(x, v, vnew, zk, zdk, w, sph, cph, est_alpha(p, h, w), s.mean, s.re, s.im, s.amp, coef,
                               c.capacity, mass, c.cap, invm, fa, fb, h, p.friction_form, V, friction)
@@ -723,13 +778,18 @@ def _build_general(V, law):
             started, top = acc.started[0] > 0.0, s.x[0]
             dn = w * h / (2.0 * math.pi)  # drive cycles in this step
             forces(s.x, fs, c.preload, s.stiff, s.closure, zk, rows, crows, lp, dn, V.unilateral)
+            loss, slide_work = 0.0, 0.0
             if V.wall:
                 if closes:
                     wall_rest(s.closure, b.scratch.wrest)
-                wall_forces(s.x, c.ground, zk, b.scratch.wrest, b.scratch.fw)
+                tracked = V.energy and started
+                loss, slide_work = wall_forces(s.x, c.ground, c.wcap, zk, zk - acc.zprev[0], b.scratch.wrest, s.wslip,
+                                               s.wforce, b.scratch.fw, tracked, V)
             fdfl = general_velocity(b, h, drive.zd[k], V)
             diss, ke, el, settle, wall = post_pass(b, k, zk, drive.zd[k], w, drive.sin[k], drive.cos[k], recording,
                                                     rec_count, estimating, started, V, closes)
+            diss += loss
+            acc.work[0] += slide_work
             acc.work[0] += wall
             floor_work(acc, zk, fs[n - 1], fdfl, diss, started, V.energy)
             if recording:

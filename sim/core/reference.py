@@ -71,7 +71,27 @@ def _elastic(V, b, f, zk):
     """Net elastic and gravity force on each layer: the springs, and with ``V.wall`` the wall's
     g (z - r - x), r the layer's settlement by the closures below it (its rest position)."""
     force = net(f, b.const.weight)
-    return force + b.const.ground * (zk - b.scratch.wrest - b.state.x) if V.wall else force
+    return force + b.const.ground * (zk - _rest(V, b) - b.state.x) if V.wall else force
+
+
+def _rest(V, b):
+    """Each layer's wall rest position below its start: its settlement, and with a slider its slip."""
+    return b.scratch.wrest + b.state.wslip if V.slip else b.scratch.wrest
+
+
+def _slide(V, b, zk):
+    """A Jenkins wall's slips at step n (return mapping to +-capacity); with the energy bookkeeping
+    their loss and the container's work through the wall, at the step's mean force (trapezoidal)."""
+    c, s, acc = b.const, b.state, b.acc
+    trial = c.ground * (zk - b.scratch.wrest - s.wslip - s.x)
+    kept = np.clip(trial, -c.wcap, c.wcap)
+    dp = (trial - kept) / c.ground
+    s.wslip[:] += dp
+    if V.energy and acc.started[0]:
+        mean = 0.5 * (kept + s.wforce)
+        acc.diss[0] += float(np.sum(mean * dp))
+        acc.work[0] += float(np.sum(mean * (zk - acc.zprev[0])))
+    s.wforce[:] = kept
 
 
 def _velocity(V, b, f, k, drive):
@@ -122,9 +142,9 @@ def _energy_sums(V, b, f, vn, fdfl, zk):
     fd = c.mass * (vn - s.v) / h - _elastic(V, b, f, zk) if V.damping != NONE else np.zeros(s.v.size)
     if acc.started[0]:
         dz = zk - acc.zprev[0]
-        if V.wall:  # the container's work through the wall springs (trapezoidal)
+        if V.wall and not V.slip:  # the container's work through the wall springs (trapezoidal)
             x_prev = s.x - h * s.v
-            r = b.scratch.wrest
+            r = _rest(V, b)
             acc.work[0] += 0.5 * dz * np.sum(c.ground * (zk - r - s.x) + c.ground * (acc.zprev[0] - r - x_prev))
         moved = h * s.v - dz if V.container else h * s.v
         acc.diss[0] += -0.5 * np.sum(moved * (s.fd + fd)) + 0.5 * (acc.fdfl[0] + fdfl) * dz
@@ -138,7 +158,7 @@ def _record(V, b, f, vn, zk, row, closes):
     c, s, acc = b.const, b.state, b.acc
     ke, el = energies(s.x, s.v, vn, f, c.mass, c.weight, c.preload, s.stiff, V.unilateral) if V.energy else (0, 0)
     if V.energy and V.wall:
-        el += np.sum(0.5 * c.ground * (s.x + b.scratch.wrest - zk) ** 2)
+        el += np.sum(0.5 * c.ground * (s.x + _rest(V, b) - zk) ** 2)
     r = b.records.scalar[row]
     r[:] = (sum(s.closure.tolist()) if closes else 0.0, zk, s.x[0], ke, el, acc.diss[0] + acc.cons[0], acc.work[0])  # left to right
     acc.maxe[0] = max(acc.maxe[0], ke + el)
@@ -187,6 +207,8 @@ def run_chunk_reference(V, law, n_steps, step0, rec_count, b, drive):
         f = forces(s.x, drive.z[k], b.const.preload, s.stiff, closure, V.unilateral)
         if V.wall:  # each layer's wall-spring rest position: the closures below it, summed from the floor
             b.scratch.wrest[:] = np.cumsum(closure[::-1])[::-1]
+        if V.wall and V.slip:
+            _slide(V, b, drive.z[k])
         _phase(law.ref_post, b, f)
         vn, fdfl = _velocity(V, b, f, k, drive)
         if V.energy:

@@ -43,6 +43,7 @@ Const = namedtuple("Const", [
     "capacity",     # Pa, friction capacity (friction/coulomb dampers), else 0
     "cap",          # N s/m per m^2, upper bound of the equivalent friction coefficient
     "ground",       # N/m per m^2, each layer's spring to the container (the wall, sim.model.wall), else 0
+    "wcap",         # Pa, friction capacity of each layer's slider on the wall (a Jenkins wall), else 0
 ])
 
 State = namedtuple("State", [
@@ -61,6 +62,8 @@ State = namedtuple("State", [
     "rre",
     "rim",
     "ramp",
+    "wslip",    # m, each layer's slip on the wall, down positive (a Jenkins wall, sim.model.wall)
+    "wforce",   # Pa, each layer's Jenkins wall force at the previous step (its work and loss, trapezoidal)
 ])
 
 Acc = namedtuple("Acc", [
@@ -144,6 +147,7 @@ Variant = namedtuple("Variant", [
     "energy",         # energy bookkeeping (work, dissipation, kinetic and elastic energy)
     "container",      # absolute dampers act on the velocity relative to the container (floor and walls)
     "wall",           # each layer held to the container by a spring (sim.model.wall)
+    "slip",           # the wall's spring in series with a slider that slips at its capacity (a Jenkins wall)
     "law",            # str, the consolidation law (its phases: the Law handed to the kernel factory)
 ])
 

@@ -27,7 +27,7 @@ from sim.core.vector import net_forces, spring_forces  # noqa: F401  (the chain'
 from sim.errors import SceneError
 from sim.model.packing import (RATIO_DENSEST, THETA_DENSEST, density_ratio, spring_stiffness,
                                structure_angle_from_ratio)
-from sim.model.wall import wall_springs
+from sim.model.wall import wall_capacity, wall_springs
 from sim.model.twin import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_fill, twin_rigidity
 
 
@@ -46,6 +46,8 @@ class Chain:
     theta : ndarray, shape (n,) or None  deg, structure angle
     ground : ndarray, shape (n,) or None  N/m per m^2; each layer's spring to the container
         (the wall, :mod:`sim.model.wall`), None without a wall
+    wall_capacity : ndarray, shape (n,) or None  Pa; the friction capacity of each layer's slider
+        on the wall (``model.wall = "jenkins"``), None for another wall
     """
 
     mass: np.ndarray
@@ -59,6 +61,7 @@ class Chain:
     overburden: np.ndarray | None = None
     per_area: bool = True
     ground: np.ndarray | None = None
+    wall_capacity: np.ndarray | None = None
     material: dict = field(default_factory=dict)
 
     @property
@@ -96,6 +99,8 @@ class Chain:
             out["structure_angle"] = (self.theta, "deg")
         if self.ground is not None:
             out["wall_stiffness"] = (self.ground, self.stiffness_unit)
+        if self.wall_capacity is not None:
+            out["wall_capacity"] = (self.wall_capacity, self.force_unit)
         return out
 
 
@@ -193,7 +198,8 @@ def build_chain(scene):
     }
     return Chain(mass, stiff, stiff_max, preload, _weights(preload), thickness=thickness, height=centre,
                  theta=np.full(n, theta), overburden=model["g"] * np.cumsum(mass), per_area=True,
-                 material=material, ground=wall_springs(scene, thickness))
+                 material=material, ground=wall_springs(scene, thickness),
+                 wall_capacity=wall_capacity(scene, thickness, rho, model["g"]))
 
 
 def _weights(preload):

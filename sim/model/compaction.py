@@ -66,7 +66,8 @@ import math
 
 import numpy as np
 
-from sim.model.janssen import janssen, lateral_ratio
+from sim.model.janssen import janssen
+from sim.model.wall import janssen_constants
 from sim.model.packing import FRICTION_REF, friction_term  # noqa: F401  FRICTION_REF re-exported
 from sim.model.twin import (  # noqa: F401  re-exported: the DEM twin's construction, formerly here
     DEM_DEFAULTS,
@@ -142,13 +143,7 @@ def reference_stress(scene, chain):
     overburden = chain.overburden
     if not comp["janssen"] or "diameter" not in scene.section("bin"):
         return overburden.copy()
-    mat = scene.section("material")
-    phi = mat.get("friction_angle", 25.0)
-    loads = scene.section("loads")
-    k = loads.get("lateral_ratio") or lateral_ratio(phi, loads.get("k_method", "rankine"))
-    mu = mat.get("wall_friction")
-    if mu is None:
-        mu = math.tan(math.radians(scene.get("dem.wall_friction_angle") or phi))
+    k, mu = janssen_constants(scene)
     depth = np.cumsum(chain.thickness)
     g = scene.get("model.g", 9.81)
     return janssen(depth, chain.material["bulk_density"], scene.get("bin.diameter"), k, mu, g) / k

@@ -22,7 +22,27 @@ What it changes. With a uniform ``k_ws`` every eigenvalue rises by ``w_w^2 = 4 k
 the measured wheat column 3.5 / 7.0 / 11.0 Hz (Table 6-2), ``1 : 2 : 3.14``, is what a
 chain of about 2.1 Hz held to its wall at about 2.8 Hz gives (3.6 / 7.0 / 11.0 Hz). The
 wall's frictional loss when the grain slips is not in this element; the container friction
-dampers (``model.damping_reference = "container"``) carry it.
+dampers (``model.damping_reference = "container"``) carry it, or the Jenkins wall below.
+
+Physics (``model.wall = "jenkins"``). The same spring in series with a Coulomb slider (a
+Jenkins element): the grain sticks to the wall while the spring's force stays within the
+wall's friction capacity and slips beyond it,
+
+    |k_w,i (z - r_i - p_i - x_i)| <= C_i = 4 le_i mu p_h(y_i) / D     (Pa),
+
+p_i the slider's accumulated slip (``State.wslip``), p_h Janssen's lateral pressure (Eq. 5-1)
+at the layer's mid-depth y_i with the wall friction mu and the ratio K of the scene (the same
+``material.wall_friction`` / ``dem.wall_friction_angle`` and ``loads.k_method`` /
+``loads.lateral_ratio`` as :func:`sim.model.compaction.reference_stress`): the shear the wall
+can give the layer, per unit cross-section. Summed over a deep bed it approaches the bed's
+weight, which is what braces a deep narrow column against its floor's motion. A slip returns
+the trial force to +-C_i (return mapping, exact for the element); the energy the slider takes,
+``(f_trial^2 - C_i^2) / (2 k_w,i)``, joins the dissipation, so the energy balance still closes.
+Limits: the slider starts centred (zero wall force: the chain's springs carry the static
+weight as in every scene; Janssen's mobilised wall shear is not a preload here), the
+capacity is the static Janssen one (not updated as the lateral pressure changes in a cycle),
+and cycle-jumping keeps the slips as stepped (it extrapolates the closures only). The modes
+and the steady solve take the element as its elastic spring (the stick limit).
 
 Where it acts: :func:`wall_springs` builds the per-layer array (``Chain.ground``); the
 modes (:func:`sim.model.eigen.natural_modes`), the steady solve
@@ -33,10 +53,27 @@ container's) take it. The thesis' scenes have no wall (``"none"``, the default):
 is built, compiled or written for them.
 """
 
+import math
+
 import numpy as np
 
+from sim.model.janssen import janssen, lateral_ratio
+
 #: the wall models ``model.wall`` names
-WALLS = ("none", "elastic")
+WALLS = ("none", "elastic", "jenkins")
+
+
+def janssen_constants(scene):
+    """(K, mu) of the scene's Janssen pressure: ``loads.lateral_ratio`` or ``loads.k_method`` of the
+    internal friction angle; ``material.wall_friction``, else tan of ``dem.wall_friction_angle`` or of
+    the internal friction angle."""
+    phi = scene.get("material.friction_angle", 25.0)
+    loads = scene.section("loads")
+    k = loads.get("lateral_ratio") or lateral_ratio(phi, loads.get("k_method", "rankine"))
+    mu = scene.get("material.wall_friction")
+    if mu is None:
+        mu = math.tan(math.radians(scene.get("dem.wall_friction_angle") or phi))
+    return k, mu
 
 
 def wall_springs(scene, thickness):
@@ -50,3 +87,19 @@ def wall_springs(scene, thickness):
     diameter = scene.get("bin.diameter")
     return 4.0 * np.asarray(thickness, float) * k_ws / diameter
 
+
+
+def wall_capacity(scene, thickness, bulk_density, g):
+    """Per-layer friction capacity C_i (Pa) of the Jenkins wall, or None for another wall.
+
+    thickness : ndarray, shape (n,)  m, the layers' thicknesses, top first
+    bulk_density : float  kg/m^3
+    g : float  m/s^2
+    """
+    if scene.get("model.wall", "none") != "jenkins":
+        return None
+    le = np.asarray(thickness, float)
+    diameter = scene.get("bin.diameter")
+    k, mu = janssen_constants(scene)
+    depth = np.cumsum(le) - 0.5 * le
+    return 4.0 * le * mu * janssen(depth, bulk_density, diameter, k, mu, g) / diameter

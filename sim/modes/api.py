@@ -65,7 +65,7 @@ def modes(scene, count=3, method="lapack", tol=THESIS_TOL, max_iter=THESIS_MAX_I
     if chain.ground is not None:
         if method != "lapack":
             raise InputError(f"--method {method} solves the thesis' chain (Appendix C); a scene with "
-                             '`model.wall` = "elastic" needs --method lapack')
+                             f'`model.wall` = "{scene.get("model.wall")}" needs --method lapack')
         options["ground"] = chain.ground
     found = METHODS[method](chain.mass, chain.stiffness, count, **options)
     out = {"scene": scene.name, "method": method, "n_layers": chain.n, "frequencies": found.frequencies,

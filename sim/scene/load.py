@@ -381,14 +381,15 @@ def _check_wall(s, source):
     m = s["model"]
     if m.get("wall", "none") == "none":
         return
+    wall = m["wall"]
     if "chain" in s:
-        raise SceneError('`model.wall` = "elastic" needs [material] and [bin] (the wall area per layer), not a raw '
+        raise SceneError(f'`model.wall` = "{wall}" needs [material] and [bin] (the wall area per layer), not a raw '
                          "[chain]", key="model.wall", source=source)
     if "diameter" not in s.get("bin", {}):
-        raise SceneError('`model.wall` = "elastic" needs `bin.diameter` (each layer\'s wall area is pi D le)',
+        raise SceneError(f'`model.wall` = "{wall}" needs `bin.diameter` (each layer\'s wall area is pi D le)',
                          key="bin.diameter", source=source)
     if s["run"]["integrator"] != "central-difference":
-        raise SceneError('`model.wall` = "elastic" is stepped by run.integrator = "central-difference" only, got '
+        raise SceneError(f'`model.wall` = "{wall}" is stepped by run.integrator = "central-difference" only, got '
                          f'"{s["run"]["integrator"]}"', key="run.integrator", source=source)
 
 

@@ -52,25 +52,29 @@ The chain is the thesis' per-unit-area model (Appendix A and D): a layer's mass 
 `bulk_density x layer thickness` (kg/m^2), the spring between two layers is
 `2 k_A sin^2(theta)` (N/m per m^2, Eq. 4-5 and 4-14, with `k_A` =
 `material.unit_area_rigidity`), the friction capacity comes from the overburden
-pressure (Pa). The model neglects wall friction and moves every particle of a layer
+pressure (Pa). The thesis' model neglects wall friction and moves every particle of a layer
 together (Sec. 4.2, assumptions 3 and 4), so mass and stiffness both scale with the
 floor area and the bin's width cancels out: natural frequencies, amplitudes and
-settlement are the same for any diameter. Whole-bin values are the per-area ones times
+settlement are the same for any diameter (unless `model.wall` holds the layers to the
+bin's wall, whose area per layer is `pi D le`). Whole-bin values are the per-area ones times
 the floor area (Sec. 4.5: `k = k_A x pi (0.15 m / 2)^2 = 11716 N/m` for the model bin).
 
 ### `bin.diameter`: where it matters and where it does not
 
-- The layered chain does not read it: `sim run`, `sim steady` and `sim modes` give the
-  same results for any diameter, and the chain's masses, springs and preloads do not
-  change with it (a test checks this).
+- The thesis' layered chain (`model.wall = "none"`) does not read it: `sim run`, `sim
+  steady` and `sim modes` give the same results for any diameter, and the chain's
+  masses, springs and preloads do not change with it (a test checks this). A wall
+  (`model.wall = "elastic"` or `"jenkins"`, sim.model.wall) reads it: each layer's wall
+  spring is `4 le k_ws / D` per m^2, and the Jenkins wall's friction capacity
+  `4 le mu p_h / D` with Janssen's `p_h`; the compaction law's Janssen reference stress
+  reads it too.
 - It matters for the DEM cross-check: the YADE scripts read `bin.diameter` from their
   own scenes (`yade_scripts/scenes/*.toml`, schema in `yade_scripts/dem_params.py`) as
   the cylinder the particles are poured into (wall radius `D / 2`), and
   `validation/yade_crosscheck.py` takes the DEM run's diameter for Janssen's wall
   pressure (hydraulic radius `R = D / 4`, Eq. 5-1).
 - It matters for lateral wall pressure in general (Ch. 5: Janssen, Eq. 5-1, and the
-  vibration-induced increase), where the wall carries part of the weight; the chain
-  itself has no walls.
+  vibration-induced increase), where the wall carries part of the weight.
 
 ### `layers.count`: one layer is one kernel, not a mesh
 

@@ -124,8 +124,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "wall_stiffness": Key("float", "Pa/m", "shear stiffness of the grain's contact with the bin wall before it "
                               "slips: wall shear stress per metre of displacement relative to the wall; each layer "
                               "is held to the container by 4 le k / D per m^2 of cross-section (sim.model.wall)",
-                              lo=0, lo_open=True, required=_is("model.wall", "elastic"),
-                              needs='`model.wall` = "elastic" (with `bin.diameter`)'),
+                              lo=0, lo_open=True, required=_is("model.wall", "elastic", "jenkins"),
+                              needs='`model.wall` = "elastic" or "jenkins" (with `bin.diameter`)'),
         "wall_friction": Key("float", "", "coefficient of friction mu of the bulk solid on the bin wall, for the "
                              "lateral pressure (Eq. 5-1; Table 5-1: 0.43 for wheat); default tan(friction_angle)",
                              lo=0),
@@ -202,7 +202,10 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                        default="none"),
         "wall": Key("str", "", "the bin wall: none (the thesis' chain); elastic, each layer held to the container "
                     "by the grain's elastic contact with the wall, a spring of `material.wall_stiffness` "
-                    "(sim.model.wall)", choices=("none", "elastic"), default="none"),
+                    "(sim.model.wall); jenkins, that spring in series with a slider that slips when its force "
+                    "reaches the wall's friction capacity, 4 le mu p_h / D with Janssen's lateral pressure p_h "
+                    "(Eq. 5-1; `material.wall_friction`, `loads.lateral_ratio`): the wall friction that braces a "
+                    "deep bed", choices=("none", "elastic", "jenkins"), default="none"),
         "damping_reference": Key("str", "", "what a damper resists: absolute, each layer's own velocity (the thesis' "
                                  "diagonal damping matrix, Eq. 4-13); relative, the velocity of a layer against "
                                  "the one below (a dashpot beside each spring); container, each layer's velocity relative to "

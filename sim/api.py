@@ -198,6 +198,9 @@ SURFACE = {
                          "densest_fraction(friction_deg, en, densest): phi_inf of a material"),
     "twin_fill": ("sim.model.compaction", "twin_fill", "twin_fill(scene_dict) -> (fill height m, solid fraction) of a DEM bed"),
     "twin_modulus": ("sim.model.compaction", "twin_modulus", "twin_modulus(dem, phi, z, correction=...): a DEM packing's modulus, Pa"),
+    "TWIN_WALL": ("sim.model.compaction", "TWIN_WALL", "the wall a DEM twin with the compaction law gets (the calibration's)"),
+    "TWIN_WALL_CONTACTS": ("sim.model.twin", "TWIN_WALL_CONTACTS", "the DEM's wall contacts per d^2 of wall (measured)"),
+    "twin_wall_stiffness": ("sim.model.twin", "twin_wall_stiffness", "twin_wall_stiffness(dem): the DEM bed's wall shear stiffness, Pa/m"),
     "TWIN_SOLID_FRACTION": ("sim.model.compaction", "TWIN_SOLID_FRACTION", "a twin's solid fraction where the scene gives none"),
     "TWIN_COORDINATION": ("sim.model.compaction", "TWIN_COORDINATION", "a twin's coordination number where the scene gives none"),
     # steady state and modes

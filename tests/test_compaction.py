@@ -20,12 +20,13 @@ from sim.scene.load import load_scene, scene_from_dict
 G = 9.81
 
 
-def twin(**over):
-    """A DEM twin of the r27 bin (the [dem] table of yade_scripts/scenes), compaction only."""
+def twin(wall="none", **over):
+    """A DEM twin of the r27 bin (the [dem] table of yade_scripts/scenes), compaction only; without its wall
+    (the references here are the bare chain's) unless ``wall`` is None (the twin's default wall)."""
     d = {"bin": {"diameter": 0.055, "height": 0.086},  # the YADE scene's target fill (the bed stands higher)
          "material": {"particle_density": 1439.0, "friction_angle": 25.0},
          "excitation": {"frequency": 30.0, "gamma": 1.0},
-         "model": {"consolidation": "compaction"},
+         "model": {"consolidation": "compaction", **({"wall": wall} if wall else {})},
          "run": {"duration": 1.0, "record_interval": 0.005},
          "dem": {"particle_diameter": 0.005, "young": 1.0e7, "poisson": 0.25, "en": 0.5}}
     for key, value in over.items():
@@ -275,10 +276,10 @@ def test_settlement_converges_as_layers_are_refined():
 
 
 def test_compaction_alone_implies_the_calibrated_model_options():
-    sc = twin()
+    sc = twin(wall=None)
     m = sc.section("model")
-    assert (m["contact"], m["damping"], m["damping_reference"], m["restitution"]) == (
-        "unilateral", "viscous", "relative", 0.5)
+    assert (m["contact"], m["damping"], m["damping_reference"], m["restitution"], m["wall"]) == (
+        "unilateral", "viscous", "relative", 0.5, "jenkins")
     from sim.model.compaction import CALIBRATION
 
     comp = sc.section("compaction")

@@ -264,3 +264,24 @@ def test_jenkins_wall_without_friction_is_no_wall():
                               run={"record_interval": 1e-3, "record": ["displacement"]}), n_steps=3_000)
     scale = np.max(np.abs(b["displacement"]))
     assert np.max(np.abs(a["displacement"] - b["displacement"])) < 1e-8 * scale
+
+
+def test_a_dem_twin_with_the_law_gets_the_jenkins_wall_of_its_wall_contacts():
+    # k_ws = N_A nu E r (N_A = TWIN_WALL_CONTACTS / d^2, the DEM's measured wall contacts), written out here
+    from sim.model.twin import TWIN_WALL_CONTACTS
+
+    d = {"bin": {"diameter": 0.04, "height": 0.26}, "material": {"particle_density": 1439.0, "friction_angle": 25.0},
+         "excitation": {"frequency": 30.0, "gamma": 1.0}, "model": {"consolidation": "compaction"},
+         "run": {"duration": 0.1}, "dem": {"particle_diameter": 0.005, "young": 5.0e7, "poisson": 0.25, "en": 0.5}}
+    ch = build_chain(scene_from_dict(d))
+    k_ws = TWIN_WALL_CONTACTS / 0.005**2 * 0.25 * 5.0e7 * 0.0025
+    assert np.allclose(ch.ground, 4 * ch.thickness * k_ws / 0.04, rtol=1e-12)
+    assert ch.wall_capacity is not None and np.all(np.diff(ch.wall_capacity) > 0)  # deeper, more wall shear
+    # a deep narrow bed: the capacity approaches the weight (Janssen's saturation)
+    assert 0.5 < ch.wall_capacity.sum() / ch.weight.sum() < 1.0
+    # the user's own wall wins; a twin without the law keeps the bare chain
+    d["model"]["wall"] = "none"
+    assert build_chain(scene_from_dict(d)).ground is None
+    del d["model"]["wall"]
+    d["model"]["consolidation"] = "none"
+    assert build_chain(scene_from_dict(d)).ground is None

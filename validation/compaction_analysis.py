@@ -96,12 +96,21 @@ def t_half(times, values, final):
 
 
 # ----------------------------------------------------------------------------- twins
+#: the twin's wall: the DEM's bin wall is frictional (its spheres' friction), so the twin holds each
+#: layer to the container by a Jenkins wall (sim.model.wall: the wall contacts' shear stiffness,
+#: sim.model.twin.twin_wall_stiffness, in series with a slider at Janssen's capacity), which a DEM
+#: twin with the law gets by default (sim.model.compaction.TWIN_WALL); "none" is the twin before it,
+#: whose grid is kept as data/compaction_grid_nowall.npz
+from sim.api import TWIN_WALL  # noqa: E402
+
+
 def twin_scene(run, sets=()):
-    """The DEM run's own scene with consolidation = "compaction" (and ``sets``)."""
+    """The DEM run's own scene with consolidation = "compaction" and the twin's wall (and ``sets``)."""
     from sim.api import dump_toml, scene_from_text
 
     data = tomllib.loads(run["toml"])
     data.setdefault("model", {})["consolidation"] = "compaction"
+    data["model"]["wall"] = TWIN_WALL
     # the bed the DEM had: its sphere count and the fill it was measured at
     data["dem"]["count"] = run["count"]
     data["dem"]["measured_fill"] = run["fill"]
@@ -126,6 +135,33 @@ def cross_validation(runs):
     res = compaction_fit.analyse(runs)
     res["wall"] = time.perf_counter() - t0
     return res
+
+
+def nowall_comparison(runs):
+    """The twin without its wall (``model.wall = "none"``; its grid kept as compaction_grid.PRIOR): the
+    cross-validation of its own fit (figures over every held-out prediction), and with that fit each
+    run's final settlement and depth profile (in sample). None when that grid lacks a case."""
+    import compaction_fit
+    from compaction_grid import NODE_KEYS, PRIOR
+    from sim.api import densest_fraction
+
+    res = compaction_fit.analyse(runs, cache=PRIOR)
+    if res["missing"]:
+        return None
+    preds = [e for f in res["folds"] for e in f["cases"]]
+    errs = np.array([abs(e["final_error"]) for e in preds])
+    rms = np.array([e["curve_rms"] for e in preds])
+    node, densest = res["node"], res["densest"]
+    sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
+    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0", 'model.wall="none"']
+    per_run = {}
+    for name, r in sorted(runs.items()):
+        phi = float(densest_fraction(r["friction"], r["en"], densest))
+        sim, out = model_run(r, sets + [f"compaction.densest_fraction={phi!r}"], record=("consolidation",))
+        per_run[name] = {"final": float(out["settlement"][-1]), "profile": depth_profile(r, sim, out)}
+    return {"node": node, "densest": densest, "n_pred": len(preds), "cv_mean": float(np.mean(errs)),
+            "cv_worst": float(np.max(errs)), "curve_mean": float(np.mean(rms)), "curve_worst": float(np.max(rms)),
+            "runs": per_run}
 
 
 def depth_profile(run, sim, out):
@@ -178,6 +214,9 @@ def case_rows(runs, sets=(), cv=None):
             "layered_t_half": t_half(out["time"], out["settlement"], model_final),
             "fill": r["fill"], "bin_diameter": r["bin_diameter"], "particle_diameter": r["particle_diameter"],
             "layers": sim.chain.n, "wall": wall, "profile": depth_profile(r, sim, out),
+            # the twin's wall shear stiffness k_ws (Pa/m) from its wall springs 4 le k_ws / D
+            "k_ws": (float(sim.chain.ground[0] * r["bin_diameter"] / (4.0 * sim.chain.thickness[0]))
+                     if sim.chain.ground is not None else None),
             "dem_curve": (cyc / r["frequency"], dem_curve), "model_curve": (out["time"], out["settlement"])})
     return rows
 

@@ -53,7 +53,7 @@ if HERE not in sys.path:
 
 # the grid of twin runs and its cache (the names the tests and the page use of it too)
 from compaction_grid import (CACHE, CURVE_POINTS, GRIDS, NODE_KEYS, REF_STRAIN, SEPARABILITY_TOL,  # noqa: E402,F401
-                             load_cache, nodes, run_twins, save_cache)
+                             load_cache, nodes, run_twins, save_cache, twin_wall_of)
 
 DATA = os.path.join(HERE, "data", "yade")
 #: a case new to the cache runs only the nodes whose cost, fitted on the cases the cache holds at
@@ -128,6 +128,16 @@ def make_grid(runs, workers=2, cache=CACHE):
            for i in np.nonzero(~np.isfinite(c["final"]))[0] if i in fresh]
     run_twins(have, runs, old, workers, cache)
     new = [name for name in runs if name not in have["cases"]]
+    if new and not have["cases"]:
+        # a fresh grid (the twin changed): every node for every case, node by node in the order of the
+        # nodes' cost on the prior grid, so that an interrupted grid holds the likely best nodes whole
+        order = ranked_nodes(runs)
+        print(f"grid: {len(new)} cases at all {len(order)} nodes, in the prior grid's order", file=sys.stderr)
+        for name in new:
+            have["cases"][name] = {"curve": np.full((len(nodes()), len(CURVE_POINTS)), np.nan),
+                                   "final": np.full(len(nodes()), np.nan)}
+        run_twins(have, runs, [(name, i) for i in order for name in new], workers, cache)
+        new = []
     if new:
         complete = {n for n, c in have["cases"].items() if n in runs and np.all(np.isfinite(c["final"]))}
         wanted = promising(_prepared({n: runs[n] for n in complete}, have)) if complete else range(len(nodes()))
@@ -138,6 +148,20 @@ def make_grid(runs, workers=2, cache=CACHE):
         run_twins(have, runs, [(name, i) for name in new for i in wanted], workers, cache)
     save_cache(have, cache)
     return have
+
+
+def ranked_nodes(runs):
+    """Every node's index, cheapest first by its fitted cost on the prior grid (compaction_grid.PRIOR,
+    the cases it holds at every node); the grid's own order where there is no prior."""
+    from compaction_grid import PRIOR
+
+    prior = load_cache(PRIOR)
+    complete = {n for n, c in prior["cases"].items() if n in runs and np.all(np.isfinite(c["final"]))}
+    if not complete:
+        return list(range(len(nodes())))
+    cases = _prepared({n: runs[n] for n in complete}, prior)
+    costs = np.array([_fit_node(cases, i)[1] for i in range(len(nodes()))])
+    return [int(i) for i in np.argsort(np.where(np.isfinite(costs), costs, np.inf), kind="stable")]
 
 
 def promising(cases):
@@ -244,7 +268,7 @@ def case_errors(cases, node, densest):
 
 def _exact_twin(args):
     """(final m, curve at CURVE_POINTS m) of a case's own twin at a node and densest state, at its own room."""
-    run, node, densest = args
+    run, node, densest, extra = args
     from compaction_analysis import model_run
     from sim.api import densest_fraction
 
@@ -252,23 +276,25 @@ def _exact_twin(args):
     sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
     sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0",
              f"compaction.densest_fraction={phi_inf!r}"]
-    _, out = model_run(run, sets)
+    _, out = model_run(run, sets + list(extra))
     return float(out["settlement"][-1]), np.interp(CURVE_POINTS * run["duration"], out["time"], out["settlement"])
 
 
-def exact_twins(runs, node, densests, workers=WORKERS):
+def exact_twins(runs, node, densests, workers=WORKERS, extra=()):
     """[(final m, curve m)] of :func:`_exact_twin` for each run and densest-state triple, on ``workers``
-    processes (the runs without their depth bands, which the twin does not use)."""
-    todo = [({k: v for k, v in run.items() if k != "bands"}, node, densest) for run, densest in zip(runs, densests)]
+    processes (the runs without their depth bands, which the twin does not use; ``extra``: more scene
+    sets, e.g. the wall of the grid the fit came from)."""
+    todo = [({k: v for k, v in run.items() if k != "bands"}, node, densest, tuple(extra))
+            for run, densest in zip(runs, densests)]
     if workers > 1 and len(todo) > 1:
         with ProcessPoolExecutor(min(workers, len(todo))) as pool:
             return list(pool.map(_exact_twin, todo))
     return [_exact_twin(t) for t in todo]
 
 
-def exact_errors(cases, node, densest, workers=WORKERS):
+def exact_errors(cases, node, densest, workers=WORKERS, extra=()):
     """:func:`case_errors` from each case's own twin run at its own room (no scaling from REF_STRAIN)."""
-    got = exact_twins([c["run"] for c in cases.items], nodes()[node], [densest] * len(cases.items), workers)
+    got = exact_twins([c["run"] for c in cases.items], nodes()[node], [densest] * len(cases.items), workers, extra)
     out = []
     for j, (final, curve) in enumerate(got):
         dem, d = cases.dem[j], cases.dem_final[j]
@@ -280,7 +306,7 @@ def exact_errors(cases, node, densest, workers=WORKERS):
     return out
 
 
-def cross_validate(cases, exact=True, workers=WORKERS):
+def cross_validate(cases, exact=True, workers=WORKERS, extra=()):
     """Leave out each group of each kind, refit on the rest, predict the group.
 
     Each fold chooses its node and densest state on the grid's scaled curves; with ``exact`` its
@@ -301,7 +327,7 @@ def cross_validate(cases, exact=True, workers=WORKERS):
             train = cases.subset(~test)
             node, densest, _ = fit(train)
             held = cases.subset(test)
-            errs = exact_errors(held, node, densest, workers) if exact else case_errors(held, node, densest)
+            errs = exact_errors(held, node, densest, workers, extra) if exact else case_errors(held, node, densest)
             # the prediction band: BAND_Z times the RMS relative error of the fold's own fitted cases
             half = BAND_Z * float(np.sqrt(np.mean([e["final_error"] ** 2 for e in case_errors(train, node, densest)])))
             for e in errs:
@@ -314,12 +340,15 @@ def cross_validate(cases, exact=True, workers=WORKERS):
     return folds
 
 
-def analyse(runs=None):
+def analyse(runs=None, cache=CACHE):
+    """The fit on every case of ``cache`` and its cross-validation (each held-out case's own twin, with
+    the wall the cache's twins had)."""
     runs = runs if runs is not None else campaign_runs()
-    cases = _prepared(runs, load_cache())
+    cases = _prepared(runs, load_cache(cache))
     node, densest, cost = fit(cases)
+    extra = (f'model.wall="{twin_wall_of(cache)}"',)
     return {"node": nodes()[node], "densest": dict(zip(DENSEST_KEYS, densest)), "cost": cost,
-            "cases": case_errors(cases, node, densest), "folds": cross_validate(cases),
+            "cases": case_errors(cases, node, densest), "folds": cross_validate(cases, extra=extra),
             "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names),
             "n_common_nodes": int(np.sum(np.all(np.isfinite(cases.final), axis=0)))}
 

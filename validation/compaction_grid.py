@@ -21,6 +21,9 @@ if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
 CACHE = os.path.join(HERE, "data", "compaction_grid.npz")
+#: the grid of the twin without a wall (compaction_analysis.TWIN_WALL = "none"): kept, a fresh grid
+#: runs its nodes in the order of their cost there (the likely best first)
+PRIOR = os.path.join(HERE, "data", "compaction_grid_nowall.npz")
 #: the room (q_max / h) the grid's twins run with: near the cases' own (0.12-0.22 with the fitted
 #: densest state). The proportion held to 2.1 % at the first calibration's node (r27, 30 Hz, Gamma 1
 #: at 0.12); at the shipped node (knight, x0 0.8, B 0.2, x1 1.2) the same case is 11.6 % below it at
@@ -96,6 +99,13 @@ def run_twins(have, runs, pairs, workers, cache):
                     save_cache(have, cache)  # an interrupted grid keeps what it ran
 
 
+def twin_wall_of(cache):
+    """The twin's wall a cache holds runs of: the prior grid's none, else the twins' own."""
+    from compaction_analysis import TWIN_WALL
+
+    return "none" if os.path.abspath(cache) == os.path.abspath(PRIOR) else TWIN_WALL
+
+
 def load_cache(cache=CACHE):
     """The cached twin curves, each case's arrays on :func:`nodes` (NaN where a node was not run)."""
     out = {"cases": {}, "grid": GRIDS, "ref_strain": REF_STRAIN, "points": CURVE_POINTS}
@@ -105,6 +115,8 @@ def load_cache(cache=CACHE):
     meta = json.loads(str(z["meta"]))
     if meta["ref_strain"] != REF_STRAIN or len(meta["points"]) != len(CURVE_POINTS):
         return out  # another reference room or other curve points: start again
+    if meta.get("twin_wall", "none") != twin_wall_of(cache):
+        return out  # twins of another wall: start again
     # nodes stored before strain_ref was a key have it off
     index = {tuple(node) + (0.0,) * (1 + len(NODE_KEYS) - len(node)): j for j, node in enumerate(meta["nodes"])}
     where = [index.get(_node_key(node)) for node in nodes()]
@@ -121,7 +133,7 @@ def load_cache(cache=CACHE):
 def save_cache(have, cache=CACHE):
     meta = {"nodes": [list(_node_key(node)) for node in nodes()], "keys": ["kinetics"] + list(NODE_KEYS),
             "ref_strain": REF_STRAIN, "points": [float(v) for v in CURVE_POINTS],
-            "cases": sorted(have["cases"]), "tau0": 1.0}
+            "cases": sorted(have["cases"]), "tau0": 1.0, "twin_wall": twin_wall_of(cache)}
     arrays = {"meta": np.array(json.dumps(meta))}
     for name, c in have["cases"].items():
         arrays[name + "/curve"] = c["curve"]

@@ -259,7 +259,8 @@ BRACED_SAMPLES = 40
 
 
 def braced_numbers(rows, runs):
-    """The deep narrow bed against its twin with and without wall friction (empty when a run is missing)."""
+    """The deep narrow bed against its twin with its wall, without it, and with the thesis' container
+    friction in its place (empty when a run is missing)."""
     by = {r["name"]: r for r in rows}
     if not all(n in by for n in (BRACED_CASE, BRACED_OTHER, BRACED_TALL)):
         return ""
@@ -273,17 +274,49 @@ def braced_numbers(rows, runs):
     force = out["contact_force"][last]
     x = (force.max(axis=0) - force.min(axis=0)) / (2.0 * np.asarray(sim.bundles.law.const.sref))
     upper = x[int((1.0 - BRACED_UPPER) * x.size):]
-    _, frozen = model_run(run, ['model.damping="friction"', 'model.damping_reference="container"'])
+    cap = sim.chain.wall_capacity
+    bare, nowall = model_run(run, ['model.wall="none"'])
+    _, frozen = model_run(run, ['model.wall="none"', 'model.damping="friction"', 'model.damping_reference="container"'])
     return each([{"name": a["name"], "gamma": a["gamma"], "gamma_b": b["gamma"], "err": a["rel_error"],
                   "err_cv": max((e["final_error"] for e in a["cv"].values()), key=abs, default=float("nan")),
-                  "err_b": b["rel_error"], "ratio": run["floor_force_ratio"],
+                  "err_b": b["rel_error"], "ratio": run["floor_force_ratio"], "dem_wall": 1.0 - run["floor_force_ratio"],
                   "ratio_tall": runs[BRACED_TALL]["floor_force_ratio"], "fill": 1e3 * run["fill"],
                   "diameter": 1e3 * run["bin_diameter"], "dem_strain": a["dem_settlement"] / run["fill"],
                   "dem_strain_b": b["dem_settlement"] / runs[b["name"]]["fill"], "x_lo": float(np.min(upper)),
                   "x_hi": float(np.max(upper)), "upper": BRACED_UPPER,
-                  "of_room": a["layered_settlement"] / float(np.sum(sim.bundles.law.const.closure_max)),
+                  "cap_share": float(np.sum(cap) / np.sum(sim.chain.weight)) if cap is not None else float("nan"),
+                  "lay_nowall": 1e3 * float(nowall["settlement"][-1]),
+                  "of_room": float(nowall["settlement"][-1]) / float(np.sum(bare.bundles.law.const.closure_max)),
                   "lay_b": 1e3 * b["layered_settlement"], "lay": 1e3 * a["layered_settlement"], "dem": 1e3 * a["dem_settlement"],
                   "lay_frozen": 1e3 * float(frozen["settlement"][-1])}], "braced")
+
+
+def wall_numbers(rows, runs, quick):
+    """The twin's wall, and the twin without it (its own grid and fit) beside it; empty for a quick page
+    or when the wall-less grid lacks a case."""
+    from compaction_analysis import nowall_comparison
+    from sim.api import TWIN_WALL_CONTACTS
+
+    if quick:
+        return ""
+    nw = nowall_comparison(runs)
+    if nw is None:
+        return ""
+    with_bands = [r for r in rows if r["profile"]]
+    dev = [abs(p[2] - p[1]) for r in with_bands for p in r["profile"]]
+    dev0 = [abs(p[2] - p[1]) for r in with_bands for p in (nw["runs"][r["name"]]["profile"] or [])]
+    preds = [e for r in rows for e in r["cv"].values()]
+    by = {r["name"]: r for r in rows}
+    k_ws = [r["k_ws"] for r in rows if r["k_ws"] is not None] or [float("nan")]
+    braced = by[BRACED_CASE]
+    return each([{"contacts": TWIN_WALL_CONTACTS, "k_lo": min(k_ws), "k_hi": max(k_ws),
+                  "nw_mean": nw["cv_mean"], "nw_worst": nw["cv_worst"], "nw_curve_mean": nw["curve_mean"],
+                  "nw_curve_worst": nw["curve_worst"], "nw_n": nw["n_pred"],
+                  "cv_mean": float(np.mean([abs(e["final_error"]) for e in preds])),
+                  "cv_worst": float(np.max([abs(e["final_error"]) for e in preds])),
+                  "nw_within": int(np.sum(np.array(dev0) <= PROFILE_TOL)), "within": int(np.sum(np.array(dev) <= PROFILE_TOL)),
+                  "n_bands": len(dev), "tol": PROFILE_TOL, "braced": BRACED_CASE, "braced_err": braced["rel_error"],
+                  "nw_braced": nw["runs"][BRACED_CASE]["final"] / braced["dem_settlement"] - 1.0}], "wall")
 
 
 def prediction_numbers(rows, runs):
@@ -378,6 +411,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
+        "wall_text": wall_numbers(rows, runs, quick),
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
         "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
         "tau0": CALIBRATION["tau0"], **_refs(),

@@ -23,7 +23,8 @@ REPORT = [
     "`model.consolidation = \"compaction\"` (sim.model.compaction) replaces it by a rate law driven by each "
     "layer's cyclic stress ratio, computed by the chain itself, toward a densest solid fraction of the "
     "material. Each DEM run is predicted by its twin: the run's own scene file with `consolidation = "
-    "\"compaction\"` and nothing else in `[model]`, and the bed the DEM had (its sphere count and its measured "
+    "\"compaction\"` and nothing else in `[model]` (a DEM twin with the law gets the calibration's Jenkins wall, "
+    "below), and the bed the DEM had (its sphere count and its measured "
     "fill, `dem.count` and `dem.measured_fill`). {n_cases:d} stored DEM runs: {n_materials:d} materials, "
     "{n_freqs:d} frequency bands, {n_bins:d} bins and depths, {n_holds:d} long holds.",
     "## Cross-validation by groups",
@@ -40,6 +41,7 @@ REPORT = [
     table(("left out", "cases", "mean error", "worst error", "worst curve RMS",
            "kinetics node (kinetics, x0, B, x1, eps_ref)", "densest fraction, friction slope, restitution slope"),
           "{fold_table}"),
+    "{wall_text}",
     "## Every case",
     "DEM against the shipped calibration (fitted on every case) and against the cross-validation's predictions "
     "(the error with the case's material, frequency band, bin left out).",
@@ -206,13 +208,25 @@ ITEMS.update({
               "out; at Gamma {gamma_b:g} {err_b:+.0%}). Its DEM floor carries {ratio:.2f} of the weight at rest (the "
               "tall r27 bed's {ratio_tall:.2f}): the walls hold the rest by friction, and the column, {fill:.0f} mm of "
               "spheres in a {diameter:.0f} mm bin, compacts {dem_strain:.1%} of its fill at Gamma {gamma:g} "
-              "({dem_strain_b:.1%} at Gamma {gamma_b:g}). The twin's chain has no wall friction in its dynamics: its "
-              "drive X over the last drive cycle runs {x_lo:.1f}-{x_hi:.1f} through the upper {upper:.0%} of the column at "
-              "Gamma {gamma:g} (a shallow bed's is Gamma), and it settles {lay:.2f} mm ({of_room:.0%} of the room the law gives it, "
-              "the sum of q_max; {lay_b:.2f} mm at Gamma {gamma_b:g}) against the DEM's {dem:.2f} mm. With the thesis' friction dampers acting against the container "
-              "(`model.damping = \"friction\"`, `damping_reference = \"container\"`) the same twin moves "
-              "with the bin and settles {lay_frozen:.2f} mm. The DEM lies between the two: a wall-friction "
-              "component calibrated on the DEM's wall load is what the twin needs, not a change of the law.",
+              "({dem_strain_b:.1%} at Gamma {gamma_b:g}). The twin's Jenkins wall can carry {cap_share:.0%} of the "
+              "column's weight (Janssen's capacity, summed over the layers; the DEM's walls carry {dem_wall:.0%} at "
+              "rest). With it the twin settles {lay:.2f} mm ({lay_b:.2f} mm at Gamma {gamma_b:g}) against the DEM's "
+              "{dem:.2f} mm; its drive X over the last drive cycle runs {x_lo:.1f}-{x_hi:.1f} through the upper "
+              "{upper:.0%} of the column at Gamma {gamma:g} (a shallow bed's is Gamma). The same twin and law without "
+              "the wall settle {lay_nowall:.2f} mm ({of_room:.0%} of the room the law gives it, the sum of q_max), and "
+              "with the thesis' friction dampers against the container in the wall's place {lay_frozen:.2f} mm (the "
+              "column then moves with the bin).",
+    "wall": "The twin's wall. The DEM's bin wall is frictional (its spheres' friction): the twin holds each "
+            "layer to it by a Jenkins wall (`model.wall = \"jenkins\"`, sim.model.wall, the default of a DEM twin "
+            "with the law): the DEM's wall contacts in shear, k_ws = N_A nu E r with N_A = {contacts:.2f} contacts "
+            "per d^2 of wall (measured on the stored deposits; {k_lo:.3g}-{k_hi:.3g} Pa/m over these beds), in series "
+            "with a slider that slips at Janssen's capacity 4 le mu p_h / D. The same campaign with the twin "
+            "without a wall (`model.wall = \"none\"`: its own grid, validation/data/compaction_grid_nowall.npz, "
+            "its own fit and folds): final settlement mean |error| {nw_mean:.1%} (with the wall {cv_mean:.1%}), "
+            "worst {nw_worst:.1%} ({cv_worst:.1%}); curve mean {nw_curve_mean:.1%}, worst {nw_curve_worst:.1%}, "
+            "over the same {nw_n:d} predictions; the depth profile (each fitted on every run) {nw_within:d} of "
+            "{n_bands:d} bands within {tol:.2f} ({within:d} with the wall); the deep narrow bed {braced} "
+            "{nw_braced:+.0%} without the wall, {braced_err:+.0%} with it.",
     "predicted": "These DEM runs were predicted before they existed: each twin was run from the run's deposit alone "
                  "(its sphere count and settled fill) with the law as shipped at the commit named "
                  "(validation/predict_dem_runs.py; validation/data/yade/general/predictions.json), and "

@@ -171,5 +171,11 @@ DENSEST = {"fraction": 0.63151, "friction_slope": 0.040139,
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en
 IMPLIED_MODEL = {"contact": "unilateral", "damping": "viscous", "damping_reference": "relative"}
+#: the wall a DEM twin (a scene with [dem] and ``bin.diameter``) gets with the law: the DEM's bin wall is
+#: frictional, and the calibration's twins hold each layer to it by a Jenkins wall (sim.model.wall; its
+#: spring the DEM's wall contacts in shear, sim.model.twin.twin_wall_stiffness). The wall-less twin
+#: overpredicts a deep narrow bed (r20deep, Gamma 1: +85 %) and compacts every bed uniformly in depth,
+#: where the DEM compacts less at the bottom (validation/report/compaction.md)
+TWIN_WALL = "jenkins"
 #: restitution of the layer contacts when the scene has no ``dem.en`` (the DEM runs' value)
 DEFAULT_RESTITUTION = 0.5

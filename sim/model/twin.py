@@ -15,6 +15,10 @@ sliding), isotropic contact normals. The DEM's own gravity-step test finds its b
 about twice as stiff as this estimate (walls brace it), so ``c`` =
 :data:`TWIN_STIFFNESS_CORRECTION` (measured, 1.84-1.99) makes the twin as stiff as the
 DEM; ``c = 1`` is the bare affine estimate.
+
+Wall spring (:func:`twin_wall_stiffness`, the Jenkins wall's elastic part, sim.model.wall):
+the DEM's wall contacts in shear, ``k_ws = N_A k_t`` (Pa/m) with ``k_t = nu k_n``, ``k_n = E r``
+and ``N_A`` wall contacts per m^2 of wall, :data:`TWIN_WALL_CONTACTS` / d^2 (measured).
 """
 
 import math
@@ -37,6 +41,11 @@ YADE_DEFAULTS = {"bin.diameter": 0.055, "bin.height": 0.086, "material.particle_
 #: weight), which a per-area chain can only carry as a stiffer spring
 TWIN_STIFFNESS_CORRECTION = 1.91
 
+#: the DEM's sphere-wall contacts per d^2 of wall below the surface band, at rest before shaking:
+#: 0.49-0.61 over the stored runs (``yade/before/wall_contacts`` of validation/data/yade, bands more
+#: than 2 d below the surface; bins D/d 8-16, friction 15-35 deg, E 1e7-1e8 Pa), mean 0.54
+TWIN_WALL_CONTACTS = 0.54
+
 
 def twin_modulus(dem, solid_fraction, coordination, correction=TWIN_STIFFNESS_CORRECTION):
     """Constrained modulus M (Pa) of the DEM packing: the affine estimate (module doc) x ``correction``."""
@@ -44,6 +53,12 @@ def twin_modulus(dem, solid_fraction, coordination, correction=TWIN_STIFFNESS_CO
     kn = dem["young"] * 0.5 * d
     kt = dem["poisson"] * kn
     return correction * 3.0 * coordination * solid_fraction / (math.pi * d) * (kn / 5.0 + 2.0 * kt / 15.0)
+
+
+def twin_wall_stiffness(dem, contacts=TWIN_WALL_CONTACTS):
+    """Shear stiffness k_ws (Pa/m) of the DEM bed's contact with its wall: N_A nu E r (module doc)."""
+    d = dem["particle_diameter"]
+    return contacts / (d * d) * dem["poisson"] * dem["young"] * 0.5 * d
 
 
 def twin_rigidity(dem, solid_fraction, coordination, thickness, theta_deg):

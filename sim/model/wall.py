@@ -58,6 +58,7 @@ import math
 import numpy as np
 
 from sim.model.janssen import janssen, lateral_ratio
+from sim.model.twin import DEM_DEFAULTS, twin_wall_stiffness
 
 #: the wall models ``model.wall`` names
 WALLS = ("none", "elastic", "jenkins")
@@ -84,6 +85,8 @@ def wall_springs(scene, thickness):
     if scene.get("model.wall", "none") == "none":
         return None
     k_ws = scene.get("material.wall_stiffness")
+    if k_ws is None:  # a DEM twin: the DEM's wall contacts in shear (sim.model.twin)
+        k_ws = twin_wall_stiffness({**DEM_DEFAULTS, **scene.section("dem")})
     diameter = scene.get("bin.diameter")
     return 4.0 * np.asarray(thickness, float) * k_ws / diameter
 

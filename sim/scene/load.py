@@ -230,7 +230,8 @@ def _implied(s, source):
       and an amplitude or gamma are given; gamma gives amplitude = gamma g / w^2;
     * ``model.consolidation = "compaction"``: the model options the calibration used
       (:data:`sim.model.compaction.IMPLIED_MODEL`, contact dashpots of restitution
-      ``dem.en``) and the ``[compaction]`` table with its calibrated defaults;
+      ``dem.en``, and for a DEM twin the wall :data:`sim.model.compaction.TWIN_WALL`) and the
+      ``[compaction]`` table with its calibrated defaults;
     * a DEM twin (``[dem]``): YADE's defaults of the [dem] keys the chain uses, the
       bulk density from the poured solid fraction, one layer per particle diameter.
     """
@@ -280,6 +281,8 @@ def _implied_compaction(s, m):
 
     for key, value in cp.IMPLIED_MODEL.items():
         m.setdefault(key, value)
+    if "dem" in s and "chain" not in s and "diameter" in s.get("bin", {}):
+        m.setdefault("wall", cp.TWIN_WALL)  # a DEM twin: the calibration's wall (sim.model.compaction.TWIN_WALL)
     if (m["damping"] == "viscous" and m["damping_reference"] == "relative"
             and not {"damping_ratio", "damping_coefficient", "restitution"} & set(m)):
         m["restitution"] = s.get("dem", {}).get("en", cp.DEFAULT_RESTITUTION)

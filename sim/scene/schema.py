@@ -124,8 +124,11 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "wall_stiffness": Key("float", "Pa/m", "shear stiffness of the grain's contact with the bin wall before it "
                               "slips: wall shear stress per metre of displacement relative to the wall; each layer "
                               "is held to the container by 4 le k / D per m^2 of cross-section (sim.model.wall)",
-                              lo=0, lo_open=True, required=_is("model.wall", "elastic", "jenkins"),
-                              needs='`model.wall` = "elastic" or "jenkins" (with `bin.diameter`)'),
+                              lo=0, lo_open=True,
+                              required=lambda s: _is("model.wall", "elastic", "jenkins")(s) and "dem" not in s,
+                              needs='`model.wall` = "elastic" or "jenkins" (with `bin.diameter`); a DEM twin '
+                                    "(a [dem] table) defaults to its wall contacts' shear stiffness, "
+                                    "N_A nu E r (sim.model.twin)"),
         "wall_friction": Key("float", "", "coefficient of friction mu of the bulk solid on the bin wall, for the "
                              "lateral pressure (Eq. 5-1; Table 5-1: 0.43 for wheat); default tan(friction_angle)",
                              lo=0),

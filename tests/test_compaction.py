@@ -276,10 +276,12 @@ def test_settlement_converges_as_layers_are_refined():
 
 
 def test_compaction_alone_implies_the_calibrated_model_options():
+    from sim.model.compaction import TWIN_WALL
+
     sc = twin(wall=None)
     m = sc.section("model")
     assert (m["contact"], m["damping"], m["damping_reference"], m["restitution"], m["wall"]) == (
-        "unilateral", "viscous", "relative", 0.5, "jenkins")
+        "unilateral", "viscous", "relative", 0.5, TWIN_WALL)
     from sim.model.compaction import CALIBRATION
 
     comp = sc.section("compaction")

@@ -216,7 +216,12 @@ def test_jenkins_capacity_is_janssens_wall_shear_per_layer():
     assert "wall_capacity" in ch.model_arrays() and "wall_capacity" not in build_chain(bin_scene()).model_arrays()
 
 
-@pytest.mark.parametrize("model", _MODELS, ids=lambda m: "-".join(str(v) for v in m.values()))
+#: the two passes the slider lives in: the diagonal kernel's velocity pass (without and with a damper
+#: to the container) and the general kernel's wall forces (the compaction law's relative dashpots)
+_JENKINS_MODELS = [_MODELS[0], _MODELS[1], _MODELS[3]]
+
+
+@pytest.mark.parametrize("model", _JENKINS_MODELS, ids=lambda m: "-".join(str(v) for v in m.values()))
 def test_kernel_with_jenkins_wall_matches_numpy_reference(model):
     sc = jenkins_scene(model=model, record=("displacement", "velocity", "contact_force"))
     a_sim, a = simulate(sc, n_steps=6_000, backend="numba")
@@ -266,13 +271,17 @@ def test_jenkins_wall_without_friction_is_no_wall():
     assert np.max(np.abs(a["displacement"] - b["displacement"])) < 1e-8 * scale
 
 
-def test_a_dem_twin_with_the_law_gets_the_jenkins_wall_of_its_wall_contacts():
+def test_a_dem_twins_jenkins_wall_is_its_wall_contacts_in_shear():
     # k_ws = N_A nu E r (N_A = TWIN_WALL_CONTACTS / d^2, the DEM's measured wall contacts), written out here
+    from sim.model.compaction import TWIN_WALL
     from sim.model.twin import TWIN_WALL_CONTACTS
 
     d = {"bin": {"diameter": 0.04, "height": 0.26}, "material": {"particle_density": 1439.0, "friction_angle": 25.0},
          "excitation": {"frequency": 30.0, "gamma": 1.0}, "model": {"consolidation": "compaction"},
          "run": {"duration": 0.1}, "dem": {"particle_diameter": 0.005, "young": 5.0e7, "poisson": 0.25, "en": 0.5}}
+    # a twin with the law gets the calibration's wall (sim.model.compaction.TWIN_WALL)
+    assert scene_from_dict(d).get("model.wall") == TWIN_WALL
+    d["model"]["wall"] = "jenkins"
     ch = build_chain(scene_from_dict(d))
     k_ws = TWIN_WALL_CONTACTS / 0.005**2 * 0.25 * 5.0e7 * 0.0025
     assert np.allclose(ch.ground, 4 * ch.thickness * k_ws / 0.04, rtol=1e-12)
@@ -284,4 +293,4 @@ def test_a_dem_twin_with_the_law_gets_the_jenkins_wall_of_its_wall_contacts():
     assert build_chain(scene_from_dict(d)).ground is None
     del d["model"]["wall"]
     d["model"]["consolidation"] = "none"
-    assert build_chain(scene_from_dict(d)).ground is None
+    assert scene_from_dict(d).get("model.wall") == "none"

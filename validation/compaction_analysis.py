@@ -96,11 +96,8 @@ def t_half(times, values, final):
 
 
 # ----------------------------------------------------------------------------- twins
-#: the twin's wall: the DEM's bin wall is frictional (its spheres' friction), so the twin holds each
-#: layer to the container by a Jenkins wall (sim.model.wall: the wall contacts' shear stiffness,
-#: sim.model.twin.twin_wall_stiffness, in series with a slider at Janssen's capacity), which a DEM
-#: twin with the law gets by default (sim.model.compaction.TWIN_WALL); "none" is the twin before it,
-#: whose grid is kept as data/compaction_grid_nowall.npz
+#: the twin's wall, the one a DEM twin with the law gets by default (sim.model.compaction.TWIN_WALL);
+#: the page sets the twin with the other wall beside it (compaction_grid.other_wall)
 from sim.api import TWIN_WALL  # noqa: E402
 
 
@@ -110,7 +107,7 @@ def twin_scene(run, sets=()):
 
     data = tomllib.loads(run["toml"])
     data.setdefault("model", {})["consolidation"] = "compaction"
-    data["model"]["wall"] = TWIN_WALL
+    data["model"].setdefault("wall", TWIN_WALL)
     # the bed the DEM had: its sphere count and the fill it was measured at
     data["dem"]["count"] = run["count"]
     data["dem"]["measured_fill"] = run["fill"]
@@ -137,15 +134,17 @@ def cross_validation(runs):
     return res
 
 
-def nowall_comparison(runs):
-    """The twin without its wall (``model.wall = "none"``; its grid kept as compaction_grid.PRIOR): the
-    cross-validation of its own fit (figures over every held-out prediction), and with that fit each
-    run's final settlement and depth profile (in sample). None when that grid lacks a case."""
+def other_wall_comparison(runs):
+    """The twin with the other wall (compaction_grid.other_wall: a Jenkins wall or none, whichever the
+    shipped twin does not have; its own grid, compaction_grid.other_cache()): the cross-validation of its
+    own fit (figures over every held-out prediction), and with that fit each run's final settlement and
+    depth profile (in sample). None when that grid lacks a case."""
     import compaction_fit
-    from compaction_grid import NODE_KEYS, PRIOR
+    from compaction_grid import NODE_KEYS, other_cache, other_wall
     from sim.api import densest_fraction
 
-    res = compaction_fit.analyse(runs, cache=PRIOR)
+    wall = other_wall()
+    res = compaction_fit.analyse(runs, cache=other_cache(), wall=wall)
     if res["missing"]:
         return None
     preds = [e for f in res["folds"] for e in f["cases"]]
@@ -153,15 +152,15 @@ def nowall_comparison(runs):
     rms = np.array([e["curve_rms"] for e in preds])
     node, densest = res["node"], res["densest"]
     sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
-    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0", 'model.wall="none"']
+    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0", f'model.wall="{wall}"']
     per_run = {}
     for name, r in sorted(runs.items()):
         phi = float(densest_fraction(r["friction"], r["en"], densest))
         sim, out = model_run(r, sets + [f"compaction.densest_fraction={phi!r}"], record=("consolidation",))
         per_run[name] = {"final": float(out["settlement"][-1]), "profile": depth_profile(r, sim, out)}
-    return {"node": node, "densest": densest, "n_pred": len(preds), "cv_mean": float(np.mean(errs)),
+    return {"wall": wall, "node": node, "densest": densest, "n_pred": len(preds), "cv_mean": float(np.mean(errs)),
             "cv_worst": float(np.max(errs)), "curve_mean": float(np.mean(rms)), "curve_worst": float(np.max(rms)),
-            "runs": per_run}
+            "n_nodes": res["n_common_nodes"], "runs": per_run}
 
 
 def depth_profile(run, sim, out):

@@ -53,7 +53,7 @@ if HERE not in sys.path:
 
 # the grid of twin runs and its cache (the names the tests and the page use of it too)
 from compaction_grid import (CACHE, CURVE_POINTS, GRIDS, NODE_KEYS, REF_STRAIN, SEPARABILITY_TOL,  # noqa: E402,F401
-                             load_cache, nodes, run_twins, save_cache, twin_wall_of)
+                             load_cache, nodes, other_cache, other_wall, run_twins, save_cache, shipped_wall)
 
 DATA = os.path.join(HERE, "data", "yade")
 #: a case new to the cache runs only the nodes whose cost, fitted on the cases the cache holds at
@@ -116,27 +116,29 @@ def dem_curve(run, points=CURVE_POINTS):
 
 
 # ----------------------------------------------------------------------------- grid runs
-def make_grid(runs, workers=2, cache=CACHE):
-    """Run the twins the cache lacks and store it: first the nodes missing from the cases it holds,
-    then the cases new to it, at the nodes :func:`promising` ranks on the cases that hold every node."""
-    have = load_cache(cache)
+def make_grid(runs, workers=2, cache=CACHE, wall=None):
+    """Run the twins (with ``wall``, default the shipped twin's) the cache lacks and store it: first the
+    nodes missing from the cases it holds, then the cases new to it, at the nodes :func:`promising` ranks
+    on the cases that hold every node."""
+    wall = wall or shipped_wall()
+    have = load_cache(cache, wall)
     # the nodes most cases lack (a grid grown since, its run perhaps interrupted); a case that was run only
     # at the promising nodes keeps its gaps at the others
     held = np.sum([np.isfinite(c["final"]) for c in have["cases"].values()], axis=0) if have["cases"] else 0
     fresh = set(np.nonzero(held < 0.5 * len(have["cases"]))[0]) if have["cases"] else set()
     old = [(name, i) for name, c in have["cases"].items() if name in runs
            for i in np.nonzero(~np.isfinite(c["final"]))[0] if i in fresh]
-    run_twins(have, runs, old, workers, cache)
+    run_twins(have, runs, old, workers, cache, wall)
     new = [name for name in runs if name not in have["cases"]]
     if new and not have["cases"]:
         # a fresh grid (the twin changed): every node for every case, node by node in the order of the
         # nodes' cost on the prior grid, so that an interrupted grid holds the likely best nodes whole
-        order = ranked_nodes(runs)
+        order = ranked_nodes(runs, cache)
         print(f"grid: {len(new)} cases at all {len(order)} nodes, in the prior grid's order", file=sys.stderr)
         for name in new:
             have["cases"][name] = {"curve": np.full((len(nodes()), len(CURVE_POINTS)), np.nan),
                                    "final": np.full(len(nodes()), np.nan)}
-        run_twins(have, runs, [(name, i) for i in order for name in new], workers, cache)
+        run_twins(have, runs, [(name, i) for i in order for name in new], workers, cache, wall)
         new = []
     if new:
         complete = {n for n, c in have["cases"].items() if n in runs and np.all(np.isfinite(c["final"]))}
@@ -145,17 +147,16 @@ def make_grid(runs, workers=2, cache=CACHE):
         for name in new:
             have["cases"][name] = {"curve": np.full((len(nodes()), len(CURVE_POINTS)), np.nan),
                                    "final": np.full(len(nodes()), np.nan)}
-        run_twins(have, runs, [(name, i) for name in new for i in wanted], workers, cache)
-    save_cache(have, cache)
+        run_twins(have, runs, [(name, i) for name in new for i in wanted], workers, cache, wall)
+    save_cache(have, cache, wall)
     return have
 
 
-def ranked_nodes(runs):
-    """Every node's index, cheapest first by its fitted cost on the prior grid (compaction_grid.PRIOR,
-    the cases it holds at every node); the grid's own order where there is no prior."""
-    from compaction_grid import PRIOR
-
-    prior = load_cache(PRIOR)
+def ranked_nodes(runs, cache=CACHE):
+    """Every node's index, cheapest first by its fitted cost on the other grid (the other of CACHE and
+    compaction_grid.other_cache(): the cases it holds at every node); the grid's own order without one."""
+    prior_path = other_cache() if os.path.abspath(cache) == os.path.abspath(CACHE) else CACHE
+    prior = load_cache(prior_path, other_wall() if prior_path != CACHE else shipped_wall())
     complete = {n for n, c in prior["cases"].items() if n in runs and np.all(np.isfinite(c["final"]))}
     if not complete:
         return list(range(len(nodes())))
@@ -340,13 +341,14 @@ def cross_validate(cases, exact=True, workers=WORKERS, extra=()):
     return folds
 
 
-def analyse(runs=None, cache=CACHE):
+def analyse(runs=None, cache=CACHE, wall=None):
     """The fit on every case of ``cache`` and its cross-validation (each held-out case's own twin, with
-    the wall the cache's twins had)."""
+    the wall the cache's twins had: ``wall``, default the shipped twin's)."""
     runs = runs if runs is not None else campaign_runs()
-    cases = _prepared(runs, load_cache(cache))
+    wall = wall or shipped_wall()
+    cases = _prepared(runs, load_cache(cache, wall))
     node, densest, cost = fit(cases)
-    extra = (f'model.wall="{twin_wall_of(cache)}"',)
+    extra = (f'model.wall="{wall}"',)
     return {"node": nodes()[node], "densest": dict(zip(DENSEST_KEYS, densest)), "cost": cost,
             "cases": case_errors(cases, node, densest), "folds": cross_validate(cases, extra=extra),
             "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names),

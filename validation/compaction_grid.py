@@ -20,10 +20,26 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
+#: the grid of the shipped twin (its wall: sim.model.compaction.TWIN_WALL), and of the twin with the other
+#: wall (the page sets it beside the shipped one; a fresh grid runs its nodes in their cost order there)
 CACHE = os.path.join(HERE, "data", "compaction_grid.npz")
-#: the grid of the twin without a wall (compaction_analysis.TWIN_WALL = "none"): kept, a fresh grid
-#: runs its nodes in the order of their cost there (the likely best first)
-PRIOR = os.path.join(HERE, "data", "compaction_grid_nowall.npz")
+OTHER_FILES = {"none": "compaction_grid_nowall.npz", "jenkins": "compaction_grid_jenkins.npz"}
+
+
+def shipped_wall():
+    """The wall of the shipped twin (sim.model.compaction.TWIN_WALL)."""
+    from sim.api import TWIN_WALL
+
+    return TWIN_WALL
+
+
+def other_wall():
+    """The wall the page compares the shipped twin's with: a Jenkins wall or none, whichever it is not."""
+    return "none" if shipped_wall() == "jenkins" else "jenkins"
+
+
+def other_cache():
+    return os.path.join(HERE, "data", OTHER_FILES[other_wall()])
 #: the room (q_max / h) the grid's twins run with: near the cases' own (0.12-0.22 with the fitted
 #: densest state). The proportion held to 2.1 % at the first calibration's node (r27, 30 Hz, Gamma 1
 #: at 0.12); at the shipped node (knight, x0 0.8, B 0.2, x1 1.2) the same case is 11.6 % below it at
@@ -73,22 +89,23 @@ def _node_key(node):
 
 def _twin_curve(args):
     """(case, node index, model curve at CURVE_POINTS, final) of one twin run at the reference room."""
-    name, i, node, run = args
+    name, i, node, run, wall = args
     from compaction_analysis import model_run
 
     sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
-    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0", f"compaction.max_strain={REF_STRAIN!r}"]
+    sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0", f"compaction.max_strain={REF_STRAIN!r}",
+             f'model.wall="{wall}"']
     _, out = model_run(run, sets)
     curve = np.interp(CURVE_POINTS * run["duration"], out["time"], out["settlement"])
     return name, i, curve, float(out["settlement"][-1])
 
 
-def run_twins(have, runs, pairs, workers, cache):
-    """Run the (case, node index) twins on a process pool into ``have``, saving every 200."""
+def run_twins(have, runs, pairs, workers, cache, wall):
+    """Run the (case, node index) twins (with ``wall``) on a process pool into ``have``, saving every 200."""
     if not pairs:
         return
     slim = {name: {k: v for k, v in runs[name].items() if k != "bands"} for name in {n for n, _ in pairs}}
-    todo = [(name, int(i), nodes()[i], slim[name]) for name, i in pairs]
+    todo = [(name, int(i), nodes()[i], slim[name], wall) for name, i in pairs]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(workers) as pool:
         for k, (name, i, curve, final) in enumerate(pool.map(_twin_curve, todo, chunksize=4)):
@@ -96,18 +113,13 @@ def run_twins(have, runs, pairs, workers, cache):
             if k % 200 == 0:
                 print(f"grid: {k} of {len(todo)} twin runs, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
                 if k:
-                    save_cache(have, cache)  # an interrupted grid keeps what it ran
+                    save_cache(have, cache, wall)  # an interrupted grid keeps what it ran
 
 
-def twin_wall_of(cache):
-    """The twin's wall a cache holds runs of: the prior grid's none, else the twins' own."""
-    from compaction_analysis import TWIN_WALL
-
-    return "none" if os.path.abspath(cache) == os.path.abspath(PRIOR) else TWIN_WALL
-
-
-def load_cache(cache=CACHE):
-    """The cached twin curves, each case's arrays on :func:`nodes` (NaN where a node was not run)."""
+def load_cache(cache=CACHE, wall=None):
+    """The cached twin curves, each case's arrays on :func:`nodes` (NaN where a node was not run); empty
+    when the cache's twins had another wall than ``wall`` (default: the shipped twin's for CACHE)."""
+    wall = wall or (shipped_wall() if os.path.abspath(cache) == os.path.abspath(CACHE) else None)
     out = {"cases": {}, "grid": GRIDS, "ref_strain": REF_STRAIN, "points": CURVE_POINTS}
     if not os.path.exists(cache):
         return out
@@ -115,8 +127,8 @@ def load_cache(cache=CACHE):
     meta = json.loads(str(z["meta"]))
     if meta["ref_strain"] != REF_STRAIN or len(meta["points"]) != len(CURVE_POINTS):
         return out  # another reference room or other curve points: start again
-    if meta.get("twin_wall", "none") != twin_wall_of(cache):
-        return out  # twins of another wall: start again
+    if wall is not None and meta.get("twin_wall", "none") != wall:
+        return out  # twins of another wall (a cache from before the key: none): start again
     # nodes stored before strain_ref was a key have it off
     index = {tuple(node) + (0.0,) * (1 + len(NODE_KEYS) - len(node)): j for j, node in enumerate(meta["nodes"])}
     where = [index.get(_node_key(node)) for node in nodes()]
@@ -130,10 +142,10 @@ def load_cache(cache=CACHE):
     return out
 
 
-def save_cache(have, cache=CACHE):
+def save_cache(have, cache, wall):
     meta = {"nodes": [list(_node_key(node)) for node in nodes()], "keys": ["kinetics"] + list(NODE_KEYS),
             "ref_strain": REF_STRAIN, "points": [float(v) for v in CURVE_POINTS],
-            "cases": sorted(have["cases"]), "tau0": 1.0, "twin_wall": twin_wall_of(cache)}
+            "cases": sorted(have["cases"]), "tau0": 1.0, "twin_wall": wall}
     arrays = {"meta": np.array(json.dumps(meta))}
     for name, c in have["cases"].items():
         arrays[name + "/curve"] = c["curve"]

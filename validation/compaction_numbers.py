@@ -274,9 +274,10 @@ def braced_numbers(rows, runs):
     force = out["contact_force"][last]
     x = (force.max(axis=0) - force.min(axis=0)) / (2.0 * np.asarray(sim.bundles.law.const.sref))
     upper = x[int((1.0 - BRACED_UPPER) * x.size):]
-    cap = sim.chain.wall_capacity
+    jen, with_wall = model_run(run, ['model.wall="jenkins"'])
     bare, nowall = model_run(run, ['model.wall="none"'])
     _, frozen = model_run(run, ['model.wall="none"', 'model.damping="friction"', 'model.damping_reference="container"'])
+    cap = jen.chain.wall_capacity
     return each([{"name": a["name"], "gamma": a["gamma"], "gamma_b": b["gamma"], "err": a["rel_error"],
                   "err_cv": max((e["final_error"] for e in a["cv"].values()), key=abs, default=float("nan")),
                   "err_b": b["rel_error"], "ratio": run["floor_force_ratio"], "dem_wall": 1.0 - run["floor_force_ratio"],
@@ -284,39 +285,47 @@ def braced_numbers(rows, runs):
                   "diameter": 1e3 * run["bin_diameter"], "dem_strain": a["dem_settlement"] / run["fill"],
                   "dem_strain_b": b["dem_settlement"] / runs[b["name"]]["fill"], "x_lo": float(np.min(upper)),
                   "x_hi": float(np.max(upper)), "upper": BRACED_UPPER,
-                  "cap_share": float(np.sum(cap) / np.sum(sim.chain.weight)) if cap is not None else float("nan"),
-                  "lay_nowall": 1e3 * float(nowall["settlement"][-1]),
+                  "cap_share": float(np.sum(cap) / np.sum(jen.chain.weight)),
+                  "lay_jenkins": 1e3 * float(with_wall["settlement"][-1]), "lay_nowall": 1e3 * float(nowall["settlement"][-1]),
                   "of_room": float(nowall["settlement"][-1]) / float(np.sum(bare.bundles.law.const.closure_max)),
                   "lay_b": 1e3 * b["layered_settlement"], "lay": 1e3 * a["layered_settlement"], "dem": 1e3 * a["dem_settlement"],
                   "lay_frozen": 1e3 * float(frozen["settlement"][-1])}], "braced")
 
 
 def wall_numbers(rows, runs, quick):
-    """The twin's wall, and the twin without it (its own grid and fit) beside it; empty for a quick page
-    or when the wall-less grid lacks a case."""
-    from compaction_analysis import nowall_comparison
-    from sim.api import TWIN_WALL_CONTACTS
+    """The Jenkins wall against no wall, each twin on its own grid, fit and folds (the shipped one is
+    the one of smaller mean cross-validated error); empty for a quick page or when the other grid lacks
+    a case."""
+    from compaction_analysis import other_wall_comparison, twin_scene
+    from compaction_grid import OTHER_FILES, nodes
+    from sim.api import TWIN_WALL, TWIN_WALL_CONTACTS, twin_wall_stiffness
 
     if quick:
         return ""
-    nw = nowall_comparison(runs)
-    if nw is None:
+    other = other_wall_comparison(runs)
+    if other is None:
         return ""
-    with_bands = [r for r in rows if r["profile"]]
-    dev = [abs(p[2] - p[1]) for r in with_bands for p in r["profile"]]
-    dev0 = [abs(p[2] - p[1]) for r in with_bands for p in (nw["runs"][r["name"]]["profile"] or [])]
     preds = [e for r in rows for e in r["cv"].values()]
+    errs = [abs(e["final_error"]) for e in preds]
+    rms = [e["curve_rms"] for e in preds]
+    dev = [abs(p[2] - p[1]) for r in rows if r["profile"] for p in r["profile"]]
+    dev_o = [abs(p[2] - p[1]) for r in rows if r["profile"] for p in (other["runs"][r["name"]]["profile"] or [])]
     by = {r["name"]: r for r in rows}
-    k_ws = [r["k_ws"] for r in rows if r["k_ws"] is not None] or [float("nan")]
-    braced = by[BRACED_CASE]
-    return each([{"contacts": TWIN_WALL_CONTACTS, "k_lo": min(k_ws), "k_hi": max(k_ws),
-                  "nw_mean": nw["cv_mean"], "nw_worst": nw["cv_worst"], "nw_curve_mean": nw["curve_mean"],
-                  "nw_curve_worst": nw["curve_worst"], "nw_n": nw["n_pred"],
-                  "cv_mean": float(np.mean([abs(e["final_error"]) for e in preds])),
-                  "cv_worst": float(np.max([abs(e["final_error"]) for e in preds])),
-                  "nw_within": int(np.sum(np.array(dev0) <= PROFILE_TOL)), "within": int(np.sum(np.array(dev) <= PROFILE_TOL)),
-                  "n_bands": len(dev), "tol": PROFILE_TOL, "braced": BRACED_CASE, "braced_err": braced["rel_error"],
-                  "nw_braced": nw["runs"][BRACED_CASE]["final"] / braced["dem_settlement"] - 1.0}], "wall")
+    shipped = {"mean": float(np.mean(errs)), "worst": float(np.max(errs)), "curve_mean": float(np.mean(rms)),
+               "curve_worst": float(np.max(rms)), "within": int(np.sum(np.array(dev) <= PROFILE_TOL)),
+               "braced": by[BRACED_CASE]["rel_error"]}
+    alt = {"mean": other["cv_mean"], "worst": other["cv_worst"], "curve_mean": other["curve_mean"],
+           "curve_worst": other["curve_worst"], "within": int(np.sum(np.array(dev_o) <= PROFILE_TOL)),
+           "braced": other["runs"][BRACED_CASE]["final"] / by[BRACED_CASE]["dem_settlement"] - 1.0}
+    jen, bare = (shipped, alt) if TWIN_WALL == "jenkins" else (alt, shipped)
+    k_ws = [twin_wall_stiffness(twin_scene(runs[r["name"]]).section("dem")) for r in rows]
+    out = {"contacts": TWIN_WALL_CONTACTS, "k_lo": min(k_ws), "k_hi": max(k_ws), "n_pred": len(preds),
+           "n_bands": len(dev), "tol": PROFILE_TOL, "braced": BRACED_CASE, "other_file": OTHER_FILES[other["wall"]],
+           "other_nodes": other["n_nodes"], "n_nodes": len(nodes()), "shipped_jenkins": Pick(TWIN_WALL == "jenkins"),
+           "better": Pick(shipped["mean"] <= alt["mean"])}
+    out.update({f"j_{k}": v for k, v in jen.items()})
+    out.update({f"n_{k}": v for k, v in bare.items()})
+    return each([out], "wall")
 
 
 def prediction_numbers(rows, runs):
@@ -370,7 +379,7 @@ def evidence_numbers(runs):
 
 
 def numbers(rows, cv, stiff, proto, quick):
-    from sim.api import CALIBRATION, DENSEST
+    from sim.api import CALIBRATION, DENSEST, TWIN_WALL
 
     case_table = each([dict(r, bin_mm=1e3 * r["bin_diameter"], amp_mm=1e3 * r["amplitude"],
                             d_mm=1e3 * r["particle_diameter"], fill_mm=1e3 * r["fill"],
@@ -411,7 +420,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
-        "wall_text": wall_numbers(rows, runs, quick),
+        "wall_text": wall_numbers(rows, runs, quick), "twin_wall_kind": TWIN_WALL,
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],
         "dens_friction": DENSEST["friction_slope"], "dens_restitution": DENSEST["restitution_slope"],
         "tau0": CALIBRATION["tau0"], **_refs(),

@@ -171,11 +171,12 @@ DENSEST = {"fraction": 0.63151, "friction_slope": 0.040139,
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en
 IMPLIED_MODEL = {"contact": "unilateral", "damping": "viscous", "damping_reference": "relative"}
-#: the wall a DEM twin (a scene with [dem] and ``bin.diameter``) gets with the law: the DEM's bin wall is
-#: frictional, and the calibration's twins hold each layer to it by a Jenkins wall (sim.model.wall; its
-#: spring the DEM's wall contacts in shear, sim.model.twin.twin_wall_stiffness). The wall-less twin
-#: overpredicts a deep narrow bed (r20deep, Gamma 1: +85 %) and compacts every bed uniformly in depth,
-#: where the DEM compacts less at the bottom (validation/report/compaction.md)
-TWIN_WALL = "jenkins"
+#: the wall a DEM twin (a scene with [dem] and ``bin.diameter``) gets with the law: the calibration's.
+#: The DEM's bin wall is frictional, and a Jenkins wall (sim.model.wall; its spring the DEM's wall
+#: contacts in shear, sim.model.twin.twin_wall_stiffness) follows the DEM's depth profile and its deep
+#: narrow bed better, but each twin fitted and cross-validated on its own grid, the twin without a wall
+#: predicts the held-out runs better on average (validation/report/compaction.md, "The twin's wall"):
+#: the calibration is the wall-less twin's, and ``model.wall = "jenkins"`` is the option
+TWIN_WALL = "none"
 #: restitution of the layer contacts when the scene has no ``dem.en`` (the DEM runs' value)
 DEFAULT_RESTITUTION = 0.5

@@ -47,8 +47,11 @@ CASES = [
                           'model.damping_reference="relative"', 'model.consolidation="none"']),
     ("coulomb (absolute)", ['model.damping="coulomb"']),
     ("thesis protocol (appendix-a)", ["run.duration=5.0"]),
+    ("elastic wall", []),
+    ("Jenkins wall", ['model.wall="jenkins"']),
 ]
-SCENES = {"thesis protocol (appendix-a)": "wheat-protocol-30hz-thesis"}
+SCENES = {"thesis protocol (appendix-a)": "wheat-protocol-30hz-thesis", "elastic wall": "wheat-model-bin",
+          "Jenkins wall": "wheat-model-bin"}
 
 #: run in a fresh process on this checkout or on REV's (``--before``): the names it imports are those
 #: an older revision has too (REV's ``sim.api`` may not hold ``bench``)
@@ -178,13 +181,18 @@ def main(argv=None):
             for _ in range(args.rounds):
                 after.append(_measure(ROOT, scene, sets, args.steps))
                 if tree:
-                    before.append(_measure(tree, scene, sets, args.steps))
+                    try:
+                        before.append(_measure(tree, scene, sets, args.steps))
+                    except subprocess.CalledProcessError:
+                        pass  # a component REV does not have
             a = max(after, key=lambda r: r["kernel_layer_steps_per_s"])
             line = (f"{label:30s} {a['kernel_layer_steps_per_s']:10.3e} {a['reference_layer_steps_per_s']:10.3e} "
                     f"{a['ratio']:6.1f} {a['stepping_layer_steps_per_s']:10.3e}")
-            if tree:
+            if tree and before:
                 b = max(r["kernel_layer_steps_per_s"] for r in before)
                 line += f" {b:10.3e} {a['kernel_layer_steps_per_s'] / b:8.2f}"
+            elif tree:
+                line += f" {'(none)':>10s}"
             print(line, flush=True)
     finally:
         if tree:

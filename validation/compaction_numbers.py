@@ -311,15 +311,15 @@ def wall_numbers(rows, runs, quick):
     dev = [abs(p[2] - p[1]) for r in rows if r["profile"] for p in r["profile"]]
     dev_o = [abs(p[2] - p[1]) for r in rows if r["profile"] for p in (other["runs"][r["name"]]["profile"] or [])]
     by = {r["name"]: r for r in rows}
-    shipped = {"mean": float(np.mean(errs)), "worst": float(np.max(errs)), "curve_mean": float(np.mean(rms)),
+    shipped = {"n": len(preds), "mean": float(np.mean(errs)), "worst": float(np.max(errs)), "curve_mean": float(np.mean(rms)),
                "curve_worst": float(np.max(rms)), "within": int(np.sum(np.array(dev) <= PROFILE_TOL)),
                "braced": by[BRACED_CASE]["rel_error"]}
-    alt = {"mean": other["cv_mean"], "worst": other["cv_worst"], "curve_mean": other["curve_mean"],
+    alt = {"n": other["n_pred"], "mean": other["cv_mean"], "worst": other["cv_worst"], "curve_mean": other["curve_mean"],
            "curve_worst": other["curve_worst"], "within": int(np.sum(np.array(dev_o) <= PROFILE_TOL)),
            "braced": other["runs"][BRACED_CASE]["final"] / by[BRACED_CASE]["dem_settlement"] - 1.0}
     jen, bare = (shipped, alt) if TWIN_WALL == "jenkins" else (alt, shipped)
     k_ws = [twin_wall_stiffness(twin_scene(runs[r["name"]]).section("dem")) for r in rows]
-    out = {"contacts": TWIN_WALL_CONTACTS, "k_lo": min(k_ws), "k_hi": max(k_ws), "n_pred": len(preds),
+    out = {"contacts": TWIN_WALL_CONTACTS, "k_lo": min(k_ws), "k_hi": max(k_ws),
            "n_bands": len(dev), "tol": PROFILE_TOL, "braced": BRACED_CASE, "other_file": OTHER_FILES[other["wall"]],
            "other_nodes": other["n_nodes"], "n_nodes": len(nodes()), "shipped_jenkins": Pick(TWIN_WALL == "jenkins"),
            "better": Pick(shipped["mean"] <= alt["mean"])}

@@ -224,7 +224,7 @@ ITEMS.update({
             "validation/data/{other_file}, {other_nodes:d} of its {n_nodes:d} nodes complete), with the Jenkins "
             "wall (without a wall in brackets): final settlement mean |error| {j_mean:.1%} ({n_mean:.1%}), worst "
             "{j_worst:.1%} ({n_worst:.1%}); curve mean {j_curve_mean:.1%} ({n_curve_mean:.1%}), worst "
-            "{j_curve_worst:.1%} ({n_curve_worst:.1%}), over the same {n_pred:d} held-out predictions; the depth "
+            "{j_curve_worst:.1%} ({n_curve_worst:.1%}), over {j_n:d} ({n_n:d}) held-out predictions; the depth "
             "profile (each law fitted on every run) {j_within:d} ({n_within:d}) of {n_bands:d} bands within "
             "{tol:.2f}; the deep narrow bed {braced} {j_braced:+.0%} ({n_braced:+.0%}). The twin ships "
             "{shipped_jenkins:with the Jenkins wall|without a wall}: {better:the one of the smaller mean "

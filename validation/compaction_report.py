@@ -77,7 +77,9 @@ _COLLAPSE = ("the poured bed collapses in its first cycles at Gamma 0.3 and then
 _BRACED = ("a deep narrow bed whose walls carry most of its weight at rest (the DEM's floor takes about a quarter): "
            "the twin has no wall friction in its dynamics, so its long column of layers rings and compacts at Gamma 1 "
            "about as much as at Gamma 2, while the DEM's braced column compacts half as much there; the "
-           "thesis' friction dampers against the container freeze the twin instead (the page's numbers)")
+           "thesis' friction dampers against the container freeze the twin instead, and a Jenkins wall narrows "
+           "the gap without closing it (the page's numbers); its two packings settle alike, so the miss is the "
+           "twin's, not the DEM's scatter")
 KNOWN_MISSES = {
     "r20y5e7_30hz_gamma1": _STIFF,
     "r20y5e7_30hz_gamma1_seed2": _STIFF,
@@ -89,6 +91,7 @@ KNOWN_MISSES = {
     "r20_30hz_gamma0.3": _COLLAPSE,
     "r20_30hz_gamma0.3_seed2": _COLLAPSE,
     "r20deep_30hz_gamma1": _BRACED,
+    "r20deep_30hz_gamma1_seed2": _BRACED,
 }
 #: the kinds of run a known miss may be: a stiffer material than the base at Gamma 1.5 or less, the
 #: slowest drive (Gamma below 0.35), or a bed braced by its walls (the DEM's floor carries less than a

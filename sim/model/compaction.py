@@ -165,17 +165,17 @@ CALIBRATION = {
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.63151, "friction_slope": 0.040139,
-           "restitution_ref": 0.5, "restitution_slope": -0.047011}
+DENSEST = {"fraction": 0.63034, "friction_slope": 0.03901,
+           "restitution_ref": 0.5, "restitution_slope": -0.044652}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en
 IMPLIED_MODEL = {"contact": "unilateral", "damping": "viscous", "damping_reference": "relative"}
 #: the wall a DEM twin (a scene with [dem] and ``bin.diameter``) gets with the law: the calibration's.
 #: The DEM's bin wall is frictional, and a Jenkins wall (sim.model.wall; its spring the DEM's wall
-#: contacts in shear, sim.model.twin.twin_wall_stiffness) follows the DEM's depth profile and its deep
-#: narrow bed better, but each twin fitted and cross-validated on its own grid, the twin without a wall
-#: predicts the held-out runs better on average (validation/report/compaction.md, "The twin's wall"):
+#: contacts in shear, sim.model.twin.twin_wall_stiffness) comes closer to the DEM's deep narrow bed,
+#: but each twin fitted and cross-validated on its own grid, the twin without a wall predicts the
+#: held-out runs better on average (validation/report/compaction.md, "The twin's wall"):
 #: the calibration is the wall-less twin's, and ``model.wall = "jenkins"`` is the option
 TWIN_WALL = "none"
 #: restitution of the layer contacts when the scene has no ``dem.en`` (the DEM runs' value)

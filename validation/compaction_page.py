@@ -211,7 +211,7 @@ ITEMS.update({
               "({dem_strain_b:.1%} at Gamma {gamma_b:g}). The shipped twin settles {lay:.2f} mm ({lay_b:.2f} mm at "
               "Gamma {gamma_b:g}) against the DEM's {dem:.2f} mm; its drive X over the last drive cycle runs "
               "{x_lo:.1f}-{x_hi:.1f} through the upper {upper:.0%} of the column at Gamma {gamma:g} (a shallow bed's "
-              "is Gamma). With the shipped law, the twin with a Jenkins wall (below; its capacity sums to "
+              "is Gamma). With the shipped law, the twin with a Jenkins wall (see the twin's wall above; its capacity sums to "
               "{cap_share:.0%} of the column's weight, the DEM's walls carry {dem_wall:.0%} at rest) settles "
               "{lay_jenkins:.2f} mm, without a wall {lay_nowall:.2f} mm ({of_room:.0%} of the room the law gives it, "
               "the sum of q_max), and with the thesis' friction dampers against the container in the wall's place "

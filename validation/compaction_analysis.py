@@ -96,18 +96,13 @@ def t_half(times, values, final):
 
 
 # ----------------------------------------------------------------------------- twins
-#: the twin's wall, the one a DEM twin with the law gets by default (sim.model.compaction.TWIN_WALL);
-#: the page sets the twin with the other wall beside it (compaction_grid.other_wall)
-from sim.api import TWIN_WALL  # noqa: E402
-
-
 def twin_scene(run, sets=()):
-    """The DEM run's own scene with consolidation = "compaction" and the twin's wall (and ``sets``)."""
+    """The DEM run's own scene with consolidation = "compaction" (and ``sets``); the scene loader gives
+    it the calibration's wall (sim.model.compaction.TWIN_WALL)."""
     from sim.api import dump_toml, scene_from_text
 
     data = tomllib.loads(run["toml"])
     data.setdefault("model", {})["consolidation"] = "compaction"
-    data["model"].setdefault("wall", TWIN_WALL)
     # the bed the DEM had: its sphere count and the fill it was measured at
     data["dem"]["count"] = run["count"]
     data["dem"]["measured_fill"] = run["fill"]

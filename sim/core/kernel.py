@@ -386,7 +386,7 @@ def post_pass(b, k, zk, zdk, w, sph, cph, recording, row, estimating, started, V
     dz = zk - b.acc.zprev[0]
     for i in range(n):
         if V.wall and not V.slip and V.energy and started:
-            wall += wall_work(c.ground[i], sc.fw[i], zk, dz, wall_at(sc.wrest, s.wslip, i, V), x[i], h * v[i])
+            wall += wall_work(c.ground[i], sc.fw[i], zk, dz, sc.wrest[i], x[i], h * v[i])
         if V.energy:
             fdi = c.mass[i] * (vnew[i] - v[i]) / h - _net(fs, c.weight, b.scratch.fw, i, V.wall)
             if started:

@@ -144,7 +144,7 @@ def _energy_sums(V, b, f, vn, fdfl, zk):
         dz = zk - acc.zprev[0]
         if V.wall and not V.slip:  # the container's work through the wall springs (trapezoidal)
             x_prev = s.x - h * s.v
-            r = _rest(V, b)
+            r = b.scratch.wrest
             acc.work[0] += 0.5 * dz * np.sum(c.ground * (zk - r - s.x) + c.ground * (acc.zprev[0] - r - x_prev))
         moved = h * s.v - dz if V.container else h * s.v
         acc.diss[0] += -0.5 * np.sum(moved * (s.fd + fd)) + 0.5 * (acc.fdfl[0] + fdfl) * dz

@@ -36,8 +36,9 @@ at the layer's mid-depth y_i with the wall friction mu and the ratio K of the sc
 ``loads.lateral_ratio`` as :func:`sim.model.compaction.reference_stress`): the shear the wall
 can give the layer, per unit cross-section. Summed over a deep bed it approaches the bed's
 weight, which is what braces a deep narrow column against its floor's motion. A slip returns
-the trial force to +-C_i (return mapping, exact for the element); the energy the slider takes,
-``(f_trial^2 - C_i^2) / (2 k_w,i)``, joins the dissipation, so the energy balance still closes.
+the trial force to +-C_i (return mapping, exact for the element); the energy the slider takes
+over a step, its slip at the step's mean force ``0.5 (f_n + f_n-1) dp``, joins the dissipation
+(it closes the spring's energy exactly, so the energy balance still closes).
 Limits: the slider starts centred (zero wall force: the chain's springs carry the static
 weight as in every scene; Janssen's mobilised wall shear is not a preload here), the
 capacity is the static Janssen one (not updated as the lateral pressure changes in a cycle),

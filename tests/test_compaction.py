@@ -68,23 +68,26 @@ def test_knight_rate_at_constant_drive_is_knight_with_the_activated_rate():
     assert np.min(np.abs(slow / q[i2] - 1.0)) > 0.1
 
 
-def test_strain_amplitude_scales_each_springs_b_by_its_squared_strain_over_the_reference():
-    """compaction.strain_ref: on a rigid bed at Gamma 0.5 spring i cycles with the stress amplitude
-    Gamma x its overburden, so its strain amplitude is eps_i = Gamma sigma_i / (s_i h_i); from the
-    closures at t1 knight's closed form with B min(1, (eps_i / eps_ref)^2) predicts those at t2."""
-    x0, shape, tau0, gamma, eps_ref = 0.8, 0.4, 1.5, 0.5, 1e-6
+@pytest.mark.parametrize("exponent, eps_ref", [(2.0, 1e-6), (1.0, 4e-6), (0.5, 2e-5)])
+def test_strain_amplitude_scales_each_springs_b_by_its_strain_over_the_reference_to_the_exponent(exponent, eps_ref):
+    """compaction.strain_ref, strain_exponent: on a rigid bed at Gamma 0.5 spring i cycles with the stress
+    amplitude Gamma x its overburden, so its strain amplitude is eps_i = Gamma sigma_i / (s_i h_i); from the
+    closures at t1 knight's closed form with B min(1, (eps_i / eps_ref)^n) predicts those at t2."""
+    x0, shape, tau0, gamma = 0.8, 0.4, 1.5, 0.5
     sc = twin(excitation__gamma=gamma, run__duration=2.0, dem__young=1e9, compaction__janssen=False,
               compaction__tau0=tau0, compaction__x0=x0, compaction__shape=shape, compaction__max_strain=0.1,
               compaction__kinetics="knight", compaction__x1=0.0, compaction__strain_ref=eps_ref,
-              model__theta_relation="fixed", run__record=["consolidation"])
+              compaction__strain_exponent=exponent, model__theta_relation="fixed", run__record=["consolidation"])
     sim, out = simulate(sc)
     t, q = out["time"], out["consolidation"]
     i1, i2 = np.searchsorted(t, [0.5 - 1e-9, 1.9 - 1e-9])
     ch = sim.chain
     qmax = 0.1 * ch.thickness
     eps = gamma * ch.overburden / (ch.stiffness * ch.thickness)
-    b = shape * np.minimum(1.0, (eps / eps_ref) ** 2)
+    b = shape * np.minimum(1.0, (eps / eps_ref) ** exponent)
     assert b.min() < 0.5 * shape  # the factor acts (the top springs strain least)
+    other = shape * np.minimum(1.0, (eps / eps_ref) ** (3.0 - exponent))  # another exponent: another B
+    assert np.max(np.abs(other / b - 1.0)) > 0.2
     age1 = np.expm1(q[i1] / (b * (qmax - q[i1])))
     predicted = closed_form("knight", b, qmax, age1 + (t[i2] - t[i1]) * 30.0 / time_scale(tau0, x0, gamma))
     np.testing.assert_allclose(q[i2], predicted, rtol=0.03)
@@ -225,10 +228,11 @@ def test_container_damper_matches_the_base_excited_oscillator():
     {"consolidation": "compaction", "kinetics": "knight-rate"},
     {"consolidation": "compaction", "strain_ref": 2e-5},
     {"consolidation": "compaction", "kinetics": "stretched", "strain_ref": 2e-5},
+    {"consolidation": "compaction", "strain_ref": 4e-5, "strain_exponent": 0.5},
 ])
 def test_kernel_matches_numpy_reference(model):
     model = dict(model)
-    comp = {f"compaction__{k}": model.pop(k) for k in ("kinetics", "strain_ref") if k in model}
+    comp = {f"compaction__{k}": model.pop(k) for k in ("kinetics", "strain_ref", "strain_exponent") if k in model}
     sc = twin(excitation__gamma=1.5, run__duration=0.3, run__record_interval=1e-3, **comp,
               run__record=["displacement", "contact_force"] + (["consolidation"] if model["consolidation"] !=
                                                                "none" else []),

@@ -92,7 +92,7 @@ def test_a_folds_prediction_is_the_cases_own_twin_run(report, cv, runs):
         run = runs[e["name"]]
         phi = densest_fraction(run["friction"], run["en"], dict(zip(compaction_fit.DENSEST_KEYS, fold["densest"])))
         node = fold["node"]
-        sets = [f"compaction.{k}={float(node[k])!r}" for k in ("x0", "shape", "x1", "strain_ref")]
+        sets = [f"compaction.{k}={float(node[k])!r}" for k in compaction_fit.NODE_KEYS]
         sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0",
                  f"compaction.densest_fraction={float(phi)!r}"]
         _, out = report.model_run(run, sets)

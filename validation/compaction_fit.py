@@ -52,7 +52,7 @@ if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
 # the grid of twin runs and its cache (the names the tests and the page use of it too)
-from compaction_grid import (CACHE, CURVE_POINTS, GRIDS, NODE_KEYS, REF_STRAIN, SEPARABILITY_TOL,  # noqa: E402,F401
+from compaction_grid import (CACHE, CURVE_POINTS, GRIDS, NODE_DEFAULTS, NODE_KEYS, REF_STRAIN, SEPARABILITY_TOL,  # noqa: E402,F401
                              load_cache, nodes, other_cache, other_wall, run_twins, save_cache, shipped_wall)
 
 DATA = os.path.join(HERE, "data", "yade")
@@ -253,6 +253,18 @@ def fit(cases):
     return best
 
 
+def exponent_costs(cases):
+    """The fit's cost at its best node of each strain exponent the grid holds (strain_ref on): n -> cost."""
+    best = {}
+    for i, node in enumerate(nodes()):
+        if node["strain_ref"] > 0.0:
+            cost = _fit_node(cases, i)[1]
+            n = node["strain_exponent"]
+            if np.isfinite(cost) and cost < best.get(n, np.inf):
+                best[n] = cost
+    return dict(sorted(best.items()))
+
+
 def case_errors(cases, node, densest):
     """Per case: final error, curve RMS over the DEM's final, errors at 25 / 50 / 100 % of the run."""
     k = cases.scale(densest)
@@ -350,6 +362,7 @@ def analyse(runs=None, cache=CACHE, wall=None):
     node, densest, cost = fit(cases)
     extra = (f'model.wall="{wall}"',)
     return {"node": nodes()[node], "densest": dict(zip(DENSEST_KEYS, densest)), "cost": cost,
+            "exponent_costs": exponent_costs(cases),
             "cases": case_errors(cases, node, densest), "folds": cross_validate(cases, extra=extra),
             "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names),
             "n_common_nodes": int(np.sum(np.all(np.isfinite(cases.final), axis=0)))}
@@ -368,6 +381,7 @@ def ship(res, path=LAW):
         if len(re.findall(pattern, text)) != 1:
             raise SystemExit(f"compaction_fit: {path} has no single '\"{key}\": value' to replace")
         new = f'"{value}"' if isinstance(value, str) else f"{value:.5g}"
+        new = new + ".0" if new.lstrip("-").isdigit() else new  # a float stays a float (1.0, not 1)
         text = re.sub(pattern, lambda m: m.group(1) + new, text)
     with open(path, "w", encoding="utf-8") as f:
         f.write(text)

@@ -68,16 +68,24 @@ GRIDS = [("knight", {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0
                           "strain_ref": (2e-5, 3e-5, 4e-5)}),
          ("knight-rate", {"x0": (0.0, 0.1), "shape": (0.2, 0.3, 0.6), "x1": (0.5, 0.8),
                           "strain_ref": (2e-5, 3e-5, 4e-5)}),
-         ("knight-rate", {"x0": (0.2,), "shape": (0.2, 0.3, 0.6), "x1": (0.5,), "strain_ref": (2e-5, 3e-5, 4e-5)})]
-NODE_KEYS = ("x0", "shape", "x1", "strain_ref")
+         ("knight-rate", {"x0": (0.2,), "shape": (0.2, 0.3, 0.6), "x1": (0.5,), "strain_ref": (2e-5, 3e-5, 4e-5)}),
+         # the amplitude function's exponent n below HCA's 2: the stiff beds at Gamma 1 settle alike at
+         # E 5e7 and 1e8 Pa (a third to a half of the 1e7 Pa bed's), which n = 2 cannot give (it makes the
+         # 1e8 Pa bed settle a third of the 5e7 Pa bed's)
+         ("knight-rate", {"x0": (0.2, 0.4), "shape": (0.2, 0.3), "x1": (0.8,), "strain_ref": (2e-5, 4e-5, 6e-5, 1e-4),
+                          "strain_exponent": (0.5, 1.0)})]
+NODE_KEYS = ("x0", "shape", "x1", "strain_ref", "strain_exponent")
+#: a key an entry of GRIDS leaves out, and a cache written before the key existed, take its value here
+#: (the law's value when the key was added)
+NODE_DEFAULTS = {"strain_ref": 0.0, "strain_exponent": 2.0}
 #: fractions of a run's shaking at which its curve is compared (the last is the end of shaking)
 CURVE_POINTS = np.linspace(0.025, 1.0, 40)
 
 
 def nodes():
-    """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1, strain_ref."""
-    return [dict(kinetics=kin, **dict(zip(NODE_KEYS, v)))
-            for kin, grid in GRIDS for v in itertools.product(*(grid[k] for k in NODE_KEYS))]
+    """Every node of :data:`GRIDS`: dicts of kinetics (name), x0, shape, x1, strain_ref, strain_exponent."""
+    return [dict(kinetics=kin, **dict(zip(NODE_KEYS, v))) for kin, grid in GRIDS
+            for v in itertools.product(*(grid.get(k, (NODE_DEFAULTS.get(k),)) for k in NODE_KEYS))]
 
 
 def _node_key(node):
@@ -129,8 +137,9 @@ def load_cache(cache=CACHE, wall=None):
         return out  # another reference room or other curve points: start again
     if wall is not None and meta.get("twin_wall", "none") != wall:
         return out  # twins of another wall (a cache from before the key: none): start again
-    # nodes stored before strain_ref was a key have it off
-    index = {tuple(node) + (0.0,) * (1 + len(NODE_KEYS) - len(node)): j for j, node in enumerate(meta["nodes"])}
+    # nodes stored before a key existed have its NODE_DEFAULTS value
+    index = {tuple(node) + tuple(NODE_DEFAULTS[k] for k in NODE_KEYS[len(node) - 1:]): j
+             for j, node in enumerate(meta["nodes"])}
     where = [index.get(_node_key(node)) for node in nodes()]
     for name in meta["cases"]:
         curve = np.full((len(where), len(CURVE_POINTS)), np.nan)

@@ -20,7 +20,7 @@ from report_template import Pick, Seq, each, header, one, optional, span
 #: settlement curve's RMS over the DEM's final, the long holds at 25 / 50 / 100 % of their duration,
 #: the depth profile per band (strain)
 CV_MEAN_TOL, CV_WORST_TOL, CURVE_TOL, HOLD_TOL, PROFILE_TOL = 0.10, 0.20, 0.20, 0.20, 0.02
-FIT_KEYS = ("x0", "shape", "x1", "strain_ref")
+FIT_KEYS = ("x0", "shape", "x1", "strain_ref", "strain_exponent")
 #: how many long holds the acceptance asks for
 HOLDS_ASKED = 4
 #: where the long holds are compared, as percentages of their duration
@@ -185,7 +185,7 @@ def _stiffness_verdict(by):
                ratio_lo=min(means[1:]) / means[0], ratio_hi=max(means[1:]) / means[0])
 
 
-def fails_numbers(rows, runs):
+def fails_numbers(rows, runs, fit):
     """The stiffer materials' runs against the base bed at the same drive, without and with the strain factor."""
     import compaction_fit
     from sim.api import CALIBRATION
@@ -218,7 +218,10 @@ def fails_numbers(rows, runs):
     return each([{"young_base": base_young, "liftoff": LIFTOFF_GAMMA, "stiff_rows": each(table, "stiff_row"), "mono_text": mono,
                   "robust": compaction_fit.ROBUST_SCALE,
                   "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each(
-                      [{"eps_ref": CALIBRATION["strain_ref"]}], "fails_term")}], "fails")
+                      [{"eps_ref": CALIBRATION["strain_ref"], "n_exp": CALIBRATION["strain_exponent"],
+                        "exp_costs": Seq(f"{c:.3g}" for c in fit["exponent_costs"].values()),
+                        "exps": Seq(f"{n:g}" for n in fit["exponent_costs"]),
+                        "n_hca": compaction_fit.NODE_DEFAULTS["strain_exponent"]}], "fails_term")}], "fails")
 
 
 #: the slowest drive's run, the run at the next Gamma it is compared with, and the cycles of the collapse
@@ -418,7 +421,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
         "seed_text": seed_sentences(rows), "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
-        "fails_text": fails_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
+        "fails_text": fails_numbers(rows, runs, cv), "collapse_text": collapse_numbers(rows, runs),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
         "wall_text": wall_numbers(rows, runs, quick), "twin_wall_kind": TWIN_WALL,
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],

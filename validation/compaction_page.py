@@ -39,7 +39,7 @@ REPORT = [
     "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
     "the final settlement, {curve_ok:met|not met} for the curve. {seed_text} {sens_text}{missing_text}",
     table(("left out", "cases", "mean error", "worst error", "worst curve RMS",
-           "kinetics node (kinetics, x0, B, x1, eps_ref)", "densest fraction, friction slope, restitution slope"),
+           "kinetics node (kinetics, x0, B, x1, eps_ref, n)", "densest fraction, friction slope, restitution slope"),
           "{fold_table}"),
     "{wall_text}",
     "## Every case",
@@ -119,7 +119,7 @@ ITEMS.update({
             "{cv_frequency} | {cv_bin} | {dem_th} | {lay_th} |",
     "t_half": "{v:.2f}",
     "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {kinetics}, {x0:g}, {shape:g}, "
-            "{x1:g}, {strain_ref:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
+            "{x1:g}, {strain_ref:g}, {strain_exponent:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
     "hold": "{name} ({frequency:g} Hz, Gamma {gamma:g}, {duration:.0f} s, {cycles:d} cycles), predicted with the long "
             "holds left out: at {points} % of the hold {e25:+.1%} / {e50:+.1%} / {e100:+.1%}; curve RMS "
             "{rms:.1%}.",
@@ -148,7 +148,8 @@ ITEMS.update({
     "no_stiff": "No stiffness measurement of the DEM is stored yet (validation/data/yade/stiffness/); "
                 "the twin's affine moduli: {moduli}.",
     "refit": "The fit on all {cases:d} cases picks the kinetics node {kinetics}, x0 {x0:g}, B {shape:g}, x1 {x1:g}, "
-             "eps_ref {strain_ref:g} (the strain amplitude's reference{strain_off:, off|}) of "
+             "eps_ref {strain_ref:g} (the strain amplitude's reference{strain_off:, off|}), n {strain_exponent:g} "
+             "(its exponent) of "
              "the grid ({n_nodes:d} nodes of two kinetics: the drive on the time scale, knight, or on the rate, "
              "knight-rate; {n_strain:d} of them with the strain-amplitude factor; {n_best:d} run on every case: the later runs only at the nodes within {prune:g} "
              "times the best cost on the runs before them) and "
@@ -169,7 +170,7 @@ ITEMS.update({
              "every bed moves with the floor (the DEM beds ring far above the drive), so the stress ratio alone "
              "settles nearly the same whatever the stiffness. Near Gamma {liftoff:g}, where a bed no longer lifts off, the "
              "high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis 2005) have compaction go with "
-             "the cyclic strain amplitude (stress over stiffness), which the law's factor min(1, (eps / eps_ref)^2) "
+             "the cyclic strain amplitude (stress over stiffness), which the law's factor min(1, (eps / eps_ref)^n) "
              "on B carries (a landing's strain falls only as the square root of the stiffness). Each stiff run "
              "against the base bed ({young_base:g} Pa) at the same bin, drive and seed, the law without the factor "
              "(`strain_ref` off), the shipped law, and the law refitted with the run's material left out:\n\n"
@@ -192,7 +193,9 @@ ITEMS.update({
                     "show is that every stiffer bed settles less: {ratio_lo:.0%}-{ratio_hi:.0%} of the base bed's on "
                     "average. A law driven by the drive and the material predicts one value per bed, so its error on "
                     "a single packing there is at least that scatter.",
-    "fails_term": "The shipped law scales B by that factor with eps_ref {eps_ref:g}.",
+    "fails_term": "The shipped law scales B by that factor with eps_ref {eps_ref:g} and n {n_exp:g}: at its best node "
+                  "of each exponent the fit on every case costs {exp_costs} (n = {exps}; HCA's square is "
+                  "n = {n_hca:g}).",
     "fails_noterm": "The strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.",
     "collapse": "The slowest drive: {name} (Gamma {gamma:g}; {err:+.0%} with the shipped fit, {err_cv:+.0%} at worst "
                 "held out). The DEM bed settles {dem_early:.2f} mm in its first {cycles:d} cycles and then no more "
@@ -270,7 +273,7 @@ ITEMS.update({
 })
 
 
-NOT_NUMBERS = not_numbers(r"min\(1, \(eps / eps_ref\)\^2\)", r"Triantafyllidis 2005", r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
+NOT_NUMBERS = not_numbers(r"min\(1, \(eps / eps_ref\)\^n\)", r"Triantafyllidis 2005", r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
                           r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+", r"4 le mu p_h / D", r"per d\^2")
 TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
 

@@ -83,7 +83,6 @@ _BRACED = ("a deep narrow bed whose walls carry most of its weight at rest (the 
 KNOWN_MISSES = {
     "r20y5e7_30hz_gamma1": _STIFF,
     "r20y5e7_30hz_gamma1_seed2": _STIFF,
-    "r20y5e7_60hz_gamma1": _STIFF,
     "r20y5e7_60hz_gamma1.5": _STIFF,
     "r20y1e8_30hz_gamma1": _STIFF,
     "r20y1e8_30hz_gamma1_seed2": _STIFF,

@@ -34,10 +34,13 @@ layer (spring i), its closure q_i (m; the settlement is the sum) by
   Under a changing drive the reduced age is recovered from q and advanced by
   dN / tau(X) each cycle: exact at constant drive, monotone, never beyond q_max.
 * the strain amplitude (``compaction.strain_ref`` eps_ref > 0; 0 turns it off): B is
-  scaled by ``min(1, (eps / eps_ref)^2)``, eps = (f_max - f_min) / (2 s h) the layer's
+  scaled by ``min(1, (eps / eps_ref)^n)``, eps = (f_max - f_min) / (2 s h) the layer's
   cyclic strain amplitude over the drive cycle (s the spring, h the layer), the amplitude
   function of high-cycle accumulation models (Wichtmann, Niemunis & Triantafyllidis
-  2005: accumulated strain proportional to the squared strain amplitude). The stress
+  2005: accumulated strain proportional to the squared strain amplitude, n = 2;
+  ``compaction.strain_exponent``). The shipped n is the fit's on the DEM runs
+  (validation/compaction_fit.py, whose grid holds n = 0.5, 1 and 2): the stiff beds at
+  Gamma 1 settle alike at E 5e7 and 1e8 Pa, which n = 2 cannot give. The stress
   ratio X cannot see the grains' stiffness: the DEM bed of E 5e7 Pa at Gamma 1 settles a
   quarter of the E 1e7 Pa bed's, its whole curve scaled down (the rate from the first
   cycles, not a delay), while at Gamma 2, where the bed flies and lands, the two are
@@ -156,17 +159,18 @@ CALIBRATION = {
     "kinetics": "knight-rate",
     "tau0": 1.0,
     "x0": 0.2,
-    "shape": 0.2,
+    "shape": 0.3,
     "x1": 0.8,
-    "strain_ref": 2e-05,
+    "strain_ref": 4e-05,
+    "strain_exponent": 1.0,
     "janssen": False,
 }
 
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.63034, "friction_slope": 0.03901,
-           "restitution_ref": 0.5, "restitution_slope": -0.044652}
+DENSEST = {"fraction": 0.60285, "friction_slope": 0.017386,
+           "restitution_ref": 0.5, "restitution_slope": -0.030874}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

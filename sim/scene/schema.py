@@ -267,9 +267,12 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "x1": Key("float", "", "saturation stress ratio X1: a drive X compacts at most to q_max (1 - exp(-X / X1)) "
                   "(0: to q_max at any drive)", lo=0, hi=1e3),
         "strain_ref": Key("float", "", "reference cyclic strain amplitude eps_ref: B is scaled by min(1, (eps / "
-                          "eps_ref)^2), eps = (f_max - f_min) / (2 s h) the layer's strain amplitude over the drive "
+                          "eps_ref)^n), eps = (f_max - f_min) / (2 s h) the layer's strain amplitude over the drive "
                           "cycle (the amplitude function of high-cycle accumulation models, Wichtmann 2005); a stiffer "
                           "bed strains less at the same drive and compacts less (0: off)", lo=0, hi=0.1),
+        "strain_exponent": Key("float", "", "exponent n of the strain amplitude factor min(1, (eps / eps_ref)^n) "
+                               "(2: high-cycle accumulation's squared strain amplitude, Wichtmann 2005)",
+                               lo=0, lo_open=True, hi=4),
         "max_strain": Key("float", "", "densest state as the largest volumetric strain of a layer, q_max / h (default: "
                           "1 - bulk_density / max_bulk_density when max_bulk_density is given, else "
                           "1 - phi_0 / densest_fraction)", lo=0, lo_open=True, hi=0.5),

@@ -10,7 +10,7 @@ update (``fmax``, ``fmin``) and the elastic energy its increments release at fix
 (:func:`update`) turns each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref)
 into the rate of the next cycle: tau = tau0 exp(X0 / X) (``knight-rate``: tau = tau0 and
 the rate B exp(-X0 / X) of the logarithm), the reachable densest state q_max (1 - exp(-X /
-X1)), B scaled by min(1, (eps / eps_ref)^2) of the layer's cyclic strain amplitude eps; the
+X1)), B scaled by min(1, (eps / eps_ref)^n) of the layer's cyclic strain amplitude eps; the
 kinetics' closed form advances the closure by cycles / tau of reduced age (:func:`compacted`).
 """
 
@@ -47,6 +47,7 @@ Params = namedtuple("Params", [
     "shape",       # B (knight) or beta (stretched)
     "kinetics",    # int: 0 knight (inverse logarithmic), 1 stretched exponential, 2 knight-rate
     "strain_ref",  # reference cyclic strain amplitude eps_ref (0: off)
+    "strain_exponent",  # exponent n of the strain amplitude factor min(1, (eps / eps_ref)^n)
 ])
 Tables = namedtuple("Tables", [])
 #: the rows of the packed state and constants, as the kernel phases index them
@@ -81,7 +82,7 @@ def fill(ctx):
     comp = {**CALIBRATION, **scene.section("compaction")}
     params = {"tau0": float(comp["tau0"]), "x0": float(comp["x0"]), "x1": float(comp["x1"]),
               "shape": float(comp["shape"]), "kinetics": KINETICS[comp["kinetics"]],
-              "strain_ref": float(comp["strain_ref"])}
+              "strain_ref": float(comp["strain_ref"]), "strain_exponent": float(comp["strain_exponent"])}
     const = {"closure_max": chain.thickness * compaction_strain(scene), "thickness": chain.thickness.copy(),
              "sref": reference_stress(scene, chain)}
     n = ctx.n
@@ -171,7 +172,7 @@ def _rate(p, span, sref, q, qmax, stiff, thickness, cycles):
         return 0.0
     amp = 1.0
     if p.strain_ref > 0.0:  # the layer's cyclic strain amplitude against the reference (HCA's f_ampl)
-        amp = min(1.0, (0.5 * span / (stiff * thickness * p.strain_ref)) ** 2)
+        amp = min(1.0, (0.5 * span / (stiff * thickness * p.strain_ref)) ** p.strain_exponent)
     if p.kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
         new = compacted(0, amp * p.shape * math.exp(-expo), q, qmax, cycles / p.tau0)
     elif p.kinetics == 0:  # the activation on the time scale
@@ -233,8 +234,9 @@ def ref_update(b, cycles, unilateral, z_next):
     live = np.nonzero((span > 0.0) & (expo <= 700.0) & (s.closure < qlim))[0]
     q, qmax = s.closure[live], qlim[live]
     amp = np.ones(live.size)
-    if p.strain_ref > 0.0:  # cyclic strain amplitude against the reference, squared, at most 1
-        amp = np.minimum(1.0, (0.5 * span[live] / (s.stiff[live] * lc.thickness[live] * p.strain_ref)) ** 2)
+    if p.strain_ref > 0.0:  # cyclic strain amplitude against the reference, to the exponent, at most 1
+        amp = np.minimum(1.0, (0.5 * span[live] / (s.stiff[live] * lc.thickness[live] * p.strain_ref))
+                         ** p.strain_exponent)
     if p.kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
         shape, da = amp * p.shape * np.exp(-expo[live]), cycles / p.tau0
     elif p.kinetics == 0:  # the activation on the time scale

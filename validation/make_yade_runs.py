@@ -87,7 +87,7 @@ def _general():
     hold = ["--duration", "20", "--record-interval", "0.01"]
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
-            "general-grain": [], "general-walls": []}
+            "general-grain": [], "general-walls": [], "general-scatter": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -140,6 +140,11 @@ def _general():
     for g in ("1", "2"):
         runs["general-walls"].append((f"r20deep_30hz_gamma{g}_seed2", "r20-deep", "2",
                                       ["--frequency", "30", "--gamma", g] + g3))
+    # the stiff bed at 60 Hz, Gamma 1.5 settles 6.2 mm where its twin gives 8.6 (and the base bed's
+    # twin follows it): the packing's scatter, or the twin's miss?
+    for s in ("2", "3"):
+        runs["general-scatter"].append((f"r20y5e7_60hz_gamma1.5_seed{s}", "r20-y5e7", s,
+                                        ["--frequency", "60", "--gamma", "1.5"] + g3))
     return runs
 
 
@@ -147,7 +152,7 @@ GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
-                       "general-grain", "general-walls") for r in GENERAL_SUBSETS[k]]
+                       "general-grain", "general-walls", "general-scatter") for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 
 

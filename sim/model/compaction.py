@@ -169,8 +169,8 @@ CALIBRATION = {
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.60285, "friction_slope": 0.017386,
-           "restitution_ref": 0.5, "restitution_slope": -0.030874}
+DENSEST = {"fraction": 0.60159, "friction_slope": 0.016461,
+           "restitution_ref": 0.5, "restitution_slope": -0.02838}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

@@ -40,7 +40,10 @@ the trial force to +-C_i (return mapping, exact for the element); the energy the
 over a step, its slip at the step's mean force ``0.5 (f_n + f_n-1) dp``, joins the dissipation
 (it closes the spring's energy exactly, so the energy balance still closes).
 Limits: the slider starts centred (zero wall force: the chain's springs carry the static
-weight as in every scene; Janssen's mobilised wall shear is not a preload here), the
+weight as in every scene; Janssen's mobilised wall shear is not a preload here: a slider
+started at its capacity, with the chain's preloads reduced by the wall's share, settled the
+stored DEM twins as the centred one within a fraction of a per cent, since the sliders reach
+their slipping state within the first drive cycles either way), the
 capacity is the static Janssen one (not updated as the lateral pressure changes in a cycle),
 and cycle-jumping keeps the slips as stepped (it extrapolates the closures only). The modes
 and the steady solve take the element as its elastic spring (the stick limit).

@@ -54,15 +54,15 @@ REPORT = [
     "and the driver's stepping (kernel, drive sampling and chunk bookkeeping).",
     table(("case", "scene", "layers", "kernel (layer-steps/s)", "numpy reference (layer-steps/s)", "kernel / numpy",
            "stepping (layer-steps/s)"), "{kernel_rows}"),
-    "The default scene (`{default_scene}`, {default_layers:d} layers: friction dampers, wedge-in, unilateral "
-    "contact): {kernel_rate:.3g} layer-steps/s in the kernel, {kernel_ratio:.0f} x the numpy reference "
+    "The benchmark scene (`{default_scene}`, the thesis model of the model bin, {default_layers:d} layers: friction "
+    "dampers, wedge-in, unilateral contact): {kernel_rate:.3g} layer-steps/s in the kernel, {kernel_ratio:.0f} x the numpy reference "
     "({kernel_ratio_span:.0f} x over the cases), {stepping_rate:.3g} layer-steps/s through the driver.",
 
     "## Against the best `solve_ivp` at equal accuracy",
     "{ivp}",
 
     "## Wall time against layer count",
-    "The default scene's physics with the layer thickness held at the scene's own {thickness_mm:.2f} mm, so that "
+    "The benchmark scene's physics with the layer thickness held at the scene's own {thickness_mm:.2f} mm, so that "
     "the column grows with the layers ({height_lo:.3g} m at {n_lo:d} layers, {height_hi:.4g} m at {n_hi:d}) and "
     "the time step stays at {scan_dt:.3g} s ({steps_per_period:d} steps per drive period at every size). Every "
     "size runs the same {scan_steps:d} steps, so the same {scan_duration:.3g} s of simulated time: here a fixed "
@@ -149,10 +149,10 @@ REPORT = [
     "Its measurements took {elapsed:.0f} s.",
 ]
 ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
-    "compile_cold": "compiling the default scene's kernel variant in a fresh process from an empty numba cache "
+    "compile_cold": "compiling the benchmark scene's kernel variant in a fresh process from an empty numba cache "
                     "(`NUMBA_CACHE_DIR` an empty folder) took {cold:.1f} s, loading it from numba's cache in this "
                     "process {cached:.3f} s",
-    "compile_quick": "loading the default scene's kernel from numba's cache (or compiling it where the cache is "
+    "compile_quick": "loading the benchmark scene's kernel from numba's cache (or compiling it where the cache is "
                      "empty) took {cached:.3f} s in this process; the compile from an empty cache is measured by "
                      "the full page only",
     "kernel_row": "| {case} | `{scene}` | {n_layers:d} | {kernel_layer_steps_per_s:.3g} | "
@@ -178,7 +178,7 @@ ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
                 "on the same chain, measured here at its automatic step ({rates}), times package wall / "
                 "`solve_ivp` wall: the layer-steps per second `solve_ivp` would need to match it. The best is "
                 "{equivalent_best:.3g} layer-steps/s, against the central-difference kernel's {best_kernel:.3g} on "
-                "the default scene above.",
+                "the benchmark scene above.",
     "ivp_method_rate": "`{method}`: {layers:d} layers, {steps:d} steps, {rate:.3g} layer-steps/s in the stepping",
     "ivp_no_rate": "No equivalent rate: no row names a package method that was measured here on that chain.",
     "ivp_row": "| {error:.0e} | {package_method} | {package_wall} | {scipy_method} | {scipy_wall} | {ratio} | "

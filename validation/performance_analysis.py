@@ -26,7 +26,8 @@ COMMAND = "python3 validation/performance_report.py"
 PAGE = "performance.md"
 FIGURES = {"layers": "figures/performance_layers.png", "duration": "figures/performance_duration.png"}
 WORK_PRECISION_JSON = "work_precision.json"
-DEFAULT_SCENE = "wheat-model-bin-thesis"         # the benchmark scene: the thesis model of the model bin (`sim run`: wheat-model-bin)
+#: the benchmark scene: the thesis model of the model bin (the default of `sim run` is wheat-model-bin)
+DEFAULT_SCENE = "wheat-model-bin-thesis"
 PROTOCOL_SCENE = "wheat-protocol-30hz"    # the Sec. 4.4 protocol, physical defaults, at the model bin's 30 Hz
 #: layer counts from which the fixed cost per step no longer shows (a second fit of the scan)
 LARGE_LAYERS = 1000

@@ -55,7 +55,8 @@ REPORT = [
     table(("case", "scene", "layers", "kernel (layer-steps/s)", "numpy reference (layer-steps/s)", "kernel / numpy",
            "stepping (layer-steps/s)"), "{kernel_rows}"),
     "The benchmark scene (`{default_scene}`, the thesis model of the model bin, {default_layers:d} layers: friction "
-    "dampers, wedge-in, unilateral contact): {kernel_rate:.3g} layer-steps/s in the kernel, {kernel_ratio:.0f} x the numpy reference "
+    "dampers, wedge-in, unilateral contact): {kernel_rate:.3g} layer-steps/s in the kernel, {kernel_ratio:.0f} x "
+    "the numpy reference "
     "({kernel_ratio_span:.0f} x over the cases), {stepping_rate:.3g} layer-steps/s through the driver.",
 
     "## Against the best `solve_ivp` at equal accuracy",

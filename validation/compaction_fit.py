@@ -243,25 +243,25 @@ def _fit_node(cases, i):
     return tuple(float(v) for v in full(sol.x)), float(sol.cost)
 
 
-def fit(cases):
-    """(node index, densest parameters, cost) minimising the residuals over the grid (nodes every case has)."""
+def fit(cases, fits=None):
+    """(node index, densest parameters, cost) minimising the residuals over the grid (nodes every case has);
+    ``fits``: :func:`_fit_node` of every node, when already computed."""
+    fits = fits if fits is not None else [_fit_node(cases, i) for i in range(len(nodes()))]
     best = None
-    for i in range(len(nodes())):
-        densest, cost = _fit_node(cases, i)
+    for i, (densest, cost) in enumerate(fits):
         if densest is not None and (best is None or cost < best[2]):
             best = (i, densest, cost)
     return best
 
 
-def exponent_costs(cases):
-    """The fit's cost at its best node of each strain exponent the grid holds (strain_ref on): n -> cost."""
+def exponent_costs(fits):
+    """The fit's cost at its best node of each strain exponent the grid holds (strain_ref on): n -> cost,
+    from :func:`_fit_node` of every node."""
     best = {}
-    for i, node in enumerate(nodes()):
-        if node["strain_ref"] > 0.0:
-            cost = _fit_node(cases, i)[1]
-            n = node["strain_exponent"]
-            if np.isfinite(cost) and cost < best.get(n, np.inf):
-                best[n] = cost
+    for node, (_, cost) in zip(nodes(), fits):
+        n = node["strain_exponent"]
+        if node["strain_ref"] > 0.0 and np.isfinite(cost) and cost < best.get(n, np.inf):
+            best[n] = cost
     return dict(sorted(best.items()))
 
 
@@ -359,10 +359,11 @@ def analyse(runs=None, cache=CACHE, wall=None):
     runs = runs if runs is not None else campaign_runs()
     wall = wall or shipped_wall()
     cases = _prepared(runs, load_cache(cache, wall))
-    node, densest, cost = fit(cases)
+    fits = [_fit_node(cases, i) for i in range(len(nodes()))]
+    node, densest, cost = fit(cases, fits)
     extra = (f'model.wall="{wall}"',)
     return {"node": nodes()[node], "densest": dict(zip(DENSEST_KEYS, densest)), "cost": cost,
-            "exponent_costs": exponent_costs(cases),
+            "exponent_costs": exponent_costs(fits),
             "cases": case_errors(cases, node, densest), "folds": cross_validate(cases, extra=extra),
             "missing": sorted(set(runs) - set(cases.names)), "n_cases": len(cases.names),
             "n_common_nodes": int(np.sum(np.all(np.isfinite(cases.final), axis=0)))}

@@ -185,7 +185,7 @@ def _stiffness_verdict(by):
                ratio_lo=min(means[1:]) / means[0], ratio_hi=max(means[1:]) / means[0])
 
 
-def fails_numbers(rows, runs, fit):
+def fails_numbers(rows, runs, calibration):
     """The stiffer materials' runs against the base bed at the same drive, without and with the strain factor."""
     import compaction_fit
     from sim.api import CALIBRATION
@@ -219,8 +219,8 @@ def fails_numbers(rows, runs, fit):
                   "robust": compaction_fit.ROBUST_SCALE,
                   "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each(
                       [{"eps_ref": CALIBRATION["strain_ref"], "n_exp": CALIBRATION["strain_exponent"],
-                        "exp_costs": Seq(f"{c:.3g}" for c in fit["exponent_costs"].values()),
-                        "exps": Seq(f"{n:g}" for n in fit["exponent_costs"]),
+                        "exp_costs": Seq(f"{c:.3g}" for c in calibration["exponent_costs"].values()),
+                        "exps": Seq(f"{n:g}" for n in calibration["exponent_costs"]),
                         "n_hca": compaction_fit.NODE_DEFAULTS["strain_exponent"]}], "fails_term")}], "fails")
 
 

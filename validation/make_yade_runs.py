@@ -87,7 +87,7 @@ def _general():
     hold = ["--duration", "20", "--record-interval", "0.01"]
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
-            "general-grain": [], "general-walls": [], "general-scatter": []}
+            "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -145,6 +145,11 @@ def _general():
     for s in ("2", "3"):
         runs["general-scatter"].append((f"r20y5e7_60hz_gamma1.5_seed{s}", "r20-y5e7", s,
                                         ["--frequency", "60", "--gamma", "1.5"] + g3))
+    # the stiff beds at 30 Hz, Gamma 1.5: is the 60 Hz bed's deficit at Gamma 1.5 the drive's Gamma
+    # (the stiff bed's deficit fading as the bed lifts off) or its frequency?
+    for mat, s in (("y5e7", "1"), ("y1e8", "1"), ("y5e7", "2")):
+        runs["general-lift"].append((f"r20{mat}_30hz_gamma1.5" + (f"_seed{s}" if s != "1" else ""), f"r20-{mat}", s,
+                                     ["--frequency", "30", "--gamma", "1.5"] + g3))
     return runs
 
 
@@ -152,7 +157,7 @@ GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
-                       "general-grain", "general-walls", "general-scatter") for r in GENERAL_SUBSETS[k]]
+                       "general-grain", "general-walls", "general-scatter", "general-lift") for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 
 

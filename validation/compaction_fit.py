@@ -41,6 +41,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
@@ -95,11 +96,11 @@ def groups_of(run):
     elif run["young"] != 1e7:
         mat = f"E {run['young']:g} Pa"
     f = run["frequency"]
-    band = "15-20 Hz" if f <= 20 else "25-30 Hz" if f <= 30 else "40-45 Hz" if f <= 45 else "60-80 Hz"
+    band = "15-20 Hz" if f <= 20 else "25-30 Hz" if f <= 30 else "40-45 Hz" if f <= 45 else "50-80 Hz"
     bin_ = name.split("_")[0]
-    for prefix in ("r20f", "r20e", "r20y", "r27y"):  # another material in a bin: that bin
-        if bin_.startswith(prefix):
-            bin_ = prefix[:3]
+    other = re.fullmatch(r"(r\d+(?:d\d+)?)(?:f\d+|e\d+|y\d+e\d+)", bin_)
+    if other:  # another material in a bin (r20f15, r36d6y5e7): that bin
+        bin_ = other.group(1)
     out = {"material": mat, "frequency": band, "bin": bin_}
     if run["duration"] >= 10.0:
         out["hold"] = "long hold"

@@ -87,7 +87,8 @@ def _general():
     hold = ["--duration", "20", "--record-interval", "0.01"]
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
-            "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": []}
+            "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": [],
+            "general-transfer": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -150,6 +151,14 @@ def _general():
     for mat, s in (("y5e7", "1"), ("y1e8", "1"), ("y5e7", "2")):
         runs["general-lift"].append((f"r20{mat}_30hz_gamma1.5" + (f"_seed{s}" if s != "1" else ""), f"r20-{mat}", s,
                                      ["--frequency", "30", "--gamma", "1.5"] + g3))
+    # every material of the r20 bin at 30 Hz, again in the r36-d6 bin (6 mm grain, D/d 12) at 50 Hz: does
+    # the material's effect fitted in one bin and band hold in another? (the folds that leave out r20 or
+    # 25-30 Hz otherwise see one material only); the stiff grain also at Gamma 1, beside the base grain
+    for mat in ("f15", "f35", "e03", "e08", "y5e7"):
+        runs["general-transfer"].append((f"r36d6{mat}_50hz_gamma1.5", f"r36-d6-{mat}", "1",
+                                         ["--frequency", "50", "--gamma", "1.5"] + g3))
+    for b in ("r36-d6-y5e7", "r36-d6"):
+        runs["general-transfer"].append((f"{b.replace('-', '')}_50hz_gamma1", b, "1", ["--frequency", "50", "--gamma", "1"] + g3))
     return runs
 
 
@@ -157,7 +166,8 @@ GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
-                       "general-grain", "general-walls", "general-scatter", "general-lift") for r in GENERAL_SUBSETS[k]]
+                       "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer")
+           for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 
 

@@ -195,6 +195,47 @@ def test_flight_time_of_a_stiff_chain_matches_the_rigid_body_at_gamma_2():
     assert np.std(flights) < 0.01
 
 
+def flight_twin(gamma, flight_ref, **over):
+    """One stiff, nearly plastic layer (the rigid body of ballistic_flight) under knight's kinetics at
+    tau = tau0 (x0 = 0), its strain factor negligible (eps_ref at the key's top), the flight factor on."""
+    return twin(excitation__gamma=gamma, run__duration=2.0, model__restitution=0.02, dem__young=1e9,
+                layers__count=1, compaction__janssen=False, compaction__tau0=50.0, compaction__x0=0.0,
+                compaction__shape=0.4, compaction__max_strain=0.1, compaction__kinetics="knight",
+                compaction__x1=0.0, compaction__strain_ref=0.1, compaction__flight_ref=flight_ref,
+                model__theta_relation="fixed", run__record_interval=2e-5,
+                run__record=["consolidation", "contact_force"], **over)
+
+
+def test_flight_factor_scales_b_by_the_open_share_of_the_cycle():
+    """compaction.flight_ref: a rigid layer at Gamma 2 is open (in flight, zero floor force in the recorded
+    history) for a share o of each cycle, near the ballistic flight's (the landing's micro-bounces add a
+    little), and its strain factor is negligible, so B is scaled by o / s_f: from the closure at t1
+    knight's closed form with B o / s_f predicts the one at t2; with B alone it is far off."""
+    flight_ref, shape, tau0 = 2.0, 0.4, 50.0
+    sim, out = simulate(flight_twin(2.0, flight_ref))
+    t, q, f = out["time"], out["consolidation"][:, -1], out["contact_force"][:, -1]
+    o = float(np.mean(f[t > 0.5] <= 0.0))
+    assert o == pytest.approx(ballistic_flight(2.0), rel=0.15)
+    i1, i2 = np.searchsorted(t, [0.5 - 1e-9, 1.9 - 1e-9])
+    qmax = 0.1 * sim.chain.thickness[-1]
+
+    def predicted(b):
+        age1 = np.expm1(q[i1] / (b * (qmax - q[i1])))
+        return closed_form("knight", b, qmax, age1 + (t[i2] - t[i1]) * 30.0 / tau0)
+
+    assert q[i2] == pytest.approx(predicted(shape * o / flight_ref), rel=0.03)
+    assert abs(predicted(shape) / q[i2] - 1.0) > 0.2
+
+
+def test_flight_factor_does_nothing_below_lift_off():
+    """Below lift-off no spring opens and the stress span stays below the static stress, so the law with
+    compaction.flight_ref is the strain-amplitude law without it, to round-off."""
+    runs = [simulate(twin(excitation__gamma=0.6, run__duration=0.6, dem__young=1e8, compaction__strain_ref=4e-5,
+                          compaction__flight_ref=ref, run__record=["consolidation"]))[1] for ref in (0.0, 0.5)]
+    assert runs[0]["settlement"][-1] > 0.0
+    np.testing.assert_allclose(runs[1]["consolidation"], runs[0]["consolidation"], rtol=1e-12, atol=1e-18)
+
+
 def test_container_damper_matches_the_base_excited_oscillator():
     m, k, c, f = 2.0, 8e4, 400.0, 50.0
     w = 2 * math.pi * f
@@ -229,10 +270,12 @@ def test_container_damper_matches_the_base_excited_oscillator():
     {"consolidation": "compaction", "strain_ref": 2e-5},
     {"consolidation": "compaction", "kinetics": "stretched", "strain_ref": 2e-5},
     {"consolidation": "compaction", "strain_ref": 4e-5, "strain_exponent": 0.5},
+    {"consolidation": "compaction", "strain_ref": 4e-5, "flight_ref": 0.5},
 ])
 def test_kernel_matches_numpy_reference(model):
     model = dict(model)
-    comp = {f"compaction__{k}": model.pop(k) for k in ("kinetics", "strain_ref", "strain_exponent") if k in model}
+    comp = {f"compaction__{k}": model.pop(k) for k in ("kinetics", "strain_ref", "strain_exponent", "flight_ref")
+            if k in model}
     sc = twin(excitation__gamma=1.5, run__duration=0.3, run__record_interval=1e-3, **comp,
               run__record=["displacement", "contact_force"] + (["consolidation"] if model["consolidation"] !=
                                                                "none" else []),

@@ -73,11 +73,15 @@ GRIDS = [("knight", {"x0": (0.0, 0.4, 0.8, 1.1, 1.4, 1.8, 2.3), "shape": (0.1, 0
          # E 5e7 and 1e8 Pa (a third to a half of the 1e7 Pa bed's), which n = 2 cannot give (it makes the
          # 1e8 Pa bed settle a third of the 5e7 Pa bed's)
          ("knight-rate", {"x0": (0.2, 0.4), "shape": (0.2, 0.3), "x1": (0.8,), "strain_ref": (2e-5, 4e-5, 6e-5, 1e-4),
-                          "strain_exponent": (0.5, 1.0)})]
-NODE_KEYS = ("x0", "shape", "x1", "strain_ref", "strain_exponent")
+                          "strain_exponent": (0.5, 1.0)}),
+         # the flight factor (flight_ref): the stiff beds settle two thirds of the base bed's at Gamma 1.5, at
+         # 30 and 60 Hz alike, where every landing's strain is above eps_ref
+         ("knight-rate", {"x0": (0.2,), "shape": (0.3, 0.5), "x1": (0.8,), "strain_ref": (4e-5, 6e-5),
+                          "strain_exponent": (0.5, 1.0), "flight_ref": (1.2, 1.6, 2.4)})]
+NODE_KEYS = ("x0", "shape", "x1", "strain_ref", "strain_exponent", "flight_ref")
 #: a key an entry of GRIDS leaves out, and a cache written before the key existed, take its value here
 #: (the law's value when the key was added)
-NODE_DEFAULTS = {"strain_ref": 0.0, "strain_exponent": 2.0}
+NODE_DEFAULTS = {"strain_ref": 0.0, "strain_exponent": 2.0, "flight_ref": 0.0}
 #: fractions of a run's shaking at which its curve is compared (the last is the end of shaking)
 CURVE_POINTS = np.linspace(0.025, 1.0, 40)
 

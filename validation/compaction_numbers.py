@@ -20,7 +20,7 @@ from report_template import Pick, Seq, each, header, one, optional, span
 #: settlement curve's RMS over the DEM's final, the long holds at 25 / 50 / 100 % of their duration,
 #: the depth profile per band (strain)
 CV_MEAN_TOL, CV_WORST_TOL, CURVE_TOL, HOLD_TOL, PROFILE_TOL = 0.10, 0.20, 0.20, 0.20, 0.02
-FIT_KEYS = ("x0", "shape", "x1", "strain_ref", "strain_exponent")
+FIT_KEYS = ("x0", "shape", "x1", "strain_ref", "strain_exponent", "flight_ref")
 #: how many long holds the acceptance asks for
 HOLDS_ASKED = 4
 #: where the long holds are compared, as percentages of their duration
@@ -80,6 +80,8 @@ def cv_numbers(rows, cv):
         "refit_text": each([dict(node, cases=cv["n_cases"], fr=dens["fraction"], fs=dens["friction_slope"],
                                  n_nodes=len(compaction_fit.nodes()), n_best=cv["n_common_nodes"],
                                  prune=compaction_fit.PRUNE, strain_off=Pick(node["strain_ref"] == 0),
+                                 flight_off=Pick(node["flight_ref"] == 0),
+                                 n_flight=sum(n["flight_ref"] > 0 for n in compaction_fit.nodes()),
                                  n_strain=sum(n["strain_ref"] > 0 for n in compaction_fit.nodes()),
                                  rs=dens["restitution_slope"], cost=cv["cost"], wall=cv["wall"], **_refs(),
                                  ship_note=Pick(shipped_matches(cv)))], "refit"),

@@ -39,7 +39,7 @@ REPORT = [
     "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
     "the final settlement, {curve_ok:met|not met} for the curve. {seed_text} {sens_text}{missing_text}",
     table(("left out", "cases", "mean error", "worst error", "worst curve RMS",
-           "kinetics node (kinetics, x0, B, x1, eps_ref, n)", "densest fraction, friction slope, restitution slope"),
+           "kinetics node (kinetics, x0, B, x1, eps_ref, n, s_f)", "densest fraction, friction slope, restitution slope"),
           "{fold_table}"),
     "{wall_text}",
     "## Every case",
@@ -119,7 +119,7 @@ ITEMS.update({
             "{cv_frequency} | {cv_bin} | {dem_th} | {lay_th} |",
     "t_half": "{v:.2f}",
     "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {kinetics}, {x0:g}, {shape:g}, "
-            "{x1:g}, {strain_ref:g}, {strain_exponent:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
+            "{x1:g}, {strain_ref:g}, {strain_exponent:g}, {flight_ref:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
     "hold": "{name} ({frequency:g} Hz, Gamma {gamma:g}, {duration:.0f} s, {cycles:d} cycles), predicted with the long "
             "holds left out: at {points} % of the hold {e25:+.1%} / {e50:+.1%} / {e100:+.1%}; curve RMS "
             "{rms:.1%}.",
@@ -149,9 +149,9 @@ ITEMS.update({
                 "the twin's affine moduli: {moduli}.",
     "refit": "The fit on all {cases:d} cases picks the kinetics node {kinetics}, x0 {x0:g}, B {shape:g}, x1 {x1:g}, "
              "eps_ref {strain_ref:g} (the strain amplitude's reference{strain_off:, off|}), n {strain_exponent:g} "
-             "(its exponent) of "
+             "(its exponent), s_f {flight_ref:g} (the flight factor's reference{flight_off:, off|}) of "
              "the grid ({n_nodes:d} nodes of two kinetics: the drive on the time scale, knight, or on the rate, "
-             "knight-rate; {n_strain:d} of them with the strain-amplitude factor; {n_best:d} run on every case: the later runs only at the nodes within {prune:g} "
+             "knight-rate; {n_strain:d} of them with the strain-amplitude factor, {n_flight:d} with the flight factor; {n_best:d} run on every case: the later runs only at the nodes within {prune:g} "
              "times the best cost on the runs before them) and "
              "the densest fraction {fr:.4f} {fs:+.4f} (tan phi - tan {ref_angle:g} deg) {rs:+.4f} (en - {ref_en:g}); cost {cost:.3g} "
              "(fit and folds from the cache in {wall:.1f} s). {ship_note:The shipped set is this fit.|The shipped set "

@@ -47,6 +47,14 @@ layer (spring i), its closure q_i (m; the settlement is the sum) by
   close; a chain strains 5 times less in the stiffer bed under the same load, but a
   landing's strain falls only as the square root of the stiffness and stays above
   eps_ref. (Stretched kinetics: the factor multiplies the rate.)
+* the flight (``compaction.flight_ref`` s_f > 0; 0 turns it off, and needs ``strain_ref``): the stiff
+  beds settle less than the base bed at Gamma 1.5 as well, at 30 and at 60 Hz alike (about two
+  thirds of it), and nearly as much at Gamma 2, so above lift-off the stiffness still acts and fades
+  as the bed flies longer. With s_f the strain amplitude is the contact-held cycle's, eps =
+  min((f_max - f_min) / 2, sigma_ref) / (s h) (a landing's overshoot above the static stress is not
+  the grains' cyclic strain), and B's factor is max(min(1, (eps / eps_ref)^n), min(1, o / s_f)),
+  o the share of the last drive cycle in which the spring carried no compression (the layer above
+  it in flight): rearrangement by a flight and its landing, which the stiffness does not set.
 * the densest state ``q_max = h (1 - rho_0 / rho_max)`` of each layer (thickness h),
   from ``material.max_bulk_density`` (wheat: measured 890.6 kg/m^3); without it, from
   the densest solid fraction the bed can reach, ``q_max = h (1 - phi_0 / phi_inf)`` with
@@ -163,6 +171,7 @@ CALIBRATION = {
     "x1": 0.8,
     "strain_ref": 4e-05,
     "strain_exponent": 1.0,
+    "flight_ref": 0.0,
     "janssen": False,
 }
 

@@ -273,6 +273,10 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "strain_exponent": Key("float", "", "exponent n of the strain amplitude factor min(1, (eps / eps_ref)^n) "
                                "(2: high-cycle accumulation's squared strain amplitude, Wichtmann 2005)",
                                lo=0, lo_open=True, hi=4),
+        "flight_ref": Key("float", "", "reference open fraction s_f of the flight factor: with it the strain amplitude "
+                          "is the contact-held cycle's (the force span capped at the static stress) and B's factor "
+                          "is at least min(1, o / s_f), o the share of the drive cycle the spring carried no "
+                          "compression (the layer above in flight; needs strain_ref; 0: off)", lo=0, hi=10),
         "max_strain": Key("float", "", "densest state as the largest volumetric strain of a layer, q_max / h (default: "
                           "1 - bulk_density / max_bulk_density when max_bulk_density is given, else "
                           "1 - phi_0 / densest_fraction)", lo=0, lo_open=True, hi=0.5),

@@ -10,7 +10,9 @@ update (``fmax``, ``fmin``) and the elastic energy its increments release at fix
 (:func:`update`) turns each spring's cyclic stress ratio X = (f_max - f_min) / (2 sigma_ref)
 into the rate of the next cycle: tau = tau0 exp(X0 / X) (``knight-rate``: tau = tau0 and
 the rate B exp(-X0 / X) of the logarithm), the reachable densest state q_max (1 - exp(-X /
-X1)), B scaled by min(1, (eps / eps_ref)^n) of the layer's cyclic strain amplitude eps; the
+X1)), B scaled by min(1, (eps / eps_ref)^n) of the layer's cyclic strain amplitude eps (with
+``flight_ref``: eps of the contact-held cycle, and at least min(1, open / flight_ref) of the share
+of the cycle the spring was open, counted in ``slack`` and ``nstep``); the
 kinetics' closed form advances the closure by cycles / tau of reduced age (:func:`compacted`).
 """
 
@@ -33,6 +35,8 @@ State = namedtuple("State", [
     "cvel",   # m per drive cycle, the applied closure rate: crate low-pass filtered over one cycle
     "freed",  # J/m^2, elastic energy each spring's increments released since the last fold into acc.cons
     "dq",     # m, each spring's closure increment of the present step
+    "slack",  # steps since the last update at which the spring carried no compression (f <= 0)
+    "nstep",  # steps since the last update
 ])
 Acc = namedtuple("Acc", [])
 Const = namedtuple("Const", [
@@ -48,10 +52,11 @@ Params = namedtuple("Params", [
     "kinetics",    # int: 0 knight (inverse logarithmic), 1 stretched exponential, 2 knight-rate
     "strain_ref",  # reference cyclic strain amplitude eps_ref (0: off)
     "strain_exponent",  # exponent n of the strain amplitude factor min(1, (eps / eps_ref)^n)
+    "flight_ref",  # reference open fraction of the flight factor min(1, slack / flight_ref) (0: off)
 ])
 Tables = namedtuple("Tables", [])
 #: the rows of the packed state and constants, as the kernel phases index them
-FMAX, FMIN, CRATE, CVEL, FREED, DQ = range(len(State._fields))
+FMAX, FMIN, CRATE, CVEL, FREED, DQ, SLACK, NSTEP = range(len(State._fields))
 QMAX, THICKNESS, SREF = range(len(Const._fields))
 UPDATE_EVERY = "cycle"
 #: the closure accumulates from cycle to cycle at a rate that changes slowly: long holds may be
@@ -82,7 +87,8 @@ def fill(ctx):
     comp = {**CALIBRATION, **scene.section("compaction")}
     params = {"tau0": float(comp["tau0"]), "x0": float(comp["x0"]), "x1": float(comp["x1"]),
               "shape": float(comp["shape"]), "kinetics": KINETICS[comp["kinetics"]],
-              "strain_ref": float(comp["strain_ref"]), "strain_exponent": float(comp["strain_exponent"])}
+              "strain_ref": float(comp["strain_ref"]), "strain_exponent": float(comp["strain_exponent"]),
+              "flight_ref": float(comp["flight_ref"])}
     const = {"closure_max": chain.thickness * compaction_strain(scene), "thickness": chain.thickness.copy(),
              "sref": reference_stress(scene, chain)}
     n = ctx.n
@@ -119,12 +125,15 @@ def released(dq, f, stiff):
 
 @jit(inline="always")
 def post_at(rows, crows, lp, f, stiffness, i):
-    """Spring i's released energy and force extremes, with its new force ``f``."""
+    """Spring i's released energy, force extremes and open steps, with its new force ``f``."""
     rows[FREED, i] += released(rows[DQ, i], f, stiffness)
     if f > rows[FMAX, i]:
         rows[FMAX, i] = f
     if f < rows[FMIN, i]:
         rows[FMIN, i] = f
+    if lp.flight_ref > 0.0:  # the open steps, for the flight factor (a constant branch: off costs nothing)
+        rows[NSTEP, i] += 1.0
+        rows[SLACK, i] += 1.0 * (f <= 0.0)
 
 
 @jit(inline="always")
@@ -162,8 +171,10 @@ def compacted(kinetics, shape, q, qmax, da):
 
 
 @jit(inline="always")
-def _rate(p, span, sref, q, qmax, stiff, thickness, cycles):
-    """Closure rate (m per cycle) of one spring for the next cycle (module doc); 0 when it cannot close."""
+def _rate(p, span, sref, q, qmax, stiff, thickness, cycles, open_fraction):
+    """Closure rate (m per cycle) of one spring for the next cycle (module doc); 0 when it cannot close.
+
+    ``open_fraction``: the share of the last cycle's steps at which the spring carried no compression."""
     ratio = 0.5 * span / sref
     expo = p.x0 / ratio
     if p.x1 > 0.0:  # the densest state this drive can reach
@@ -172,7 +183,12 @@ def _rate(p, span, sref, q, qmax, stiff, thickness, cycles):
         return 0.0
     amp = 1.0
     if p.strain_ref > 0.0:  # the layer's cyclic strain amplitude against the reference (HCA's f_ampl)
-        amp = min(1.0, (0.5 * span / (stiff * thickness * p.strain_ref)) ** p.strain_exponent)
+        half = 0.5 * span
+        if p.flight_ref > 0.0:  # the contact-held cycle's strain: a landing's overshoot is the flight's
+            half = min(half, sref)
+        amp = min(1.0, (half / (stiff * thickness * p.strain_ref)) ** p.strain_exponent)
+        if p.flight_ref > 0.0:  # the flight's rearrangement, whatever the stiffness
+            amp = max(amp, min(1.0, open_fraction / p.flight_ref))
     if p.kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
         new = compacted(0, amp * p.shape * math.exp(-expo), q, qmax, cycles / p.tau0)
     elif p.kinetics == 0:  # the activation on the time scale
@@ -191,9 +207,12 @@ def update(b, cycles, unilateral):
         ls.fmax[i] = -math.inf
         ls.fmin[i] = math.inf
         ls.crate[i] = 0.0
+        open_fraction = ls.slack[i] / max(ls.nstep[i], 1.0)
+        ls.slack[i] = 0.0
+        ls.nstep[i] = 0.0
         if span > 0.0:
             ls.crate[i] = _rate(p, span, lc.sref[i], s.closure[i], lc.closure_max[i], s.stiff[i],
-                                lc.thickness[i], cycles)
+                                lc.thickness[i], cycles, open_fraction)
 
 
 # ---------------------------------------------------------------------------------------
@@ -213,6 +232,9 @@ def ref_post(b, f):
     s.freed[:] += dq * (f + 0.5 * b.state.stiff * dq) * (f > 0.0)
     np.maximum(s.fmax, f, out=s.fmax)
     np.minimum(s.fmin, f, out=s.fmin)
+    if b.law.params.flight_ref > 0.0:
+        s.nstep[:] += 1.0
+        s.slack[:] += f <= 0.0
 
 
 def ref_fold(b):
@@ -224,7 +246,8 @@ def ref_fold(b):
 def ref_update(b, cycles, unilateral, z_next):
     s, ls, lc, p = b.state, b.law.state, b.law.const, b.law.params
     span = ls.fmax - ls.fmin
-    ls.fmax[:], ls.fmin[:], ls.crate[:] = -np.inf, np.inf, 0.0
+    open_fraction = ls.slack / np.maximum(ls.nstep, 1.0)
+    ls.fmax[:], ls.fmin[:], ls.crate[:], ls.slack[:], ls.nstep[:] = -np.inf, np.inf, 0.0, 0.0, 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         expo = p.x0 / (0.5 * span / lc.sref)
     qlim = lc.closure_max.copy()
@@ -235,8 +258,12 @@ def ref_update(b, cycles, unilateral, z_next):
     q, qmax = s.closure[live], qlim[live]
     amp = np.ones(live.size)
     if p.strain_ref > 0.0:  # cyclic strain amplitude against the reference, to the exponent, at most 1
-        amp = np.minimum(1.0, (0.5 * span[live] / (s.stiff[live] * lc.thickness[live] * p.strain_ref))
-                         ** p.strain_exponent)
+        half = 0.5 * span[live]
+        if p.flight_ref > 0.0:  # capped at the static stress; the flight factor beside it
+            half = np.minimum(half, lc.sref[live])
+        amp = np.minimum(1.0, (half / (s.stiff[live] * lc.thickness[live] * p.strain_ref)) ** p.strain_exponent)
+        if p.flight_ref > 0.0:
+            amp = np.maximum(amp, np.minimum(1.0, open_fraction[live] / p.flight_ref))
     if p.kinetics == 2:  # knight-rate: knight's form, the activation on its rate B, tau = tau0
         shape, da = amp * p.shape * np.exp(-expo[live]), cycles / p.tau0
     elif p.kinetics == 0:  # the activation on the time scale

@@ -221,6 +221,7 @@ def fails_numbers(rows, runs, calibration):
                   "robust": compaction_fit.ROBUST_SCALE,
                   "term_text": each([{}], "fails_noterm") if CALIBRATION["strain_ref"] <= 0 else each(
                       [{"eps_ref": CALIBRATION["strain_ref"], "n_exp": CALIBRATION["strain_exponent"],
+                        "s_f": CALIBRATION["flight_ref"], "flight_off": Pick(CALIBRATION["flight_ref"] <= 0),
                         "exp_costs": Seq(f"{c:.3g}" for c in calibration["exponent_costs"].values()),
                         "exps": Seq(f"{n:g}" for n in calibration["exponent_costs"]),
                         "n_hca": compaction_fit.NODE_DEFAULTS["strain_exponent"]}], "fails_term")}], "fails")

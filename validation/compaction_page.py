@@ -171,7 +171,11 @@ ITEMS.update({
              "settles nearly the same whatever the stiffness. Near Gamma {liftoff:g}, where a bed no longer lifts off, the "
              "high-cycle accumulation models (Niemunis, Wichtmann & Triantafyllidis 2005) have compaction go with "
              "the cyclic strain amplitude (stress over stiffness), which the law's factor min(1, (eps / eps_ref)^n) "
-             "on B carries (a landing's strain falls only as the square root of the stiffness). Each stiff run "
+             "on B carries. Above lift-off a landing strains every bed beyond eps_ref, yet the stiffer beds still settle "
+             "less, at one Gamma alike at two frequencies (the table), and nearly as much as the base bed once they fly "
+             "longer: with `flight_ref` the strain is the contact-held cycle's (the force span capped at the static "
+             "stress), and B's factor is at least min(1, o / s_f), o the share of the cycle a spring carries no "
+             "compression, a flight's rearrangement that the stiffness does not set. Each stiff run "
              "against the base bed ({young_base:g} Pa) at the same bin, drive and seed, the law without the factor "
              "(`strain_ref` off), the shipped law, and the law refitted with the run's material left out:\n\n"
              "| run | E (Pa) | f (Hz) | Gamma | seed | DEM (mm) | base bed, DEM (mm) | law without the factor (mm) | "
@@ -193,7 +197,8 @@ ITEMS.update({
                     "show is that every stiffer bed settles less: {ratio_lo:.0%}-{ratio_hi:.0%} of the base bed's on "
                     "average. A law driven by the drive and the material predicts one value per bed, so its error on "
                     "a single packing there is at least that scatter.",
-    "fails_term": "The shipped law scales B by that factor with eps_ref {eps_ref:g} and n {n_exp:g}: at its best node "
+    "fails_term": "The shipped law scales B by that factor with eps_ref {eps_ref:g} and n {n_exp:g}, the flight's "
+                  "with s_f {s_f:g}{flight_off: (off)|}: at its best node "
                   "of each exponent the fit on every case costs {exp_costs} (n = {exps}; HCA's square is "
                   "n = {n_hca:g}).",
     "fails_noterm": "The strain-amplitude factor (`compaction.strain_ref`) is in the law, but the fit does not choose it.",

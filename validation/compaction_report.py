@@ -71,11 +71,10 @@ _STIFF = ("a stiffer material near lift-off: at 30 Hz, Gamma 1 three packings of
           "about three times one another (E 5e7 Pa: 1.4-3.0 mm; E 1e8 Pa: 1.4-4.0 mm), while the base bed's two "
           "agree within 4 %; a law that predicts one value per bed and drive misses single packings by that scatter, "
           "and the strain factor, fitted where the packings scatter so, is poorly told by a fold without them")
-_STIFF_FAST = ("a stiffer material just above lift-off at the highest frequency (E 5e7 Pa, 60 Hz, Gamma 1.5): its "
-               "three packings settle close to one another and all well below their twins; the strain factor does "
-               "not act there (the twins settle as without it: the page's table of the stiffer beds), so the law "
-               "settles the bed as the base material's where the DEM's stiffer bed settles less: the miss is the "
-               "twin's, not the packings' scatter")
+_STIFF_LIFT = ("a stiffer material just above lift-off (Gamma 1.5, at 30 and at 60 Hz): the stiff beds settle about "
+               "two thirds of the base bed's there, which the flight factor now carries on average, but their packings "
+               "scatter (E 5e7 Pa at 30 Hz: 6.5 and 4.2 mm) and a fold without the stiff beds or the flight factor "
+               "settles them as the base material")
 _COLLAPSE = ("the poured bed collapses in its first cycles at Gamma 0.3 and then stops (both packings stored): a "
              "one-time collapse of the poured structure, which a law driven by the drive, damped by the strain "
              "factor at so weak a drive, does not have")
@@ -88,9 +87,10 @@ _BRACED = ("a deep narrow bed whose walls carry most of its weight at rest (the 
 KNOWN_MISSES = {
     "r20y5e7_30hz_gamma1": _STIFF,
     "r20y5e7_30hz_gamma1_seed2": _STIFF,
-    "r20y5e7_60hz_gamma1.5": _STIFF_FAST,
-    "r20y5e7_60hz_gamma1.5_seed2": _STIFF_FAST,
-    "r20y5e7_60hz_gamma1.5_seed3": _STIFF_FAST,
+    "r20y5e7_30hz_gamma1.5_seed2": _STIFF_LIFT,
+    "r20y5e7_60hz_gamma1.5": _STIFF_LIFT,
+    "r20y5e7_60hz_gamma1.5_seed2": _STIFF_LIFT,
+    "r20y5e7_60hz_gamma1.5_seed3": _STIFF_LIFT,
     "r20y1e8_30hz_gamma1": _STIFF,
     "r20y1e8_30hz_gamma1_seed2": _STIFF,
     "r20y1e8_30hz_gamma1_seed3": _STIFF,

@@ -280,6 +280,10 @@ def case_errors(cases, node, densest):
     return out
 
 
+#: the range of ``compaction.densest_fraction`` (sim.scene.schema)
+PHI_RANGE = (0.3, 0.74)
+
+
 def _exact_twin(args):
     """(final m, curve at CURVE_POINTS m) of a case's own twin at a node and densest state, at its own room."""
     run, node, densest, extra = args
@@ -287,6 +291,9 @@ def _exact_twin(args):
     from sim.api import densest_fraction
 
     phi_inf = float(densest_fraction(run["friction"], run["en"], dict(zip(DENSEST_KEYS, densest))))
+    # a fold fitted on one variant of a material's property may extrapolate its slope beyond what a
+    # sphere packing can reach: the prediction holds it to the key's range (closest packing 0.74)
+    phi_inf = min(max(phi_inf, PHI_RANGE[0]), PHI_RANGE[1])
     sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
     sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0",
              f"compaction.densest_fraction={phi_inf!r}"]

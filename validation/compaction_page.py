@@ -278,7 +278,7 @@ ITEMS.update({
 })
 
 
-NOT_NUMBERS = not_numbers(r"min\(1, \(eps / eps_ref\)\^n\)", r"Triantafyllidis 2005", r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
+NOT_NUMBERS = not_numbers(r"min\(1, \(eps / eps_ref\)\^n\)", r"min\(1, o / s_f\)", r"Triantafyllidis 2005", r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
                           r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+", r"4 le mu p_h / D", r"per d\^2")
 TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
 

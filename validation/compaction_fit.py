@@ -153,6 +153,25 @@ def make_grid(runs, workers=2, cache=CACHE, wall=None):
     return have
 
 
+def extend_other_grid(runs, workers=2):
+    """The other wall's cache (the page's comparison of the twin's walls, compaction_grid.other_cache()):
+    the cases new to it, at the nodes that every case it holds has (the comparison fits on those)."""
+    cache, wall = other_cache(), other_wall()
+    have = load_cache(cache, wall)
+    held = [name for name in have["cases"] if name in runs]
+    complete = [i for i in range(len(nodes())) if held and all(np.isfinite(have["cases"][n]["final"][i]) for n in held)]
+    new = [name for name in runs if name not in have["cases"]]
+    if not (new and complete):
+        return have
+    print(f"grid ({wall} wall): {len(new)} new cases at its {len(complete)} complete nodes", file=sys.stderr)
+    for name in new:
+        have["cases"][name] = {"curve": np.full((len(nodes()), len(CURVE_POINTS)), np.nan),
+                               "final": np.full(len(nodes()), np.nan)}
+    run_twins(have, runs, [(name, i) for name in new for i in complete], workers, cache, wall)
+    save_cache(have, cache, wall)
+    return have
+
+
 def ranked_nodes(runs, cache=CACHE):
     """Every node's index, cheapest first by its fitted cost on the other grid (the other of CACHE and
     compaction_grid.other_cache(): the cases it holds at every node); the grid's own order without one."""
@@ -280,20 +299,17 @@ def case_errors(cases, node, densest):
     return out
 
 
-#: the range of ``compaction.densest_fraction`` (sim.scene.schema)
-PHI_RANGE = (0.3, 0.74)
-
-
 def _exact_twin(args):
     """(final m, curve at CURVE_POINTS m) of a case's own twin at a node and densest state, at its own room."""
     run, node, densest, extra = args
     from compaction_analysis import model_run
-    from sim.api import densest_fraction
+    from sim.api import ALL_KEYS, densest_fraction
 
     phi_inf = float(densest_fraction(run["friction"], run["en"], dict(zip(DENSEST_KEYS, densest))))
     # a fold fitted on one variant of a material's property may extrapolate its slope beyond what a
     # sphere packing can reach: the prediction holds it to the key's range (closest packing 0.74)
-    phi_inf = min(max(phi_inf, PHI_RANGE[0]), PHI_RANGE[1])
+    key = ALL_KEYS["compaction.densest_fraction"]
+    phi_inf = min(max(phi_inf, key.lo), key.hi)
     sets = [f"compaction.{k}={float(node[k])!r}" for k in NODE_KEYS]
     sets += [f'compaction.kinetics="{node["kinetics"]}"', "compaction.tau0=1.0",
              f"compaction.densest_fraction={phi_inf!r}"]
@@ -398,7 +414,8 @@ def ship(res, path=LAW):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--grid", action="store_true", help="run the twins of the cases missing from the cache")
+    ap.add_argument("--grid", action="store_true", help="run the twins of the cases missing from the cache, and of "
+                    "the cases missing from the other wall's cache at the nodes complete there")
     ap.add_argument("--ship", action="store_true",
                     help="write the fit on every case into sim/model/compaction.py (CALIBRATION, DENSEST)")
     ap.add_argument("--workers", type=int, default=2)
@@ -406,6 +423,7 @@ def main(argv=None):
     runs = campaign_runs()
     if args.grid:
         make_grid(runs, args.workers)
+        extend_other_grid(runs, args.workers)
     res = analyse(runs)
     if args.ship:
         ship(res)

@@ -88,7 +88,7 @@ def _general():
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
             "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": [],
-            "general-transfer": []}
+            "general-transfer": [], "general-above": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -159,6 +159,12 @@ def _general():
                                          ["--frequency", "50", "--gamma", "1.5"] + g3))
     for b in ("r36-d6-y5e7", "r36-d6"):
         runs["general-transfer"].append((f"{b.replace('-', '')}_50hz_gamma1", b, "1", ["--frequency", "50", "--gamma", "1"] + g3))
+    # above lift-off the twin settles alike at Gamma 1.5 and 4 where the DEM settles 10-20 % more at Gamma 2-3
+    # than at 1.5: the step's shape (Gamma 1.25, 1.75, 2.5) and the DEM's own scatter up there (second packings)
+    for g in ("1.25", "1.75", "2.5"):
+        runs["general-above"].append((f"r20_30hz_gamma{g}", "r20", "1", ["--frequency", "30", "--gamma", g] + g3))
+    for g in ("2", "3", "4"):
+        runs["general-above"].append((f"r20_30hz_gamma{g}_seed2", "r20", "2", ["--frequency", "30", "--gamma", g] + g3))
     return runs
 
 
@@ -166,7 +172,8 @@ GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
-                       "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer")
+                       "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer",
+                       "general-above")
            for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 

@@ -88,7 +88,7 @@ def _general():
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
             "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": [],
-            "general-transfer": [], "general-above": []}
+            "general-transfer": [], "general-above": [], "general-depth": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -165,6 +165,11 @@ def _general():
         runs["general-above"].append((f"r20_30hz_gamma{g}", "r20", "1", ["--frequency", "30", "--gamma", g] + g3))
     for g in ("2", "3", "4"):
         runs["general-above"].append((f"r20_30hz_gamma{g}_seed2", "r20", "2", ["--frequency", "30", "--gamma", g] + g3))
+    # the fill between the r20 bed (73 mm) and the deep one (0.30 m, which its twin overshoots by 93 % at Gamma 1
+    # and 27 % at 2): how the walls' bracing grows with depth; and the deep bed between those two Gammas
+    for g in ("1", "1.5", "2"):
+        runs["general-depth"].append((f"r20mid_30hz_gamma{g}", "r20-mid", "1", ["--frequency", "30", "--gamma", g] + g3))
+    runs["general-depth"].append(("r20deep_30hz_gamma1.5", "r20-deep", "1", ["--frequency", "30", "--gamma", "1.5"] + g3))
     return runs
 
 
@@ -173,7 +178,7 @@ GENERAL_SUBSETS = _general()
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
                        "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer",
-                       "general-above")
+                       "general-above", "general-depth")
            for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 

@@ -88,7 +88,7 @@ def _general():
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
             "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": [],
-            "general-transfer": [], "general-above": [], "general-depth": []}
+            "general-transfer": [], "general-above": [], "general-depth": [], "general-longer": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -170,6 +170,10 @@ def _general():
     for g in ("1", "1.5", "2"):
         runs["general-depth"].append((f"r20mid_30hz_gamma{g}", "r20-mid", "1", ["--frequency", "30", "--gamma", g] + g3))
     runs["general-depth"].append(("r20deep_30hz_gamma1.5", "r20-deep", "1", ["--frequency", "30", "--gamma", "1.5"] + g3))
+    # a hold five times the longest (100 s at 80 Hz: 8,000 cycles, where the 20 s holds reach 600-1,200): does
+    # the kinetics' logarithmic creep hold an order of magnitude further in cycles?
+    runs["general-longer"].append(("r20_80hz_gamma1.5_hold100s", "r20", "1",
+                                   ["--frequency", "80", "--gamma", "1.5", "--duration", "100", "--record-interval", "0.01"]))
     return runs
 
 
@@ -178,7 +182,7 @@ GENERAL_SUBSETS = _general()
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
                        "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer",
-                       "general-above", "general-depth")
+                       "general-above", "general-depth", "general-longer")
            for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 

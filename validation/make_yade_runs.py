@@ -88,7 +88,7 @@ def _general():
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
             "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": [],
-            "general-transfer": [], "general-above": [], "general-depth": [], "general-longer": []}
+            "general-transfer": [], "general-above": [], "general-depth": [], "general-longer": [], "general-packings": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -174,6 +174,12 @@ def _general():
     # the kinetics' logarithmic creep hold an order of magnitude further in cycles?
     runs["general-longer"].append(("r20_80hz_gamma1.5_hold100s", "r20", "1",
                                    ["--frequency", "80", "--gamma", "1.5", "--duration", "100", "--record-interval", "0.01"]))
+    # the stiff beds at Gamma 1, whose three packings each scatter by 37-38 % (standard deviation over mean):
+    # a fourth and fifth packing of each, for their mean and their scatter
+    for mat in ("y5e7", "y1e8"):
+        for s in ("4", "5"):
+            runs["general-packings"].append((f"r20{mat}_30hz_gamma1_seed{s}", f"r20-{mat}", s,
+                                             ["--frequency", "30", "--gamma", "1"] + g3))
     return runs
 
 
@@ -182,7 +188,8 @@ GENERAL_SUBSETS = _general()
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
                        "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer",
-                       "general-above", "general-depth", "general-longer")
+                       "general-above", "general-depth", "general-longer",
+                       "general-packings")
            for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 

@@ -327,7 +327,8 @@ def protocol(quick, hold=None, freqs=None):
 #: the DEM cases run with several packings (seeds 2 and 3 beside the first)
 SEED_CASES = ("r27_30hz_gamma1.5", "r20_30hz_gamma1.5", "r20_30hz_gamma1", "r20y5e7_30hz_gamma1",
               "r20y1e8_30hz_gamma1", "r20_30hz_gamma0.3", "r20deep_30hz_gamma1", "r20deep_30hz_gamma2",
-              "r20y5e7_60hz_gamma1.5", "r20y5e7_30hz_gamma1.5")
+              "r20y5e7_60hz_gamma1.5", "r20y5e7_30hz_gamma1.5", "r20_30hz_gamma2", "r20_30hz_gamma3",
+              "r20_30hz_gamma4")
 
 
 def seed_groups(rows):

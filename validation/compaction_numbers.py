@@ -384,6 +384,53 @@ def evidence_numbers(runs):
             "evidence_time": EVIDENCE_CYCLES / max(EVIDENCE_FREQS), "evidence_fhi": max(EVIDENCE_FREQS)}
 
 
+#: the Gamma series above lift-off: the base bed of this bin at this frequency, shaken the campaign's 3 s
+ABOVE_BIN, ABOVE_FREQ, ABOVE_MAX_DURATION = "r20", 30.0, 5.0
+
+
+def open_share(run, cycles=10):
+    """The twin's (shipped law) share of the last ``cycles`` drive cycles in which a spring carried no compression,
+    mean over its springs."""
+    from compaction_analysis import model_run
+
+    _, out = model_run(run, ["run.record_interval=0.0002"], record=["contact_force"])
+    t = np.asarray(out["time"])
+    last = t > t[-1] - cycles / run["frequency"]
+    return float(np.mean(np.asarray(out["contact_force"])[last] <= 0.0))
+
+
+def above_numbers(rows, runs):
+    """The base bed of :data:`ABOVE_BIN` at :data:`ABOVE_FREQ` Hz from lift-off up: the DEM's mean over its packings
+    (and their spread) beside the twin's, per Gamma."""
+    series = [r for r in rows if r["name"].split("_")[0] == ABOVE_BIN and r["frequency"] == ABOVE_FREQ
+              and r["gamma"] >= LIFTOFF_GAMMA and r["duration"] <= ABOVE_MAX_DURATION]
+    gammas = sorted({r["gamma"] for r in series})
+    if len(gammas) < 3:
+        return ""
+    table = []
+    for g in gammas:
+        at = [r for r in series if r["gamma"] == g]
+        dem = np.array([r["dem_settlement"] for r in at])
+        lay = float(np.mean([r["layered_settlement"] for r in at]))
+        table.append({"gamma": g, "n": len(at), "dem": 1e3 * dem.mean(), "dem_lo": 1e3 * dem.min(), "dem_hi": 1e3 * dem.max(),
+                      "lay": 1e3 * lay, "err": lay / dem.mean() - 1.0, "spread": dem.max() / dem.min() - 1.0})
+    first, lift = table[0], table[1]
+    above = table[1:]
+    top = max(above, key=lambda t: t["dem"])
+    multi = [t for t in table if t["n"] > 1]
+    lift_run = next(r for r in series if r["gamma"] == lift["gamma"])
+    errs = [abs(t["err"]) for t in table]
+    return each([{"open_lift": open_share(runs[lift_run["name"]]), "open_lo": open_share(runs[next(
+                      r for r in series if r["gamma"] == first["gamma"])["name"]]),
+                  "within": Pick(max(errs) <= CV_WORST_TOL), "tol": CV_WORST_TOL, "bin": ABOVE_BIN, "f": ABOVE_FREQ, "rows": each(table, "above_row"), "g_lo": first["gamma"],
+                  "g_lift": lift["gamma"], "g_hi": table[-1]["gamma"], "g_top": top["gamma"],
+                  "dem_jump": lift["dem"] / first["dem"] - 1.0, "lay_jump": lift["lay"] / first["lay"] - 1.0,
+                  "dem_grow": top["dem"] / lift["dem"] - 1.0,
+                  "lay_span": max(t["lay"] for t in above) / min(t["lay"] for t in above) - 1.0,
+                  "err_lo": min(t["err"] for t in table), "err_hi": max(t["err"] for t in table),
+                  "spread_hi": max(t["spread"] for t in multi) if multi else 0.0, "n_multi": len(multi)}], "above")
+
+
 def numbers(rows, cv, stiff, proto, quick):
     from sim.api import CALIBRATION, DENSEST, TWIN_WALL
 
@@ -424,7 +471,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
         "seed_text": seed_sentences(rows), "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
-        "fails_text": fails_numbers(rows, runs, cv), "collapse_text": collapse_numbers(rows, runs),
+        "fails_text": fails_numbers(rows, runs, cv), "above_text": above_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
         "wall_text": wall_numbers(rows, runs, quick), "twin_wall_kind": TWIN_WALL,
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],

@@ -62,6 +62,7 @@ REPORT = [
     "|---|---|---|---|---|---|---|",
     "{evidence_table}",
     "{evidence_text}",
+    "{above_text}",
     "## Long holds",
     "{hold_text}",
     "{hold_summary}",
@@ -255,6 +256,21 @@ ITEMS.update({
     "pending": " Predicted, their DEM runs not stored yet: {names}.",
     "no_fails": "Every material the DEM campaign holds is within the stiffness the law was fitted on.",
     "evidence": "| {gamma:g} | {cycles} | {sp_cycles:.0%} | {time} | {sp_time:.0%} | {travel} | {sp_travel:.0%} |",
+    "above": "Above lift-off. The {bin} bed at {f:g} Hz from Gamma {g_lo:g} to {g_hi:g} (the DEM's mean over the packings "
+             "stored, their range, and the twin with the shipped law):\n\n| Gamma | packings | DEM (mm) | DEM range (mm) | "
+             "twin (mm) | twin against the DEM's mean |\n|---|---|---|---|---|---|\n{rows}\n\nFrom Gamma {g_lo:g} to "
+             "{g_lift:g} the DEM settles {dem_jump:.0%} more, the twin {lay_jump:.0%} more; from there to Gamma {g_top:g} the "
+             "DEM settles {dem_grow:.0%} more, while the twin stays within {lay_span:.0%} of one value up to Gamma "
+             "{g_hi:g}. Once the bed flies its stress ratio is set by the landings' force peaks, which hardly change "
+             "with the drive, so the twin's drive saturates at lift-off where the DEM's settlement still grows; the "
+             "twin's error over the series is {err_lo:+.0%} to {err_hi:+.0%}, and the DEM's packings at one Gamma "
+             "differ by up to {spread_hi:.0%} (largest over smallest; {n_multi:d} Gammas with more than one packing). "
+             "{within:The gap is within the acceptance's worst case ({tol:.0%}), so the law keeps its drive|The gap is "
+             "beyond the acceptance's worst case ({tol:.0%})}: a drive that grew above lift-off would need a measure of "
+             "the flight that grows with Gamma, and the chain's own measure, the share of the cycle its springs carry "
+             "no compression, is {open_lo:.0%} at Gamma {g_lo:g} and already {open_lift:.0%} at {g_lift:g} (the twin's "
+             "last cycles, mean over its springs): its layers rebound on landing with the contacts' restitution.",
+    "above_row": "| {gamma:g} | {n:d} | {dem:.2f} | {dem_lo:.2f}-{dem_hi:.2f} | {lay:.2f} | {err:+.0%} |",
     "evidence_text": "The travel is refuted at every Gamma (spread {travel_lo:.0%}-{travel_hi:.0%}). Below Gamma "
                      "{gamma_split:g} the cycles collapse the runs better than time ({cycles_lo_mean:.0%} against "
                      "{time_lo_mean:.0%} on average); above it the runs near their plateau within tens of cycles, "

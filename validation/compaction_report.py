@@ -67,7 +67,7 @@ HELD_OUT_MEAN_TOL, HELD_OUT_WORST_TOL = 0.20, 0.35
 #: worst case leaves them out (they stay in every figure and table of the page); the test fails once
 #: one of them is followed within the tolerance, so that the list cannot outlive its reason, and when
 #: one of them is outside the kinds of :data:`MISS_KINDS`, so that the list cannot grow beyond them
-_STIFF = ("a stiffer material near lift-off: at 30 Hz, Gamma 1 three packings of one stiff bed settle up to "
+_STIFF = ("a stiffer material near lift-off: at 30 Hz, Gamma 1 five packings of one stiff bed settle up to "
           "about three times one another (E 5e7 Pa: 1.4-3.0 mm; E 1e8 Pa: 1.4-4.0 mm), while the base bed's two "
           "agree within 4 %; a law that predicts one value per bed and drive misses single packings by that scatter, "
           "and the strain factor, fitted where the packings scatter so, is poorly told by a fold without them")
@@ -87,6 +87,7 @@ _BRACED = ("a deep narrow bed whose walls carry most of its weight at rest (the 
 KNOWN_MISSES = {
     "r20y5e7_30hz_gamma1": _STIFF,
     "r20y5e7_30hz_gamma1_seed2": _STIFF,
+    "r20y5e7_30hz_gamma1_seed4": _STIFF,
     "r20y5e7_30hz_gamma1.5_seed2": _STIFF_LIFT,
     "r20y5e7_60hz_gamma1.5": _STIFF_LIFT,
     "r20y5e7_60hz_gamma1.5_seed2": _STIFF_LIFT,
@@ -94,10 +95,12 @@ KNOWN_MISSES = {
     "r20y1e8_30hz_gamma1": _STIFF,
     "r20y1e8_30hz_gamma1_seed2": _STIFF,
     "r20y1e8_30hz_gamma1_seed3": _STIFF,
+    "r20y1e8_30hz_gamma1_seed5": _STIFF,
     "r20_30hz_gamma0.3": _COLLAPSE,
     "r20_30hz_gamma0.3_seed2": _COLLAPSE,
     "r20deep_30hz_gamma1": _BRACED,
     "r20deep_30hz_gamma1_seed2": _BRACED,
+    "r20deep_30hz_gamma1.5": _BRACED,
 }
 #: the kinds of run a known miss may be: a stiffer material than the base at Gamma 1.5 or less, the
 #: slowest drive (Gamma below 0.35), or a bed braced by its walls (the DEM's floor carries less than a

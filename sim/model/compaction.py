@@ -178,8 +178,8 @@ CALIBRATION = {
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.6098, "friction_slope": 0.014479,
-           "restitution_ref": 0.5, "restitution_slope": -0.016864}
+DENSEST = {"fraction": 0.6087, "friction_slope": 0.014628,
+           "restitution_ref": 0.5, "restitution_slope": -0.015119}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

@@ -14,6 +14,7 @@ import glob
 import json
 import math
 import os
+import re
 import sys
 import time
 import tomllib
@@ -335,7 +336,7 @@ def seed_groups(rows):
     """The rows of each case of :data:`SEED_CASES` that has other packings stored (two rows or more)."""
     groups = []
     for base in SEED_CASES:
-        group = [r for r in rows if r["name"] in (base, base + "_seed2", base + "_seed3")]
+        group = [r for r in rows if r["name"] == base or re.fullmatch(re.escape(base) + r"_seed\d+", r["name"])]
         if len(group) > 1:
             groups.append(group)
     return groups

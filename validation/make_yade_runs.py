@@ -88,7 +88,8 @@ def _general():
     runs = {"general-materials": [], "general-holds": [], "general-frequency": [], "general-gamma": [],
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
             "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": [],
-            "general-transfer": [], "general-above": [], "general-depth": [], "general-longer": [], "general-packings": []}
+            "general-transfer": [], "general-above": [], "general-depth": [], "general-longer": [], "general-packings": [],
+            "general-groups": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -180,6 +181,17 @@ def _general():
         for s in ("4", "5"):
             runs["general-packings"].append((f"r20{mat}_30hz_gamma1_seed{s}", f"r20-{mat}", s,
                                              ["--frequency", "30", "--gamma", "1"] + g3))
+    # the DEM's own scatter beside every group's figure: a second packing in each group of the
+    # cross-validation that had one packing only (the materials, the 15-20 and 40-45 Hz bands, the bins
+    # r40, r36d6 and r20mid), each at a case the law misses most in its group or at Gamma 1
+    for mat in ("f15", "f35", "e03", "e08"):
+        runs["general-groups"].append((f"r20{mat}_30hz_gamma1_seed2", f"r20-{mat}", "2",
+                                       ["--frequency", "30", "--gamma", "1"] + g3))
+    for f in ("15", "45"):
+        runs["general-groups"].append((f"r20_{f}hz_gamma1.5_seed2", "r20", "2", ["--frequency", f, "--gamma", "1.5"] + g3))
+    runs["general-groups"].append(("r40_30hz_gamma2_seed2", "r40", "2", ["--frequency", "30", "--gamma", "2"] + g3))
+    runs["general-groups"].append(("r36d6_25hz_gamma0.7_seed2", "r36-d6", "2", ["--frequency", "25", "--gamma", "0.7"] + g3))
+    runs["general-groups"].append(("r20mid_30hz_gamma1_seed2", "r20-mid", "2", ["--frequency", "30", "--gamma", "1"] + g3))
     return runs
 
 
@@ -189,7 +201,7 @@ GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency"
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
                        "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer",
                        "general-above", "general-depth", "general-longer",
-                       "general-packings")
+                       "general-packings", "general-groups")
            for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 

@@ -325,21 +325,17 @@ def protocol(quick, hold=None, freqs=None):
 
 
 # ----------------------------------------------------------------------------- the page's other runs
-#: the DEM cases run with several packings (seeds 2 and 3 beside the first)
-SEED_CASES = ("r27_30hz_gamma1.5", "r20_30hz_gamma1.5", "r20_30hz_gamma1", "r20y5e7_30hz_gamma1",
-              "r20y1e8_30hz_gamma1", "r20_30hz_gamma0.3", "r20deep_30hz_gamma1", "r20deep_30hz_gamma2",
-              "r20y5e7_60hz_gamma1.5", "r20y5e7_30hz_gamma1.5", "r20_30hz_gamma2", "r20_30hz_gamma3",
-              "r20_30hz_gamma4")
+def case_name(name):
+    """A run's case: its name without the packing's ``_seed{S}`` (the first packing's run has none)."""
+    return re.sub(r"_seed\d+$", "", name)
 
 
 def seed_groups(rows):
-    """The rows of each case of :data:`SEED_CASES` that has other packings stored (two rows or more)."""
-    groups = []
-    for base in SEED_CASES:
-        group = [r for r in rows if r["name"] == base or re.fullmatch(re.escape(base) + r"_seed\d+", r["name"])]
-        if len(group) > 1:
-            groups.append(group)
-    return groups
+    """The rows of each case that has more than one packing stored, in the order of the rows' cases."""
+    by = {}
+    for r in rows:
+        by.setdefault(case_name(r["name"]), []).append(r)
+    return [sorted(g, key=lambda r: r["name"]) for g in by.values() if len(g) > 1]
 
 
 #: the densest fraction's step (absolute) of :func:`twin_sensitivity`; a twin moved by more than

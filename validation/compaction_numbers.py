@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
-                                 MEASURED_MAX, MEASURED_WHEAT_F1, SEED_CASES, SENS_DELTA, SENS_TOL, dem_runs,
+from compaction_analysis import (AT_MAXIMUM, case_name, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
+                                 MEASURED_MAX, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL, dem_runs,
                                  final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
                                  structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
 from report_template import Pick, Seq, each, header, one, optional, span
@@ -64,15 +64,22 @@ def cv_numbers(rows, cv):
                               "points": HOLD_POINTS}], "hold_summary")
     else:
         hold_text = each([{}], "no_hold")
-    folds = [dict(f, n=len(f["cases"]), fr=f["densest"][0], fs=f["densest"][1], rs=f["densest"][2], **f["node"])
+    seeds = seed_table(rows)
+    spreads = {t["case"]: t["spread"] for t in seeds}
+    folds = [dict(f, n=len(f["cases"]), fr=f["densest"][0], fs=f["densest"][1], rs=f["densest"][2], **f["node"],
+                  **_fold_scatter(f, spreads))
              for f in sorted(cv["folds"], key=lambda f: (CV_KINDS.index(f["kind"]), f["group"]))]
+    case_errs = [abs(m / d - 1.0) for f in cv["folds"] for _, _, d, m in packing_means(f["cases"])]
     node, dens = cv["node"], cv["densest"]
     return {
         "n_pred": len(preds), "band_z": compaction_fit.BAND_Z, "band_lo": min(e["band"] for e in preds),
         "band_hi": max(e["band"] for e in preds), "inside": sum(e["inside"] for e in preds),
         "cv_mean": float(np.mean(errs)), "cv_worst": float(np.max(errs)),
         "cv_worst_name": worst[0]["name"], "cv_worst_kind": worst[1], "curve_worst": float(np.max(rms)),
-        "curve_mean": float(np.mean(rms)), "accept_cv_mean": CV_MEAN_TOL, "accept_cv_worst": CV_WORST_TOL,
+        "curve_mean": float(np.mean(rms)), "n_case_pred": len(case_errs), "case_cv_mean": float(np.mean(case_errs)),
+        "case_cv_worst": float(np.max(case_errs)), "n_seed_cases": len(seeds),
+        "seed_scatter": optional(float(np.mean([t["spread"] for t in seeds])) if seeds else None, "scatter_cell"),
+        "seed_table": each(seeds, "seed_row") if seeds else one("no_seeds"), "accept_cv_mean": CV_MEAN_TOL, "accept_cv_worst": CV_WORST_TOL,
         "accept_curve": CURVE_TOL, "cv_ok": Pick(np.mean(errs) <= CV_MEAN_TOL and np.max(errs) <= CV_WORST_TOL),
         "curve_ok": Pick(np.max(rms) <= CURVE_TOL), "fold_table": each(folds, "fold"), "hold_text": hold_text,
         "hold_summary": hold_summary,
@@ -91,21 +98,39 @@ def cv_numbers(rows, cv):
     }
 
 
-def seed_sentences(rows):
-    """A sentence per case of :data:`SEED_CASES` with other packings stored: the DEM's scatter of the final settlement."""
+def seed_table(rows):
+    """A row per case with more than one packing stored: the DEM's scatter of the final settlement beside
+    the shipped law (one value for the case)."""
     out = []
     for seeds in seed_groups(rows):
-        vals = [r["dem_settlement"] for r in seeds]
+        vals = np.array([r["dem_settlement"] for r in seeds])
         first = seeds[0]
-        out.append({"n": len(seeds), "case": f"{first['name'].split('_')[0]}, {first['frequency']:g} Hz, Gamma "
-                                             f"{first['gamma']:g}",
-                    "names": Seq(r["name"] for r in seeds), "spread": float(np.std(vals) / np.mean(vals)),
-                    "err_mean": float(np.mean([r["layered_settlement"] for r in seeds]) / np.mean(vals) - 1.0),
+        out.append({"n": len(seeds), "case": case_name(first["name"]), "frequency": first["frequency"],
+                    "gamma": first["gamma"], "mean_mm": 1e3 * float(vals.mean()), "sd_mm": 1e3 * float(vals.std()),
+                    "spread": float(vals.std() / vals.mean()),
+                    "err_mean": float(np.mean([r["layered_settlement"] for r in seeds]) / vals.mean() - 1.0),
                     "err_lo": min(r["rel_error"] for r in seeds), "err_hi": max(r["rel_error"] for r in seeds)})
-    if not out:
-        return each([{"case": Seq(SEED_CASES), "names": Seq(r["name"] for r in rows if r["name"] in SEED_CASES)}],
-                    "no_seeds")
-    return each(out, "seeds", sep=" ")
+    return out
+
+
+def packing_means(errs):
+    """Held-out predictions per case (its packings together): (case, packings, DEM mean, prediction's mean).
+
+    The law gives one settlement per case; a single packing's error also holds the DEM's own scatter."""
+    by = {}
+    for e in errs:
+        by.setdefault(case_name(e["name"]), []).append(e)
+    return [(c, len(g), float(np.mean([e["dem"] for e in g])), float(np.mean([e["model"] for e in g])))
+            for c, g in by.items()]
+
+
+def _fold_scatter(fold, spreads):
+    """The fold's figures against its cases' packings' means, and the DEM's scatter over its cases with several."""
+    means = packing_means(fold["cases"])
+    err = [abs(m / d - 1.0) for _, _, d, m in means]
+    sc = [spreads[c] for c, n, _, _ in means if n > 1]
+    return {"case_mean": float(np.mean(err)), "case_worst": float(np.max(err)), "n_case": len(means),
+            "scatter": optional(float(np.mean(sc)) if sc else None, "scatter_cell"), "n_multi": len(sc)}
 
 
 def sens_numbers(runs):
@@ -469,7 +494,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "header": header("python3 validation/compaction_report.py", quick),
         "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
-        "seed_text": seed_sentences(rows), "sens_text": sens_numbers(runs),
+        "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs, cv), "above_text": above_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),

@@ -37,10 +37,18 @@ REPORT = [
     "RMS error of the cases its fold was fitted on (half-width {band_lo:.1%}-{band_hi:.1%}): {inside:d} of "
     "{n_pred:d} held-out DEM runs fall inside it. The acceptance asks {accept_cv_mean:.0%} and "
     "{accept_cv_worst:.0%} for the final settlement, {accept_curve:.0%} for the curve: {cv_ok:met|not met} for "
-    "the final settlement, {curve_ok:met|not met} for the curve. {seed_text} {sens_text}{missing_text}",
+    "the final settlement, {curve_ok:met|not met} for the curve. The law gives one settlement per case, so a "
+    "single packing's error holds the DEM's own scatter too: against each case's mean over its stored packings "
+    "the {n_case_pred:d} held-out case predictions miss by {case_cv_mean:.1%} on average and {case_cv_worst:.1%} "
+    "at worst. The DEM's own scatter over packings (standard deviation over mean of the final settlement) is "
+    "{seed_scatter} on average over the {n_seed_cases:d} cases with several packings stored (the second table). "
+    "{sens_text}{missing_text}",
     table(("left out", "cases", "mean error", "worst error", "worst curve RMS",
+           "against the packings' mean (mean / worst)", "DEM scatter over packings (cases with several)",
            "kinetics node (kinetics, x0, B, x1, eps_ref, n, s_f)", "densest fraction, friction slope, restitution slope"),
           "{fold_table}"),
+    table(("case", "f (Hz)", "Gamma", "packings", "DEM mean +- sd (mm)", "DEM scatter",
+           "shipped law against the mean", "against each packing"), "{seed_table}"),
     "{wall_text}",
     "## Every case",
     "DEM against the shipped calibration (fitted on every case) and against the cross-validation's predictions "
@@ -119,7 +127,8 @@ ITEMS.update({
             "{fill_mm:.1f} | {layers:d} | {dem_mm:.2f} | {lay_mm:.2f} | {rel_error:+.1%} | {cv_material} | "
             "{cv_frequency} | {cv_bin} | {dem_th} | {lay_th} |",
     "t_half": "{v:.2f}",
-    "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {kinetics}, {x0:g}, {shape:g}, "
+    "fold": "| {kind} {group} | {n:d} | {mean:.1%} | {worst:.1%} | {curve_rms_worst:.1%} | {case_mean:.1%} / "
+            "{case_worst:.1%} | {scatter} ({n_multi:d} of {n_case:d}) | {kinetics}, {x0:g}, {shape:g}, "
             "{x1:g}, {strain_ref:g}, {strain_exponent:g}, {flight_ref:g} | {fr:.4f}, {fs:+.4f}, {rs:+.4f} |",
     "hold": "{name} ({frequency:g} Hz, Gamma {gamma:g}, {duration:.0f} s, {cycles:d} cycles), predicted with the long "
             "holds left out: at {points} % of the hold {e25:+.1%} / {e50:+.1%} / {e100:+.1%}; curve RMS "
@@ -162,10 +171,10 @@ ITEMS.update({
             "three) and by {sens_worst:.1%} at worst ({sens_name}, Gamma {sens_gamma:g}; {n_near:d} runs by more than "
             "{sens_tol:.0%}: {moved}): the chain's bouncing (layers that lift off and land) is not smooth in its "
             "parameters, but this scatter is small beside the errors above.",
-    "seeds": "The DEM's own scatter over {n:d} packings of one case ({case}: {names}): {spread:.1%} (standard "
-             "deviation over mean of the final settlement); the shipped law, one value for the case, is "
-             "{err_mean:+.1%} from the packings' mean and {err_lo:+.1%} to {err_hi:+.1%} from each packing.",
-    "no_seeds": "The DEM's own scatter (other packings of {case}) is not stored yet: only {names}.",
+    "seed_row": "| {case} | {frequency:g} | {gamma:g} | {n:d} | {mean_mm:.2f} +- {sd_mm:.2f} | {spread:.1%} | "
+                "{err_mean:+.1%} | {err_lo:+.1%} to {err_hi:+.1%} |",
+    "no_seeds": "| none stored | - | - | - | - | - | - | - |",
+    "scatter_cell": "{v:.1%}",
     "profile": "{name}: bands at {heights} mm, DEM strain {dem}, layered {lay}.",
     "fails": "The stiffer beds. The chain sees stiffer contacts only through its dynamics, and at these drives "
              "every bed moves with the floor (the DEM beds ring far above the drive), so the stress ratio alone "

@@ -274,8 +274,8 @@ ITEMS.update({
              "with the drive, so the twin's drive saturates at lift-off where the DEM's settlement still grows; the "
              "twin's error over the series is {err_lo:+.0%} to {err_hi:+.0%}, and the DEM's packings at one Gamma "
              "differ by up to {spread_hi:.0%} (largest over smallest; {n_multi:d} Gammas with more than one packing). "
-             "{within:The gap is within the acceptance's worst case ({tol:.0%}), so the law keeps its drive|The gap is "
-             "beyond the acceptance's worst case ({tol:.0%})}: a drive that grew above lift-off would need a measure of "
+             "The gap is {within:within|beyond} the acceptance's worst case ({tol:.0%}){within:, so the law keeps its "
+             "drive|}: a drive that grew above lift-off would need a measure of "
              "the flight that grows with Gamma, and the chain's own measure, the share of the cycle its springs carry "
              "no compression, is {open_lo:.0%} at Gamma {g_lo:g} and already {open_lift:.0%} at {g_lift:g} (the twin's "
              "last cycles, mean over its springs): its layers rebound on landing with the contacts' restitution.",

@@ -170,6 +170,11 @@ class Integrator:
         raise NotImplementedError
 
 
+def _records_in(step, n, every):
+    """How many record steps (multiples of ``every``) lie in steps ``step`` .. ``step + n - 1``."""
+    return (step + n - 1) // every - (step - 1) // every
+
+
 class _Chunked(Integrator):
     """A scheme stepped by a compiled kernel in chunks of at most ``max_chunk`` steps.
 
@@ -198,8 +203,19 @@ class _Chunked(Integrator):
     def _step_impl(self, n_steps, recorder):
         s = self.sim
         done_total = 0
+        # Where a kernel call ends is where it folds its per-layer energy sums into the running
+        # totals (sim.core.kernel._fold_sums), so the call ends decide the last bits of those
+        # totals. They must follow from the step alone: a call that stopped because the record
+        # buffers filled would end where the last drain left them, and drains follow the wall
+        # clock of the flushes (sim.runner), so two runs of one scene, or a run and its resume,
+        # would differ in the last bit. Each call holds at most a buffer of records, and the
+        # buffers are drained before a call whose records would not fit.
+        every, cap = s.bundles.params.rec_every, recorder.records.scalar.shape[0]
         while done_total < n_steps:
-            taken = self._call(min(n_steps - done_total, self.max_chunk), recorder, s.bundles)
+            n = min(n_steps - done_total, self.max_chunk, cap * every)
+            if recorder.count + _records_in(s.step, n, every) > cap:
+                recorder.drain()
+            taken = self._call(n, recorder, s.bundles)
             s.step += taken
             done_total += taken
             if recorder.full:

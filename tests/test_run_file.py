@@ -170,3 +170,30 @@ def test_compile_notice_stays_off_quiet_and_json(tmp_path, capsys, monkeypatch):
     assert capsys.readouterr() == ("", "")
     assert main(["run", "-o", str(tmp_path / "b.h5"), "--set", "run.duration=0.01"]) == 0
     assert "compiling the time-stepping kernel" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["wheat-model-bin-thesis", "wheat-model-bin"])
+def test_records_do_not_depend_on_when_the_buffers_are_drained(name):
+    """A run drains its record buffers when it flushes, on the wall clock; the records (energies
+    to the last bit among them) must be the same whenever that happens: here one run drains only when
+    its buffers fill, the other after every few chunks at irregular steps, and the resumed run of
+    test_kill_resume_bit_identical is the same case with a drain at the interruption."""
+    from sim.integrate import Simulation
+    from sim.scene import load_scene
+
+    def records(drain_after):
+        sim = Simulation(load_scene(name, ["run.duration=0.6", "layers.count=40"]))
+        out = []
+        rec = sim.make_recorder(64, sink=lambda steps, t, scal, lay: out.append(scal))
+        calls = 0
+        while sim.step < sim.n_steps:
+            sim.advance(min(997, sim.n_steps - sim.step), rec)
+            calls += 1
+            if calls in drain_after:
+                rec.drain()
+        rec.drain()
+        return np.concatenate(out)
+
+    a, b = records(()), records({1, 2, 5, 6, 7, 11, 13})
+    assert a.shape == b.shape and a.shape[0] > 64 * 4
+    assert np.array_equal(a, b)

@@ -172,8 +172,14 @@ def test_compile_notice_stays_off_quiet_and_json(tmp_path, capsys, monkeypatch):
     assert "compiling the time-stepping kernel" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("name", ["wheat-model-bin-thesis", "wheat-model-bin"])
-def test_records_do_not_depend_on_when_the_buffers_are_drained(name):
+JUMPED_HOLD = ['excitation.type="sine"', "excitation.amplitude=0.44e-3", "excitation.frequency=30.0",
+               "run.duration=20.0", "run.record_interval=0.02"]
+
+
+@pytest.mark.parametrize("name,sets", [("wheat-model-bin-thesis", ["run.duration=0.6", "layers.count=40"]),
+                                       ("wheat-model-bin", ["run.duration=0.6", "layers.count=40"]),
+                                       ("wheat-protocol-30hz-compaction", JUMPED_HOLD)])
+def test_records_do_not_depend_on_when_the_buffers_are_drained(name, sets):
     """A run drains its record buffers when it flushes, on the wall clock; the records (energies
     to the last bit among them) must be the same whenever that happens: here one run drains only when
     its buffers fill, the other after every few chunks at irregular steps, and the resumed run of
@@ -182,16 +188,17 @@ def test_records_do_not_depend_on_when_the_buffers_are_drained(name):
     from sim.scene import load_scene
 
     def records(drain_after):
-        sim = Simulation(load_scene(name, ["run.duration=0.6", "layers.count=40"]))
+        sim = Simulation(load_scene(name, sets))
         out = []
         rec = sim.make_recorder(64, sink=lambda steps, t, scal, lay: out.append(scal))
         calls = 0
         while sim.step < sim.n_steps:
-            sim.advance(min(997, sim.n_steps - sim.step), rec)
+            sim.advance(min(997 if sim.jumper is None else 99_991, sim.n_steps - sim.step), rec)
             calls += 1
             if calls in drain_after:
                 rec.drain()
         rec.drain()
+        assert sim.jumper is None or sim.jumper.jumps > 0
         return np.concatenate(out)
 
     a, b = records(()), records({1, 2, 5, 6, 7, 11, 13})

@@ -48,17 +48,32 @@ def test_cross_validated_dem_runs_within_the_pages_check(report, cv):
     preds = [abs(e["final_error"]) for f in cv["folds"] for e in f["cases"]]
     kinds = {f["kind"] for f in cv["folds"]}
     assert {"material", "frequency", "bin"} <= kinds and len(preds) >= 2 * 26
-    followed = [abs(e["final_error"]) for f in cv["folds"] for e in f["cases"] if e["name"] not in report.KNOWN_MISSES]
-    assert len(followed) >= 0.75 * len(preds)
+    # each case against its packings' mean (the law gives one value per case)
+    cases = report.held_out_case_errors(cv)
+    followed = [abs(e) for c, e in cases if c not in report.KNOWN_MISSES]
+    assert len(followed) >= 0.75 * len(cases)
     assert np.mean(followed) <= report.HELD_OUT_MEAN_TOL and np.max(followed) <= report.HELD_OUT_WORST_TOL
     # a known miss is still missed (else it leaves the list)
     for name in report.KNOWN_MISSES:
-        errs = [abs(e["final_error"]) for f in cv["folds"] for e in f["cases"] if e["name"] == name]
+        errs = [abs(e) for c, e in cases if c == name]
         assert errs and max(errs) > report.HELD_OUT_WORST_TOL, name
 
 
+def test_a_case_is_predicted_against_its_packings_mean(report, cv):
+    """The check's case error is the fold's mean prediction over the case's packings over the DEM's mean
+    (rebuilt here from the fold's own per-packing predictions)."""
+    fold = next(f for f in cv["folds"] if sum("_seed" in e["name"] for e in f["cases"]) >= 2)
+    seeded = next(e["name"] for e in fold["cases"] if "_seed" in e["name"])
+    case = seeded.rsplit("_seed", 1)[0]
+    runs = [e for e in fold["cases"] if e["name"] == case or e["name"].startswith(case + "_seed")]
+    assert len(runs) >= 2
+    want = sum(e["model"] for e in runs) / sum(e["dem"] for e in runs) - 1.0
+    got = [e for c, e in report.held_out_case_errors({"folds": [fold]}) if c == case]
+    assert got == [pytest.approx(want, rel=1e-12)]
+
+
 def test_a_known_miss_is_of_a_stated_kind(report, runs):
-    """The known misses are runs of the kinds the page explains (a stiffer material near lift-off, the slowest
+    """The known misses are cases (named as their first packing's run) of the kinds the page explains (a stiffer material near lift-off, the slowest
     drive, a bed braced by its walls), so that the list cannot grow to hide a failure of another kind."""
     for name in report.KNOWN_MISSES:
         assert name in runs, name

@@ -54,19 +54,23 @@ if HERE not in sys.path:
 from compaction_analysis import (AT_MAXIMUM, DATA, MEASURED_AMPLITUDE, MEASURED_MAX, ROOT, case_rows,  # noqa: E402,F401
                                  cross_validation, dem_runs, model_run, per_cycle_max, protocol, stiffness_checks,
                                  t_half, twin_scene, wheat_f1)
-from compaction_numbers import numbers, shipped_matches  # noqa: E402,F401
+from compaction_numbers import numbers, packing_means, shipped_matches  # noqa: E402,F401
 from compaction_page import FIGURES, TEMPLATES, figures  # noqa: E402,F401
 from report_template import report_path, summary_line, write_page  # noqa: E402
 
 PAGE = report_path("compaction.md")
 #: the page's check: mean and worst |relative error| of the final settlement over the predictions of
-#: the leave-one-group-out cross-validation, the known misses left out (the former held-out acceptance;
-#: the page's figures keep every prediction)
+#: the leave-one-group-out cross-validation, per case against the mean over its stored packings (the
+#: law gives one settlement per case and drive; a single packing's error also holds the DEM's own
+#: scatter, which grows with every packing stored: two packings of one case differ by up to a quarter),
+#: the known misses left out (the former held-out acceptance; the page's figures keep every prediction,
+#: packing by packing)
 HELD_OUT_MEAN_TOL, HELD_OUT_WORST_TOL = 0.20, 0.35
-#: DEM runs the law is known not to follow, and why (the page's "Where the law fails"): the check's
-#: worst case leaves them out (they stay in every figure and table of the page); the test fails once
-#: one of them is followed within the tolerance, so that the list cannot outlive its reason, and when
-#: one of them is outside the kinds of :data:`MISS_KINDS`, so that the list cannot grow beyond them
+#: DEM cases (a case: its runs over every packing, named as the first packing's run) the law is known not
+#: to follow, and why (the page's "Where the law fails"): the check's worst case leaves them out (they stay
+#: in every figure and table of the page); the test fails once one of them is followed within the
+#: tolerance, so that the list cannot outlive its reason, and when one of them is outside the kinds of
+#: :data:`MISS_KINDS`, so that the list cannot grow beyond them
 _STIFF = ("a stiffer material near lift-off: at 30 Hz, Gamma 1 five packings of one stiff bed settle up to "
           "about three times one another (E 5e7 Pa: 1.4-3.0 mm; E 1e8 Pa: 1.4-4.0 mm), while the base bed's two "
           "agree within 4 %; a law that predicts one value per bed and drive misses single packings by that scatter, "
@@ -86,20 +90,11 @@ _BRACED = ("a deep narrow bed whose walls carry most of its weight at rest (the 
            "twin's, not the DEM's scatter")
 KNOWN_MISSES = {
     "r20y5e7_30hz_gamma1": _STIFF,
-    "r20y5e7_30hz_gamma1_seed2": _STIFF,
-    "r20y5e7_30hz_gamma1_seed4": _STIFF,
-    "r20y5e7_30hz_gamma1.5_seed2": _STIFF_LIFT,
+    "r20y5e7_30hz_gamma1.5": _STIFF_LIFT,
     "r20y5e7_60hz_gamma1.5": _STIFF_LIFT,
-    "r20y5e7_60hz_gamma1.5_seed2": _STIFF_LIFT,
-    "r20y5e7_60hz_gamma1.5_seed3": _STIFF_LIFT,
     "r20y1e8_30hz_gamma1": _STIFF,
-    "r20y1e8_30hz_gamma1_seed2": _STIFF,
-    "r20y1e8_30hz_gamma1_seed3": _STIFF,
-    "r20y1e8_30hz_gamma1_seed5": _STIFF,
     "r20_30hz_gamma0.3": _COLLAPSE,
-    "r20_30hz_gamma0.3_seed2": _COLLAPSE,
     "r20deep_30hz_gamma1": _BRACED,
-    "r20deep_30hz_gamma1_seed2": _BRACED,
     "r20deep_30hz_gamma1.5": _BRACED,
 }
 #: the kinds of run a known miss may be: a stiffer material than the base at Gamma 1.5 or less, the
@@ -112,6 +107,12 @@ MISS_KINDS = {
     "slowest drive": lambda run: run["gamma"] < 0.35,
     "bed braced by its walls": lambda run: run["floor_force_ratio"] < BRACED_FLOOR_RATIO,
 }
+
+
+def held_out_case_errors(cv):
+    """(case, relative error) of every held-out prediction of a case: the fold's mean prediction over the
+    case's packings against the DEM's mean over them (compaction_numbers.packing_means)."""
+    return [(c, m / d - 1.0) for f in cv["folds"] for c, _, d, m in packing_means(f["cases"])]
 
 
 def analyse(quick=False, with_protocol=True):
@@ -148,12 +149,13 @@ def main(argv=None):
           file=sys.stderr)
     if args.json:
         print(json.dumps(s))
-    followed = [abs(e["final_error"]) for r in rows if r["name"] not in KNOWN_MISSES for e in r["cv"].values()]
+    errs = held_out_case_errors(cv)
+    followed = [abs(e) for c, e in errs if c not in KNOWN_MISSES]
     mean, worst = float(np.mean(followed)), max(followed)
     ok = mean <= HELD_OUT_MEAN_TOL and worst <= HELD_OUT_WORST_TOL
-    print(summary_line("compaction.md", f"cross-validated DEM runs: mean |error| {mean:.1%}, worst {worst:.1%} "
-                       f"without the {len(KNOWN_MISSES)} known misses (tolerance {HELD_OUT_MEAN_TOL:.0%} and "
-                       f"{HELD_OUT_WORST_TOL:.0%})", ok))
+    print(summary_line("compaction.md", f"cross-validated DEM cases (each against its packings' mean): mean |error| "
+                       f"{mean:.1%}, worst {worst:.1%} without the {len(KNOWN_MISSES)} known misses (tolerance "
+                       f"{HELD_OUT_MEAN_TOL:.0%} and {HELD_OUT_WORST_TOL:.0%})", ok))
     return 0 if ok else 1
 
 

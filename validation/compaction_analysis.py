@@ -330,12 +330,17 @@ def case_name(name):
     return re.sub(r"_seed\d+$", "", name)
 
 
+def by_case(items):
+    """``items`` (dicts with a run's ``name``) grouped by their case, in the order of the items' cases."""
+    by = {}
+    for it in items:
+        by.setdefault(case_name(it["name"]), []).append(it)
+    return by
+
+
 def seed_groups(rows):
     """The rows of each case that has more than one packing stored, in the order of the rows' cases."""
-    by = {}
-    for r in rows:
-        by.setdefault(case_name(r["name"]), []).append(r)
-    return [sorted(g, key=lambda r: r["name"]) for g in by.values() if len(g) > 1]
+    return [sorted(g, key=lambda r: r["name"]) for g in by_case(rows).values() if len(g) > 1]
 
 
 #: the densest fraction's step (absolute) of :func:`twin_sensitivity`; a twin moved by more than

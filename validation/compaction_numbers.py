@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from compaction_analysis import (AT_MAXIMUM, case_name, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
-                                 MEASURED_MAX, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL, dem_runs,
+from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
+                                 MEASURED_MAX, by_case, case_name, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL, dem_runs,
                                  final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
                                  structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
 from report_template import Pick, Seq, each, header, one, optional, span
@@ -69,7 +69,7 @@ def cv_numbers(rows, cv):
     folds = [dict(f, n=len(f["cases"]), fr=f["densest"][0], fs=f["densest"][1], rs=f["densest"][2], **f["node"],
                   **_fold_scatter(f, spreads))
              for f in sorted(cv["folds"], key=lambda f: (CV_KINDS.index(f["kind"]), f["group"]))]
-    case_errs = [abs(m / d - 1.0) for f in cv["folds"] for _, _, d, m in packing_means(f["cases"])]
+    case_errs = [abs(e) for _, e in held_out_case_errors(cv)]
     node, dens = cv["node"], cv["densest"]
     return {
         "n_pred": len(preds), "band_z": compaction_fit.BAND_Z, "band_lo": min(e["band"] for e in preds),
@@ -79,7 +79,8 @@ def cv_numbers(rows, cv):
         "curve_mean": float(np.mean(rms)), "n_case_pred": len(case_errs), "case_cv_mean": float(np.mean(case_errs)),
         "case_cv_worst": float(np.max(case_errs)), "n_seed_cases": len(seeds),
         "seed_scatter": optional(float(np.mean([t["spread"] for t in seeds])) if seeds else None, "scatter_cell"),
-        "seed_table": each(seeds, "seed_row") if seeds else one("no_seeds"), "accept_cv_mean": CV_MEAN_TOL, "accept_cv_worst": CV_WORST_TOL,
+        "seed_table": each(seeds, "seed_row") if seeds else one("no_seeds"), "accept_cv_mean": CV_MEAN_TOL,
+        "accept_cv_worst": CV_WORST_TOL,
         "accept_curve": CURVE_TOL, "cv_ok": Pick(np.mean(errs) <= CV_MEAN_TOL and np.max(errs) <= CV_WORST_TOL),
         "curve_ok": Pick(np.max(rms) <= CURVE_TOL), "fold_table": each(folds, "fold"), "hold_text": hold_text,
         "hold_summary": hold_summary,
@@ -117,17 +118,20 @@ def packing_means(errs):
     """Held-out predictions per case (its packings together): (case, packings, DEM mean, prediction's mean).
 
     The law gives one settlement per case; a single packing's error also holds the DEM's own scatter."""
-    by = {}
-    for e in errs:
-        by.setdefault(case_name(e["name"]), []).append(e)
     return [(c, len(g), float(np.mean([e["dem"] for e in g])), float(np.mean([e["model"] for e in g])))
-            for c, g in by.items()]
+            for c, g in by_case(errs).items()]
+
+
+def held_out_case_errors(cv):
+    """(case, relative error) of every held-out prediction of a case: the fold's mean prediction over the
+    case's packings against the DEM's mean over them (:func:`packing_means`)."""
+    return [(c, m / d - 1.0) for f in cv["folds"] for c, _, d, m in packing_means(f["cases"])]
 
 
 def _fold_scatter(fold, spreads):
     """The fold's figures against its cases' packings' means, and the DEM's scatter over its cases with several."""
     means = packing_means(fold["cases"])
-    err = [abs(m / d - 1.0) for _, _, d, m in means]
+    err = [abs(e) for _, e in held_out_case_errors({"folds": [fold]})]
     sc = [spreads[c] for c, n, _, _ in means if n > 1]
     return {"case_mean": float(np.mean(err)), "case_worst": float(np.max(err)), "n_case": len(means),
             "scatter": optional(float(np.mean(sc)) if sc else None, "scatter_cell"), "n_multi": len(sc)}
@@ -416,8 +420,6 @@ ABOVE_BIN, ABOVE_FREQ, ABOVE_MAX_DURATION = "r20", 30.0, 5.0
 def open_share(run, cycles=10):
     """The twin's (shipped law) share of the last ``cycles`` drive cycles in which a spring carried no compression,
     mean over its springs."""
-    from compaction_analysis import model_run
-
     _, out = model_run(run, ["run.record_interval=0.0002"], record=["contact_force"])
     t = np.asarray(out["time"])
     last = t > t[-1] - cycles / run["frequency"]
@@ -437,17 +439,17 @@ def above_numbers(rows, runs):
         at = [r for r in series if r["gamma"] == g]
         dem = np.array([r["dem_settlement"] for r in at])
         lay = float(np.mean([r["layered_settlement"] for r in at]))
-        table.append({"gamma": g, "n": len(at), "dem": 1e3 * dem.mean(), "dem_lo": 1e3 * dem.min(), "dem_hi": 1e3 * dem.max(),
-                      "lay": 1e3 * lay, "err": lay / dem.mean() - 1.0, "spread": dem.max() / dem.min() - 1.0})
+        table.append({"gamma": g, "n": len(at), "run": at[0]["name"], "dem": 1e3 * dem.mean(), "dem_lo": 1e3 * dem.min(),
+                      "dem_hi": 1e3 * dem.max(), "lay": 1e3 * lay, "err": lay / dem.mean() - 1.0,
+                      "spread": dem.max() / dem.min() - 1.0})
     first, lift = table[0], table[1]
     above = table[1:]
     top = max(above, key=lambda t: t["dem"])
     multi = [t for t in table if t["n"] > 1]
-    lift_run = next(r for r in series if r["gamma"] == lift["gamma"])
     errs = [abs(t["err"]) for t in table]
-    return each([{"open_lift": open_share(runs[lift_run["name"]]), "open_lo": open_share(runs[next(
-                      r for r in series if r["gamma"] == first["gamma"])["name"]]),
-                  "within": Pick(max(errs) <= CV_WORST_TOL), "tol": CV_WORST_TOL, "bin": ABOVE_BIN, "f": ABOVE_FREQ, "rows": each(table, "above_row"), "g_lo": first["gamma"],
+    return each([{"open_lift": open_share(runs[lift["run"]]), "open_lo": open_share(runs[first["run"]]),
+                  "within": Pick(max(errs) <= CV_WORST_TOL), "tol": CV_WORST_TOL, "bin": ABOVE_BIN, "f": ABOVE_FREQ,
+                  "rows": each(table, "above_row"), "g_lo": first["gamma"],
                   "g_lift": lift["gamma"], "g_hi": table[-1]["gamma"], "g_top": top["gamma"],
                   "dem_jump": lift["dem"] / first["dem"] - 1.0, "lay_jump": lift["lay"] / first["lay"] - 1.0,
                   "dem_grow": top["dem"] / lift["dem"] - 1.0,
@@ -496,7 +498,8 @@ def numbers(rows, cv, stiff, proto, quick):
         "wedge_span": span([r["wedge_settlement"] / r["dem_settlement"] for r in rows]),
         "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
-        "fails_text": fails_numbers(rows, runs, cv), "above_text": above_numbers(rows, runs), "collapse_text": collapse_numbers(rows, runs),
+        "fails_text": fails_numbers(rows, runs, cv), "above_text": above_numbers(rows, runs),
+        "collapse_text": collapse_numbers(rows, runs),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
         "wall_text": wall_numbers(rows, runs, quick), "twin_wall_kind": TWIN_WALL,
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],

@@ -54,7 +54,7 @@ if HERE not in sys.path:
 from compaction_analysis import (AT_MAXIMUM, DATA, MEASURED_AMPLITUDE, MEASURED_MAX, ROOT, case_rows,  # noqa: E402,F401
                                  cross_validation, dem_runs, model_run, per_cycle_max, protocol, stiffness_checks,
                                  t_half, twin_scene, wheat_f1)
-from compaction_numbers import numbers, packing_means, shipped_matches  # noqa: E402,F401
+from compaction_numbers import held_out_case_errors, numbers, shipped_matches  # noqa: E402,F401
 from compaction_page import FIGURES, TEMPLATES, figures  # noqa: E402,F401
 from report_template import report_path, summary_line, write_page  # noqa: E402
 
@@ -107,12 +107,6 @@ MISS_KINDS = {
     "slowest drive": lambda run: run["gamma"] < 0.35,
     "bed braced by its walls": lambda run: run["floor_force_ratio"] < BRACED_FLOOR_RATIO,
 }
-
-
-def held_out_case_errors(cv):
-    """(case, relative error) of every held-out prediction of a case: the fold's mean prediction over the
-    case's packings against the DEM's mean over them (compaction_numbers.packing_means)."""
-    return [(c, m / d - 1.0) for f in cv["folds"] for c, _, d, m in packing_means(f["cases"])]
 
 
 def analyse(quick=False, with_protocol=True):

@@ -464,3 +464,23 @@ def test_a_measured_fill_that_contradicts_the_count_is_refused(fill):
 
     with pytest.raises(SceneError, match=r"`dem.measured_fill` must be in \[.* mm for 1771 spheres"):
         twin(dem__count=1771, dem__measured_fill=fill)
+
+
+def test_a_column_driven_far_above_its_fundamental_does_not_carry_the_drive():
+    """The wheat page's evidence for Table 4-2 (validation/wheat_report.py): one hold at the measured amplitude
+    of maximum (30 Hz, 0.44 mm, Gamma 1.59) in the protocol scene. With the measured modes' column (fundamental
+    3.5 Hz, the drive nearly nine times above it) the law settles little; the same column 100 times stiffer
+    (its fundamental near the drive, toward the DEM beds the law was fitted on, which ring above it) settles
+    several times more: the chain's springs, whose cyclic stress drives the law, carry the floor's shaking only
+    where the column follows the floor."""
+    from sim.api import load_scene as api_load_scene, modes
+
+    out = {}
+    for factor in (1.0, 100.0):
+        base = load_scene("wheat-protocol-30hz-compaction")
+        sc = api_load_scene(base, {"material.unit_area_rigidity": factor * base.get("material.unit_area_rigidity"),
+                                   "excitation.amplitudes": [0.44e-3], "excitation.hold": 2.0, "run.duration": 2.1})
+        out[factor] = (modes(sc, count=1)["frequencies"][0], simulate(sc)[1]["settlement"][-1])
+    (f_soft, s_soft), (f_stiff, s_stiff) = out[1.0], out[100.0]
+    assert 30.0 / f_soft > 5 and 30.0 / f_stiff < 2
+    assert s_stiff > 5 * s_soft > 0

@@ -8,8 +8,9 @@ sim.model.wall) with the stiffness and wall stiffness fitted to the measured mod
 model bin's damping (a dashpot on the velocity relative to the container, the wall's loss)
 fitted to Table 6-2. This page refits them with ``sim fit`` (the calibration is reproduced,
 not copied), compares each measured table with the shipped scenes, runs the three Sec. 4.4
-protocols (cycle-jumped, ``run.cycle_jumping``) for Table 4-2, and Hao's bin (Sec. 5.3) for
-its consolidation and wall pressure. Every number of the prose is a field of
+protocols (cycle-jumped, ``run.cycle_jumping``) for Table 4-2, with the evidence of why they fall short (one
+hold at the measured amplitude of maximum with the column's k_A multiplied, beside the drive-to-fundamental
+ratio of the DEM runs the law was fitted on), and Hao's bin (Sec. 5.3) for its consolidation and wall pressure. Every number of the prose is a field of
 :func:`numbers`; the thesis' values are the named constants below and in thesis_values.py.
 """
 
@@ -23,7 +24,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (HEADER, HEADER_ITEMS, Seq, Templates, each, provenance, pyplot,  # noqa: E402
+from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, pyplot,  # noqa: E402
                              report_path, save_figure, summary_line, table, write_page)
 from thesis_values import TABLE_6_2, WHEAT_MEASURED, WHEAT_PREDICTED  # noqa: E402
 
@@ -55,6 +56,9 @@ PROTOCOL = "wheat-protocol-{f}hz-compaction"
 HAO = "hao-bin-physical"
 FREQS = (23, 30, 48)
 FIT_START = {"material.wall_stiffness": 5e3, "model.damping_ratio": 0.1}  # the fit's start besides the static k_A
+#: the column's k_A times these in the regime evidence (the measured modes' column, then ever stiffer columns,
+#: up to one whose fundamental is where the DEM beds the law was fitted on are)
+REGIME_FACTORS = (1.0, 10.0, 100.0, 1000.0)
 
 
 def calibrate():
@@ -97,6 +101,27 @@ def protocol(f, tmp):
             "wall": s["wall_time"], "cycles_jumped": s.get("cycles_jumped", 0), "cycles": s.get("cycles", 0.0)}
 
 
+def regime_hold(f, factor, tmp):
+    """One hold of the protocol's length at the measured amplitude of maximum (Table 4-2), from the poured
+    bed, with the column's k_A times ``factor`` (the wall and everything else as the protocol scene)."""
+    base = load_scene(PROTOCOL.format(f=f))
+    step = base.get("run.duration") / len(base.get("excitation.amplitudes"))  # a step: its ramp and its hold
+    sc = load_scene(base, [f"material.unit_area_rigidity={factor * base.get('material.unit_area_rigidity')!r}",
+                           f"excitation.amplitudes=[{1e-3 * MEASURED_AMPLITUDE[f]!r}]", f"run.duration={step!r}"])
+    s = run_to_file(sc, os.path.join(tmp, f"regime{f}_{factor:g}.h5"), quiet=True)
+    return {"f": f, "factor": factor, "f1": modes(sc, count=1)["frequencies"][0], "settlement": s["settlement"],
+            "hold": sc.get("excitation.hold"), "wall": s["wall_time"]}
+
+
+def dem_regime():
+    """The drive against its bed's fundamental (the twin's) over the stored DEM runs the law was fitted on."""
+    import compaction_analysis
+
+    ratios = [run["frequency"] / modes(compaction_analysis.twin_scene(run), count=1)["frequencies"][0]
+              for run in compaction_analysis.dem_runs().values()]
+    return {"n": len(ratios), "lo": min(ratios), "hi": max(ratios)}
+
+
 def hao(tmp, duration=None):
     path = os.path.join(tmp, "hao.h5")
     sets = [f"run.duration={duration!r}"] if duration else []
@@ -109,7 +134,7 @@ def hao(tmp, duration=None):
     k = int(np.argmax(from_bottom >= 0.9 * from_bottom[-1])) if from_bottom[-1] > 0 else len(cons) - 1
     ch = build_chain(sc)
     wave = ch.thickness[0] * math.sqrt(ch.stiffness[0] / ch.mass[0]) / sc.get("excitation.frequency")
-    return {"consolidation": s["settlement"], "bottom_90": (k + 1) * sc.get("layers.thickness"), "wavelength": wave,
+    return {"consolidation": s["settlement"], "f1": modes(sc, count=1)["frequencies"][0], "bottom_90": (k + 1) * sc.get("layers.thickness"), "wavelength": wave,
             "height": sc.get("bin.height"), "average": p["average"]["total"], "janssen": p["average"]["janssen"],
             "duration": sc.get("run.duration"), "amplitude": sc.get("excitation.amplitude"),
             "frequency": sc.get("excitation.frequency"), "wall": s["wall_time"]}
@@ -123,11 +148,14 @@ def analyse(quick=False):
     with tempfile.TemporaryDirectory() as tmp:
         prot = {f: protocol(f, tmp) for f in (FREQS[1:2] if quick else FREQS)}
         hao_run = hao(tmp, 60.0 if quick else None)
+        regime = [regime_hold(f, k, tmp) for f in (FREQS[1:2] if quick else FREQS)
+                  for k in (REGIME_FACTORS[:2] if quick else REGIME_FACTORS)]
     return {"calibration": cal, "modes": modes(shipped, count=3)["frequencies"],
             "thesis_modes": modes(load_scene(SCENE, ['model.wall="none"',
                                                      f"material.unit_area_rigidity={STATIC_RIGIDITY!r}"]),
                                   count=3)["frequencies"],
             "t62": transmissibility(shipped), "sdof": sdof_evidence(), "protocols": prot, "hao": hao_run,
+            "regime": regime, "dem_regime": dem_regime(),
             "shipped": {k: shipped.get(k) for k in ("material.unit_area_rigidity", "material.wall_stiffness",
                                                    "model.damping_ratio")}}
 
@@ -193,7 +221,33 @@ def numbers(res, figure_name=FIGURE):
     N["max_share"] = Seq((100 * p["max"] / (1e-3 * MEASURED_MAX_MM) for p in prot.values()), sep=" / ")
     N["prot_wall"] = Seq((p["wall"] for p in prot.values()), sep=" / ")
     N["prot_jumped"] = Seq((100 * p["cycles_jumped"] / max(p["cycles"], 1.0) for p in prot.values()), sep=" / ")
+    reg = res["regime"]
+    N["hold_s"] = reg[0]["hold"]
+    N["n_steps"] = len(next(iter(prot.values()))["amplitudes"])
+    N["prot_shaking"] = N["n_steps"] * N["hold_s"]
+    N["max_measured"] = MEASURED_MAX_MM
+    N["strain_measured"] = 100 * MEASURED_MAX_MM / (1e3 * load_scene(SCENE).get("bin.height"))
+    N["dem_n"], N["dem_lo"], N["dem_hi"] = res["dem_regime"]["n"], res["dem_regime"]["lo"], res["dem_regime"]["hi"]
+    soft = [r for r in reg if r["factor"] == REGIME_FACTORS[0]]
+    stiff = [r for r in reg if r["factor"] == max(q["factor"] for q in reg)]
+    N["f1"] = soft[0]["f1"]
+    N["prot_ratio"] = Seq((r["f"] / r["f1"] for r in soft), sep=" / ")
+    N["regime_rows"] = each(({"f": r["f"], "amp": MEASURED_AMPLITUDE[r["f"]], "factor": r["factor"], "f1": r["f1"],
+                              "ratio": r["f"] / r["f1"], "s": 1e3 * r["settlement"],
+                              "share": 100 * r["settlement"] / (1e-3 * MEASURED_MAX_MM), "wall": r["wall"]}
+                             for r in reg), "regime_row")
+    N["stiff_factor"] = stiff[0]["factor"]
+    N["stiff_ratio"] = Seq((r["f"] / r["f1"] for r in stiff), sep=" / ")
+    N["regime_soft"] = Seq((1e3 * r["settlement"] for r in soft), sep=" / ")
+    N["regime_stiff"] = Seq((1e3 * r["settlement"] for r in stiff), sep=" / ")
+    N["regime_share"] = Seq((100 * r["settlement"] / (1e-3 * MEASURED_MAX_MM) for r in stiff), sep=" / ")
+    height = load_scene(SCENE).get("bin.height")
+    N["stiff_strain"] = Seq((100 * r["settlement"] / height for r in stiff), sep=" / ")
+    # "most of the gap": the stiff column closes more of it than the measured modes' column leaves open
+    N["most"] = Pick(all(r["settlement"] > 0.5e-3 * MEASURED_MAX_MM for r in stiff))
+    N["in_dem_regime"] = Pick(all(r["f"] / r["f1"] <= res["dem_regime"]["hi"] for r in stiff))
     h = res["hao"]
+    N["hao_f1"], N["hao_ratio"] = h["f1"], h["frequency"] / h["f1"]
     N["hao_duration"], N["hao_amp"], N["hao_f"] = h["duration"], 1e3 * h["amplitude"], h["frequency"]
     N["hao_cons"], N["hao_measured"] = 1e3 * h["consolidation"], HAO_CONSOLIDATION_MM
     N["hao_bottom"], N["hao_height"] = 1e3 * h["bottom_90"], h["height"]
@@ -238,16 +292,32 @@ REPORT = [
     "a wall that moves with the base stays above 1 unless it is heavily damped; the amplitudes differ from "
     "point to point (the table's base amplitudes span a factor of ten), so part of this is amplitude "
     "dependence that a linear dashpot does not have.",
-    "## Table 4-2 from the physics: the three protocols (15 holds of 900 s)",
+    "## Table 4-2 from the physics: the three protocols ({n_steps:d} holds of {hold_s:g} s)",
     table(("f (Hz)", "measured amplitude of max. (mm)", "model (mm)", "error", "measured max. (mm)",
            "model max. (mm)", "error"), "{t42_rows}"),
     "The amplitude of maximum settlement is where the settlement first reaches {at_maximum:g} % of the "
     "protocol's last (goals: {amp_tol:g} % and {max_tol:g} %): not met. The DEM-calibrated compaction law "
     "(validation/report/compaction.md), run with the wheat's measured densest state and the calibrated "
-    "dynamics, reaches {max_share:.0f} % of the measured 30 mm and still grows at the largest amplitude: its "
-    "kinetics were fitted to glass spheres shaken for seconds, and over 900 s holds they add a few per cent "
-    "of strain where the wheat lost 10 %. Nothing was retuned here to close the gap.",
-    "Each protocol (13,500 s of shaking) took {prot_wall:.1f} s of wall time, cycle-jumped "
+    "dynamics, reaches {max_share:.0f} % of the measured {max_measured:g} mm and still grows at the largest "
+    "amplitude. Why: the law was fitted on DEM beds driven below their fundamental (drive frequency over the "
+    "twin's fundamental {dem_lo:.2f}-{dem_hi:.2f} over the {dem_n:d} stored runs), where the bed moves with the "
+    "floor and each layer's stress ratio is near the floor's Gamma. The measured modes put the column's "
+    "fundamental at {f1:.2f} Hz, so the protocols drive it at {prot_ratio:.1f} times its fundamental, and "
+    "above its lowest layers the column barely moves. The table below is one hold of {hold_s:g} s at the "
+    "measured amplitude of maximum, from the poured bed, with the column's k_A multiplied (nothing else "
+    "changed: the wall, the law, the densest state):",
+    table(("f (Hz)", "floor amplitude (mm)", "k_A times", "fundamental (Hz)", "drive / fundamental",
+           "settlement in one hold (mm)", "of the measured maximum", "wall time (s)"), "{regime_rows}"),
+    "With the measured modes' column the law settles {regime_soft:.2f} mm in that hold; with a column "
+    "{stiff_factor:g} times stiffer (driven at {stiff_ratio:.2f} of its fundamental{in_dem_regime:, within the "
+    "DEM's range|, still above the DEM's range}) it settles {regime_stiff:.1f} mm, {regime_share:.0f} % of the "
+    "measured maximum. {most:Most|Part} of the gap is therefore the column's dynamics, not the law's kinetics: "
+    "the measured modes and the measured settlement cannot both come from this column, since a column as soft "
+    "as the modes say does not carry the floor's shaking to the grain that settled. The rest (the stiff "
+    "column's {stiff_strain:.1f} % strain in one hold against the wheat's {strain_measured:.1f} % after the "
+    "whole protocol) is the law's slow creep toward the densest state, fitted on spheres shaken for seconds. "
+    "Nothing was retuned here to close the gap: the scenes keep the measured modes.",
+    "Each protocol ({prot_shaking:,.0f} s of shaking) took {prot_wall:.1f} s of wall time, cycle-jumped "
     "(`run.cycle_jumping`: {prot_jumped:.1f} % of the cycles extrapolated; validation/bench_cycles.py "
     "measures the error against full stepping).",
     "![{figure}](figures/{figure})",
@@ -256,8 +326,8 @@ REPORT = [
     "s at {hao_f:g} Hz. Hao et al. give the consolidation, not the amplitude; the scene assumes the floor "
     "amplitude of the model bin's measured maximum at that frequency ({hao_amp:.2f} mm). Predicted "
     "consolidation {hao_cons:.2g} mm (measured {hao_measured:g} mm), nine tenths of it in the bottom "
-    "{hao_bottom:.0f} mm of the {hao_height:g} m: the column the measured modes give is soft (a wave at the "
-    "drive frequency is {hao_wave:.0f} mm long) and its contact dashpots damp the drive within the lowest "
+    "{hao_bottom:.0f} mm of the {hao_height:g} m: the column the measured modes give is soft (its fundamental "
+    "{hao_f1:.2f} Hz, {hao_ratio:.0f} times below the drive; a wave at the drive frequency is {hao_wave:.0f} mm long) and its contact dashpots damp the drive within the lowest "
     "layers, where the overburden is large against the cyclic stress, so the law's stress ratio stays below its "
     "activation. Wall pressure averaged over the six "
     "points {hao_p:.0f} Pa (measured {hao_p_measured:g} Pa, {hao_p_err:+.0f} %; the thesis' model "
@@ -268,6 +338,7 @@ ITEMS = dict(HEADER_ITEMS, **{
     "mode_row": "| {j:d} | {measured:.1f} | {thesis:.3f} | {chain:.3f} | {model:.3f} | {err:+.2f} % |",
     "t62_row": "| {f:g} | {base:.2f} | {measured:.2f} | {model:.2f} | {err:+.0f} % |",
     "sd_row": "{sdof:.2f} at {f:g} Hz (measured {measured:.2f})",
+    "regime_row": "| {f:d} | {amp:.2f} | {factor:g} | {f1:.2f} | {ratio:.2f} | {s:.2f} | {share:.0f} % | {wall:.1f} |",
     "t42_row": "| {f:d} | {measured:.2f} | {model:.3f} | {amp_err:+.0f} % | {max_measured:g} | {max:.2f} | "
                "{max_err:+.0f} % |",
 })

@@ -26,7 +26,8 @@ from sim.model.drive import is_quadrature, quadrature_table
 @dataclass
 class Assembly:
     """variant : Variant; const, state, acc : bundles with their packed blocks ``*_block``;
-    params : Params; tables : Tables; scratch : Scratch; settlement_limit : m or None;
+    params : Params; tables : Tables; scratch : Scratch; settlement_limit : m or None; notes : the law's
+    warnings about the scene (sim.model.laws.Filled.notes);
     law : the consolidation law (sim.model.laws.Law); law_bundle : its LawBundle, whose
     state and acc are the packed blocks ``law_blocks``."""
 
@@ -40,6 +41,7 @@ class Assembly:
     tables: Tables
     scratch: object
     settlement_limit: float | None
+    notes: list
     law: object
     law_bundle: LawBundle
     law_blocks: tuple
@@ -187,7 +189,7 @@ def assemble(scene, chain, damping, excitation, dt, rec_every):
     filled = law.fill(FillContext(scene, chain, float(dt), f_drive, n))
     bundle, blocks = law_bundle(law, filled, n)
     return Assembly(variant, const, state, state_block, acc, acc_block, params, tables, scratch(n),
-                    filled.settlement_limit, law, bundle, blocks)
+                    filled.settlement_limit, list(filled.notes), law, bundle, blocks)
 
 
 def law_bundle(law, filled, n):

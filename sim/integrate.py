@@ -382,6 +382,7 @@ class Simulation:
         self.layer_names = [k for k in LAYER_OBSERVABLES if k in run["record"]]
         a = assemble(scene, chain, self.damping, self.excitation, self.dt, self.rec_every)
         self.variant, self.settlement_limit = a.variant, a.settlement_limit
+        self.warnings += a.notes
         self.const, self.state, self.acc = a.const, a.state, a.acc
         self.state_block, self.acc_block = a.state_block, a.acc_block
         self.law, self.law_blocks = a.law, a.law_blocks

@@ -120,6 +120,21 @@ def test_the_shipped_calibration_is_the_fit_on_every_case(report, cv):
     assert report.shipped_matches(cv)
 
 
+def test_the_calibrated_drive_ratio_is_the_dem_runs_largest(report, runs):
+    """sim.model.compaction.CALIBRATED_DRIVE_RATIO: the largest drive frequency over its twin's fundamental among
+    the stored DEM runs (to its two digits, rounded up), and no DEM run's twin is warned about its drive."""
+    from sim.api import modes
+    from sim.integrate import Simulation
+    from sim.model.compaction import CALIBRATED_DRIVE_RATIO
+
+    ratios = {}
+    for name, run in runs.items():
+        sc = report.twin_scene(run)
+        ratios[name] = run["frequency"] / modes(sc, count=1)["frequencies"][0]
+        assert not any("fundamental" in w for w in Simulation(sc).warnings), name
+    assert max(ratios.values()) <= CALIBRATED_DRIVE_RATIO < max(ratios.values()) + 0.01
+
+
 def test_the_room_scales_a_twin_run_in_proportion(report, runs):
     """The separation compaction_fit relies on: the settlement in proportion to the room, from its
     reference room to the cases' own range (0.12-0.22), to compaction_fit.SEPARABILITY_TOL (the

@@ -184,6 +184,30 @@ DENSEST = {"fraction": 0.60401, "friction_slope": 0.033051,
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en
 IMPLIED_MODEL = {"contact": "unilateral", "damping": "viscous", "damping_reference": "relative"}
+#: the largest drive frequency over the bed's fundamental (the DEM twin's, sim.model.eigen) among the DEM runs
+#: the calibration was fitted on (the deep r20 bed at 30 Hz; the others 0.03-0.40, tests/test_compaction_report.py
+#: recomputes it): every DEM bed moved with its floor. A column driven above its fundamental moves less than its
+#: floor, and the cyclic stress of its springs, which drives the law, is of a kind no DEM run checked; such a
+#: scene is warned about (:func:`drive_ratio_note`; validation/report/wheat_bin.md: the measured wheat bin)
+CALIBRATED_DRIVE_RATIO = 0.43
+
+
+def drive_ratio_note(chain, f_drive):
+    """The warning of a drive above the range the law was calibrated in (:data:`CALIBRATED_DRIVE_RATIO`), or None."""
+    from sim.model.eigen import natural_modes
+
+    if not f_drive > 0:
+        return None
+    f1 = math.sqrt(natural_modes(chain.mass, chain.stiffness, 1, vectors=False, ground=chain.ground)
+                   .omega2[0]) / (2 * math.pi)
+    if f_drive <= CALIBRATED_DRIVE_RATIO * f1:
+        return None
+    return (f"`model.consolidation` = \"compaction\": the drive ({f_drive:g} Hz) is {f_drive / f1:.3g} times the "
+            f"column's fundamental ({f1:.4g} Hz); the law was calibrated on DEM beds driven at most "
+            f"{CALIBRATED_DRIVE_RATIO:g} times theirs, which moved with their floor: this column moves less than "
+            "its floor, and its settlement is an extrapolation (validation/report/wheat_bin.md)")
+
+
 #: the wall a DEM twin (a scene with [dem] and ``bin.diameter``) gets with the law: the calibration's.
 #: The DEM's bin wall is frictional, and a Jenkins wall (sim.model.wall; its spring the DEM's wall
 #: contacts in shear, sim.model.twin.twin_wall_stiffness) comes closer to the DEM's deep narrow bed,

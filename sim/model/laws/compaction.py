@@ -24,7 +24,7 @@ import numpy as np
 
 from sim.core.jit import jit
 from sim.errors import SceneError
-from sim.model.compaction import CALIBRATION, KINETICS, reference_stress
+from sim.model.compaction import CALIBRATION, KINETICS, drive_ratio_note, reference_stress
 from sim.model.laws.registry import Filled, law_from_module
 
 NAME = "compaction"
@@ -92,7 +92,9 @@ def fill(ctx):
     const = {"closure_max": chain.thickness * compaction_strain(scene), "thickness": chain.thickness.copy(),
              "sref": reference_stress(scene, chain)}
     n = ctx.n
-    return Filled(const=const, params=params, state={"fmax": np.full(n, -np.inf), "fmin": np.full(n, np.inf)})
+    note = drive_ratio_note(chain, ctx.f_drive)
+    return Filled(const=const, params=params, state={"fmax": np.full(n, -np.inf), "fmin": np.full(n, np.inf)},
+                  notes=[note] if note else [])
 
 
 @jit(inline="always")

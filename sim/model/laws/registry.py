@@ -69,7 +69,8 @@ class FillContext:
 class Filled:
     """A law's values for one scene (see :class:`Law`); ``state`` and ``acc`` give initial
     values of named rows (the rest start at 0); ``settlement_limit``: m, the largest
-    total closure (None: none)."""
+    total closure (None: none); ``notes``: what the user should know about the law on this
+    scene (added to the Simulation's warnings)."""
 
     const: dict = field(default_factory=dict)
     params: dict = field(default_factory=dict)
@@ -77,6 +78,7 @@ class Filled:
     state: dict = field(default_factory=dict)
     acc: dict = field(default_factory=dict)
     settlement_limit: float | None = None
+    notes: list = field(default_factory=list)
 
 
 @dataclass(eq=False)

@@ -487,12 +487,15 @@ def test_a_column_driven_far_above_its_fundamental_does_not_carry_the_drive():
 
 
 def test_a_drive_above_the_calibrated_range_is_warned_about():
-    """The protocol scenes (the measured modes' column, 3.5 Hz) and Hao's bin are driven far above their
+    """The protocol scenes (the measured modes' column, 3.5 Hz) and Hao's bin (about 1.2 Hz) are driven far above their
     fundamental, beyond the DEM runs the law was calibrated on (sim.model.compaction.CALIBRATED_DRIVE_RATIO); a DEM
     twin (fundamental about 200 Hz) at 30 Hz is not, nor the same column without the law."""
+    from sim.api import modes
     from sim.integrate import Simulation
 
-    for name, ratio in (("wheat-protocol-30hz-compaction", 30 / 3.502), ("hao-bin-physical", 30 / 1.155)):
+    for name in ("wheat-protocol-30hz-compaction", "hao-bin-physical"):
+        ratio = 30.0 / modes(load_scene(name), count=1)["frequencies"][0]
+        assert ratio > 5
         notes = [w for w in Simulation(load_scene(name)).warnings if "fundamental" in w]
         assert len(notes) == 1 and f"is {ratio:.3g} times the column's fundamental" in notes[0], notes
     assert not [w for w in Simulation(twin()).warnings if "fundamental" in w]

@@ -20,7 +20,7 @@ from sim.model.packing import spring_stiffness
 from sim.scene.load import load_scene
 from tests.test_wall import dense_floor_response
 
-SETS = ['model.wall="elastic"', 'model.damping="viscous"', 'model.damping_reference="container"',
+SETS = ['material.stiffness_law="uniform"', 'model.wall="elastic"', 'model.damping="viscous"', 'model.damping_reference="container"',
         "model.damping_ratio=0.1", "material.wall_stiffness=5e3", "layers.count=30"]
 TRUE = {"material.unit_area_rigidity": 7.5e5, "material.wall_stiffness": 9.0e3, "model.damping_ratio": 0.2}
 

@@ -219,7 +219,8 @@ def test_a_blown_up_history_prints_strict_json(tmp_path, capsys):
 def test_a_run_beyond_the_wall_time_limit_is_refused(tmp_path, capsys):
     """k_A = 1e30 needs a step of about 1e-15 s: refused with its estimate, nothing written (issue 19.6)."""
     out = tmp_path / "a.h5"
-    assert main(["run", "-o", str(out), "--set", "material.unit_area_rigidity=1e30"]) == 2
+    # the uniform chain of the thesis' scene (the default scene's springs also grow with the stress)
+    assert main(["run", "-o", str(out), "--set", 'material.stiffness_law="uniform"', "--set", "material.unit_area_rigidity=1e30"]) == 2
     line = _one_error_line(capsys.readouterr().err)
     assert "`run.wall_time_limit`" in line and "= 86400 s (24 h)" in line and "days of wall time" in line
     sim = Simulation(load_scene("wheat-model-bin-thesis", ["material.unit_area_rigidity=1e30"]))
@@ -233,10 +234,13 @@ def test_the_wall_time_limit_is_a_scene_key(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(sim.runner, "NOMINAL_RATE", {"numba": 1e3, "numpy": 1e3})  # 1 s: 3000 x 60 / 1e3 = 180 s
     out = tmp_path / "a.h5"
-    assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=1", "--set", "run.wall_time_limit=100"]) == 2
+    uniform = ["--set", 'material.stiffness_law="uniform"']  # the step of the thesis' uniform chain
+    assert main(["run", "-o", str(out), "--quiet", *uniform, "--set", "run.duration=1", "--set",
+                 "run.wall_time_limit=100"]) == 2
     line = _one_error_line(capsys.readouterr().err)
     assert "about 3 min of wall time" in line and "above `run.wall_time_limit` = 100 s (0.0278 h)" in line
-    assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=1", "--set", "run.wall_time_limit=200"]) == 0
+    assert main(["run", "-o", str(out), "--quiet", *uniform, "--set", "run.duration=1", "--set",
+                 "run.wall_time_limit=200"]) == 0
     with pytest.raises(SceneError, match=r"`run.wall_time_limit` must be in \(0, inf\] s, got 0"):
         load_scene("wheat-model-bin-thesis", ["run.wall_time_limit=0"])
 
@@ -311,7 +315,8 @@ def exact_bottom_compression(k_a, rho=798.0, height=0.292, theta_deg=56.11, g=9.
 
 def test_a_stiffness_outside_its_physical_range_is_blamed(tmp_path, capsys):
     """k_A = 1e-30 names `material.unit_area_rigidity`, not the amplitude (issue 19.7)."""
-    assert main(["run", "-o", str(tmp_path / "a.h5"), "--set", "material.unit_area_rigidity=1e-30"]) == 2
+    assert main(["run", "-o", str(tmp_path / "a.h5"), "--set", 'material.stiffness_law="uniform"', "--set",
+                 "material.unit_area_rigidity=1e-30"]) == 2
     line = _one_error_line(capsys.readouterr().err)
     assert "`material.unit_area_rigidity` = 1e-30 N/m per m^2 is outside its physical range" in line
     assert "excitation.amplitude" not in line

@@ -95,9 +95,10 @@ REPORT = [
     "{stiffness_text}",
     "## The Sec. 4.4 protocol with the calibrated law",
     "The scenes `wheat-protocol-{{23,30,48}}hz-compaction` take from the thesis the wheat (bulk and particle "
-    "density, the static k_A, {wheat_layers:d} layers in the fill) and the measured densest state (max bulk density, a "
-    "largest layer strain of {wheat_strain:.1%}); from the DEM fit they take the rate parameters "
-    "(tau0, X0, beta, X1). Holds of {hold:g} s per step{quick: (quick run; the full page holds as the experiment)|}.",
+    "density, {wheat_layers:d} layers in the fill) and the measured densest state (max bulk density, a "
+    "largest layer strain of {wheat_strain:.1%}); from the measured bin its dynamics (the stiffness and the wall "
+    "fitted to Table 6-2's modes, validation/report/wheat_bin.md); from the DEM fit they take the law's rate "
+    "parameters. Holds of {hold:g} s per step{quick: (quick run; the full page holds as the experiment)|}.",
     table(("f (Hz)", "amplitude at maximum, ours (mm)", "measured (mm)", "difference", "floor Gamma there",
            "maximum settlement (mm)", "thesis (mm)", "wall time (s)"), "{protocol_table}"),
     "{protocol_text}",

@@ -69,7 +69,15 @@ def calibrate():
     fitted = {k: v["value"] for k, v in stiff["parameters"].items()}
     damp = fit(load_scene(SCENE, [f"{k}={v!r}" for k, v in fitted.items()] + ["model.damping_ratio=0.1"]),
                [T62_TABLE], ["model.damping_ratio"])
-    return {"stiffness": stiff, "damping": damp}
+    # the checks of the stiffness law: its exponent fitted too (three modes, three parameters); the uniform
+    # chain of the previous calibration; the stress-power column without its wall, the exponent free
+    free = fit(start, [MODES_TABLE], ["material.unit_area_rigidity", "material.wall_stiffness",
+                                      "material.stiffness_exponent"])
+    uniform = fit(load_scene(start, ['material.stiffness_law="uniform"']), [MODES_TABLE],
+                  ["material.unit_area_rigidity", "material.wall_stiffness"])
+    nowall = fit(load_scene(start, ['model.wall="none"']), [MODES_TABLE],
+                 ["material.unit_area_rigidity", "material.stiffness_exponent"])
+    return {"stiffness": stiff, "damping": damp, "free": free, "uniform": uniform, "nowall": nowall}
 
 
 def transmissibility(scene):
@@ -133,7 +141,7 @@ def hao(tmp, duration=None):
     from_bottom = np.cumsum(cons[::-1])
     k = int(np.argmax(from_bottom >= 0.9 * from_bottom[-1])) if from_bottom[-1] > 0 else len(cons) - 1
     ch = build_chain(sc)
-    wave = ch.thickness[0] * math.sqrt(ch.stiffness[0] / ch.mass[0]) / sc.get("excitation.frequency")
+    wave = ch.thickness[0] * math.sqrt(np.median(ch.stiffness) / ch.mass[0]) / sc.get("excitation.frequency")
     return {"consolidation": s["settlement"], "f1": modes(sc, count=1)["frequencies"][0], "bottom_90": (k + 1) * sc.get("layers.thickness"), "wavelength": wave,
             "height": sc.get("bin.height"), "average": p["average"]["total"], "janssen": p["average"]["janssen"],
             "duration": sc.get("run.duration"), "amplitude": sc.get("excitation.amplitude"),
@@ -151,7 +159,7 @@ def analyse(quick=False):
         regime = [regime_hold(f, k, tmp) for f in (FREQS[1:2] if quick else FREQS)
                   for k in (REGIME_FACTORS[:2] if quick else REGIME_FACTORS)]
     return {"calibration": cal, "modes": modes(shipped, count=3)["frequencies"],
-            "thesis_modes": modes(load_scene(SCENE, ['model.wall="none"',
+            "thesis_modes": modes(load_scene(SCENE, ['model.wall="none"', 'material.stiffness_law="uniform"',
                                                      f"material.unit_area_rigidity={STATIC_RIGIDITY!r}"]),
                                   count=3)["frequencies"],
             "t62": transmissibility(shipped), "sdof": sdof_evidence(), "protocols": prot, "hao": hao_run,
@@ -189,6 +197,16 @@ def numbers(res, figure_name=FIGURE):
     N["static"] = STATIC_RIGIDITY
     N["corr"] = cal["stiffness"]["correlation"][0][1]
     N["fit_rms"] = 100 * cal["damping"]["residual"]["rms"]
+    N["modes_rms"] = 100 * cal["stiffness"]["residual"]["rms"]
+    shipped_scene = load_scene(SCENE)
+    N["n_shipped"] = shipped_scene.get("material.stiffness_exponent")
+    N["sigma_ref"] = shipped_scene.get("material.stiffness_reference_stress")
+    N["n_free"] = cal["free"]["parameters"]["material.stiffness_exponent"]["value"]
+    N["uniform_rms"] = 100 * cal["uniform"]["residual"]["rms"]
+    N["nowall_n"] = cal["nowall"]["parameters"]["material.stiffness_exponent"]["value"]
+    N["nowall_rms"] = 100 * cal["nowall"]["residual"]["rms"]
+    nw = cal["nowall"]["parameters"]["material.stiffness_exponent"]
+    N["nowall_at_bound"] = Pick(nw["hi"] is not None and nw["value"] > 0.99 * nw["hi"])
     shipped = res["shipped"]
     N["shipped_dev"] = 100 * max(abs(shipped["material.unit_area_rigidity"] / N["k_a"] - 1),
                                  abs(shipped["material.wall_stiffness"] / N["k_ws"] - 1),
@@ -268,9 +286,18 @@ REPORT = [
     "grain's elastic contact with the wall, sim.model.wall). The thesis' own scenes (`wheat-column`, the "
     "`-thesis` protocols, `hao-bin`) keep the thesis' values.",
     "## Calibration (what was fitted to what)",
-    "`sim fit` on the measured modes (validation/data/wheat/table_6_2_modes.csv) from the static k_A "
-    "{static:.4g} N/m per m^2: k_A = {k_a:.4g} +- {k_a_se:.2g} N/m per m^2 ({k_a_ratio:.3f} times the static "
-    "value) and the wall's shear stiffness k_ws = {k_ws:.4g} +- {k_ws_se:.2g} Pa/m (correlation {corr:+.2f}). "
+    "Each layer spring stiffens with the static stress it carries (`material.stiffness_law = \"stress-power\"`, "
+    "sim.model.stiffness): 2 k_A sin^2(theta) (sigma / sigma_ref)^n with Janssen's vertical stress sigma, "
+    "sigma_ref = {sigma_ref:g} Pa, and n = {n_shipped:.3f}, the exponent of Hertz-Mindlin contacts (not fitted; "
+    "grains and sands measured in resonant columns give 0.4-0.6). `sim fit` on the measured modes "
+    "(validation/data/wheat/table_6_2_modes.csv) from the static k_A "
+    "{static:.4g} N/m per m^2: k_A = {k_a:.4g} +- {k_a_se:.2g} N/m per m^2 at sigma_ref ({k_a_ratio:.3f} times the "
+    "static value) and the wall's shear stiffness k_ws = {k_ws:.4g} +- {k_ws_se:.2g} Pa/m (correlation "
+    "{corr:+.2f}), residual rms {modes_rms:.2g} % over the three modes. Checks of that choice: fitted with the "
+    "exponent free, the three modes give n = {n_free:.2f} (three parameters, three modes), close to the "
+    "contact law's; the uniform chain on the same wall fits them to {uniform_rms:.2g} % rms; without the wall, "
+    "the stress-dependent column needs n = {nowall_n:.2f}{nowall_at_bound: (at the largest the key allows)|} and still misses them by {nowall_rms:.1f} % rms, so "
+    "the measured ratios need the wall, not only a stiffness that grows with depth. "
     "Then, with these fixed, the damping ratio of the dashpot on the velocity relative to the container (the "
     "wall's loss, linearised) on Table 6-2's nine ratios (table_6_2_transmissibility.csv): {xi:.3f} +- "
     "{xi_se:.2g}, residual rms {fit_rms:.0f} % (of ln ratio). The shipped scenes hold these values to "
@@ -280,8 +307,9 @@ REPORT = [
     table(("mode", "measured (Hz)", "thesis (Sec. 6.5)", "thesis chain, static k_A", "physical model",
            "error"), "{mode_rows}"),
     "Worst mode error {mode_worst:.2f} % (goal {mode_tol:g} %). A uniform fixed-free chain has its modes at "
-    "1 : 3 : 5; a uniform spring to the wall raises every eigenvalue by the same amount, which brings the "
-    "ratios to the measured ones.",
+    "1 : 3 : 5; a uniform spring to the wall raises every eigenvalue by the same amount, and a stiffness that "
+    "grows with the stress brings the higher modes closer to the first: together they bring the ratios to the "
+    "measured ones.",
     "## Table 6-2: top / base amplitude ratio at the measured base amplitudes",
     table(("f (Hz)", "base (mm)", "measured", "physical model", "error"), "{t62_rows}"),
     "{t62_within:d} of {t62_n:d} within {t62_tol:g} % (worst {t62_worst:.0f} %): not met. Why no setting of this "

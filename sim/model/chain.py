@@ -16,7 +16,8 @@ Conventions used everywhere in the package:
 Inter-layer stiffness (Eq. 4-5, 4-14): ``s = 2 k_A sin^2(theta)``, one value per
 contact between adjacent layers, independent of the layer thickness: the thesis'
 layer is one kernel (Table 4-1: 5 mm, 60 layers in 292 mm), and so is ``k_A``,
-measured on a two-layer column (Sec. 4.5).
+measured on a two-layer column (Sec. 4.5). ``material.stiffness_law = "stress-power"`` multiplies
+each spring by a power of the static stress it carries (:mod:`sim.model.stiffness`).
 """
 
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from sim.core.vector import net_forces, spring_forces  # noqa: F401  (the chain'
 from sim.errors import SceneError
 from sim.model.packing import (RATIO_DENSEST, THETA_DENSEST, density_ratio, spring_stiffness,
                                structure_angle_from_ratio)
+from sim.model.stiffness import stiffness_factor
 from sim.model.wall import wall_capacity, wall_springs
 from sim.model.twin import TWIN_COORDINATION, TWIN_SOLID_FRACTION, twin_fill, twin_rigidity
 
@@ -179,9 +181,11 @@ def build_chain(scene):
     mass = np.full(n, rho * le)
     thickness = np.full(n, le)
     centre = height - (np.arange(n) + 0.5) * le
-    stiff = np.full(n, spring_stiffness(k_a, theta))
+    # material.stiffness_law: uniform, or a power of each spring's static stress (sim.model.stiffness)
+    factor = stiffness_factor(scene, thickness, mass, model["g"])
+    stiff = spring_stiffness(k_a, theta) * factor
     if model["consolidation"] == "wedge-in" and model["theta_relation"] == "density":
-        stiff_max = np.full(n, spring_stiffness(k_a, THETA_DENSEST))
+        stiff_max = spring_stiffness(k_a, THETA_DENSEST) * factor
         stiff_max = np.maximum(stiff_max, stiff)
     else:
         stiff_max = stiff.copy()

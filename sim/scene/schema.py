@@ -129,6 +129,19 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                               needs='`model.wall` = "elastic" or "jenkins" (with `bin.diameter`); a DEM twin '
                                     "(a [dem] table) defaults to its wall contacts' shear stiffness, "
                                     "N_A nu E r (sim.model.twin)"),
+        "stiffness_law": Key("str", "", "how the layer springs' stiffness varies with depth: uniform (the thesis, "
+                             "every spring 2 k_A sin^2(theta)); stress-power, each that times (sigma / "
+                             "`stiffness_reference_stress`)^`stiffness_exponent`, sigma the static vertical stress "
+                             "the spring carries (Janssen's with `bin.diameter`, the overburden without): a packing "
+                             "stiffens with its confining stress, Hertz-Mindlin contacts as sigma^(1/3), measured "
+                             "grains and sands as sigma^(0.4-0.6) (sim.model.stiffness)",
+                             choices=("uniform", "stress-power"), default="uniform"),
+        "stiffness_exponent": Key("float", "", "exponent n of the stress-power stiffness law (Hertz-Mindlin 1/3; "
+                                  "measured grains 0.4-0.6)", lo=0, hi=1.5, default=0.5,
+                                  needs='`material.stiffness_law` = "stress-power"'),
+        "stiffness_reference_stress": Key("float", "Pa", "static stress at which the stress-power law's spring is "
+                                          "2 k_A sin^2(theta)", lo=0, lo_open=True, default=1000.0,
+                                          needs='`material.stiffness_law` = "stress-power"'),
         "wall_friction": Key("float", "", "coefficient of friction mu of the bulk solid on the bin wall, for the "
                              "lateral pressure (Eq. 5-1; Table 5-1: 0.43 for wheat); default tan(friction_angle)",
                              lo=0),

@@ -138,11 +138,18 @@ def hao(tmp, duration=None):
     p = pressure(path)
     with open_history(path) as h:
         cons = np.asarray(h.value("consolidation")[-1], float)  # per spring, top first
-    from_bottom = np.cumsum(cons[::-1])
-    k = int(np.argmax(from_bottom >= 0.9 * from_bottom[-1])) if from_bottom[-1] > 0 else len(cons) - 1
+    # the shortest band, from the floor or from the surface, that holds nine tenths of it
+    bands = {}
+    for where, c in (("floor", cons[::-1]), ("surface", cons)):
+        acc = np.cumsum(c)
+        bands[where] = (int(np.argmax(acc >= 0.9 * acc[-1])) if acc[-1] > 0 else len(cons) - 1) + 1
+    where = min(bands, key=bands.get)
+    uniform = run_to_file(load_scene(sc, ['material.stiffness_law="uniform"']), os.path.join(tmp, "hao_uniform.h5"),
+                          quiet=True)
     ch = build_chain(sc)
     wave = ch.thickness[0] * math.sqrt(np.median(ch.stiffness) / ch.mass[0]) / sc.get("excitation.frequency")
-    return {"consolidation": s["settlement"], "f1": modes(sc, count=1)["frequencies"][0], "bottom_90": (k + 1) * sc.get("layers.thickness"), "wavelength": wave,
+    return {"consolidation": s["settlement"], "f1": modes(sc, count=1)["frequencies"][0], "band_90": bands[where] * sc.get("layers.thickness"),
+            "near_surface": where == "surface", "uniform": uniform["settlement"], "wavelength": wave,
             "height": sc.get("bin.height"), "average": p["average"]["total"], "janssen": p["average"]["janssen"],
             "duration": sc.get("run.duration"), "amplitude": sc.get("excitation.amplitude"),
             "frequency": sc.get("excitation.frequency"), "wall": s["wall_time"]}
@@ -263,12 +270,13 @@ def numbers(res, figure_name=FIGURE):
     N["stiff_strain"] = Seq((100 * r["settlement"] / height for r in stiff), sep=" / ")
     # "most of the gap": the stiff column closes more of it than the measured modes' column leaves open
     N["most"] = Pick(all(r["settlement"] > 0.5e-3 * MEASURED_MAX_MM for r in stiff))
-    N["in_dem_regime"] = Pick(all(r["f"] / r["f1"] <= res["dem_regime"]["hi"] for r in stiff))
     h = res["hao"]
     N["hao_f1"], N["hao_ratio"] = h["f1"], h["frequency"] / h["f1"]
     N["hao_duration"], N["hao_amp"], N["hao_f"] = h["duration"], 1e3 * h["amplitude"], h["frequency"]
     N["hao_cons"], N["hao_measured"] = 1e3 * h["consolidation"], HAO_CONSOLIDATION_MM
-    N["hao_bottom"], N["hao_height"] = 1e3 * h["bottom_90"], h["height"]
+    N["hao_band"], N["hao_height"] = 1e3 * h["band_90"], h["height"]
+    N["hao_surface"] = Pick(h["near_surface"])
+    N["hao_uniform"] = 1e3 * h["uniform"]
     N["hao_wave"] = 1e3 * h["wavelength"]
     N["hao_p"], N["hao_p_measured"], N["hao_p_thesis"] = h["average"], HAO_PRESSURE, HAO_THESIS
     N["hao_janssen"] = h["janssen"]
@@ -337,8 +345,8 @@ REPORT = [
     table(("f (Hz)", "floor amplitude (mm)", "k_A times", "fundamental (Hz)", "drive / fundamental",
            "settlement in one hold (mm)", "of the measured maximum", "wall time (s)"), "{regime_rows}"),
     "With the measured modes' column the law settles {regime_soft:.2f} mm in that hold; with a column "
-    "{stiff_factor:g} times stiffer (driven at {stiff_ratio:.2f} of its fundamental{in_dem_regime:, within the "
-    "DEM's range|, still above the DEM's range}) it settles {regime_stiff:.1f} mm, {regime_share:.0f} % of the "
+    "{stiff_factor:g} times stiffer (driven at {stiff_ratio:.2f} of its fundamental; the DEM runs: at most "
+    "{dem_hi:.2f}) it settles {regime_stiff:.1f} mm, {regime_share:.0f} % of the "
     "measured maximum. {most:Most|Part} of the gap is therefore the column's dynamics, not the law's kinetics: "
     "the measured modes and the measured settlement cannot both come from this column, since a column as soft "
     "as the modes say does not carry the floor's shaking to the grain that settled. The rest (the stiff "
@@ -353,11 +361,14 @@ REPORT = [
     "`hao-bin-physical`: the 1.0 m x 1.5 m bin, the calibrated k_A and wall, the compaction law, {hao_duration:g} "
     "s at {hao_f:g} Hz. Hao et al. give the consolidation, not the amplitude; the scene assumes the floor "
     "amplitude of the model bin's measured maximum at that frequency ({hao_amp:.2f} mm). Predicted "
-    "consolidation {hao_cons:.2g} mm (measured {hao_measured:g} mm), nine tenths of it in the bottom "
-    "{hao_bottom:.0f} mm of the {hao_height:g} m: the column the measured modes give is soft (its fundamental "
-    "{hao_f1:.2f} Hz, {hao_ratio:.0f} times below the drive; a wave at the drive frequency is {hao_wave:.0f} mm long) and its contact dashpots damp the drive within the lowest "
-    "layers, where the overburden is large against the cyclic stress, so the law's stress ratio stays below its "
-    "activation. Wall pressure averaged over the six "
+    "consolidation {hao_cons:.2g} mm (measured {hao_measured:g} mm), nine tenths of it within {hao_band:.0f} mm "
+    "of the {hao_surface:surface|floor} of the {hao_height:g} m column: the column the measured modes give is soft "
+    "(its fundamental {hao_f1:.2f} Hz, {hao_ratio:.0f} times below the drive; a wave at the drive frequency is "
+    "{hao_wave:.0f} mm long), and the drive does not reach the bulk of it, where the overburden is large against "
+    "the cyclic stress and the law's stress ratio stays below its activation. {hao_surface:Near the surface the "
+    "springs carry the least static stress and, by the stiffness law, are the softest: there the stress ratio is "
+    "the largest.|Its contact dashpots damp the drive within the lowest layers.} With a uniform stiffness (the same "
+    "k_A at every depth) the same bin settles {hao_uniform:.2g} mm. Wall pressure averaged over the six "
     "points {hao_p:.0f} Pa (measured {hao_p_measured:g} Pa, {hao_p_err:+.0f} %; the thesis' model "
     "{hao_p_thesis:g} Pa; Janssen alone {hao_janssen:.0f} Pa). Wall time {hao_wall:.1f} s.",
 ]

@@ -65,3 +65,14 @@ def test_the_wheat_bins_modes_meet_the_measurement():
     f = modes(load_scene("wheat-model-bin"), count=3)["frequencies"]
     np.testing.assert_allclose(f, [3.5, 7.0, 11.0], rtol=0.01)
     assert math.isclose(load_scene("wheat-model-bin").get("material.stiffness_exponent"), 1 / 3)
+
+
+def test_a_scene_without_the_law_writes_none_of_its_keys():
+    """A component a scene does not use writes nothing: the resolved scene (what a history stores) of a uniform
+    scene holds no key of the law, and its history is as before the law existed; a scene with it holds all."""
+    from sim.api import dump_toml
+
+    plain = dump_toml(load_scene("wheat-model-bin-thesis").data)
+    assert "unit_area_rigidity" in plain and "stiffness_" not in plain
+    used = dump_toml(load_scene("wheat-model-bin").data)
+    assert all(k in used for k in ("stiffness_law", "stiffness_exponent", "stiffness_reference_stress"))

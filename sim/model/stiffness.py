@@ -22,6 +22,10 @@ import numpy as np
 from sim.model.janssen import janssen
 
 LAWS = ("uniform", "stress-power")
+#: the stress-power law's exponent and reference stress (Pa) when the scene gives none (the keys have no
+#: schema default, so that a scene that does not use the law writes none of them into its history)
+DEFAULT_EXPONENT = 0.5
+DEFAULT_REFERENCE_STRESS = 1000.0
 
 
 def static_stress(scene, thickness, mass, g):
@@ -44,4 +48,5 @@ def stiffness_factor(scene, thickness, mass, g):
     if mat.get("stiffness_law", "uniform") == "uniform":
         return np.ones(len(mass))
     sigma = static_stress(scene, thickness, mass, g)
-    return (sigma / mat["stiffness_reference_stress"]) ** mat["stiffness_exponent"]
+    return ((sigma / mat.get("stiffness_reference_stress", DEFAULT_REFERENCE_STRESS))
+            ** mat.get("stiffness_exponent", DEFAULT_EXPONENT))

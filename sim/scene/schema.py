@@ -134,13 +134,14 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                              "`stiffness_reference_stress`)^`stiffness_exponent`, sigma the static vertical stress "
                              "the spring carries (Janssen's with `bin.diameter`, the overburden without): a packing "
                              "stiffens with its confining stress, Hertz-Mindlin contacts as sigma^(1/3), measured "
-                             "grains and sands as sigma^(0.4-0.6) (sim.model.stiffness)",
-                             choices=("uniform", "stress-power"), default="uniform"),
+                             "grains and sands as sigma^(0.4-0.6) (sim.model.stiffness); absent: uniform (a scene "
+                             "that does not use the law writes none of its keys)",
+                             choices=("uniform", "stress-power")),
         "stiffness_exponent": Key("float", "", "exponent n of the stress-power stiffness law (Hertz-Mindlin 1/3; "
-                                  "measured grains 0.4-0.6)", lo=0, hi=1.5, default=0.5,
+                                  "measured grains 0.4-0.6); absent: 0.5", lo=0, hi=1.5,
                                   needs='`material.stiffness_law` = "stress-power"'),
         "stiffness_reference_stress": Key("float", "Pa", "static stress at which the stress-power law's spring is "
-                                          "2 k_A sin^2(theta)", lo=0, lo_open=True, default=1000.0,
+                                          "2 k_A sin^2(theta); absent: 1000 Pa", lo=0, lo_open=True,
                                           needs='`material.stiffness_law` = "stress-power"'),
         "wall_friction": Key("float", "", "coefficient of friction mu of the bulk solid on the bin wall, for the "
                              "lateral pressure (Eq. 5-1; Table 5-1: 0.43 for wheat); default tan(friction_angle)",

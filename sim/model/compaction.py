@@ -77,8 +77,7 @@ import math
 
 import numpy as np
 
-from sim.model.janssen import janssen
-from sim.model.wall import janssen_constants
+from sim.model.wall import janssen_vertical_stress
 from sim.model.packing import FRICTION_REF, friction_term  # noqa: F401  FRICTION_REF re-exported
 from sim.model.twin import (  # noqa: F401  re-exported: the DEM twin's construction, formerly here
     DEM_DEFAULTS,
@@ -154,10 +153,7 @@ def reference_stress(scene, chain):
     overburden = chain.overburden
     if not comp["janssen"] or "diameter" not in scene.section("bin"):
         return overburden.copy()
-    k, mu = janssen_constants(scene)
-    depth = np.cumsum(chain.thickness)
-    g = scene.get("model.g", 9.81)
-    return janssen(depth, chain.material["bulk_density"], scene.get("bin.diameter"), k, mu, g) / k
+    return janssen_vertical_stress(scene, chain.thickness, chain.material["bulk_density"], scene.get("model.g", 9.81))
 
 
 #: the shipped calibration (``[compaction]`` defaults): the fit on every stored YADE run by

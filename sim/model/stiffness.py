@@ -19,8 +19,6 @@ Plain numpy; the scene schema checks the keys.
 
 import numpy as np
 
-from sim.model.janssen import janssen
-
 LAWS = ("uniform", "stress-power")
 #: the stress-power law's exponent and reference stress (Pa) when the scene gives none (the keys have no
 #: schema default, so that a scene that does not use the law writes none of them into its history)
@@ -31,15 +29,11 @@ DEFAULT_REFERENCE_STRESS = 1000.0
 def static_stress(scene, thickness, mass, g):
     """Pa: the static vertical stress each spring carries (spring i below layer i, top first):
     Janssen's at its depth with a bin diameter, else the overburden g (m_0 + ... + m_i)."""
-    from sim.model.wall import janssen_constants
+    from sim.model.wall import janssen_vertical_stress
 
-    overburden = g * np.cumsum(mass)
-    diameter = scene.get("bin.diameter")
-    if not diameter:
-        return overburden
-    k, mu = janssen_constants(scene)
-    rho = float(mass[0] / thickness[0])
-    return janssen(np.cumsum(thickness), rho, diameter, k, mu, g) / k
+    if not scene.get("bin.diameter"):
+        return g * np.cumsum(mass)
+    return janssen_vertical_stress(scene, thickness, float(mass[0] / thickness[0]), g)
 
 
 def stiffness_factor(scene, thickness, mass, g):

@@ -81,6 +81,14 @@ def janssen_constants(scene):
     return k, mu
 
 
+def janssen_vertical_stress(scene, thickness, rho, g):
+    """Pa: Janssen's static vertical stress p_h0 / K (Eq. 5-1) at the bottom of each layer, top first (spring i
+    carries layers 0..i: its depth is the sum of their thicknesses), in the scene's bin (``bin.diameter``; K and
+    mu by :func:`janssen_constants`)."""
+    k, mu = janssen_constants(scene)
+    return janssen(np.cumsum(thickness), rho, scene.get("bin.diameter"), k, mu, g) / k
+
+
 def wall_springs(scene, thickness):
     """Per-layer spring to the container (N/m per m^2), or None without a wall.
 

@@ -89,7 +89,7 @@ def _general():
             "general-seeds": [], "general-bins": [], "general-more": [], "general-stiffness": [],
             "general-grain": [], "general-walls": [], "general-scatter": [], "general-lift": [],
             "general-transfer": [], "general-above": [], "general-depth": [], "general-longer": [], "general-packings": [],
-            "general-groups": []}
+            "general-groups": [], "general-groups2": []}
     for mat in ("f15", "f35", "e03", "e08", "y5e7"):
         for g in ("1", "2"):
             runs["general-materials"].append((f"r20{mat}_30hz_gamma{g}", f"r20-{mat}", "1",
@@ -192,6 +192,14 @@ def _general():
     runs["general-groups"].append(("r40_30hz_gamma2_seed2", "r40", "2", ["--frequency", "30", "--gamma", "2"] + g3))
     runs["general-groups"].append(("r36d6_25hz_gamma0.7_seed2", "r36-d6", "2", ["--frequency", "25", "--gamma", "0.7"] + g3))
     runs["general-groups"].append(("r20mid_30hz_gamma1_seed2", "r20-mid", "2", ["--frequency", "30", "--gamma", "1"] + g3))
+    # the groups still with one packing each (the r22d4 bin, the tall bed, the long holds): a second packing
+    # of each, at the group's largest miss (r22d4 at Gamma 2.5) or its first case, for the DEM's scatter
+    # beside the group's figure; the long holds in the 6 mm bin (the cheapest) and at the r20 bin's Gamma 1.5
+    runs["general-groups2"] = [
+        ("r22d4_40hz_gamma2.5_seed2", "r22-d4", "2", ["--frequency", "40", "--gamma", "2.5"] + g3),
+        ("r36d6_25hz_gamma0.7_hold20s_seed2", "r36-d6", "2", ["--frequency", "25", "--gamma", "0.7"] + hold),
+        ("tall_30hz_gamma1_seed2", "r27-tall", "2", ["--frequency", "30", "--gamma", "1"] + g3),
+        ("r20_30hz_gamma1.5_hold20s_seed2", "r20", "2", ["--frequency", "30", "--gamma", "1.5"] + hold)]
     return runs
 
 
@@ -201,7 +209,7 @@ GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency"
                        "general-seeds", "general-bins", "general-more", "general-stiffness",
                        "general-grain", "general-walls", "general-scatter", "general-lift", "general-transfer",
                        "general-above", "general-depth", "general-longer",
-                       "general-packings", "general-groups")
+                       "general-packings", "general-groups", "general-groups2")
            for r in GENERAL_SUBSETS[k]]
 GENERAL_BY_NAME = {r[0]: r for r in GENERAL}
 

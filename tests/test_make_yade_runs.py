@@ -88,3 +88,20 @@ def test_the_shipped_list_matches_the_stored_campaign(mod, capsys):
     assert mod.main(["--list", "campaign"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == len(mod.CAMPAIGN) and all(line.startswith("done  ") for line in lines)
+
+
+def test_controls_are_stored_apart_from_the_shaken_cases(mod, fake, tmp_path):
+    """A control (a still bed, a relaxed run) goes to ``controls/``, where the compaction page does not
+    look for cases; a relaxed run passes ``--relax`` to vibrate.py after the deposit of its packing."""
+    data = tmp_path / "data"
+    assert mod.main(["r20_30hz_gamma1_relax1s_seed2", "r20_still_seed2", "--data", str(data)]) == 0
+    calls = fake()
+    assert [c[0] for c in calls] == ["deposit.py", "vibrate.py", "vibrate.py"]
+    assert calls[0][calls[0].index("--set") + 1] == "dem.seed=2"
+    relaxed = next(c for c in calls[1:] if "--relax" in c)
+    assert relaxed[relaxed.index("--relax") + 1] == "1" and relaxed[relaxed.index("--gamma") + 1] == "1"
+    still = next(c for c in calls[1:] if "--relax" not in c)
+    assert still[still.index("--gamma") + 1] == "0"
+    assert sorted(p.name for p in (data / "controls").iterdir()) == ["r20_30hz_gamma1_relax1s_seed2.h5",
+                                                                     "r20_still_seed2.h5"]
+    assert not (data / "general").exists() or not any((data / "general").glob("*relax*"))

@@ -128,6 +128,31 @@ def test_vibration_history(tiny):
         assert f["yade"].attrs["settlement"] == pytest.approx(s[-1], abs=1e-9)
 
 
+def test_relaxation_before_shaking_is_measured_apart(tiny, tmp_path):
+    """--relax T: the bed rests T without local damping before the drive; the settlement is counted
+    from its end (the state /yade/before), and the surface's drop during it is stored apart."""
+    rest, vib = tiny
+    pack = os.path.join(os.path.dirname(rest), "tiny.yade.gz")
+    out = tmp_path / "relaxed.h5"
+    r = yade("vibrate.py", pack, "--history", out, "--gamma", 0, "--frequency", 30, "--duration", 0.1,
+             "--rest", 0.05, "--relax", 0.2, "--record-interval", 0.01)
+    assert r.returncode == 0, r.stderr[-2000:]
+    with h5py.File(out, "r") as f, h5py.File(vib, "r") as g:
+        check_layout(f)
+        y, b = f["yade"].attrs, f["yade/before"].attrs
+        dt = float(y["timestep"])
+        assert y["relax_duration"] == pytest.approx(0.2, abs=dt)
+        # the drop is the surface before the relaxation less the surface the settlement starts from
+        assert y["relax_settlement"] == pytest.approx(y["relax_surface_height_before"] - b["surface_height"],
+                                                      abs=1e-12)
+        # the surface before the relaxation is the packing's own, as a run without it starts from
+        assert y["relax_surface_height_before"] == pytest.approx(g["yade/before"].attrs["surface_height"],
+                                                                 abs=1e-6)
+        assert f["observables"]["settlement"]["value"][0] == 0.0
+        # without --relax nothing is relaxed
+        assert g["yade"].attrs["relax_duration"] == 0.0 and g["yade"].attrs["relax_settlement"] == 0.0
+
+
 def test_stiffness_of_the_tiny_packing(tiny, tmp_path):
     """A gravity step of 20 % on the tiny packing (0.05-0.1 s settle, 0.03 s up, 0.03 s back):
     the history's layout and record, the JSON line = the /yade attrs, and the container

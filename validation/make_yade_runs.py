@@ -203,6 +203,28 @@ def _general():
     return runs
 
 
+def _controls():
+    """Controls of the DEM's own protocol (``controls/``, not shaken cases of the compaction page), each
+    run (name, scene bin, seed, vibrate.py arguments):
+
+    - still beds: the stored protocol with no drive (Gamma 0, 1.5 s, then the usual rest): a deposit
+      settled under local damping, shaken with none, may collapse by itself; how much, per bed;
+    - relaxed shaking: the r20 bin's second packing rested 1 s without local damping (``--relax``) before
+      30 Hz at Gamma 0.3, 1, 1.5, 3 for 3 s, beside the stored runs of that packing; and the relaxed bed
+      held still (does the relaxation end the collapse?).
+    """
+    still = ["--frequency", "30", "--gamma", "0", "--duration", "1.5"]
+    runs = [(f"{b.replace('-', '')}_still_seed{s}", b, s, still)
+            for b, s in (("r20", "1"), ("r20", "2"), ("r20-y5e7", "1"), ("r20-e03", "2"), ("r20-e08", "2"),
+                         ("r20-f15", "2"), ("r20-f35", "2"), ("r20-mid", "2"), ("r36-d6", "2"), ("r40", "2"),
+                         ("r22-d4", "2"))]
+    relax = ["--relax", "1", "--duration", "3", "--frequency", "30"]
+    runs += [(f"r20_30hz_gamma{g}_relax1s_seed2", "r20", "2", relax + ["--gamma", g]) for g in ("0", "0.3", "1", "1.5", "3")]
+    return runs
+
+
+CONTROLS = _controls()
+CONTROLS_BY_NAME = {r[0]: r for r in CONTROLS}
 GENERAL_SUBSETS = _general()
 #: the order of value: a first pass of each group, then the rest
 GENERAL = [r for k in ("general-materials", "general-holds", "general-frequency", "general-gamma",
@@ -302,6 +324,18 @@ class Plan:
         pack = self.packing(scene_bin, seed, rest)
         self.add(name, output, "vibrate.py", pack, scene_bin, args)
 
+    def control_run(self, name):
+        _, scene_bin, seed, args = CONTROLS_BY_NAME[name]
+        output = os.path.join(self.data, "controls", f"{name}.h5")
+        if os.path.exists(output) and not self.force:
+            return
+        if scene_bin == "r20" and seed == "1":
+            rest = os.path.join(self.data, "r20_rest.h5")
+        else:
+            rest = os.path.join(self.data, "general", f"{scene_bin}_seed{seed}_rest.h5")
+        os.makedirs(os.path.dirname(output), exist_ok=True)
+        self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, rest), scene_bin, args)
+
     def missing(self, *outputs):
         return self.force or not all(os.path.exists(o) for o in outputs)
 
@@ -330,6 +364,11 @@ class Plan:
         elif sel == "general":
             for r in GENERAL:
                 self.general_run(r[0])
+        elif sel == "controls":
+            for r in CONTROLS:
+                self.control_run(r[0])
+        elif sel in CONTROLS_BY_NAME:
+            self.control_run(sel)
         elif sel in GENERAL_SUBSETS:
             for r in GENERAL_SUBSETS[sel]:
                 self.general_run(r[0])

@@ -6,7 +6,12 @@
 The container (all its facets) moves with HarmonicMotionEngine, placed before
 NewtonIntegrator, phase chosen so that it starts at rest at its lowest point:
     z_floor(t) - z_floor(0) = A (1 - cos(w t)),   t from the start of shaking,
-i.e. it first moves up.  Local damping is 0 while shaking.  The duration (and each
+i.e. it first moves up.  Local damping is 0 while shaking.  With run.relax > 0 the bed
+first rests that long with the shaking's local damping (0) and the container still, and
+the settlement is measured from the end of that rest: a deposit settled under local
+damping dem.damping can collapse by itself once that damping is removed (a still bed,
+Gamma 0, does), and without the relaxation that collapse is counted as settlement.
+The relaxation's own drop of the surface is stored (attr relax_settlement).  The duration (and each
 amplitude step) is rounded to whole cycles, so the container ends at rest where it
 started; then it rests for run.rest seconds with local damping dem.damping and the
 final state is measured.  Observables are recorded every run.record_interval.
@@ -80,6 +85,7 @@ def main(argv):
     ap.add("--step-duration", "excitation.step_duration")
     ap.add("--duration", "run.duration")
     ap.add("--rest", "run.rest")
+    ap.add("--relax", "run.relax")
     ap.add("--record-interval", "run.record_interval")
     ap.add("--band-height", "measure.band_height")
     args, over = ap.parse(argv)
@@ -113,6 +119,18 @@ def main(argv):
     O.engines = db.engines(p["dem.damping"])
     O.run(20, True)  # forces are empty after loading: a few resting steps
     dt = O.dt
+    relax = {"relax_duration": 0.0, "relax_settlement": 0.0}
+    if p["run.relax"] > 0:
+        # the deposit without its local damping, container still: its own collapse, not counted
+        h_pre = db.full_measure(p, bed)[0]["surface_height"]
+        O.engines = db.engines(0.0)
+        n_relax = int(round(p["run.relax"] / dt))
+        O.run(n_relax, True)
+        h_post = db.full_measure(p, bed)[0]["surface_height"]
+        relax = {"relax_duration": n_relax * dt, "relax_settlement": h_pre - h_post,
+                 "relax_surface_height_before": h_pre}
+        dp.note("vibrate: relaxed %.3g s without local damping: surface %.4f -> %.4f m"
+                % (n_relax * dt, h_pre, h_post))
     src = "vibrate.py %s" % os.path.basename(args.packing)
     hist = History(args.history, p, src, observable_names(), db.CREATOR)
     hist.set_attrs(db.dem_attrs(p, bed))
@@ -150,6 +168,7 @@ def main(argv):
         "settlement_reference": "surface height of /yade/before (at rest, before shaking)",
         "start_time_in_packing": t0, "start_iter_in_packing": int(i0),
     })
+    hist.set_attrs(relax)
     clock = db.Clock()
 
     def sample():

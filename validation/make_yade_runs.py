@@ -211,7 +211,9 @@ def _controls():
       settled under local damping, shaken with none, may collapse by itself; how much, per bed;
     - relaxed shaking: the r20 bin's second packing rested 1 s without local damping (``--relax``) before
       30 Hz at Gamma 0.3, 1, 1.5, 3 for 3 s, beside the stored runs of that packing; and the relaxed bed
-      held still (does the relaxation end the collapse?).
+      held still (does the relaxation end the collapse?);
+    - the stiff bed (E 5e7 Pa) at Gamma 1, whose five packings scatter most: each still, and each relaxed
+      then shaken.
     """
     still = ["--frequency", "30", "--gamma", "0", "--duration", "1.5"]
     runs = [(f"{b.replace('-', '')}_still_seed{s}", b, s, still)
@@ -220,6 +222,11 @@ def _controls():
                          ("r22-d4", "2"))]
     relax = ["--relax", "1", "--duration", "3", "--frequency", "30"]
     runs += [(f"r20_30hz_gamma{g}_relax1s_seed2", "r20", "2", relax + ["--gamma", g]) for g in ("0", "0.3", "1", "1.5", "3")]
+    # the stiff bed at Gamma 1, whose five packings settle 1.4-3.0 mm: each packing still, and relaxed then
+    # shaken (is the packings' scatter their own collapse?)
+    runs += [(f"r20y5e7_still_seed{s}", "r20-y5e7", s, still) for s in ("2", "3", "4", "5")]
+    runs += [(f"r20y5e7_30hz_gamma1_relax1s_seed{s}", "r20-y5e7", s, relax + ["--gamma", "1"])
+             for s in ("1", "2", "3", "4", "5")]
     return runs
 
 

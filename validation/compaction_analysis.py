@@ -343,6 +343,48 @@ def seed_groups(rows):
     return [sorted(g, key=lambda r: r["name"]) for g in by_case(rows).values() if len(g) > 1]
 
 
+def packing_of(name, seed):
+    """A run's packing: its bin (the name's first part, with its material) and its seed."""
+    return name.split("_")[0], int(seed)
+
+
+def dem_controls(runs):
+    """The controls of the DEM's own protocol (``validation/data/yade/controls/``, make_yade_runs.py's
+    ``controls``), each a dict: ``name``, ``kind`` ("still": the stored protocol at Gamma 0; "relaxed": the
+    bed rested without local damping, ``--relax``, before the drive), ``packing`` (bin, seed), ``gamma``,
+    ``frequency``, ``fill`` (m, the deposit's surface before any of it), ``final`` (m, the settlement the
+    run counts), ``relax_drop`` (m, the surface's drop while relaxing), ``t_half`` (s, to half of
+    ``final``), and ``stored``: the name of the stored shaken run of the same packing, frequency, Gamma and
+    duration (None when there is none; for a still bed, that packing's stored runs are ``same_packing``,
+    name -> (gamma, final))."""
+    import h5py
+
+    out = []
+    for path in sorted(glob.glob(os.path.join(DATA, "controls", "*.h5"))):
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("status") != "complete":
+                continue
+            y = f["yade"].attrs
+            obs = f["observables/settlement"]
+            name = os.path.basename(path)[:-3]
+            relax = float(y.get("relax_duration", 0.0))
+            c = {"name": name, "path": os.path.relpath(path, ROOT), "packing": packing_of(name, y["seed"]),
+                 "gamma": float(y["gammas"][0]), "frequency": float(y["frequency"]),
+                 "duration": float(y["vibration_duration"]), "relax": relax,
+                 "relax_drop": float(y.get("relax_settlement", 0.0)), "final": float(y["settlement"]),
+                 "fill": float(y.get("relax_surface_height_before", y["surface_height_before"])),
+                 "count": int(y["particle_count"])}
+            c["kind"] = "relaxed" if relax > 0 else "still"
+            c["t_half"] = t_half(obs["time"][:], obs["value"][:], c["final"])
+        same = {n: r for n, r in runs.items() if packing_of(n, r["seed"]) == c["packing"]}
+        c["same_packing"] = {n: (r["gamma"], r["final"]) for n, r in sorted(same.items(), key=lambda i: i[1]["gamma"])}
+        match = [n for n, r in same.items() if abs(r["frequency"] - c["frequency"]) < 1e-9
+                 and abs(r["gamma"] - c["gamma"]) < 1e-6 and abs(r["duration"] - c["duration"]) < 0.05]
+        c["stored"] = match[0] if match else None
+        out.append(c)
+    return out
+
+
 #: the densest fraction's step (absolute) of :func:`twin_sensitivity`; a twin moved by more than
 #: SENS_TOL is named on the page
 SENS_DELTA, SENS_TOL = 1e-5, 0.01

@@ -11,7 +11,8 @@ import math
 import numpy as np
 
 from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
-                                 MEASURED_MAX, by_case, case_name, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL, dem_runs,
+                                 MEASURED_MAX, by_case, case_name, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL, dem_controls,
+                                 dem_runs, packing_of,
                                  final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
                                  structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
 from report_template import Pick, Seq, each, header, one, optional, span
@@ -277,12 +278,116 @@ def collapse_numbers(rows, runs):
                   for r in others], "collapse_seed", sep="")
     _, out = model_run(runs[a["name"]])
     lay_early = float(np.interp(COLLAPSE_CYCLES / a["frequency"], out["time"], out["settlement"]))
+    # the same packings held still (the controls), where stored
+    packs = {packing_of(r["name"], runs[r["name"]]["seed"]) for r in [a] + others}
+    held = sorted((c["packing"][1], c["final"]) for c in dem_controls(runs) if c["kind"] == "still" and c["packing"] in packs)
+    if held:
+        still = one("collapse_still", still=Seq([1e3 * v for _, v in held]), seeds=Seq([sd for sd, _ in held]))
+    else:
+        still = one("collapse_nostill", gamma=a["gamma"])
     return each([{"name": a["name"], "gamma": a["gamma"], "err": a["rel_error"],
                   "err_cv": max((e["final_error"] for e in a["cv"].values()), key=abs, default=float("nan")),
                   "dem_early": 1e3 * early(runs[a["name"]]), "cycles": COLLAPSE_CYCLES, "dem": 1e3 * a["dem_settlement"],
                   "duration": a["duration"], "gamma_b": b["gamma"], "dem_b_early": 1e3 * early(runs[b["name"]]),
                   "dem_b": 1e3 * b["dem_settlement"], "lay_early": 1e3 * lay_early,
-                  "lay": 1e3 * a["layered_settlement"], "other_seeds": seeds}], "collapse")
+                  "lay": 1e3 * a["layered_settlement"], "other_seeds": seeds, "still": still}], "collapse")
+
+
+#: a still bed "collapses" when it settles more than this share of its fill: 0.73 mm in the r20 bed,
+#: about a seventh of its grain, above the surface's own noise (a still bed's surface may rise by a few
+#: tenths of a millimetre as its top rearranges)
+COLLAPSE_SHARE = 0.01
+#: the stiff bed whose packings' scatter the relaxed runs test, and its drive
+STIFF_BIN, STIFF_GAMMA = "r20y5e7", 1.0
+
+
+def _material(run):
+    """A run's material in words: the base, or what differs from it."""
+    if run["friction"] != 25.0:
+        return f"friction {run['friction']:g} deg"
+    if run["en"] != 0.5:
+        return f"restitution {run['en']:g}"
+    if run["young"] != 1e7:
+        return f"E {run['young']:g} Pa"
+    return "base"
+
+
+def _mean_sd(values):
+    v = np.asarray(values, dtype=float)
+    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else float("nan")
+
+
+def controls_numbers(rows, runs, controls):
+    """The DEM's own protocol against its controls (``compaction_analysis.dem_controls``): the still beds'
+    own collapse beside the same packings' stored runs, the relaxed runs beside the stored ones and the
+    shipped law, the stiff bed's packings with and without the relaxation. Empty without controls."""
+    import tomllib
+
+    if not controls:
+        return ""
+    by_row = {r["name"]: r for r in rows}
+    still = [c for c in controls if c["kind"] == "still"]
+    relaxed = [c for c in controls if c["kind"] == "relaxed"]
+    any_run = next(iter(runs.values()))
+    damping = tomllib.loads(any_run["toml"]).get("dem", {}).get("damping", 0.2)
+
+    def material_of(c):
+        same = [runs[n] for n in c["same_packing"]]
+        return _material(same[0]) if same else "-"
+
+    def packing_runs(c, limit=4):
+        items = [(g, v) for n, (g, v) in c["same_packing"].items() if runs[n]["frequency"] == 30.0
+                 and abs(runs[n]["duration"] - 3.0) < 0.05][:limit]
+        return Seq([f"{g:g}: {1e3 * v:.2f}" for g, v in items], sep="; ", empty="-")
+
+    still_rows = [{"bin": c["packing"][0], "seed": c["packing"][1], "material": material_of(c), "count": c["count"],
+                   "fill_mm": 1e3 * c["fill"], "still_mm": 1e3 * c["final"], "share": c["final"] / c["fill"],
+                   "t_half": optional(c["t_half"] if c["final"] / c["fill"] > COLLAPSE_SHARE else None, "t_half"),
+                   "stored": packing_runs(c)} for c in still]
+    collapsed = [c for c in still if c["final"] / c["fill"] > COLLAPSE_SHARE]
+    # the still bed beside the same packing's slowest drive at 30 Hz
+    low = []
+    for c in collapsed:
+        at30 = [(g, v, n) for n, (g, v) in c["same_packing"].items() if runs[n]["frequency"] == 30.0]
+        if at30:
+            g, v, n = min(at30)
+            low.append({"bin": c["packing"][0], "seed": c["packing"][1], "still": 1e3 * c["final"], "name": n,
+                        "gamma": g, "stored": 1e3 * v, "ratio": c["final"] / v})
+    relaxed_rows = []
+    for c in relaxed:
+        st = runs.get(c["stored"]) if c["stored"] else None
+        lay = by_row[c["stored"]]["layered_settlement"] if c["stored"] in by_row else None
+        relaxed_rows.append({"name": c["name"], "bin": c["packing"][0], "seed": c["packing"][1], "gamma": c["gamma"],
+                             "relax": c["relax"], "drop": 1e3 * c["relax_drop"], "final": 1e3 * c["final"],
+                             "stored": optional(1e3 * st["final"] if st else None, "mm2"),
+                             "diff": optional(c["final"] / st["final"] - 1.0 if st and st["final"] > 0 else None,
+                                              "pct"),
+                             "lay": optional(1e3 * lay if lay is not None else None, "mm2"),
+                             "lay_err": optional(lay / c["final"] - 1.0 if lay is not None and c["final"] > 0
+                                                 else None, "pct")})
+    stiff = [c for c in relaxed if c["packing"][0] == STIFF_BIN and abs(c["gamma"] - STIFF_GAMMA) < 1e-9
+             and c["stored"]]
+    stiff_text = ""
+    if len(stiff) > 1:
+        stored = [runs[c["stored"]]["final"] for c in stiff]
+        rel = [c["final"] for c in stiff]
+        sm, ss = _mean_sd(stored)
+        rm, rs = _mean_sd(rel)
+        still_stiff = [c for c in still if c["packing"][0] == STIFF_BIN]
+        stiff_text = one("controls_stiff", bin=STIFF_BIN, gamma=STIFF_GAMMA, n=len(stiff),
+                         stored_mean=1e3 * sm, stored_sd=1e3 * ss, stored_cv=ss / sm, rel_mean=1e3 * rm,
+                         rel_sd=1e3 * rs, rel_cv=rs / rm, drops=span([1e3 * c["relax_drop"] for c in stiff]),
+                         relax=stiff[0]["relax"], n_still=len(still_stiff),
+                         still=span([1e3 * c["final"] for c in still_stiff]) if still_stiff else span([0.0]),
+                         less=Pick(rs / rm < ss / sm))
+    return one("controls", damping=damping, n_still=len(still), n_collapsed=len(collapsed),
+               share=COLLAPSE_SHARE,
+               still_span=span([1e3 * c["final"] for c in collapsed] or [0.0]),
+               pct_span=span([c["final"] / c["fill"] for c in collapsed] or [0.0]),
+               t_span=span([c["t_half"] for c in collapsed if c["t_half"] is not None] or [0.0]),
+               quiet=Seq([f"{c['packing'][0]} seed {c['packing'][1]}" for c in still if c not in collapsed]),
+               still_table=each(still_rows, "controls_still"), low=each(low, "controls_low", sep=" "),
+               relaxed_table=each(relaxed_rows, "controls_relaxed"), stiff_text=stiff_text)
 
 
 #: the braced bed's run and its run at the stronger drive
@@ -500,6 +605,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs, cv), "above_text": above_numbers(rows, runs),
         "collapse_text": collapse_numbers(rows, runs),
+        "controls_text": controls_numbers(rows, runs, dem_controls(runs)),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
         "wall_text": wall_numbers(rows, runs, quick), "twin_wall_kind": TWIN_WALL,
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],

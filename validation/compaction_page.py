@@ -74,6 +74,8 @@ REPORT = [
     "## Long holds",
     "{hold_text}",
     "{hold_summary}",
+    "## The DEM beds' own collapse",
+    "{controls_text}",
     "## Where the law fails",
     "{fails_text}",
     "{collapse_text}",
@@ -218,13 +220,50 @@ ITEMS.update({
     "collapse": "The slowest drive: {name} (Gamma {gamma:g}; {err:+.0%} with the shipped fit, {err_cv:+.0%} at worst "
                 "held out). The DEM bed settles {dem_early:.2f} mm in its first {cycles:d} cycles and then no more "
                 "({dem:.2f} mm at the end of {duration:g} s), while the same bed at Gamma {gamma_b:g} settles "
-                "{dem_b_early:.2f} mm in those cycles and creeps on to {dem_b:.2f} mm.{other_seeds} The first cycles of any drive "
-                "collapse the loose poured structure, and at Gamma {gamma:g} nothing follows: a one-time collapse, "
-                "not a rate, which a law driven by the drive cannot give at so weak a drive (the law: "
+                "{dem_b_early:.2f} mm in those cycles and creeps on to {dem_b:.2f} mm.{other_seeds} {still} (the law: "
                 "{lay_early:.2f} mm after those cycles, {lay:.2f} mm at the end).",
     "collapse_seed": " From the packing of seed {seed:d} the same drive settles {early:.2f} mm in those cycles and "
-                     "{final:.2f} mm at the end ({err:+.0%} with the shipped fit): {again:the same collapse, so it is the "
-                     "drive's, not one packing's event|no such collapse, so it is one packing's event}.",
+                     "{final:.2f} mm at the end ({err:+.0%} with the shipped fit): {again:the same collapse|no such "
+                     "collapse}.",
+    "collapse_still": "Held still, with no drive at all, the same packings settle {still:.2f} mm (seeds {seeds}; "
+                      "the next section): the collapse is the poured bed's own, released when the shaking's protocol "
+                      "removes the deposit's local damping, not the drive's, and a law driven by the drive cannot "
+                      "give it",
+    "collapse_nostill": "The first cycles of any drive collapse the loose poured structure, and at Gamma {gamma:g} "
+                        "nothing follows: a one-time collapse, not a rate, which a law driven by the drive cannot give "
+                        "at so weak a drive",
+    "controls": "Each DEM bed is poured and settled with local damping {damping:g} (the deposit ends when its "
+                "unbalanced force is small), then shaken with none (yade_scripts/README.md). Held still instead, the "
+                "same protocol with no drive at all (`validation/data/yade/controls/`, `make_yade_runs.py controls`), "
+                "{n_collapsed:d} of {n_still:d} beds settle by themselves, more than {share:.1%} of their fill: "
+                "{still_span:.2f} mm, {pct_span:.1%} of the fill, half of it within {t_span:.2f} s of the start "
+                "(the beds that stay: {quiet}). A deposit settled under that damping is not at rest without it: "
+                "it was still creeping when the deposit ended, and without the damping the creep runs into a "
+                "collapse. What the stored runs count as settlement holds that collapse, which is the bed's own and "
+                "not the drive's. Beside the same packing's slowest stored drive at the same frequency: {low}\n\n"
+                + "| bin | seed | material | spheres | fill (mm) | held still (mm) | of the fill | still t1/2 (s) | "
+                  "the packing's stored runs (Gamma: mm) |\n|---|---|---|---|---|---|---|---|---|\n{still_table}\n\n"
+                "Relaxed first (`vibrate.py --relax`: the bed rests without local damping and the container still, "
+                "and the settlement counts from the end of that rest), then shaken as the stored runs were; beside "
+                "them the stored run of the same packing and drive, and the shipped law's twin of that run:\n\n"
+                + "| run | Gamma | relaxed for (s) | drop while relaxing (mm) | settlement after it (mm) | "
+                  "stored run (mm) | relaxed against stored | shipped law (mm) | law against relaxed |\n"
+                  "|---|---|---|---|---|---|---|---|---|\n{relaxed_table}\n\n{stiff_text}",
+    "controls_still": "| {bin} | {seed:d} | {material} | {count:d} | {fill_mm:.1f} | {still_mm:.2f} | {share:.1%} | "
+                      "{t_half} | {stored} |",
+    "controls_low": "{bin} seed {seed:d} held still settles {still:.2f} mm, its run at Gamma {gamma:g} ({name}) "
+                    "{stored:.2f} mm ({ratio:.0%} of it without any drive).",
+    "controls_relaxed": "| {name} | {gamma:g} | {relax:g} | {drop:.2f} | {final:.2f} | {stored} | {diff} | {lay} | "
+                        "{lay_err} |",
+    "controls_stiff": "The stiff bed {bin} at Gamma {gamma:g}, whose packings scatter most: as stored, its {n:d} "
+                      "packings settle {stored_mean:.2f} +- {stored_sd:.2f} mm (scatter {stored_cv:.0%}); held "
+                      "still, {n_still:d} of them settle {still:.2f} mm; relaxed for {relax:g} s first (they drop "
+                      "{drops:.2f} mm while relaxing), they settle {rel_mean:.2f} +- {rel_sd:.2f} mm (scatter "
+                      "{rel_cv:.0%}): {less:the relaxation narrows the packings' scatter, so much of it was their own "
+                      "collapse|the relaxation does not narrow the packings' scatter, so it is not their own "
+                      "collapse}.",
+    "mm2": "{v:.2f}",
+    "pct": "{v:+.0%}",
     "braced": "The bed braced by its walls: {name} ({err:+.0%} with the shipped twin and fit, {err_cv:+.0%} at worst "
               "held out; at Gamma {gamma_b:g} {err_b:+.0%}). Its DEM floor carries {ratio:.2f} of the weight at rest "
               "(the tall r27 bed's {ratio_tall:.2f}): the walls hold the rest by friction, and the column, {fill:.0f} mm "

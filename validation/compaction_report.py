@@ -79,9 +79,10 @@ _STIFF_LIFT = ("a stiffer material just above lift-off (Gamma 1.5, at 30 and at 
                "two thirds of the base bed's there, which the flight factor now carries on average, but their packings "
                "scatter (E 5e7 Pa at 30 Hz: 6.5 and 4.2 mm) and a fold without the stiff beds or the flight factor "
                "settles them as the base material")
-_COLLAPSE = ("the poured bed collapses in its first cycles at Gamma 0.3 and then stops (both packings stored): a "
-             "one-time collapse of the poured structure, which a law driven by the drive, damped by the strain "
-             "factor at so weak a drive, does not have")
+_COLLAPSE = ("the poured bed collapses in its first cycles at Gamma 0.3 and then stops (both packings stored); held "
+             "still, with no drive, the same packings collapse about as much (validation/data/yade/controls/): the "
+             "collapse is the deposit's own, released when the shaking's protocol removes the local damping it was "
+             "settled with, which a law driven by the drive does not have")
 _BRACED = ("a deep narrow bed whose walls carry most of its weight at rest (the DEM's floor takes about a quarter): "
            "the twin has no wall friction in its dynamics, so its long column of layers rings and compacts at Gamma 1 "
            "about as much as at Gamma 2, while the DEM's braced column compacts half as much there; the "

@@ -227,6 +227,14 @@ def _controls():
     runs += [(f"r20y5e7_still_seed{s}", "r20-y5e7", s, still) for s in ("2", "3", "4", "5")]
     runs += [(f"r20y5e7_30hz_gamma1_relax1s_seed{s}", "r20-y5e7", s, relax + ["--gamma", "1"])
              for s in ("1", "2", "3", "4", "5")]
+    # every other packing of the stored runs held still, the most cases per CPU second first: the part of
+    # each stored settlement that is its packing's own
+    runs += [(f"{b.replace('-', '')}_still_seed{s}".replace("r27tall", "tall"), b, s, still) for b, s in (
+        ("r27", "1"), ("r20-e08", "1"), ("r20-f15", "1"), ("r20-f35", "1"), ("r20-y1e8", "1"), ("r36-d6", "1"),
+        ("r20-e03", "1"), ("r20-mid", "1"), ("r20", "3"), ("r20-y1e8", "2"), ("r20-y1e8", "3"), ("r20-y1e8", "4"),
+        ("r20-y1e8", "5"), ("r22-d4", "1"), ("r36-d6-y5e7", "1"), ("r27", "2"), ("r27", "3"), ("r40", "1"),
+        ("r20-deep", "1"), ("r20-deep", "2"), ("r27-y5e7", "1"), ("r36-d6-e03", "1"), ("r36-d6-e08", "1"),
+        ("r36-d6-f15", "1"), ("r36-d6-f35", "1"), ("r27-tall", "1"))]
     return runs
 
 
@@ -336,10 +344,13 @@ class Plan:
         output = os.path.join(self.data, "controls", f"{name}.h5")
         if os.path.exists(output) and not self.force:
             return
-        if scene_bin == "r20" and seed == "1":
-            rest = os.path.join(self.data, "r20_rest.h5")
-        else:
-            rest = os.path.join(self.data, "general", f"{scene_bin}_seed{seed}_rest.h5")
+        # the packing's stored deposit, wherever its campaign keeps it (a new one goes to general/)
+        short = {v: k for k, v in SCENE_BIN.items()}.get(scene_bin, scene_bin)
+        stored = [os.path.join(self.data, f"{scene_bin}_rest.h5")] if seed == "1" else []
+        stored += [os.path.join(self.camp, f"{short}_rest.h5")] if seed == "1" and short in SCENE_BIN else []
+        stored += [os.path.join(self.camp, f"{scene_bin}_seed{seed}_rest.h5"),
+                   os.path.join(self.data, "general", f"{scene_bin}_seed{seed}_rest.h5")]
+        rest = next((r for r in stored if os.path.exists(r)), stored[-1])
         os.makedirs(os.path.dirname(output), exist_ok=True)
         self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, rest), scene_bin, args)
 

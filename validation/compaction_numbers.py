@@ -354,7 +354,7 @@ def controls_numbers(rows, runs, controls):
             low.append({"bin": c["packing"][0], "seed": c["packing"][1], "still": 1e3 * c["final"], "name": n,
                         "gamma": g, "stored": 1e3 * v, "ratio": c["final"] / v})
     relaxed_rows = []
-    for c in relaxed:
+    for c in sorted(relaxed, key=lambda c: (c["packing"], c["gamma"])):
         st = runs.get(c["stored"]) if c["stored"] else None
         lay = by_row[c["stored"]]["layered_settlement"] if c["stored"] in by_row else None
         relaxed_rows.append({"name": c["name"], "bin": c["packing"][0], "seed": c["packing"][1], "gamma": c["gamma"],
@@ -365,6 +365,25 @@ def controls_numbers(rows, runs, controls):
                              "lay": optional(1e3 * lay if lay is not None else None, "mm2"),
                              "lay_err": optional(lay / c["final"] - 1.0 if lay is not None and c["final"] > 0
                                                  else None, "pct")})
+    # additivity: the relaxation's drop plus the relaxed run's settlement against the stored run
+    added = [(c["relax_drop"] + c["final"]) / runs[c["stored"]]["final"] - 1.0 for c in relaxed
+             if c["stored"] and c["packing"] in {d["packing"] for d in collapsed}]
+    additive = one("controls_additive", n=len(added), span=span(added)) if added else ""
+    # the stored runs of the packings that collapse held still: their settlement less that collapse (the
+    # drive's part, if the two add as the relaxed runs say) against the shipped law
+    own = {c["packing"]: c["final"] for c in collapsed}
+    drive = [(r, own[packing_of(r["name"], runs[r["name"]]["seed"])]) for r in rows
+             if packing_of(r["name"], runs[r["name"]]["seed"]) in own]
+    drive_text = ""
+    if drive:
+        drive_text = one("controls_drive", n=len(drive), n_packings=len(own),
+                         share=span([c / r["dem_settlement"] for r, c in drive]),
+                         err_stored=float(np.mean([abs(r["layered_settlement"] / r["dem_settlement"] - 1.0)
+                                                   for r, _ in drive])),
+                         err_drive=float(np.mean([abs(r["layered_settlement"] / (r["dem_settlement"] - c) - 1.0)
+                                                  for r, c in drive if r["dem_settlement"] > c])),
+                         n_pos=sum(r["dem_settlement"] > c for r, c in drive),
+                         over=sum(r["layered_settlement"] > r["dem_settlement"] - c for r, c in drive))
     stiff = [c for c in relaxed if c["packing"][0] == STIFF_BIN and abs(c["gamma"] - STIFF_GAMMA) < 1e-9
              and c["stored"]]
     stiff_text = ""
@@ -387,7 +406,8 @@ def controls_numbers(rows, runs, controls):
                t_span=span([c["t_half"] for c in collapsed if c["t_half"] is not None] or [0.0]),
                quiet=Seq([f"{c['packing'][0]} seed {c['packing'][1]}" for c in still if c not in collapsed]),
                still_table=each(still_rows, "controls_still"), low=each(low, "controls_low", sep=" "),
-               relaxed_table=each(relaxed_rows, "controls_relaxed"), stiff_text=stiff_text)
+               relaxed_table=each(relaxed_rows, "controls_relaxed"), stiff_text=stiff_text, additive=additive,
+               drive_text=drive_text)
 
 
 #: the braced bed's run and its run at the stronger drive

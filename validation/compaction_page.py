@@ -248,7 +248,18 @@ ITEMS.update({
                 "them the stored run of the same packing and drive, and the shipped law's twin of that run:\n\n"
                 + "| run | Gamma | relaxed for (s) | drop while relaxing (mm) | settlement after it (mm) | "
                   "stored run (mm) | relaxed against stored | shipped law (mm) | law against relaxed |\n"
-                  "|---|---|---|---|---|---|---|---|---|\n{relaxed_table}\n\n{stiff_text}",
+                  "|---|---|---|---|---|---|---|---|---|\n{relaxed_table}\n\n{additive}{stiff_text}\n\n"
+                "{drive_text}",
+    "controls_additive": "The drop while relaxing and the relaxed run's settlement add up to the stored run's "
+                         "within {span:+.0%} ({n:d} runs of a packing that collapses): the bed's own collapse and the "
+                         "drive's compaction add, and the stored settlement is the sum. ",
+    "controls_drive": "The law was fitted to the settlement as stored, the packings' own collapse in it. Over the "
+                      "{n:d} stored runs of the {n_packings:d} packings that collapse held still, that collapse is "
+                      "{share:.0%} of the stored settlement; the shipped law misses their stored settlement by "
+                      "{err_stored:.1%} on average and their settlement less the collapse (the drive's part) by "
+                      "{err_drive:.1%} (over the {n_pos:d} with a part left), above it in {over:d} of the {n:d}. The cure is in the DEM, not in the law: the "
+                      "campaign rerun with `--relax` (or each packing's collapse measured held still and taken "
+                      "off), and the law refitted to the drive's part.",
     "controls_still": "| {bin} | {seed:d} | {material} | {count:d} | {fill_mm:.1f} | {still_mm:.2f} | {share:.1%} | "
                       "{t_half} | {stored} |",
     "controls_low": "{bin} seed {seed:d} held still settles {still:.2f} mm, its run at Gamma {gamma:g} ({name}) "

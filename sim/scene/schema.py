@@ -370,6 +370,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                               "least this many steps",
                              lo=2, hi=1000, default=8),
         "rest": Key("float", "s", "YADE scripts only: rest after the vibration", lo=0),
+        "relax": Key("float", "s", "YADE scripts only: rest without local damping before the vibration (the "
+                     "settlement counts from its end)", lo=0),
         "settle_max": Key("float", "s", "YADE scripts only: longest settling of the deposit", lo=0, lo_open=True),
         "unbalanced_max": Key("float", "", "YADE scripts only: settled below this unbalanced force", lo=0,
                               lo_open=True),

@@ -211,3 +211,14 @@ def test_a_flags_amplitude_replaces_the_scenes_gamma_and_both_flags_are_refused(
     assert over["excitation.gamma"] == [2.0]
     with pytest.raises(dem_params.UsageError, match="not both"):
         dem_params.resolve(parsed("--amplitude", "0.4e-3", "--gamma", "1.5"))
+
+
+def test_every_key_of_a_dem_scene_is_a_key_of_the_package():
+    """A DEM run's scene (every key the YADE scripts resolve, as its history stores it) is a scene the
+    package reads: the compaction page builds each run's twin from it, so a key new to the scripts must
+    be known to sim.scene.schema too (a YADE-only key is accepted and ignored by the layered model)."""
+    from sim.scene.schema import ALL_KEYS
+
+    resolved = dem_params.resolve({})
+    missing = sorted(k for k in resolved if k in dem_params.SCHEMA and k != "name" and k not in ALL_KEYS)
+    assert missing == []

@@ -348,6 +348,34 @@ def packing_of(name, seed):
     return name.split("_")[0], int(seed)
 
 
+#: the end of a deposit over which its surface's creep is measured (s)
+CREEP_WINDOW = 0.05
+
+
+def _deposit_key(attrs):
+    """What tells one deposit from another in a history's ``/yade`` attrs (its bed, material and seed)."""
+    return tuple(round(float(attrs[k]), 9) for k in ("seed", "particle_count", "bin_diameter", "particle_diameter",
+                                                     "young", "en", "friction_angle"))
+
+
+def _deposits():
+    """deposit key -> the surface's rate of fall (m/s) over the last :data:`CREEP_WINDOW` of every stored
+    deposit (``*_rest.h5``): how far from rest a deposit was when it was declared settled."""
+    import h5py
+
+    out = {}
+    for path in sorted(glob.glob(os.path.join(DATA, "**", "*_rest.h5"), recursive=True)):
+        with h5py.File(path, "r") as f:
+            if "yade" not in f or "observables/surface_height" not in f:
+                continue
+            g = f["observables/surface_height"]
+            t = g["time"][:] if "time" in g else f["observables/coordination_number/time"][:]
+            h = g["value"][:]
+            i = int(np.searchsorted(t, t[-1] - CREEP_WINDOW))
+            out.setdefault(_deposit_key(f["yade"].attrs), float((h[i] - h[-1]) / (t[-1] - t[i])))
+    return out
+
+
 def dem_controls(runs):
     """The controls of the DEM's own protocol (``validation/data/yade/controls/``, make_yade_runs.py's
     ``controls``), each a dict: ``name``, ``kind`` ("still": the stored protocol at Gamma 0; "relaxed": the
@@ -360,6 +388,7 @@ def dem_controls(runs):
     import h5py
 
     out = []
+    deposits = _deposits()
     for path in sorted(glob.glob(os.path.join(DATA, "controls", "*.h5"))):
         with h5py.File(path, "r") as f:
             if f.attrs.get("status") != "complete":
@@ -375,6 +404,7 @@ def dem_controls(runs):
                  "fill": float(y.get("relax_surface_height_before", y["surface_height_before"])),
                  "count": int(y["particle_count"])}
             c["kind"] = "relaxed" if relax > 0 else "still"
+            c["creep"] = deposits.get(_deposit_key(y))
             c["t_half"] = t_half(obs["time"][:], obs["value"][:], c["final"])
         same = {n: r for n, r in runs.items() if packing_of(n, r["seed"]) == c["packing"]}
         c["same_packing"] = {n: (r["gamma"], r["final"]) for n, r in sorted(same.items(), key=lambda i: i[1]["gamma"])}

@@ -12,7 +12,7 @@ import numpy as np
 
 from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
                                  MEASURED_MAX, by_case, case_name, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL, dem_controls,
-                                 dem_runs, packing_of,
+                                 CREEP_WINDOW, dem_runs, packing_of,
                                  final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
                                  structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
 from report_template import Pick, Seq, each, header, one, optional, span
@@ -399,7 +399,15 @@ def controls_numbers(rows, runs, controls):
                          relax=stiff[0]["relax"], n_still=len(still_stiff),
                          still=span([1e3 * c["final"] for c in still_stiff]) if still_stiff else span([0.0]),
                          less=Pick(rs / rm < ss / sm))
+    creep = [1e3 * c["creep"] for c in still if c["creep"] is not None]
+
+    def creep_of(group):
+        v = [1e3 * c["creep"] for c in group if c["creep"] is not None]
+        return span(v or [float("nan")])
     return one("controls", damping=damping, n_still=len(still), n_collapsed=len(collapsed),
+               creep_med=float(np.median(creep)) if creep else float("nan"),
+               creep_span=span(creep or [float("nan")]), window=CREEP_WINDOW, creep_collapsed=creep_of(collapsed),
+               creep_quiet=creep_of([c for c in still if c not in collapsed]),
                share=COLLAPSE_SHARE,
                still_span=span([1e3 * c["final"] for c in collapsed] or [0.0]),
                pct_span=span([c["final"] / c["fill"] for c in collapsed] or [0.0]),

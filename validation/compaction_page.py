@@ -226,7 +226,7 @@ ITEMS.update({
                      "{final:.2f} mm at the end ({err:+.0%} with the shipped fit): {again:the same collapse|no such "
                      "collapse}.",
     "collapse_still": "Held still, with no drive at all, the same packings settle {still:.2f} mm (seeds {seeds}; "
-                      "the next section): the collapse is the poured bed's own, released when the shaking's protocol "
+                      "the DEM beds' own collapse, above): the collapse is the poured bed's own, released when the shaking's protocol "
                       "removes the deposit's local damping, not the drive's, and a law driven by the drive cannot "
                       "give it",
     "collapse_nostill": "The first cycles of any drive collapse the loose poured structure, and at Gamma {gamma:g} "
@@ -237,9 +237,11 @@ ITEMS.update({
                 "same protocol with no drive at all (`validation/data/yade/controls/`, `make_yade_runs.py controls`), "
                 "{n_collapsed:d} of {n_still:d} beds settle by themselves, more than {share:.1%} of their fill: "
                 "{still_span:.2f} mm, {pct_span:.1%} of the fill, half of it within {t_span:.2f} s of the start "
-                "(the beds that stay: {quiet}). A deposit settled under that damping is not at rest without it: "
-                "it was still creeping when the deposit ended, and without the damping the creep runs into a "
-                "collapse. What the stored runs count as settlement holds that collapse, which is the bed's own and "
+                "(the beds that stay: {quiet}). No deposit was at rest when it was declared settled: under the "
+                "damping its surface was still falling, at {creep_med:.2f} mm/s (median; {creep_span:.2f} mm/s) over "
+                "its last {window:g} s. Without the damping some beds collapse and some stay, and that rate does "
+                "not tell which ({creep_collapsed:.2f} mm/s for the beds that collapse, {creep_quiet:.2f} mm/s for "
+                "the others). What the stored runs count as settlement holds that collapse, which is the bed's own and "
                 "not the drive's. Beside the same packing's slowest stored drive at the same frequency: {low}\n\n"
                 + "| bin | seed | material | spheres | fill (mm) | held still (mm) | of the fill | still t1/2 (s) | "
                   "the packing's stored runs (Gamma: mm) |\n|---|---|---|---|---|---|---|---|---|\n{still_table}\n\n"

@@ -80,9 +80,10 @@ SCHEMA = {
                             "interval between recorded samples"),
     "run.rest": ("float", 0.15, 0.0, 10.0, "s", False,
                  "rest after vibration (container still, local damping on)"),
-    "run.relax": ("float", 0.0, 0.0, 10.0, "s", False,
+    "run.relax": ("float", None, 0.0, 10.0, "s", False,
                   "rest before shaking with the shaking's local damping (0), container still; the "
-                  "settlement is measured from its end (0: none, the stored campaign's protocol)"),
+                  "settlement is measured from its end (absent or 0: none, the stored campaigns' "
+                  "protocol; absent, the key is not written into the history's scene)"),
     "run.settle_max": ("float", 4.0, 0.01, 100.0, "s", False,
                        "maximum settling time of the deposit"),
     "run.unbalanced_max": ("float", 0.01, 1e-6, 1.0, "1", True,

@@ -120,7 +120,7 @@ def main(argv):
     O.run(20, True)  # forces are empty after loading: a few resting steps
     dt = O.dt
     relax = {"relax_duration": 0.0, "relax_settlement": 0.0}
-    if p["run.relax"] > 0:
+    if (p["run.relax"] or 0.0) > 0:
         # the deposit without its local damping, container still: its own collapse, not counted
         h_pre = db.full_measure(p, bed)[0]["surface_height"]
         O.engines = db.engines(0.0)

@@ -299,6 +299,8 @@ def collapse_numbers(rows, runs):
 COLLAPSE_SHARE = 0.01
 #: the stiff bed whose packings' scatter the relaxed runs test, and its drive
 STIFF_BIN, STIFF_GAMMA = "r20y5e7", 1.0
+#: the relaxation "narrows" the packings' scatter when the relaxed runs' is below this share of the stored
+NARROWER = 0.75
 
 
 def _material(run):
@@ -398,7 +400,7 @@ def controls_numbers(rows, runs, controls):
                          rel_sd=1e3 * rs, rel_cv=rs / rm, drops=span([1e3 * c["relax_drop"] for c in stiff]),
                          relax=stiff[0]["relax"], n_still=len(still_stiff),
                          still=span([1e3 * c["final"] for c in still_stiff]) if still_stiff else span([0.0]),
-                         less=Pick(rs / rm < ss / sm))
+                         less=Pick(rs / rm < NARROWER * ss / sm))
     creep = [1e3 * c["creep"] for c in still if c["creep"] is not None]
 
     def creep_of(group):

@@ -266,15 +266,15 @@ ITEMS.update({
                       "{t_half} | {stored} |",
     "controls_low": "{bin} seed {seed:d} held still settles {still:.2f} mm, its run at Gamma {gamma:g} ({name}) "
                     "{stored:.2f} mm ({ratio:.0%} of it without any drive).",
-    "controls_relaxed": "| {name} | {gamma:g} | {relax:g} | {drop:.2f} | {final:.2f} | {stored} | {diff} | {lay} | "
+    "controls_relaxed": "| {name} | {gamma:g} | {relax:.3g} | {drop:.2f} | {final:.2f} | {stored} | {diff} | {lay} | "
                         "{lay_err} |",
     "controls_stiff": "The stiff bed {bin} at Gamma {gamma:g}, whose packings scatter most: as stored, its {n:d} "
                       "packings settle {stored_mean:.2f} +- {stored_sd:.2f} mm (scatter {stored_cv:.0%}); held "
-                      "still, {n_still:d} of them settle {still:.2f} mm; relaxed for {relax:g} s first (they drop "
+                      "still, {n_still:d} of them settle {still:.2f} mm; relaxed for {relax:.3g} s first (they drop "
                       "{drops:.2f} mm while relaxing), they settle {rel_mean:.2f} +- {rel_sd:.2f} mm (scatter "
                       "{rel_cv:.0%}): {less:the relaxation narrows the packings' scatter, so much of it was their own "
-                      "collapse|the relaxation does not narrow the packings' scatter, so it is not their own "
-                      "collapse}.",
+                      "collapse|the relaxation leaves most of the packings' scatter, so most of it is not their own "
+                      "collapse but each packing's own response to a drive near lift-off}.",
     "mm2": "{v:.2f}",
     "pct": "{v:+.0%}",
     "braced": "The bed braced by its walls: {name} ({err:+.0%} with the shipped twin and fit, {err_cv:+.0%} at worst "

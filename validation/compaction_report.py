@@ -74,7 +74,9 @@ HELD_OUT_MEAN_TOL, HELD_OUT_WORST_TOL = 0.20, 0.35
 _STIFF = ("a stiffer material near lift-off: at 30 Hz, Gamma 1 five packings of one stiff bed settle up to "
           "about three times one another (E 5e7 Pa: 1.4-3.0 mm; E 1e8 Pa: 1.4-4.0 mm), while the base bed's two "
           "agree within 4 %; a law that predicts one value per bed and drive misses single packings by that scatter, "
-          "and the strain factor, fitted where the packings scatter so, is poorly told by a fold without them")
+          "and the strain factor, fitted where the packings scatter so, is poorly told by a fold without them; part of that "
+          "scatter is the packings' own collapse (held still, the packing that settles 3.0 mm settles 1.9 mm with no "
+          "drive), most of it is not (relaxed first, the five still scatter by a third: validation/data/yade/controls/)")
 _STIFF_LIFT = ("a stiffer material just above lift-off (Gamma 1.5, at 30 and at 60 Hz): the stiff beds settle about "
                "two thirds of the base bed's there, which the flight factor now carries on average, but their packings "
                "scatter (E 5e7 Pa at 30 Hz: 6.5 and 4.2 mm) and a fold without the stiff beds or the flight factor "

@@ -174,8 +174,8 @@ CALIBRATION = {
 #: :func:`densest_fraction`: phi_inf = fraction + friction_slope (tan(friction) - tan 25 deg)
 #: + restitution_slope (en - restitution_ref), fitted with the rate parameters on every stored DEM
 #: run by validation/compaction_fit.py (its cross-validation: validation/report/compaction.md)
-DENSEST = {"fraction": 0.60436, "friction_slope": 0.032829,
-           "restitution_ref": 0.5, "restitution_slope": -0.0096107}
+DENSEST = {"fraction": 0.60453, "friction_slope": 0.032718,
+           "restitution_ref": 0.5, "restitution_slope": -0.009881}
 
 #: model options a scene that says only ``consolidation = "compaction"`` gets (those the
 #: calibration used): layers that can lift off, contact dashpots of restitution en

@@ -261,7 +261,7 @@ def fails_numbers(rows, runs, calibration):
 COLLAPSE_CASE, COLLAPSE_BASE, COLLAPSE_CYCLES = "r20_30hz_gamma0.3", "r20_30hz_gamma0.5", 10
 
 
-def collapse_numbers(rows, runs):
+def collapse_numbers(rows, runs, controls):
     """The slowest drive's early collapse against the next Gamma's creep (empty when either run is missing)."""
     by = {r["name"]: r for r in rows}
     if COLLAPSE_CASE not in by or COLLAPSE_BASE not in by:
@@ -280,7 +280,7 @@ def collapse_numbers(rows, runs):
     lay_early = float(np.interp(COLLAPSE_CYCLES / a["frequency"], out["time"], out["settlement"]))
     # the same packings held still (the controls), where stored
     packs = {packing_of(r["name"], runs[r["name"]]["seed"]) for r in [a] + others}
-    held = sorted((c["packing"][1], c["final"]) for c in dem_controls(runs) if c["kind"] == "still" and c["packing"] in packs)
+    held = sorted((c["packing"][1], c["final"]) for c in controls if c["kind"] == "still" and c["packing"] in packs)
     if held:
         still = one("collapse_still", still=Seq([1e3 * v for _, v in held]), seeds=Seq([sd for sd, _ in held]))
     else:
@@ -301,17 +301,6 @@ COLLAPSE_SHARE = 0.01
 STIFF_BIN, STIFF_GAMMA = "r20y5e7", 1.0
 #: the relaxation "narrows" the packings' scatter when the relaxed runs' is below this share of the stored
 NARROWER = 0.75
-
-
-def _material(run):
-    """A run's material in words: the base, or what differs from it."""
-    if run["friction"] != 25.0:
-        return f"friction {run['friction']:g} deg"
-    if run["en"] != 0.5:
-        return f"restitution {run['en']:g}"
-    if run["young"] != 1e7:
-        return f"E {run['young']:g} Pa"
-    return "base"
 
 
 def _mean_sd(values):
@@ -335,18 +324,18 @@ def controls_numbers(rows, runs, controls):
 
     def material_of(c):
         same = [runs[n] for n in c["same_packing"]]
-        return _material(same[0]) if same else "-"
+        return same[0]["groups"]["material"] if same else "-"
 
     def packing_runs(c, limit=4):
         items = [(g, v) for n, (g, v) in c["same_packing"].items() if runs[n]["frequency"] == 30.0
                  and abs(runs[n]["duration"] - 3.0) < 0.05][:limit]
         return Seq([f"{g:g}: {1e3 * v:.2f}" for g, v in items], sep="; ", empty="-")
 
+    collapsed = [c for c in still if c["final"] / c["fill"] > COLLAPSE_SHARE]
     still_rows = [{"bin": c["packing"][0], "seed": c["packing"][1], "material": material_of(c), "count": c["count"],
                    "fill_mm": 1e3 * c["fill"], "still_mm": 1e3 * c["final"], "share": c["final"] / c["fill"],
-                   "t_half": optional(c["t_half"] if c["final"] / c["fill"] > COLLAPSE_SHARE else None, "t_half"),
+                   "t_half": optional(c["t_half"] if c in collapsed else None, "t_half"),
                    "stored": packing_runs(c)} for c in still]
-    collapsed = [c for c in still if c["final"] / c["fill"] > COLLAPSE_SHARE]
     # the still bed beside the same packing's slowest drive at 30 Hz
     low = []
     for c in collapsed:
@@ -374,8 +363,8 @@ def controls_numbers(rows, runs, controls):
     # the stored runs of the packings that collapse held still: their settlement less that collapse (the
     # drive's part, if the two add as the relaxed runs say) against the shipped law
     own = {c["packing"]: c["final"] for c in collapsed}
-    drive = [(r, own[packing_of(r["name"], runs[r["name"]]["seed"])]) for r in rows
-             if packing_of(r["name"], runs[r["name"]]["seed"]) in own]
+    packing = {r["name"]: packing_of(r["name"], runs[r["name"]]["seed"]) for r in rows}
+    drive = [(r, own[packing[r["name"]]]) for r in rows if packing[r["name"]] in own]
     drive_text = ""
     if drive:
         drive_text = one("controls_drive", n=len(drive), n_packings=len(own),
@@ -627,6 +616,7 @@ def numbers(rows, cv, stiff, proto, quick):
                            "n": len(amp_err), "at_max": AT_MAXIMUM, "amp_tol": 0.25, "max_tol": 0.10}], "proto_text")
     dem_hours = sum(r["dem_wall"] for r in rows) / 3600.0
     runs = dem_runs()
+    controls = dem_controls(runs)
     return {
         "header": header("python3 validation/compaction_report.py", quick),
         "wedge_err": float(np.mean([abs(r["wedge_settlement"] / r["dem_settlement"] - 1.0) for r in rows])),
@@ -634,8 +624,8 @@ def numbers(rows, cv, stiff, proto, quick):
         "sens_text": sens_numbers(runs),
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs, cv), "above_text": above_numbers(rows, runs),
-        "collapse_text": collapse_numbers(rows, runs),
-        "controls_text": controls_numbers(rows, runs, dem_controls(runs)),
+        "collapse_text": collapse_numbers(rows, runs, controls),
+        "controls_text": controls_numbers(rows, runs, controls),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
         "wall_text": wall_numbers(rows, runs, quick), "twin_wall_kind": TWIN_WALL,
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],

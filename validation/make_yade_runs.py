@@ -326,17 +326,22 @@ class Plan:
         self.add(name, output, "vibrate.py", pack, scene_bin,
                  ["--frequency", f, "--gamma", g, "--duration", CAMPAIGN_DURATION])
 
+    def stored_rest(self, scene_bin, seed):
+        """The history of a packing's deposit: where its campaign keeps it (the first runs' ``{bin}_rest.h5``,
+        the campaign's ``campaign/``), else ``general/{bin}_seed{S}_rest.h5`` (where a new one goes)."""
+        short = {v: k for k, v in SCENE_BIN.items()}.get(scene_bin, scene_bin)
+        stored = [os.path.join(self.data, f"{scene_bin}_rest.h5")] if seed == "1" else []
+        stored += [os.path.join(self.camp, f"{short}_rest.h5")] if seed == "1" and short in SCENE_BIN else []
+        stored += [os.path.join(self.camp, f"{scene_bin}_seed{seed}_rest.h5"),
+                   os.path.join(self.data, "general", f"{scene_bin}_seed{seed}_rest.h5")]
+        return next((r for r in stored if os.path.exists(r)), stored[-1])
+
     def general_run(self, name):
         _, scene_bin, seed, args = GENERAL_BY_NAME[name]
-        gen = os.path.join(self.data, "general")
-        output = os.path.join(gen, f"{name}.h5")
+        output = os.path.join(self.data, "general", f"{name}.h5")
         if os.path.exists(output) and not self.force:
             return
-        if scene_bin == "r20" and seed == "1":
-            rest = os.path.join(self.data, "r20_rest.h5")  # the stored deposit of the first runs
-        else:
-            rest = os.path.join(gen, f"{scene_bin}_seed{seed}_rest.h5")
-        pack = self.packing(scene_bin, seed, rest)
+        pack = self.packing(scene_bin, seed, self.stored_rest(scene_bin, seed))
         self.add(name, output, "vibrate.py", pack, scene_bin, args)
 
     def control_run(self, name):
@@ -344,15 +349,9 @@ class Plan:
         output = os.path.join(self.data, "controls", f"{name}.h5")
         if os.path.exists(output) and not self.force:
             return
-        # the packing's stored deposit, wherever its campaign keeps it (a new one goes to general/)
-        short = {v: k for k, v in SCENE_BIN.items()}.get(scene_bin, scene_bin)
-        stored = [os.path.join(self.data, f"{scene_bin}_rest.h5")] if seed == "1" else []
-        stored += [os.path.join(self.camp, f"{short}_rest.h5")] if seed == "1" and short in SCENE_BIN else []
-        stored += [os.path.join(self.camp, f"{scene_bin}_seed{seed}_rest.h5"),
-                   os.path.join(self.data, "general", f"{scene_bin}_seed{seed}_rest.h5")]
-        rest = next((r for r in stored if os.path.exists(r)), stored[-1])
         os.makedirs(os.path.dirname(output), exist_ok=True)
-        self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, rest), scene_bin, args)
+        self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, self.stored_rest(scene_bin, seed)),
+                 scene_bin, args)
 
     def missing(self, *outputs):
         return self.force or not all(os.path.exists(o) for o in outputs)

@@ -119,24 +119,24 @@ def main(argv):
     O.engines = db.engines(p["dem.damping"])
     O.run(20, True)  # forces are empty after loading: a few resting steps
     dt = O.dt
-    relax = {"relax_duration": 0.0, "relax_settlement": 0.0}
+    n_relax, h_pre = 0, None
     if (p["run.relax"] or 0.0) > 0:
-        # the deposit without its local damping, container still: its own collapse, not counted
+        # the deposit without its local damping, container still: its own collapse, not counted (the
+        # state measured next, /yade/before, is the relaxed bed's)
         h_pre = db.full_measure(p, bed)[0]["surface_height"]
         O.engines = db.engines(0.0)
         n_relax = int(round(p["run.relax"] / dt))
         O.run(n_relax, True)
-        h_post = db.full_measure(p, bed)[0]["surface_height"]
-        relax = {"relax_duration": n_relax * dt, "relax_settlement": h_pre - h_post,
-                 "relax_surface_height_before": h_pre}
-        dp.note("vibrate: relaxed %.3g s without local damping: surface %.4f -> %.4f m"
-                % (n_relax * dt, h_pre, h_post))
     src = "vibrate.py %s" % os.path.basename(args.packing)
     hist = History(args.history, p, src, observable_names(), db.CREATOR)
     hist.set_attrs(db.dem_attrs(p, bed))
     sc0, ar0 = db.full_measure(p, bed)
     hist.write_state("before", sc0, ar0)
     h0 = sc0["surface_height"]
+    relax = {"relax_duration": n_relax * dt, "relax_settlement": 0.0 if h_pre is None else h_pre - h0}
+    if h_pre is not None:
+        relax["relax_surface_height_before"] = h_pre
+        dp.note("vibrate: relaxed %.3g s without local damping: surface %.4f -> %.4f m" % (n_relax * dt, h_pre, h0))
     zf0 = bed.floor_z()
     edges = dm.band_edges(h0, p["measure.band_height"])
     bands = BandRecord(hist, edges)

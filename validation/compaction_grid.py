@@ -148,9 +148,10 @@ def load_cache(cache=CACHE, wall=None):
     for name in meta["cases"]:
         curve = np.full((len(where), len(CURVE_POINTS)), np.nan)
         final = np.full(len(where), np.nan)
+        stored_curve, stored_final = z[name + "/curve"], z[name + "/final"]  # each read (unpacked) once
         for i, j in enumerate(where):
             if j is not None:
-                curve[i], final[i] = z[name + "/curve"][j], z[name + "/final"][j]
+                curve[i], final[i] = stored_curve[j], stored_final[j]
         out["cases"][name] = {"curve": curve, "final": final}
     return out
 

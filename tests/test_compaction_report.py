@@ -213,3 +213,22 @@ def test_the_stiffness_verdict_weighs_the_packings_scatter():
     assert [v.item for v in (falling, rising, within)] == ["mono_falling", "mono_rising", "mono_scatter"]
     fields = within.rows[0]
     assert fields["spread_hi"] == pytest.approx(4.0 / 1.4) and 0 < fields["ratio_lo"] < fields["ratio_hi"] < 1
+
+
+def test_the_other_target_is_fitted_and_judged_on_its_own_settlement(cv, runs):
+    """The shipped fit's target against the other (compaction_fit.TARGET): the drive's-part fit is judged on
+    the drive's parts (each held-out DEM value is that run's drive's part, never the stored settlement of a
+    collapsing packing), and leaves out only the runs whose drive's part is not resolved."""
+    other = cv["other_target"]
+    assert other["target"] in ("drive", "stored")
+    if other["target"] != "drive":
+        pytest.skip("the shipped fit is the drive's part's")
+    drive = other["runs"]
+    assert set(drive) == set(runs)
+    preds = [e for f in other["cv"]["folds"] for e in f["cases"]]
+    held = {e["name"] for e in preds}
+    assert held == {n for n, r in drive.items() if r["resolved"]}
+    for e in preds:
+        assert e["dem"] == pytest.approx(drive[e["name"]]["final"], rel=1e-12)
+    taken = [n for n, r in drive.items() if r["target"] != "stored" and r["resolved"]]
+    assert taken and all(drive[n]["final"] < runs[n]["final"] for n in taken if drive[n]["target"] == "less still")

@@ -86,3 +86,50 @@ def test_the_base_bed_collapses_by_itself_about_as_much_as_at_the_slowest_drive(
     for still, shaken in pairs:
         assert still["final"] > 0.5 * shaken["final"], (still["name"], still["final"], shaken["final"])
         assert still["final"] / still["fill"] > validation_script("compaction_numbers").COLLAPSE_SHARE
+
+
+@pytest.fixture(scope="module")
+def drive(analysis, runs, controls):
+    return analysis.drive_part(runs, list(controls.values()))
+
+
+def test_the_drive_part_of_a_collapsing_packing_is_its_run_less_its_still_bed(analysis, runs, controls, drive):
+    """Checked against the stored files: the still bed's surface drop taken off the run's, time by time, from the
+    collapsed bed; a packing that stays still, or has no still control, keeps its run as stored."""
+    still = {c["packing"]: c for c in controls.values() if c["kind"] == "still"}
+    less = [n for n, r in drive.items() if r["target"] == "less still"]
+    assert less
+    for name in less:
+        run, d = runs[name], drive[name]
+        c = still[analysis.packing_of(name, run["seed"])]
+        with h5py.File(os.path.join(ROOT, c["path"]), "r") as f:
+            drop = f["yade"].attrs["surface_height_before"] - f["yade"].attrs["surface_height_after"]
+            t, s = f["observables/settlement/time"][()], f["observables/settlement/value"][()]
+        assert drop > analysis.COLLAPSE_SHARE * c["fill"]
+        assert d["final"] == pytest.approx(run["final"] - drop, abs=1e-12)
+        assert d["fill"] == pytest.approx(run["fill"] - drop, abs=1e-12)
+        assert d["stored_final"] == run["final"] and d["collapse"] == pytest.approx(drop, abs=1e-12)
+        # after the still run's end its collapse holds at its final value
+        late = run["time"] > t[-1]
+        assert np.allclose(d["settlement"][late], run["settlement"][late] - s[-1])
+        assert d["resolved"] == (d["final"] > analysis.COLLAPSE_SHARE * d["fill"])
+    for name, d in drive.items():
+        c = still.get(analysis.packing_of(name, runs[name]["seed"]))
+        if d["target"] == "stored":
+            assert c is None or c["final"] <= analysis.COLLAPSE_SHARE * c["fill"], name
+            assert d["final"] == runs[name]["final"] and d["fill"] == runs[name]["fill"]
+
+
+def test_a_relaxed_run_stands_for_its_stored_run_as_the_drive_part(controls, runs, drive):
+    """From the bed after its relaxation: the relaxed file's own settlement and fill, under the stored run's name."""
+    relaxed = {c["stored"]: c for c in controls.values() if c["kind"] == "relaxed" and c["stored"]}
+    if not relaxed:
+        pytest.skip("no relaxed controls stored")
+    for name, c in relaxed.items():
+        with h5py.File(os.path.join(ROOT, c["path"]), "r") as f:
+            y = f["yade"].attrs
+            assert drive[name]["target"] == "relaxed"
+            assert drive[name]["final"] == float(y["settlement"]) and drive[name]["fill"] == float(y["surface_height_before"])
+            # the relaxed bed starts lower than the stored run's by the relaxation's drop
+            assert drive[name]["fill"] == pytest.approx(runs[name]["fill"] - float(y["relax_settlement"]), abs=2e-4)
+        assert drive[name]["stored_final"] == runs[name]["final"] and drive[name]["groups"] == runs[name]["groups"]

@@ -39,45 +39,58 @@ AT_MAXIMUM = 0.95
 
 
 # ----------------------------------------------------------------------------- DEM runs
-def dem_runs():
-    """name -> run dict of every stored shaken DEM run (see the module doc for duplicates)."""
+def read_run(path):
+    """The run dict of one stored shaken YADE history (None when it is not one: a deposit, a stiffness run)."""
     import h5py
 
     from compaction_fit import groups_of
 
+    with h5py.File(path, "r") as f:
+        y = f["yade"].attrs
+        if "frequency" not in y or "settlement" not in f["observables"]:
+            return None
+        obs = f["observables/settlement"]
+        run = {"name": os.path.basename(path)[:-3], "path": os.path.relpath(path, ROOT),
+               "toml": f["scene"].attrs["toml"], "frequency": float(y["frequency"]),
+               "gamma": float(y["gammas"][0]), "amplitude": float(y["amplitudes"][0]),
+               "duration": float(y["vibration_duration"]), "seed": int(y["seed"]),
+               "count": int(y["particle_count"]), "time": obs["time"][:], "settlement": obs["value"][:],
+               "final": float(y["settlement"]), "fill": float(y["surface_height_before"]),
+               "bin_diameter": float(y["bin_diameter"]), "particle_diameter": float(y["particle_diameter"]),
+               "campaign": os.path.basename(os.path.dirname(path)) in ("campaign", "general"),
+               "floor_force_ratio": float(y.get("floor_force_ratio_before", float("nan"))),
+               "wall_time": float(y.get("wall_time", 0.0)), "relax": float(y.get("relax_duration", 0.0)),
+               "solid_fraction": (float(y["solid_fraction_before"]), float(y["solid_fraction_after"])),
+               "angles": {k: (float(y[f"structure_angle_{k}_before"]), float(y[f"structure_angle_{k}_after"]))
+                          for k in ("mean", "median", "load_weighted")}}
+        if "solid_fraction_bands" in f["yade"]:
+            b = f["yade/solid_fraction_bands"]
+            run["bands"] = (b["band_bottom"][:], b["band_top"][:], b["value"][:])
+    data = tomllib.loads(run["toml"])
+    run.update(friction=float(data["material"].get("friction_angle", 25.0)),
+               en=float(data["dem"].get("en", 0.5)), young=float(data["dem"].get("young", 1e7)))
+    run["groups"] = groups_of(run)
+    return run
+
+
+def dem_runs(target="stored"):
+    """name -> run dict of every stored shaken DEM run (see the module doc for duplicates); ``target``
+    "drive": each run's drive's part instead (:func:`drive_part`)."""
     found = {}
     paths = (glob.glob(os.path.join(DATA, "*.h5")) + glob.glob(os.path.join(DATA, "campaign", "*.h5"))
              + glob.glob(os.path.join(DATA, "general", "*.h5")))
     for path in sorted(paths):
-        with h5py.File(path, "r") as f:
-            y = f["yade"].attrs
-            if "frequency" not in y or "settlement" not in f["observables"]:
-                continue
-            obs = f["observables/settlement"]
-            run = {"name": os.path.basename(path)[:-3], "path": os.path.relpath(path, ROOT),
-                   "toml": f["scene"].attrs["toml"], "frequency": float(y["frequency"]),
-                   "gamma": float(y["gammas"][0]), "amplitude": float(y["amplitudes"][0]),
-                   "duration": float(y["vibration_duration"]), "seed": int(y["seed"]),
-                   "count": int(y["particle_count"]), "time": obs["time"][:], "settlement": obs["value"][:],
-                   "final": float(y["settlement"]), "fill": float(y["surface_height_before"]),
-                   "bin_diameter": float(y["bin_diameter"]), "particle_diameter": float(y["particle_diameter"]),
-                   "campaign": os.path.basename(os.path.dirname(path)) in ("campaign", "general"),
-                   "floor_force_ratio": float(y.get("floor_force_ratio_before", float("nan"))),
-                   "wall_time": float(y.get("wall_time", 0.0)),
-                   "solid_fraction": (float(y["solid_fraction_before"]), float(y["solid_fraction_after"])),
-                   "angles": {k: (float(y[f"structure_angle_{k}_before"]), float(y[f"structure_angle_{k}_after"]))
-                              for k in ("mean", "median", "load_weighted")}}
-            if "solid_fraction_bands" in f["yade"]:
-                b = f["yade/solid_fraction_bands"]
-                run["bands"] = (b["band_bottom"][:], b["band_top"][:], b["value"][:])
-        data = tomllib.loads(run["toml"])
-        run.update(friction=float(data["material"].get("friction_angle", 25.0)),
-                   en=float(data["dem"].get("en", 0.5)), young=float(data["dem"].get("young", 1e7)))
-        run["groups"] = groups_of(run)
+        run = read_run(path)
+        if run is None:
+            continue
         key = run["name"]
         if key in found and found[key]["campaign"] and not run["campaign"]:
             continue
         found[key] = run
+    if target == "drive":
+        return drive_part(found)
+    if target != "stored":
+        raise ValueError(f"target: 'stored' or 'drive', got {target!r}")
     return found
 
 
@@ -127,7 +140,21 @@ def cross_validation(runs):
     t0 = time.perf_counter()
     res = compaction_fit.analyse(runs)
     res["wall"] = time.perf_counter() - t0
+    res["other_target"] = target_comparison(runs)
     return res
+
+
+def target_comparison(runs):
+    """The law fitted and cross-validated on the other target than the shipped fit's
+    (compaction_fit.TARGET): "drive", each run's drive's part (:func:`drive_part`, the runs whose drive's
+    part is not resolved left out), or "stored". Returns the target, its runs (all, with the unresolved)
+    and compaction_fit.analyse of it (its held-out predictions are their own twins, as the shipped fit's)."""
+    import compaction_fit
+
+    target = "stored" if compaction_fit.TARGET == "drive" else "drive"
+    every = drive_part(runs) if target == "drive" else runs
+    res = compaction_fit.analyse({n: r for n, r in every.items() if r.get("resolved", True)})
+    return {"target": target, "runs": every, "cv": res}
 
 
 def other_wall_comparison(runs):
@@ -412,6 +439,53 @@ def dem_controls(runs):
                  and abs(r["gamma"] - c["gamma"]) < 1e-6 and abs(r["duration"] - c["duration"]) < 0.05]
         c["stored"] = match[0] if match else None
         out.append(c)
+    return out
+
+
+#: a still bed "collapses" when it settles more than this share of its fill: 0.73 mm in the r20 bed,
+#: about a seventh of its grain, above the surface's own noise (a still bed's surface may rise by a few
+#: tenths of a millimetre as its top rearranges); a drive's part below it is not resolved (see drive_part)
+COLLAPSE_SHARE = 0.01
+
+
+def drive_part(runs, controls=None):
+    """name -> run dict of each run's drive's part: what the drive compacted, the DEM bed's own collapse
+    taken off (validation/report/compaction.md, "The DEM beds' own collapse"). A deposit is settled under
+    local damping and shaken with none; some collapse then by themselves, which no drive did. Per run:
+
+    - a relaxed control of the same packing and drive (``--relax``, :func:`dem_controls`): that run, which
+      starts from the bed after its collapse and counts from there;
+    - else, where its packing's still control settles more than :data:`COLLAPSE_SHARE` of its fill: the
+      run less the still bed, time by time (the two add: the relaxed runs' drop plus their settlement is
+      the stored run within a few per cent), from the collapsed bed (the fill less the collapse, its
+      depth bands from the still bed's end);
+    - else the stored run (a bed that does not collapse, or a packing without a still control yet).
+
+    Each run gains ``target`` ("relaxed", "less still" or "stored"), ``collapse`` (m, its packing's still
+    settlement; None without a still control), ``stored_final`` (m) and ``resolved``: whether the drive's
+    part is above COLLAPSE_SHARE of the fill (below it the subtraction is within the surface's noise; the
+    compaction fit leaves such a run out, the page gives it in millimetres)."""
+    controls = dem_controls(runs) if controls is None else controls
+    still = {c["packing"]: c for c in controls if c["kind"] == "still"}
+    relaxed = {c["stored"]: c for c in controls if c["kind"] == "relaxed" and c["stored"]}
+    out = {}
+    for name, run in runs.items():
+        pack = packing_of(name, run["seed"])
+        c = still.get(pack)
+        new = dict(run, target="stored", collapse=c["final"] if c else None, stored_final=run["final"])
+        if name in relaxed:
+            rel = read_run(os.path.join(ROOT, relaxed[name]["path"]))
+            new.update({k: v for k, v in rel.items() if k not in ("name", "groups", "campaign")}, target="relaxed")
+        elif c is not None and c["final"] / c["fill"] > COLLAPSE_SHARE:
+            sr = read_run(os.path.join(ROOT, c["path"]))
+            new.update(target="less still", final=run["final"] - sr["final"], fill=run["fill"] - sr["final"],
+                       settlement=run["settlement"] - np.interp(run["time"], sr["time"], sr["settlement"]),
+                       solid_fraction=(sr["solid_fraction"][1], run["solid_fraction"][1]))
+            new.pop("bands", None)
+            if "bands" in run and "bands" in sr and np.array_equal(run["bands"][0], sr["bands"][0]):
+                new["bands"] = (run["bands"][0], run["bands"][1], np.vstack([sr["bands"][2][-1], run["bands"][2][-1]]))
+        new["resolved"] = bool(new["final"] > COLLAPSE_SHARE * new["fill"])
+        out[name] = new
     return out
 
 

@@ -73,16 +73,28 @@ DENSEST_START = (0.6, 0.0, 0.0)
 #: cannot see (validation/report/compaction.md, "Where the law fails")
 ROBUST_SCALE = 0.2
 DENSEST_BOUNDS = ((0.5, -0.5, -0.5), (0.74, 0.5, 0.5))
+#: what the law is fitted to: "stored", the settlement as stored from the poured bed, or "drive", each
+#: run's drive's part (the bed's own collapse, which its packing shows held still, taken off, from the
+#: collapsed bed: compaction_analysis.drive_part; the grid's cached twins of such a run ran from its
+#: stored fill, a few per cent above the collapsed bed's: they choose the node and the densest state, the
+#: held-out predictions run each twin from the collapsed bed). The DEM chose "stored": two packings of
+#: one case agree better on their stored settlement than on their drive's parts, and the law fitted to
+#: the drive's parts predicts its held-out runs worse (validation/report/compaction.md, "The DEM beds'
+#: own collapse"): a packing that collapses by itself has compacted what the drive would have
+TARGET = "stored"
 #: processes for the held-out twins (COMPACTION_FIT_WORKERS)
 WORKERS = int(os.environ.get("COMPACTION_FIT_WORKERS", "2"))
 
 
 # ----------------------------------------------------------------------------- cases
-def campaign_runs():
-    """name -> run dict of every stored shaken DEM run, with its material and groups."""
+def campaign_runs(target=None):
+    """name -> run dict of every stored shaken DEM run the fit uses, with its material and groups;
+    ``target`` (default :data:`TARGET`): "stored", the settlement as stored, or "drive", each run's drive's
+    part (compaction_analysis.drive_part), a run whose drive's part is not resolved left out."""
     from compaction_analysis import dem_runs
 
-    return dem_runs()
+    runs = dem_runs(target or TARGET)
+    return {n: r for n, r in runs.items() if r.get("resolved", True)}
 
 
 def groups_of(run):
@@ -419,8 +431,10 @@ def main(argv=None):
     ap.add_argument("--ship", action="store_true",
                     help="write the fit on every case into sim/model/compaction.py (CALIBRATION, DENSEST)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--target", choices=("drive", "stored"), default=TARGET,
+                    help=f"fit each run's drive's part or its settlement as stored (default {TARGET})")
     args = ap.parse_args(argv)
-    runs = campaign_runs()
+    runs = campaign_runs(args.target)
     if args.grid:
         make_grid(runs, args.workers)
         extend_other_grid(runs, args.workers)

@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from compaction_analysis import (AT_MAXIMUM, EVIDENCE_CYCLES, EVIDENCE_FREQS, GAMMA_SPLIT, MEASURED_AMPLITUDE,
-                                 MEASURED_MAX, by_case, case_name, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL, dem_controls,
-                                 CREEP_WINDOW, dem_runs, packing_of,
+from compaction_analysis import (AT_MAXIMUM, COLLAPSE_SHARE, CREEP_WINDOW, EVIDENCE_CYCLES, EVIDENCE_FREQS,
+                                 GAMMA_SPLIT, MEASURED_AMPLITUDE, MEASURED_MAX, MEASURED_WHEAT_F1, SENS_DELTA, SENS_TOL,
+                                 by_case, case_name, dem_controls, dem_runs, packing_of,
                                  final_without_strain, law_evidence, model_run, per_cycle_max, seed_groups,
                                  structure_angles, twin_moduli, twin_sensitivity, wheat_f1)
 from report_template import Pick, Seq, each, header, one, optional, span
@@ -293,10 +293,6 @@ def collapse_numbers(rows, runs, controls):
                   "lay": 1e3 * a["layered_settlement"], "other_seeds": seeds, "still": still}], "collapse")
 
 
-#: a still bed "collapses" when it settles more than this share of its fill: 0.73 mm in the r20 bed,
-#: about a seventh of its grain, above the surface's own noise (a still bed's surface may rise by a few
-#: tenths of a millimetre as its top rearranges)
-COLLAPSE_SHARE = 0.01
 #: the stiff bed whose packings' scatter the relaxed runs test, and its drive
 STIFF_BIN, STIFF_GAMMA = "r20y5e7", 1.0
 #: the relaxation "narrows" the packings' scatter when the relaxed runs' is below this share of the stored
@@ -407,6 +403,54 @@ def controls_numbers(rows, runs, controls):
                still_table=each(still_rows, "controls_still"), low=each(low, "controls_low", sep=" "),
                relaxed_table=each(relaxed_rows, "controls_relaxed"), stiff_text=stiff_text, additive=additive,
                drive_text=drive_text)
+
+
+def _cv_figures(res):
+    """(predictions, mean |final error|, worst, mean curve RMS) of a cross-validation's held-out predictions."""
+    preds = [e for f in res["folds"] for e in f["cases"]]
+    err = [abs(e["final_error"]) for e in preds]
+    return len(preds), float(np.mean(err)), float(np.max(err)), float(np.mean([e["curve_rms"] for e in preds]))
+
+
+def _packing_scatter(a, b, names):
+    """Per case of ``names`` with several packings: (sd / mean of ``a``'s finals, of ``b``'s)."""
+    out = []
+    for g in by_case([{"name": n} for n in names]).values():
+        if len(g) > 1:
+            va, vb = (np.array([d[x["name"]]["final"] for x in g]) for d in (a, b))
+            out.append((float(va.std() / va.mean()), float(vb.std() / vb.mean())))
+    return out
+
+
+def target_numbers(cv):
+    """The shipped fit's target (compaction_fit.TARGET) against the other (compaction_analysis.target_comparison
+    in ``cv["other_target"]``): how each runs' drive's part was had, the packings' scatter of each target
+    over the cases whose collapse was taken off, and each fit's held-out figures. Empty without it."""
+    import compaction_fit
+
+    other = cv.get("other_target")
+    if not other:
+        return ""
+    drive = other["runs"] if other["target"] == "drive" else None
+    if drive is None:
+        return ""
+    stored = {n: dict(r, final=r["stored_final"]) for n, r in drive.items()}
+    taken = [n for n, r in drive.items() if r["target"] != "stored"]
+    cases = {case_name(n) for n in taken}
+    scatter = _packing_scatter(stored, drive, [n for n in drive if case_name(n) in cases])
+    out = sorted(n for n, r in drive.items() if not r["resolved"])
+    n_s, m_s, w_s, c_s = _cv_figures(cv)
+    n_d, m_d, w_d, c_d = _cv_figures(other["cv"])
+    sc_s = float(np.mean([a for a, _ in scatter])) if scatter else float("nan")
+    sc_d = float(np.mean([b for _, b in scatter])) if scatter else float("nan")
+    dens = other["cv"]["densest"]
+    return one("controls_target", n_less=sum(drive[n]["target"] == "less still" for n in taken),
+               n_relaxed=sum(drive[n]["target"] == "relaxed" for n in taken), n_out=len(out),
+               out_names=Seq(out), share=COLLAPSE_SHARE, d_n=n_d, d_mean=m_d, d_worst=w_d, d_curve=c_d, s_n=n_s,
+               s_mean=m_s, s_worst=w_s, s_curve=c_s, n_cases=len(scatter), sc_stored=sc_s, sc_drive=sc_d,
+               n_larger=sum(b > a for a, b in scatter), d_fraction=dens["fraction"],
+               d_friction=dens["friction_slope"], target=compaction_fit.TARGET,
+               kept=Pick(compaction_fit.TARGET == "stored" and sc_d > sc_s and m_d > m_s))
 
 
 #: the braced bed's run and its run at the stronger drive
@@ -625,7 +669,7 @@ def numbers(rows, cv, stiff, proto, quick):
         "case_table": case_table, **cv_numbers(rows, cv), **evidence_numbers(runs),
         "fails_text": fails_numbers(rows, runs, cv), "above_text": above_numbers(rows, runs),
         "collapse_text": collapse_numbers(rows, runs, controls),
-        "controls_text": controls_numbers(rows, runs, controls),
+        "controls_text": controls_numbers(rows, runs, controls), "target_text": target_numbers(cv),
         "braced_text": braced_numbers(rows, runs), "predicted_text": prediction_numbers(rows, runs),
         "wall_text": wall_numbers(rows, runs, quick), "twin_wall_kind": TWIN_WALL,
         "shipped": Seq(f"{k} {CALIBRATION[k]:g}" for k in FIT_KEYS), "dens_fraction": DENSEST["fraction"],

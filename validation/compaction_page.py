@@ -76,6 +76,7 @@ REPORT = [
     "{hold_summary}",
     "## The DEM beds' own collapse",
     "{controls_text}",
+    "{target_text}",
     "## Where the law fails",
     "{fails_text}",
     "{collapse_text}",
@@ -255,13 +256,29 @@ ITEMS.update({
     "controls_additive": "The drop while relaxing and the relaxed run's settlement add up to the stored run's "
                          "within {span:+.0%} ({n:d} runs of a packing that collapses): the bed's own collapse and the "
                          "drive's compaction add, and the stored settlement is the sum. ",
-    "controls_drive": "The law was fitted to the settlement as stored, the packings' own collapse in it. Over the "
+    "controls_drive": "The law is fitted to the settlement as stored, the packings' own collapse in it. Over the "
                       "{n:d} stored runs of the {n_packings:d} packings that collapse held still, that collapse is "
                       "{share:.0%} of the stored settlement; the shipped law misses their stored settlement by "
                       "{err_stored:.1%} on average and their settlement less the collapse (the drive's part) by "
-                      "{err_drive:.1%} (over the {n_pos:d} with a part left), above it in {over:d} of the {n:d}. The cure is in the DEM, not in the law: the "
-                      "campaign rerun with `--relax` (or each packing's collapse measured held still and taken "
-                      "off), and the law refitted to the drive's part.",
+                      "{err_drive:.1%} (over the {n_pos:d} with a part left), above it in {over:d} of the {n:d}.",
+    "controls_target": "Is the collapse a part apart from the drive's compaction, so that the law should be fitted to "
+                       "the drive's part? Fitted instead to each run's drive's part (`compaction_fit.py --target "
+                       "drive`: {n_less:d} runs less their packing's still bed and from the collapsed bed, "
+                       "{n_relaxed:d} relaxed runs in place of the stored ones; left out, {n_out:d} runs whose "
+                       "drive's part is under {share:.0%} of the fill, within the surface's noise: {out_names}), "
+                       "the law predicts its held-out runs within {d_mean:.1%} on average and {d_worst:.1%} at worst "
+                       "({d_n:d} predictions; its curve within {d_curve:.1%} on average), against the shipped fit's "
+                       "{s_mean:.1%} and {s_worst:.1%} ({s_n:d} predictions; curve {s_curve:.1%}); its densest "
+                       "fraction is {d_fraction:.4f}, its friction slope {d_friction:+.4f}. And the packings of one "
+                       "case agree better on what they settle as stored than on their drive's parts: over the "
+                       "{n_cases:d} cases with several packings whose collapse was taken off, their scatter (sd over "
+                       "mean) is {sc_stored:.1%} as stored and {sc_drive:.1%} in the drive's parts, larger in "
+                       "{n_larger:d} of them. {kept:So the collapse is not a part apart: a packing that collapses by "
+                       "itself has compacted what the drive would have, and it ends near the state its packings "
+                       "reach either way. The law stays fitted to the settlement as stored, from the poured bed "
+                       "(compaction_fit.TARGET), which is the state a twin starts from, and the slowest drive, whose "
+                       "stored settlement is the collapse, stays a known miss.|The law is fitted to the {target} "
+                       "target (compaction_fit.TARGET).}",
     "controls_still": "| {bin} | {seed:d} | {material} | {count:d} | {fill_mm:.1f} | {still_mm:.2f} | {share:.1%} | "
                       "{t_half} | {stored} |",
     "controls_low": "{bin} seed {seed:d} held still settles {still:.2f} mm, its run at Gamma {gamma:g} ({name}) "

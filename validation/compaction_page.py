@@ -278,7 +278,7 @@ ITEMS.update({
                        "reach either way. The law stays fitted to the settlement as stored, from the poured bed "
                        "(compaction_fit.TARGET), which is the state a twin starts from, and the slowest drive, whose "
                        "stored settlement is the collapse, stays a known miss.|The law is fitted to the {target} "
-                       "target (compaction_fit.TARGET).}",
+                       "target (compaction_fit.TARGET).}\n\n![each packing as stored and its drive's part](figures/compaction_targets.png)",
     "controls_still": "| {bin} | {seed:d} | {material} | {count:d} | {fill_mm:.1f} | {still_mm:.2f} | {share:.1%} | "
                       "{t_half} | {stored} |",
     "controls_low": "{bin} seed {seed:d} held still settles {still:.2f} mm, its run at Gamma {gamma:g} ({name}) "
@@ -378,11 +378,39 @@ ITEMS.update({
 NOT_NUMBERS = not_numbers(r"min\(1, \(eps / eps_ref\)\^n\)", r"min\(1, o / s_f\)", r"Triantafyllidis 2005", r"4 A per cycle", r"1 / f\^2", r"\bx[01]\b", r"\br\d\d\w*", r"\bt1/2\b", r"\bf1\b", r"\d+hz", r"wedge-in", r"tau0", r"X0", r"X1",
                           r"23,30,48", r"Sec\. \d\.\d", r"compaction_\w+", r"4 le mu p_h / D", r"per d\^2")
 TEMPLATES = Templates(REPORT, ITEMS, NOT_NUMBERS)
+#: the bin whose packings the targets' figure shows, at its frequency and run length (s)
+TARGET_FIGURE = ("r20", 30.0, 3.0)
 
 
-def figures(rows, proto):
-    """The page's figures, into :data:`FIGURES`."""
+def _target_figure(plt, drive):
+    """Each packing of TARGET_FIGURE's bin against Gamma: its settlement as stored and its drive's part."""
+    bin_, f, duration = TARGET_FIGURE
+    runs = [r for n, r in drive.items() if n.split("_")[0] == bin_ and r["frequency"] == f
+            and abs(r["duration"] - duration) < 0.05]
+    if not runs:
+        return
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for i, seed in enumerate(sorted({r["seed"] for r in runs})):
+        mine = sorted((r for r in runs if r["seed"] == seed), key=lambda r: r["gamma"])
+        g = [r["gamma"] for r in mine]
+        ax.plot(g, [1e3 * r["stored_final"] for r in mine], "o-", color=f"C{i}", label=f"seed {seed}: as stored")
+        ax.plot(g, [1e3 * r["final"] for r in mine], "s--", mfc="none", color=f"C{i}",
+                label=f"seed {seed}: drive's part" + (f" (still bed {1e3 * mine[0]['collapse']:.2f} mm)"
+                                                       if mine[0]["collapse"] is not None else ""))
+    ax.set_xlabel("Gamma")
+    ax.set_ylabel("settlement (mm)")
+    ax.set_title(f"{bin_} bin, {f:g} Hz, {duration:g} s: each packing", fontsize=9)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(FIGURES, "compaction_targets.png"), 90)
+
+
+def figures(rows, proto, cv=None):
+    """The page's figures, into :data:`FIGURES` (with ``cv``'s drive's parts, the two targets of the fit)."""
     plt = pyplot()
+    other = (cv or {}).get("other_target")
+    if other and other["target"] == "drive":
+        _target_figure(plt, other["runs"])
     n = len(rows)
     cols = 5
     fig, axes = plt.subplots((n + cols - 1) // cols, cols, figsize=(3.2 * cols, 2.4 * ((n + cols - 1) // cols)),

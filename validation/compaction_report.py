@@ -139,7 +139,7 @@ def main(argv=None):
     rows, cv, stiff, proto = analyse(args.quick, not args.no_protocol)
     text = TEMPLATES.render(numbers(rows, cv, stiff, proto, args.quick))
     write_page(PAGE, text)
-    figures(rows, proto)
+    figures(rows, proto, cv)
     s = summary_json(rows)
     print(f"compaction.md: held-out mean |error| {s['mean_abs_rel_error_held_out']:.1%}, worst "
           f"{s['worst_abs_rel_error_held_out']:.1%} over {sum(len(r['cv']) for r in rows)} predictions",

@@ -42,7 +42,7 @@ def other_cache():
     return os.path.join(HERE, "data", OTHER_FILES[other_wall()])
 #: the room (q_max / h) the grid's twins run with: near the cases' own (0.12-0.22 with the fitted
 #: densest state). The proportion held to 2.1 % at the first calibration's node (r27, 30 Hz, Gamma 1
-#: at 0.12); at the shipped node (knight, x0 0.8, B 0.2, x1 1.2) the same case is 11.6 % below it at
+#: at 0.12); at a node shipped since (knight, x0 0.8, B 0.2, x1 1.2) the same case is 11.6 % below it at
 #: 0.12 and 5.3 % at 0.22 (the bed near Gamma 1 stiffens with its closure, which feeds back on X),
 #: the tall bed at Gamma 2 within 0.5 %: the cross-validation's scaled predictions of the slow drives
 #: carry up to SEPARABILITY_TOL of this approximation (the page's "Every case" table runs each twin

@@ -444,7 +444,24 @@ def target_numbers(cv):
     sc_s = float(np.mean([a for a, _ in scatter])) if scatter else float("nan")
     sc_d = float(np.mean([b for _, b in scatter])) if scatter else float("nan")
     dens = other["cv"]["densest"]
-    return one("controls_target", n_less=sum(drive[n]["target"] == "less still" for n in taken),
+    # a case whose packings both collapse and stay still: what each settles as stored and as the drive's part
+    mixed = []
+    for g in by_case([{"name": n} for n in drive if case_name(n) in cases]).values():
+        rs = [drive[x["name"]] for x in g]
+        if any(r["target"] == "stored" and r["collapse"] is not None for r in rs) and any(
+                r["target"] != "stored" for r in rs):
+            mixed.append(sorted(rs, key=lambda r: r["seed"]))
+    example = ""
+    if mixed:
+        # the base material's case with the most packings, each held still, if any (else any case)
+        rs = max(mixed, key=lambda rs: (all(r["collapse"] is not None for r in rs) and rs[0]["groups"]["material"]
+                                        == "base", len(rs)))
+        example = one("controls_target_case", case=case_name(rs[0]["name"]), packings=Seq(
+            [f"seed {r['seed']} " + (f"held still {1e3 * r['collapse']:.2f} mm" if r["collapse"] is not None
+                                     else "with no still control")
+             + f", as stored {1e3 * r['stored_final']:.2f} mm, drive's part {1e3 * r['final']:.2f} mm" for r in rs],
+            sep="; "))
+    return one("controls_target", example=example, n_less=sum(drive[n]["target"] == "less still" for n in taken),
                n_relaxed=sum(drive[n]["target"] == "relaxed" for n in taken), n_out=len(out),
                out_names=Seq(out), share=COLLAPSE_SHARE, d_n=n_d, d_mean=m_d, d_worst=w_d, d_curve=c_d, s_n=n_s,
                s_mean=m_s, s_worst=w_s, s_curve=c_s, n_cases=len(scatter), sc_stored=sc_s, sc_drive=sc_d,

@@ -273,12 +273,13 @@ ITEMS.update({
                        "case agree better on what they settle as stored than on their drive's parts: over the "
                        "{n_cases:d} cases with several packings whose collapse was taken off, their scatter (sd over "
                        "mean) is {sc_stored:.1%} as stored and {sc_drive:.1%} in the drive's parts, larger in "
-                       "{n_larger:d} of them. {kept:So the collapse is not a part apart: a packing that collapses by "
+                       "{n_larger:d} of them.{example} {kept:So the collapse is not a part apart: a packing that collapses by "
                        "itself has compacted what the drive would have, and it ends near the state its packings "
                        "reach either way. The law stays fitted to the settlement as stored, from the poured bed "
                        "(compaction_fit.TARGET), which is the state a twin starts from, and the slowest drive, whose "
                        "stored settlement is the collapse, stays a known miss.|The law is fitted to the {target} "
                        "target (compaction_fit.TARGET).}\n\n![each packing as stored and its drive's part](figures/compaction_targets.png)",
+    "controls_target_case": " In {case}, whose packings both collapse and stay still: {packings}.",
     "controls_still": "| {bin} | {seed:d} | {material} | {count:d} | {fill_mm:.1f} | {still_mm:.2f} | {share:.1%} | "
                       "{t_half} | {stored} |",
     "controls_low": "{bin} seed {seed:d} held still settles {still:.2f} mm, its run at Gamma {gamma:g} ({name}) "

@@ -254,8 +254,8 @@ ITEMS.update({
                   "|---|---|---|---|---|---|---|---|---|\n{relaxed_table}\n\n{additive}{stiff_text}\n\n"
                 "{drive_text}",
     "controls_additive": "The drop while relaxing and the relaxed run's settlement add up to the stored run's "
-                         "within {span:+.0%} ({n:d} runs of a packing that collapses): the bed's own collapse and the "
-                         "drive's compaction add, and the stored settlement is the sum. ",
+                         "within {span:+.0%} ({n:d} runs of a packing that collapses): the bed ends in about the same "
+                         "state whether it collapses before the drive or while it is driven. ",
     "controls_drive": "The law is fitted to the settlement as stored, the packings' own collapse in it. Over the "
                       "{n:d} stored runs of the {n_packings:d} packings that collapse held still, that collapse is "
                       "{share:.0%} of the stored settlement; the shipped law misses their stored settlement by "

@@ -220,9 +220,6 @@ def test_the_other_target_is_fitted_and_judged_on_its_own_settlement(cv, runs):
     the drive's parts (each held-out DEM value is that run's drive's part, never the stored settlement of a
     collapsing packing), and leaves out only the runs whose drive's part is not resolved."""
     other = cv["other_target"]
-    assert other["target"] in ("drive", "stored")
-    if other["target"] != "drive":
-        pytest.skip("the shipped fit is the drive's part's")
     drive = other["runs"]
     assert set(drive) == set(runs)
     preds = [e for f in other["cv"]["folds"] for e in f["cases"]]

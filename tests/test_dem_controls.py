@@ -112,7 +112,8 @@ def test_the_drive_part_of_a_collapsing_packing_is_its_run_less_its_still_bed(an
         # after the still run's end its collapse holds at its final value
         late = run["time"] > t[-1]
         assert np.allclose(d["settlement"][late], run["settlement"][late] - s[-1])
-        assert d["resolved"] == (d["final"] > analysis.COLLAPSE_SHARE * d["fill"])
+    # a drive's part too small to tell from the surface's noise is only ever a slow drive's
+    assert all(runs[n]["gamma"] <= 1.0 for n, d in drive.items() if not d["resolved"])
     for name, d in drive.items():
         c = still.get(analysis.packing_of(name, runs[name]["seed"]))
         if d["target"] == "stored":

@@ -59,7 +59,7 @@ def read_run(path):
                "bin_diameter": float(y["bin_diameter"]), "particle_diameter": float(y["particle_diameter"]),
                "campaign": os.path.basename(os.path.dirname(path)) in ("campaign", "general"),
                "floor_force_ratio": float(y.get("floor_force_ratio_before", float("nan"))),
-               "wall_time": float(y.get("wall_time", 0.0)), "relax": float(y.get("relax_duration", 0.0)),
+               "wall_time": float(y.get("wall_time", 0.0)),
                "solid_fraction": (float(y["solid_fraction_before"]), float(y["solid_fraction_after"])),
                "angles": {k: (float(y[f"structure_angle_{k}_before"]), float(y[f"structure_angle_{k}_after"]))
                           for k in ("mean", "median", "load_weighted")}}
@@ -145,16 +145,14 @@ def cross_validation(runs):
 
 
 def target_comparison(runs):
-    """The law fitted and cross-validated on the other target than the shipped fit's
-    (compaction_fit.TARGET): "drive", each run's drive's part (:func:`drive_part`, the runs whose drive's
-    part is not resolved left out), or "stored". Returns the target, its runs (all, with the unresolved)
-    and compaction_fit.analyse of it (its held-out predictions are their own twins, as the shipped fit's)."""
+    """The law fitted and cross-validated on each run's drive's part (:func:`drive_part`, the runs whose
+    drive's part is not resolved left out) beside the shipped fit on the settlement as stored
+    (compaction_fit.TARGET): the drive's parts of every run (with the unresolved) and compaction_fit.analyse
+    of the resolved (its held-out predictions are their own twins, as the shipped fit's)."""
     import compaction_fit
 
-    target = "stored" if compaction_fit.TARGET == "drive" else "drive"
-    every = drive_part(runs) if target == "drive" else runs
-    res = compaction_fit.analyse({n: r for n, r in every.items() if r.get("resolved", True)})
-    return {"target": target, "runs": every, "cv": res}
+    drive = drive_part(runs)
+    return {"runs": drive, "cv": compaction_fit.analyse({n: r for n, r in drive.items() if r["resolved"]})}
 
 
 def other_wall_comparison(runs):

@@ -412,32 +412,24 @@ def _cv_figures(res):
     return len(preds), float(np.mean(err)), float(np.max(err)), float(np.mean([e["curve_rms"] for e in preds]))
 
 
-def _packing_scatter(a, b, names):
-    """Per case of ``names`` with several packings: (sd / mean of ``a``'s finals, of ``b``'s)."""
-    out = []
-    for g in by_case([{"name": n} for n in names]).values():
-        if len(g) > 1:
-            va, vb = (np.array([d[x["name"]]["final"] for x in g]) for d in (a, b))
-            out.append((float(va.std() / va.mean()), float(vb.std() / vb.mean())))
-    return out
-
-
 def target_numbers(cv):
-    """The shipped fit's target (compaction_fit.TARGET) against the other (compaction_analysis.target_comparison
-    in ``cv["other_target"]``): how each runs' drive's part was had, the packings' scatter of each target
-    over the cases whose collapse was taken off, and each fit's held-out figures. Empty without it."""
+    """The shipped fit's target, the settlement as stored (compaction_fit.TARGET), against each run's drive's
+    part (compaction_analysis.target_comparison in ``cv["other_target"]``): how the drive's parts were had,
+    the packings' scatter of each over the cases whose collapse was taken off, each fit's held-out figures.
+    Empty without it."""
     import compaction_fit
 
     other = cv.get("other_target")
     if not other:
         return ""
-    drive = other["runs"] if other["target"] == "drive" else None
-    if drive is None:
-        return ""
-    stored = {n: dict(r, final=r["stored_final"]) for n, r in drive.items()}
+    drive = other["runs"]
     taken = [n for n, r in drive.items() if r["target"] != "stored"]
     cases = {case_name(n) for n in taken}
-    scatter = _packing_scatter(stored, drive, [n for n in drive if case_name(n) in cases])
+    # the cases with several packings, one or more of them with its collapse taken off
+    groups = [sorted((drive[x["name"]] for x in g), key=lambda r: r["seed"])
+              for g in by_case([{"name": n} for n in drive if case_name(n) in cases]).values() if len(g) > 1]
+    scatter = [tuple(float(v.std() / v.mean()) for v in (np.array([r["stored_final"] for r in rs]),
+                                                          np.array([r["final"] for r in rs]))) for rs in groups]
     out = sorted(n for n, r in drive.items() if not r["resolved"])
     n_s, m_s, w_s, c_s = _cv_figures(cv)
     n_d, m_d, w_d, c_d = _cv_figures(other["cv"])
@@ -445,12 +437,8 @@ def target_numbers(cv):
     sc_d = float(np.mean([b for _, b in scatter])) if scatter else float("nan")
     dens = other["cv"]["densest"]
     # a case whose packings both collapse and stay still: what each settles as stored and as the drive's part
-    mixed = []
-    for g in by_case([{"name": n} for n in drive if case_name(n) in cases]).values():
-        rs = [drive[x["name"]] for x in g]
-        if any(r["target"] == "stored" and r["collapse"] is not None for r in rs) and any(
-                r["target"] != "stored" for r in rs):
-            mixed.append(sorted(rs, key=lambda r: r["seed"]))
+    mixed = [rs for rs in groups if any(r["target"] == "stored" and r["collapse"] is not None for r in rs)
+             and any(r["target"] != "stored" for r in rs)]
     example = ""
     if mixed:
         # the base material's case with the most packings, each held still, if any (else any case)

@@ -410,7 +410,7 @@ def figures(rows, proto, cv=None):
     """The page's figures, into :data:`FIGURES` (with ``cv``'s drive's parts, the two targets of the fit)."""
     plt = pyplot()
     other = (cv or {}).get("other_target")
-    if other and other["target"] == "drive":
+    if other:
         _target_figure(plt, other["runs"])
     n = len(rows)
     cols = 5

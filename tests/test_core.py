@@ -122,10 +122,14 @@ def _combos():
     ]
     cons = [{"consolidation": "none"}, {"consolidation": "wedge-in", "closure_cap": "column"},
             {"consolidation": "wedge-in", "relaxation_time": 0.05}]
-    # a covering array of strength 2 (every pair of a contact, a damper and a consolidation runs at
-    # least once; the contact alternates with damper + consolidation): each kernel path compiles a
-    # variant of its own, and the full product's 54 runs were most of the suite's compile time
-    combos = [(contacts[(d + c) % 2], d, c) for d, c in itertools.product(range(len(dampers)), range(len(cons)))]
+    # a covering array of strength 2 over what shapes the compiled kernel (every pair of a contact, a
+    # damper and a law runs at least once): each damper runs once without a law on one contact and
+    # once with the wedge-in law on the other, and the wedge-in runs alternate its two run-time options
+    # (the column's cap, a relaxation time; Params, not the variant) so that each meets both contacts.
+    # Each kernel path compiles a variant of its own: 18 variants (the full product's 54 runs were most
+    # of the suite's compile time)
+    combos = [(contacts[d % 2], d, 0) for d in range(len(dampers))]
+    combos += [(contacts[(d + 1) % 2], d, 1 + (d // 2) % 2) for d in range(len(dampers))]
     return combos, dampers, cons
 
 

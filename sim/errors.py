@@ -76,6 +76,15 @@ class SceneNotFoundError(SceneError, FileNotFoundError):
     """No scene file or named scene of that name."""
 
 
+class Interrupted(SimError):
+    """A sweep stopped by SIGINT or SIGTERM: what it had finished is kept and the same command runs
+    the rest (exit 130 / 143, as a single run's)."""
+
+    def __init__(self, message, exit_code=130):
+        self.exit_code = exit_code
+        super().__init__(message)
+
+
 class HistoryError(SimError, ValueError):
     """A history file is missing, unreadable, truncated or of another format."""
 

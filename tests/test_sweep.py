@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -246,29 +247,41 @@ def test_a_killed_worker_loses_only_its_point(tmp_path, executor):
         assert identical(t["history"][i], q["history"], rtol=0.0, atol=0.0), i
 
 
-def test_ctrl_c_leaves_a_consistent_index_that_resumes(tmp_path):
-    """SIGINT (Ctrl-C) during a local sweep: exit 130, the index readable and marked interrupted,
-    its finished rows complete; the same command then finishes the rest."""
+@pytest.mark.parametrize("executor,sig", [("local", signal.SIGINT), ("serial", signal.SIGINT),
+                                          ("serial", signal.SIGTERM), ("local", signal.SIGTERM)])
+def test_a_signal_stops_the_sweep_and_leaves_a_consistent_index_that_resumes(tmp_path, executor, sig):
+    """SIGINT (Ctrl-C, to the whole process group) or SIGTERM (to the sweep's process, as a job
+    manager sends it) during a sweep: the sweep stops (exit 130 / 143, one line naming the signal and
+    what it kept, no traceback), the index readable and marked interrupted, its finished rows complete,
+    the point under way pending, none run after the signal; the same command then finishes the rest.
+    In the serial sweep the point under way takes the signal itself (its run saves its history)."""
     grid = "excitation.amplitude=1e-4,2e-4,3e-4,4e-4,5e-4,6e-4,7e-4,8e-4"
     out = tmp_path / "c.h5"
     # the default handling of Ctrl-C, as a terminal gives it (conftest.sim_process)
     args = ["sweep", "wheat-model-bin-thesis", "--grid", grid, "--set", "run.duration=20", "-o", str(out),
-            "--executor", "local", "--workers", "2", "-q"]
+            "--executor", executor, "--workers", "2", "-q"]
     p = sim_process(args, start_new_session=True)
     deadline = time.time() + 900
     while time.time() < deadline:
         time.sleep(0.2)
         if out.exists() and len(list((tmp_path / "c.points").glob("*.h5"))) >= 3:
             break
-    os.killpg(p.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    if sig == signal.SIGINT:
+        os.killpg(p.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    else:
+        os.kill(p.pid, signal.SIGTERM)
     _, stderr = p.communicate(timeout=900)
-    assert p.returncode == 130, stderr
+    assert p.returncode == 128 + sig, stderr
     assert "Traceback" not in stderr
     t = read_sweep(out)
     assert t["attrs"]["status"] == "interrupted"
     done = t["status"] == "complete"
     assert np.isfinite(t["settlement"][done]).all()
-    assert set(t["status"]) <= {"complete", "pending"}
+    assert set(t["status"]) <= {"complete", "pending"} and not done.all()
+    assert re.search(rf"interrupted by {sig.name}: {int(done.sum())} of 8 points complete", stderr), stderr
+    if executor == "serial":  # one point at a time: the points after the one under way never started
+        first = int(np.argmin(done))
+        assert done[:first].all() and not done[first:].any() and (t["attempts"][first + 1:] == 0).all()
     again = subprocess.run([sys.executable, "-m", "sim.cli.main", *args], capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     t2 = read_sweep(out)

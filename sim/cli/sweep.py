@@ -9,8 +9,9 @@ Every point's scene is checked before anything runs (a bad key or value: exit 2)
 point runs into its own history in ``SWEEP.points/``; the index ``SWEEP.h5`` holds the
 table of points (parameters, status, settlement, amplitude of maximum settlement, wall
 time) and links to the histories; ``sim info`` and ``sim plot`` read it. Rerunning the
-same command resumes: finished points are skipped. A point that fails is recorded with
-its error and does not stop the sweep; the exit code is then 3.
+same command resumes: finished points are skipped. Ctrl-C or SIGTERM stops the sweep (exit
+130 / 143; the index is marked interrupted, the point under way pending). A point that fails is
+recorded with its error and does not stop the sweep; the exit code is then 3.
 """
 
 import sys

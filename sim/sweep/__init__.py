@@ -16,7 +16,8 @@ import math
 import sys
 import time
 
-from sim.sweep.executors import EXECUTORS, make_executor
+from sim.errors import Interrupted
+from sim.sweep.executors import EXECUTORS, Stopped, make_executor, stop_on_signals
 from sim.sweep.index import SweepIndex, read_sweep
 from sim.sweep.points import build_points, point_sets, resolve
 from sim.sweep.task import run_points
@@ -33,6 +34,8 @@ class _Progress:
         self.done = self.failed = 0
 
     def update(self, row):
+        if row.get("interrupted"):  # stopped by a signal: not run to an end, and not a failure
+            return
         self.done += 1
         self.failed += row["status"] != "complete"
         now = time.perf_counter()
@@ -80,13 +83,15 @@ def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=
 
     Raises InputError / SceneError (exit 2) before any point runs: a bad key or value in
     any point, an empty grid, an unreachable scheduler, an ``out`` that is not this
-    sweep's index.
+    sweep's index. Interrupted (exit 130 / 143) when SIGINT or SIGTERM stops it: the points it
+    finished are kept in the index, whose status is then ``interrupted``, and the same call runs the
+    rest.
     """
     points = build_points(grids, zipped, samples, dists, seed)
     base, texts = resolve(scene, sets, points)
     ex = make_executor(executor, workers, scheduler)  # connects before the index exists
     t0 = time.perf_counter()
-    status = "interrupted"
+    status, stopped = "interrupted", 0
     try:
         index = SweepIndex.open(out, base.to_toml(), base.source, sets, points, executor)
         try:
@@ -103,12 +108,23 @@ def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=
             for k in range(0, len(todo), size):
                 chunk = todo[k:k + size]
                 tasks.append((tuple(chunk), ([(i, texts[i], base.source, index.history_path(i)) for i in chunk],)))
-            ex.run(run_points, tasks, index.started, on_result, retries=retries)
-            status = "complete"
+            try:
+                with stop_on_signals():
+                    ex.run(run_points, tasks, index.started, on_result, retries=retries)
+            except (Stopped, KeyboardInterrupt) as exc:
+                stopped = getattr(exc, "exit_code", 130)
+            else:
+                # a point whose own run took a signal (a worker's) is pending: the sweep is not complete
+                status = "interrupted" if index.pending() else "complete"
         finally:
             index.close(status)
     finally:
         ex.close()
+    if stopped:
+        table = read_sweep(out)
+        done = int(sum(s == "complete" for s in table["status"]))
+        raise Interrupted(f"interrupted by {'SIGINT' if stopped == 130 else 'SIGTERM'}: {done} of {len(points)} "
+                          f"points complete, kept in {out}; the same command runs the rest", exit_code=stopped)
     wall = time.perf_counter() - t0
     table = read_sweep(out)
     rows = []

@@ -20,8 +20,11 @@ calling thread: one writer. Tasks are independent.
 """
 
 import collections
+import contextlib
 import os
 import queue as _queue
+import signal
+import threading
 
 from sim.errors import InputError
 
@@ -30,6 +33,36 @@ EXECUTORS = ("serial", "local", "dask")
 CONNECT_TIMEOUT = 10
 #: how often (s) the local pool looks for dead workers while it waits for results
 POLL = 0.2
+
+
+class Stopped(BaseException):
+    """SIGINT or SIGTERM reached the sweep (``exit_code`` 130 / 143). A BaseException, as
+    KeyboardInterrupt is, so that no point's ``except Exception`` takes it for the point's error."""
+
+    def __init__(self, exit_code):
+        super().__init__(exit_code)
+        self.exit_code = exit_code
+
+
+@contextlib.contextmanager
+def stop_on_signals():
+    """Within this block SIGINT and SIGTERM raise :class:`Stopped` (in the main thread only: elsewhere
+    the handlers cannot be set, and the caller's own stay). A point that runs in this process sets its
+    own handlers for its run (sim.runner) and returns interrupted instead; the serial executor then
+    raises Stopped itself."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, _frame):
+        raise Stopped(130 if signum == signal.SIGINT else 143)
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
 
 
 def default_workers():
@@ -46,6 +79,10 @@ class SerialExecutor:
                 on_start(index)
             for row in fn(*args):
                 on_result(row)
+                if row.get("interrupted"):
+                    # the point's run took the signal (it saved its history as interrupted): the sweep
+                    # stops here, as it does when the signal reaches it between points
+                    raise Stopped(130 if row.get("exit_class") == 130 else 143)
 
     def close(self):
         pass

@@ -38,7 +38,8 @@ def run_point(index, scene_text, source, path):
         row.update(status="error", exit_class=EXIT_CRASH, error=f"{type(exc).__name__}: {exc}")
     else:
         if summary["status"] == "interrupted":  # stopped by SIGINT/SIGTERM: not run to an end, run again
-            row.update(status="pending", exit_class=int(summary["exit_code"]), error="interrupted")
+            row.update(status="pending", exit_class=int(summary["exit_code"]), error="interrupted",
+                       interrupted=True)
             row["wall_time"] = time.perf_counter() - t0
             return row
         row.update(status="complete" if summary["complete"] else "failed", exit_class=int(summary["exit_code"]),

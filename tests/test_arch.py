@@ -198,3 +198,21 @@ def test_time_domain_check(capsys):
         assert r["modal_prediction_table"] == pytest.approx(
             r["damping_ratio"] ** -1 * 0.5 * (0.224 if r["frequency"] == 33 else 0.5936) * 568 * 0.195, rel=1e-12)
     assert "time_domain_check" not in cli_json(capsys)
+
+
+def test_the_two_sources_of_the_mode_products_are_set_side_by_side(capsys):
+    """Eq. 7-27's acceleration goes as 1 / |U_ij U_1j|: the ratio of the two sources' accelerations is the
+    inverse ratio of their products; the text output says when they disagree (feed-hopper-bin: Table 7-1's
+    products against the feed column's own modes, some 75 times apart) and is silent when they agree."""
+    out = cli_json(capsys)
+    for ratio, tab, own in zip(out["source_ratio"], out["criteria_table"], out["criteria_modes"]):
+        assert ratio == pytest.approx(abs(tab["mode_product"]) / abs(own["mode_product"]), rel=1e-12)
+    assert min(out["source_ratio"]) > 2.0
+    assert main(["arch", SCENE]) == 0
+    note = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("note: the two sources")]
+    lo, hi = min(out["source_ratio"]), max(out["source_ratio"])
+    assert len(note) == 1 and f"{lo:.3g}-{hi:.3g} times" in note[0]
+    # the scene's products set to the chain's own: the sources agree and nothing is said
+    own = ", ".join(repr(abs(r["mode_product"])) for r in out["criteria_modes"])
+    assert main(["arch", SCENE, "--set", f"arch.mode_products=[{own}]"]) == 0
+    assert "note: the two sources" not in capsys.readouterr().err

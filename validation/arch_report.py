@@ -6,7 +6,8 @@
 frequencies (the mode products of the table, and those of the feed column's own modes),
 the peak acceleration Eq. 7-32 gives from each measured displacement, and the optimal
 frequencies of Sec. 8.3.2 (the modes whose amplitude peaks lie at the arch) beside the
-frequencies the experiment found best. Every number of the prose is a field; the thesis'
+frequencies the experiment found best; then both sources of the mode products against the measurement
+and against the feed column's own time-domain response. Every number of the prose is a field; the thesis'
 values are named constants (thesis_values.py).
 """
 
@@ -31,7 +32,7 @@ PAGE = report_path("arch.md")
 
 
 def analyse():
-    out = arch(FEED)
+    out = arch(FEED, time_domain=True)
     return {"out": out, "eq_7_32": [math.sqrt(2) * 1e-3 * a * math.pi ** 2 * f ** 2
                                     for a, f in zip(TABLE_7_2_DISPLACEMENT, TABLE_7_2_F)]}
 
@@ -64,6 +65,31 @@ def numbers(res):
     N["opt_worst"] = max(abs(min(opt, key=lambda f, t=t: abs(f - t)) / t - 1) for t in FEED_OPTIMAL) * 100
     N["opt_tol"] = 100 * TOL_OPTIMAL
     N["tolerance"] = 1e3 * out["peak_tolerance"]
+    N.update(source_numbers(res))
+    return N
+
+
+def source_numbers(res):
+    """The two sources of U_ij U_1j (Table 7-1's products, the feed column's own modes) against the
+    measured breaking acceleration and against the column's own time-domain response."""
+    out = res["out"]
+    rows = []
+    for k, f in enumerate(TABLE_7_2_F):
+        td = out["time_domain_check"][k]
+        rows.append({"f": f, "measured": TABLE_7_2_EXPERIMENTAL[k], "table": out["criteria_table"][k]["required_acceleration"],
+                     "modes": out["criteria_modes"][k]["required_acceleration"], "ratio": out["source_ratio"][k],
+                     "f_table": td["modal_prediction_table"], "f_modes": td["modal_prediction_modes"],
+                     "f_run": td["peak_acceleration_ratio"], "over": td["modal_prediction_table"] / td["peak_acceleration_ratio"],
+                     "modes_over": td["modal_prediction_modes"] / td["peak_acceleration_ratio"],
+                     "of_measured": out["criteria_modes"][k]["required_acceleration"] / TABLE_7_2_EXPERIMENTAL[k]})
+
+    def span_of(key):
+        return min(r[key] for r in rows), max(r[key] for r in rows)
+
+    N = {"src_rows": each(rows, "src_row")}
+    for key in ("ratio", "f_table", "f_modes", "f_run", "over", "modes_over", "of_measured"):
+        N[key + "_lo"], N[key + "_hi"] = span_of(key)
+    N["table_vs_measured"] = max(abs(r["table"] / r["measured"] - 1) for r in rows) * 100
     return N
 
 
@@ -87,6 +113,29 @@ REPORT = [
     "(within {tolerance:g} mm): {opt_all} Hz.",
     table(("thesis' optimal (Hz)", "ours (Hz)", "difference", "best in the experiment (Hz)"), "{opt_rows}"),
     "Worst difference {opt_worst:.1f} % (tolerance {opt_tol:g} %).",
+    "## Which mode products: Table 7-1's or the feed column's own modes",
+    "Eq. 7-25 amplifies the vibrator's acceleration at the arch layer by U_ij U_1j rho h / (2 xi). `sim arch` "
+    "computes the criterion from both sources of U_ij U_1j: the scene's `arch.mode_products` (Table 7-1, the "
+    "criterion above) and the feed column's own mass-normalised modes (`arch.use_modes`, `--modes`). They do not "
+    "agree, and `sim arch` says so. The time-domain check (`sim arch --time-domain`) runs the feed column itself "
+    "at each frequency, with the mode's damping ratio, and measures the arch layer's acceleration per unit floor "
+    "acceleration.",
+    table(("f (Hz)", "experimental (m/s^2, as printed)", "criterion, Table 7-1 (m/s^2)", "criterion, own modes (m/s^2)",
+           "own modes / Table 7-1", "arch-layer factor, Table 7-1", "arch-layer factor, own modes",
+           "arch-layer factor, time domain"), "{src_rows}"),
+    "Table 7-1's products reproduce the measured breaking accelerations (the experimental column as printed, within "
+    "{table_vs_measured:.0f} %), but the "
+    "amplification they imply at the arch layer, {f_table_lo:.0f}-{f_table_hi:.0f}, is {over_lo:.0f}-{over_hi:.0f} "
+    "times what the feed column gives when it is shaken ({f_run_lo:.2f}-{f_run_hi:.2f}). The column's own modes give "
+    "{f_modes_lo:.2f}-{f_modes_hi:.2f}, {modes_over_lo:.2f}-{modes_over_hi:.2f} times the time domain's (Eq. 7-25 loads "
+    "the bottom layer with the whole column's inertia, the run moves the floor). With them the criterion asks "
+    "{of_measured_lo:.0f}-{of_measured_hi:.0f} times the acceleration that broke the measured arches. So Table 7-1's "
+    "products are not the modes of the thesis' own chain (the thesis does not say how it normalised them): they "
+    "reproduce Table 7-2 for this bin and this feed, and the shipped scene keeps them (`arch.use_modes = false`). "
+    "For another bin the products of its own modes are what the layered model supports, and those were never "
+    "checked against a measured arch: the measured arches broke at accelerations that the inertial force of "
+    "Eq. 7-25 in this chain does not explain. Either the arch breaks by a mechanism the one-dimensional chain "
+    "leaves out, or the thesis' products carry a scale it does not state.",
 ]
 
 ITEMS = dict(HEADER_ITEMS, **{
@@ -95,6 +144,8 @@ ITEMS = dict(HEADER_ITEMS, **{
     "hz": "{f:g}",
     "hz1": "{f:.1f}",
     "opt_row": "| {thesis:g} | {ours:.1f} | {err:+.1f} % | {best:g} |",
+    "src_row": "| {f:g} | {measured:.2f} | {table:.2f} | {modes:.4g} | {ratio:.1f} | {f_table:.1f} | {f_modes:.3f} | "
+               "{f_run:.3f} |",
 })
 
 TEMPLATES = Templates(REPORT, ITEMS)

@@ -118,7 +118,9 @@ def arch(scene, use_modes=None, time_domain=False):
         m^2/kg), ``mode_frequency`` (Hz, the natural frequency nearest), ``required_acceleration``
         (m/s^2, vibrator amplitude, Eq. 7-26/7-27), ``thrust`` (N, Eq. 7-28)}, from the
         source ``products`` ("table" or "modes"); ``criteria_table`` (when the scene gives
-        products) and ``criteria_modes``, both; ``corrective_factor`` H(alpha);
+        products) and ``criteria_modes``, both, and then ``source_ratio`` (each frequency's
+        acceleration from the chain's modes over that from the scene's products); ``corrective_factor``
+        H(alpha);
         ``material_height`` h (m, above the arch); ``arch_layer_height`` (m, upper face of
         the arch layer above the outlet); ``natural_frequencies`` (Hz); ``peak_heights`` (m,
         first and second peak of each mode); ``peak_tolerance`` (m);
@@ -147,6 +149,11 @@ def arch(scene, use_modes=None, time_domain=False):
     if p["table_products"] is not None:
         out["criteria_table"] = _criteria(p, p["table_products"], fn[nearest])
     out["criteria"] = out["criteria_modes"] if p["use_modes"] else out["criteria_table"]
+    if "criteria_table" in out:
+        # the two sources of U_ij U_1j need not agree: Table 7-1's products are not the feed column's own
+        # mass-normalised modes (validation/report/arch.md), and a user must see by how much they differ
+        out["source_ratio"] = [m["required_acceleration"] / t["required_acceleration"]
+                               for m, t in zip(out["criteria_modes"], out["criteria_table"])]
     tol = p["tolerance"] if p["tolerance"] is not None else float(chain.thickness[0])
     first = [[float(h) for h in peaks[:PEAKS_SEARCHED]] for peaks in found["peaks"]]
     hit = [j for j, peaks in enumerate(first) if fn[j] <= p["max_frequency"]

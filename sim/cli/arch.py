@@ -44,6 +44,10 @@ def _table(title, rows):
               f"{r['required_acceleration']:12.4g} {r['thrust']:12.4g}")
 
 
+#: the two sources of U_ij U_1j count as agreeing when their accelerations are within this factor
+SOURCES_AGREE = 2.0
+
+
 def run(args):
     out = arch(load_scene(args.scene, args.overrides), use_modes=True if args.modes else None,
                time_domain=args.time_domain)
@@ -58,6 +62,13 @@ def run(args):
                out["criteria_table"])
     _table("U_ij U_1j from the chain's modes:" + ("  <- criteria" * (out["products"] == "modes")),
            out["criteria_modes"])
+    ratio = out.get("source_ratio")
+    if ratio and not all(1 / SOURCES_AGREE <= abs(r) <= SOURCES_AGREE for r in ratio):
+        lo, hi = min(map(abs, ratio)), max(map(abs, ratio))
+        print(f"note: the two sources of U_ij U_1j disagree: the chain's modes ask {lo:.3g}-{hi:.3g} times the "
+              "acceleration of the scene's arch.mode_products; only one can hold. On feed-hopper-bin Table 7-1's "
+              "products reproduce the measured Table 7-2, while the chain's own dynamics (--time-domain) follow its "
+              "modes (validation/report/arch.md)", file=sys.stderr)
     peaks = ", ".join(f"{f:.4g} Hz ({' / '.join(f'{h * 1e3:.4g}' for h in p)} mm)"
                       for f, p in zip(out["optimal_frequencies"], out["optimal_peaks"]))
     print(f"optimal frequencies (a first or second peak within {out['peak_tolerance'] * 1e3:.3g} mm of the arch): "
@@ -67,6 +78,7 @@ def run(args):
         print("  f (Hz)    xi   run    exact   Eq. 7-25 table   Eq. 7-25 modes")
         for r in out["time_domain_check"]:
             print(f"  {r['frequency']:6.1f} {r['damping_ratio']:5.3f} {r['peak_acceleration_ratio']:7.4g} "
-                  f"{r['frequency_domain']:7.4g} {r.get('modal_prediction_table', float('nan')):12.4g} "
-                  f"{r['modal_prediction_modes']:14.4g}")
+                  f"{r['frequency_domain']:7.4g} "
+                  + (f"{r['modal_prediction_table']:12.4g}" if "modal_prediction_table" in r else f"{'-':>12}")
+                  + f" {r['modal_prediction_modes']:14.4g}")
     return 0

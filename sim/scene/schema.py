@@ -426,7 +426,9 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                              "use_modes", lo=0, lo_open=True,
                              needs="[arch] without `arch.use_modes` = true"),
         "use_modes": Key("bool", "", "take U_ij x U_1j from the scene's own mass-normalised modes (the mode nearest "
-                         "each candidate frequency) instead of `arch.mode_products`", default=False),
+                         "each candidate frequency) instead of `arch.mode_products` (on feed-hopper-bin they ask 73-80 times "
+                         "Table 7-1's acceleration, which matches the measurement: validation/report/arch.md)",
+                         default=False),
         "peak_tolerance": Key("float", "m", "Ch. 8 selection: a natural frequency is optimal when its first or "
                               "second mode-shape peak lies within this distance of the arch height "
                               "(default one layer thickness)", lo=0, lo_open=True),

@@ -217,15 +217,27 @@ def test_a_blown_up_history_prints_strict_json(tmp_path, capsys):
 
 
 def test_a_run_beyond_the_wall_time_limit_is_refused(tmp_path, capsys):
-    """k_A = 1e30 needs a step of about 1e-15 s: refused with its estimate, nothing written (issue 19.6)."""
+    """k_A = 1e20 (the largest the key allows) needs a step of about 3e-11 s: refused with its estimate,
+    nothing written (issue 19.6)."""
     out = tmp_path / "a.h5"
     # the uniform chain of the thesis' scene (the default scene's springs also grow with the stress)
-    assert main(["run", "-o", str(out), "--set", 'material.stiffness_law="uniform"', "--set", "material.unit_area_rigidity=1e30"]) == 2
+    assert main(["run", "-o", str(out), "--set", 'material.stiffness_law="uniform"', "--set", "material.unit_area_rigidity=1e20"]) == 2
     line = _one_error_line(capsys.readouterr().err)
     assert "`run.wall_time_limit`" in line and "= 86400 s (24 h)" in line and "days of wall time" in line
-    sim = Simulation(load_scene("wheat-model-bin-thesis", ["material.unit_area_rigidity=1e30"]))
+    sim = Simulation(load_scene("wheat-model-bin-thesis", ["material.unit_area_rigidity=1e20"]))
     days = sim.n_steps * sim.chain.n / 5e7 / 86400  # steps x layers at the nominal 5e7 layer-steps/s
     assert f"about {days:.3g} days" in line
+    assert not os.listdir(tmp_path)
+
+
+@pytest.mark.parametrize("command", ["run", "steady", "modes"])
+def test_a_stiffness_beyond_any_solid_is_refused_before_the_eigensolvers(tmp_path, capsys, monkeypatch, command):
+    """k_A = 1e300 made LAPACK's tridiagonal eigensolver fail with a traceback (the modes, the modal damping):
+    now one line naming the key, its range and the value, exit 2, nothing written."""
+    monkeypatch.chdir(tmp_path)
+    assert main([command, "wheat-model-bin", "--set", "material.unit_area_rigidity=1e300"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "`material.unit_area_rigidity` must be in (0, 1e+20]" in line and "got 1e+300" in line
     assert not os.listdir(tmp_path)
 
 

@@ -75,6 +75,10 @@ _excited = lambda s: _get(s, "excitation.type") not in (None, "none")  # noqa: E
 
 DAMPING = ("none", "viscous", "friction", "coulomb", "modal")
 RECORDABLE = tuple(LAYER_OBSERVABLES)  # the kernel's registry (sim.core.state)
+#: the largest stiffness a scene may give (k_A, a chain's springs, the wall's): far above any solid (steel
+#: layers of 1 mm: about 2e14 N/m per m^2), and low enough that the eigensolvers of the modes, the modal
+#: damping and the step's bound stay finite (beyond about 1e100 they fail, and a run would take years)
+STIFFNESS_MAX = 1e20
 
 SCHEMA: dict[str, dict[str, Key] | Key] = {
     "name": Key("str", doc="scene name, stored in every history (default: the file name without .toml)"),
@@ -110,7 +114,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "unit_area_rigidity": Key("float", "N/m per m^2", "inter-layer rigidity k_A: stiffness of the contact "
                                   "between two adjacent kernel layers per m^2 of cross-section (Sec. 4.5, "
                                   "wheat 6.63e5); each spring is 2 k_A sin^2(theta) (Eq. 4-5, 4-14)",
-                                  lo=0, lo_open=True,
+                                  lo=0, lo_open=True, hi=STIFFNESS_MAX,
                                   required=_all(_material_form, _not_twin),
                                   needs="material form (no [chain]) without [dem] (a DEM twin derives it from "
                                   "the contact law, sim.model.twin.twin_rigidity)"),
@@ -124,7 +128,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "wall_stiffness": Key("float", "Pa/m", "shear stiffness of the grain's contact with the bin wall before it "
                               "slips: wall shear stress per metre of displacement relative to the wall; each layer "
                               "is held to the container by 4 le k / D per m^2 of cross-section (sim.model.wall)",
-                              lo=0, lo_open=True,
+                              lo=0, lo_open=True, hi=STIFFNESS_MAX,
                               required=lambda s: _is("model.wall", "elastic", "jenkins")(s) and "dem" not in s,
                               needs='`model.wall` = "elastic" or "jenkins" (with `bin.diameter`); a DEM twin '
                                     "(a [dem] table) defaults to its wall contacts' shear stiffness, "
@@ -160,7 +164,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
                     "[material]/[layers] for verification problems (Sec. 6.4)", lo=0, lo_open=True,
                     required=lambda s: "chain" in s, needs="[chain] scenes"),
         "stiffness": Key("floats", "N/m", "spring below each layer, top first; the last one joins the bottom layer to "
-                         "the floor (one value: all equal)", lo=0, lo_open=True, required=lambda s: "chain" in s,
+                         "the floor (one value: all equal)", lo=0, lo_open=True, hi=STIFFNESS_MAX,
+                         required=lambda s: "chain" in s,
                          needs="[chain] scenes"),
         "count": Key("int", "", "number of layers when mass and stiffness are single values (with lists: their "
                      "length)", lo=1, hi=10_000_000, needs="[chain] whose mass and stiffness are single values"),

@@ -360,3 +360,22 @@ def test_validity_measures(unilateral):
         assert v["separated"] == int(np.sum(pull > 1))
     else:
         assert v["separation"] is None and v["separated"] == 0
+
+
+def test_the_amplitude_of_maximum_settlement_says_which_cap_makes_it_a_maximum(capsys):
+    """Table 4-2's amplitude is where the uncapped total reaches the column limit: with the column cap the
+    settlement stops there, with the layer cap it grows on; the text output says so for every cap but the
+    column's."""
+    from sim.steady.api import steady
+
+    scene = "wheat-model-bin"
+    best = steady(scene, max_settlement_amplitude=True)["max_settlement_amplitude"][0]
+    a = best["amplitude"]
+    layer = steady(scene, amplitude=[a, 2 * a], cap="layer")["results"]
+    column = steady(scene, amplitude=[a, 2 * a], cap="column")
+    assert layer[1]["settlement"] > 1.05 * layer[0]["settlement"]
+    assert [r["settlement"] for r in column["results"]] == pytest.approx([column["limit"]] * 2, rel=1e-5)
+    code, _out, err = _cli(capsys, scene, "--max-settlement-amplitude")
+    assert code == 0 and "note: the amplitude of maximum settlement is where the uncapped" in err
+    code, _out, err = _cli(capsys, scene, "--max-settlement-amplitude", "--cap", "column")
+    assert code == 0 and "note:" not in err

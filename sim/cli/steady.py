@@ -60,8 +60,14 @@ def run(args):
     print(f"{'f (Hz)':>8} {'amp (mm)':>10} {'settl (mm)':>11} {'top (mm)':>10} {'floor (mm)':>11}")
     for r in out["results"]:
         print(f"{r['frequency']:8.3f} {r['amplitude'] * 1e3:10.4f} {r['settlement'] * 1e3:11.4f} "
-              f"{r['top_amplitude'] * 1e3:10.4f} {r['floor_amplitude'] * 1e3:11.4g}")
+              f"{r['top_amplitude'] * 1e3:10.4f} {r['floor_amplitude'] * 1e3:11.4f}")
     for r in out.get("max_settlement_amplitude", []):
         print(f"amplitude of maximum settlement at {r['frequency']:g} Hz: {r['amplitude'] * 1e3:.4f} mm "
-              f"(floor {r['floor_amplitude'] * 1e3:.4g} mm)")
+              f"(floor {r['floor_amplitude'] * 1e3:.4f} mm)")
+    if out.get("max_settlement_amplitude") and out["cap"] != "column":
+        # Table 4-2's reading: the amplitude where the uncapped total reaches the column's densest state;
+        # only the column cap stops the settlement there, the layer cap lets the unfilled layers go on
+        print(f"note: the amplitude of maximum settlement is where the uncapped settlement reaches the column "
+              f"limit ({out['limit'] * 1e3:.4f} mm, Table 4-2's reading); with cap {out['cap']} the settlement "
+              "still grows above it (cap column stops it there)", file=sys.stderr)
     return 0

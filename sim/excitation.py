@@ -160,6 +160,43 @@ class Excitation:
         return z, zd, omega, np.vstack([s, c, j, beta])
 
 
+#: relative slack of a step's end against the record times: the ends are sums of ramps and
+#: holds (13501.500000000004 s after 15 steps, against the last record at 13501.5 s)
+STEP_END_RTOL = 1e-9
+
+
+def step_ends(exc):
+    """End time (s) of each amplitude step of a ``steps`` excitation: its start, ramp and hold."""
+    return exc.starts + exc.ramp + exc.holds
+
+
+def protocol_span_warning(exc, end, record_interval):
+    """The warning of a steps protocol whose run does not span it (None when it does).
+
+    ``end`` (s) is the run's last step, where its last record falls. A run that ends before the last
+    step does (to :data:`STEP_END_RTOL`, the rule of the protocol table, sim.runner.protocol_table)
+    leaves that table with the steps it finished; one that goes on at the last amplitude for more than
+    a record interval after it (the protocol scenes run one record past the end) includes that
+    shaking in its final settlement.
+    """
+    if exc.kind != "steps" or not len(exc.starts):
+        return None
+    ends = step_ends(exc)
+    total, n = float(ends[-1]), len(ends)
+    slack = STEP_END_RTOL * max(total, 1.0 / exc.frequency)
+    if end < total - slack:
+        done = int(np.sum(ends <= end + slack))
+        return (f"`run.duration` = {end:.6g} s ends before the protocol does ({n} steps of `excitation.amplitudes`, "
+                f"{total:.6g} s): {done} of its {n} steps are finished, and the protocol table holds only those; "
+                f"set `run.duration` = {total:.6g} to run them all")
+    if end > total + record_interval * (1 + 1e-6) + slack:
+        return (f"`run.duration` = {end:.6g} s goes on after the protocol's {n} steps end ({total:.6g} s): the "
+                f"last amplitude is held {end - total:.6g} s longer, and the final settlement includes that "
+                f"shaking (the protocol table's last step ends at {total:.6g} s); set `run.duration` = {total:.6g} "
+                "to end with the protocol")
+    return None
+
+
 def build_excitation(scene, floor_for_top=None):
     """Excitation of a validated scene.
 

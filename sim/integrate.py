@@ -34,7 +34,7 @@ from sim.core.observables import ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALAR
 from sim.core.state import Bundles, Drive, Records
 from sim.cycles import dt_unit, make_jumper
 from sim.errors import HistoryError, NumericalError, SceneError
-from sim.excitation import build_excitation
+from sim.excitation import build_excitation, protocol_span_warning
 from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces
 from sim.model.twin import twin_fill_notes
 from sim.model.damping import build_damping
@@ -420,6 +420,9 @@ class Simulation:
                                                          self.n_steps * self.dt)
         if self.record_phase_warning:
             out.append(self.record_phase_warning)
+        span = protocol_span_warning(self.excitation, self.n_steps * self.dt, ri)
+        if span:
+            out.append(span)
         gamma = a_max(self.excitation) * (2 * math.pi * self.excitation.max_frequency) ** 2 / 9.81
         if gamma > GAMMA_WARN:
             out.append(f"the floor acceleration reaches {gamma:.3g} g (Gamma = A w^2 / g): far beyond shaker "

@@ -21,6 +21,7 @@ import numpy as np
 
 from sim.core.observables import LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
 from sim.errors import HistoryError, NumericalError, SceneError
+from sim.excitation import STEP_END_RTOL, step_ends
 from sim.history.reader import MEASURED_AMPLITUDES
 from sim.history.writer import HistoryWriter, check_output
 from sim.integrate import Simulation
@@ -99,9 +100,6 @@ def _scalar_units(sim):
     return {name: SCALAR_OBSERVABLES[name] for name in sim.scalar_names}
 
 
-#: relative slack of a step's end against the record times: the ends are sums of ramps and
-#: holds (13501.500000000004 s after 15 steps, against the last record at 13501.5 s)
-STEP_END_RTOL = 1e-9
 
 
 def protocol_table(exc, times, top, floor, settlement):
@@ -114,8 +112,7 @@ def protocol_table(exc, times, top, floor, settlement):
     """
     rows = {"amplitude": [], "floor_amplitude": [], "top_amplitude": [], "settlement": [], "t_end": []}
     period = 1.0 / exc.frequency
-    for k, amp in enumerate(exc.prescribed):
-        t_end = exc.starts[k] + exc.ramp + exc.holds[k]
+    for k, (amp, t_end) in enumerate(zip(exc.prescribed, step_ends(exc))):
         slack = STEP_END_RTOL * max(abs(t_end), period)
         if times.size == 0 or times[-1] < t_end - slack:
             break

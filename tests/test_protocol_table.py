@@ -91,3 +91,37 @@ def test_sim_info_of_a_compaction_protocol_shows_every_step_and_why_amplitudes_a
     assert "  floor_amplitude, top_amplitude: not measured for every step: fewer than 2 records (every 0.25 s) " \
            "fall in the last drive period (0.0333333 s) of a step; run.record_interval <= 0.0166667 s measures " \
            "them" in lines
+
+
+PROTOCOLS = [f"wheat-protocol-{f}hz{kind}" for f in (23, 30, 48) for kind in ("", "-thesis", "-compaction")]
+
+
+@pytest.mark.parametrize("name", PROTOCOLS)
+def test_every_shipped_protocol_spans_its_steps(name):
+    """Each protocol scene runs to its last step's end (or one record past it): no span warning."""
+    from sim.integrate import Simulation
+
+    assert not [w for w in Simulation(load_scene(name)).warnings if "`run.duration`" in w]
+
+
+def test_a_run_that_stops_within_the_protocol_says_which_steps_its_table_holds(tmp_path, capsys):
+    """run.duration within step 4 of 15: the warning names the 3 steps finished, which are the table's rows."""
+    out = tmp_path / "short.h5"
+    assert main(["run", "wheat-protocol-30hz", "--set", "run.duration=10", "-o", str(out)]) == 0
+    warning = [ln for ln in capsys.readouterr().err.splitlines() if "ends before the protocol does" in ln]
+    import h5py
+
+    with h5py.File(out, "r") as f:
+        rows = len(f["protocol/amplitude"])
+    assert len(warning) == 1 and f"{rows} of its 15 steps are finished" in warning[0] and rows == 3
+
+
+def test_a_run_that_goes_on_after_the_protocol_says_how_long_it_held_the_last_amplitude(capsys):
+    """Holds of 0.3 s end the 15 steps at 6 s, and the scene's run.duration goes on to 46.5 s."""
+    from sim.integrate import Simulation
+
+    sim = Simulation(load_scene("wheat-protocol-30hz", ["excitation.hold=0.3"]))
+    total = float((sim.excitation.starts + sim.excitation.ramp + sim.excitation.holds)[-1])
+    assert total == pytest.approx(15 * (3 / FREQUENCY + 0.3))
+    warning = [w for w in sim.warnings if "goes on after the protocol" in w]
+    assert len(warning) == 1 and f"held {sim.n_steps * sim.dt - total:.6g} s longer" in warning[0]

@@ -161,6 +161,9 @@ def test_names_only_in_one_file_are_listed_and_do_not_differ(capsys, tmp_path):
     assert code == 0
     assert "only in A (not compared): model/height, model/mass, model/stiffness, velocity" in out
     assert "only in B (not compared): work_input" in out
+    # the verdict itself says that the reference's work_input was not compared
+    assert out.strip().splitlines()[-1].endswith("match on the 1 of B's 2 datasets that A has too (1 only in B, "
+                                                 "not compared)")
     _, result = run_json(capsys, a, b)
     assert list(result["datasets"]) == ["settlement"]
     assert result["only_in_b"] == ["work_input"]

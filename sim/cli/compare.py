@@ -120,6 +120,12 @@ def verdict(result):
         qualifiers.append(f"on the overlap [{lo:g}, {hi:g}] s only (--overlap)")
     if result["interpolated"]:
         qualifiers.append("with A interpolated at B's times (--resample)")
+    missing = result["only_in_b"]
+    if missing:
+        # B is the reference: a candidate that lacks some of its data matches only on what both hold
+        shared = len(result["datasets"])
+        qualifiers.append(f"on the {shared} of B's {shared + len(missing)} datasets that A has too "
+                          f"({len(missing)} only in B, not compared)")
     return " ".join(["match"] + qualifiers)
 
 

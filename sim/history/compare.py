@@ -48,7 +48,8 @@ YADE histories store theirs too). The differing dotted keys are listed in
 scene is a ``scene_note``, not an error.
 
 The result (:func:`compare`, what ``sim compare --json`` prints): ``match`` (bool:
-every compared dataset ok; names only in one file do not count), ``datasets`` {name:
+every compared dataset ok; names only in one file do not count, and the CLI's verdict then says on
+how many of B's datasets A matched), ``datasets`` {name:
 {``max_abs``, ``max_rel``, ``rms``, ``ok``, ``reason`` (None when ok, else ``"values"``,
 ``"span"``, ``"records"``, ``"units"`` or ``"shape"``), ``time_of_max`` (s of B's time at
 ``max_abs``; None for model arrays or when there is no difference), ``n_compared``,

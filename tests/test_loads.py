@@ -107,6 +107,15 @@ def test_sim_pressure_hao_bin(capsys):
     assert out["average"]["janssen"] == pytest.approx(1924.3, rel=0.02)  # Sec. 5.3, the stated six heights
 
 
+def test_sim_pressure_says_where_its_average_is_taken(capsys):
+    """The average line names the measurement heights (hao-bin's six) or all layers."""
+    assert main(["pressure", "hao-bin"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("average (at the 6 heights of loads.heights, 0.15, 0.35, 0.55, 0.75, 0.95, 1.15 m):")
+    assert main(["pressure", "wheat-model-bin-thesis"]) == 0  # a scene without measurement heights
+    assert capsys.readouterr().out.strip().splitlines()[-1].startswith("average (over all layers):")
+
+
 def test_sim_pressure_en1991_raises_k(capsys):
     rankine = _json(capsys, ["pressure", "wheat-model-bin-thesis", "--json"])
     en = _json(capsys, ["pressure", "wheat-model-bin-thesis", "--json", "--set", 'loads.k_method="en1991-4"'])
@@ -186,6 +195,8 @@ def test_sim_pressure_refuses_to_write_its_input(capsys, consolidated):
     ("loads.consolidation_total=0.0", "consolidation_total"),
     ("loads.lateral_ratio=-1.0", "lateral_ratio"),
     ("loads.heights=[-0.5]", "loads.heights"),
+    # above the 1.5 m fill: no grain against the wall there (it read the top window's pressure)
+    ("loads.heights=[0.5, 5.0]", "`loads.heights` must lie in the fill, [0, 1.5] m above the floor, got 5 m"),
 ])
 def test_sim_pressure_bad_scene_value_exit_2(setting, match, capsys):
     assert main(["pressure", "hao-bin", "--json", "--set", setting]) == 2

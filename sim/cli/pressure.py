@@ -47,5 +47,8 @@ def run(args):
     for y, p0, p in zip(w["height"], w["janssen"], w["total"]):
         print(f"{y:10.4f} {p0:13.2f} {p:11.2f}")
     a = out["average"]
-    print(f"average: janssen {a['janssen']:.2f} Pa, total {a['total']:.2f} Pa")
+    where = ("over all layers" if out["heights"] is None
+             else f"at the {len(out['heights'])} heights of loads.heights, "
+                  + ", ".join(f"{h:g}" for h in out["heights"]) + " m")
+    print(f"average ({where}): janssen {a['janssen']:.2f} Pa, total {a['total']:.2f} Pa")
     return 0

@@ -33,7 +33,7 @@ import math
 import h5py
 import numpy as np
 
-from sim.errors import HistoryError, InputError
+from sim.errors import HistoryError, InputError, SceneError
 from sim.history.reader import open_history
 from sim.loads.pressure import contact_change, expansion, janssen, lateral_ratio, window_average
 from sim.model.chain import build_chain
@@ -109,6 +109,7 @@ def pressure(source, overrides=()):
     if "chain" in scene.data:
         raise InputError("`sim pressure` needs a material scene ([bin], [material], [layers]), not a raw [chain]")
     chain = build_chain(scene)
+    _check_heights(scene, chain)
     if pairs is None:
         pairs, steady_result = _steady_input(scene)
     dh, scale = _consolidation(scene, chain, pairs)
@@ -172,6 +173,19 @@ def _wall(scene, mat):
     mu = mat.get("wall_friction")
     mu = math.tan(math.radians(phi)) if mu is None else float(mu)
     return diameter, k, k_method, mu
+
+
+def _check_heights(scene, chain):
+    """``loads.heights`` must lie in the fill (a point above it has no grain against the wall: it was
+    read as the top window's pressure, a point below the floor as the bottom's)."""
+    heights = scene.get("loads.heights")
+    if heights is None:
+        return
+    fill = float(np.sum(chain.thickness))
+    bad = [float(v) for v in np.atleast_1d(heights) if not 0.0 <= float(v) <= fill * (1 + 1e-12)]
+    if bad:
+        raise SceneError(f"`loads.heights` must lie in the fill, [0, {fill:.6g}] m above the floor, got "
+                         f"{', '.join(f'{v:g}' for v in bad)} m", key="loads.heights", source=scene.source)
 
 
 def _averages(scene, chain, p0, total):

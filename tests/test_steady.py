@@ -379,3 +379,17 @@ def test_the_amplitude_of_maximum_settlement_says_which_cap_makes_it_a_maximum(c
     assert code == 0 and "note: the amplitude of maximum settlement is where the uncapped" in err
     code, _out, err = _cli(capsys, scene, "--max-settlement-amplitude", "--cap", "column")
     assert code == 0 and "note:" not in err
+
+
+@pytest.mark.parametrize("reference", ["container", "absolute"])
+def test_the_time_domain_settles_as_the_steady_solve_on_the_physical_bin(reference):
+    """wheat-model-bin at 0.1 mm with the springs held (theta_relation fixed, the steady solve's own
+    assumption): sim run's wedge-in settlement after 5 s within 2 % of the frequency-domain one (measured
+    0.6 %). With dampers against the container the estimators run relative to the container and the law
+    took those amplitudes: 1.24 against 0.83 mm before the floor's own estimate was added back."""
+    import sim
+
+    sets = {"excitation__amplitude": 1e-4, "model__theta_relation": "fixed", "model__damping_reference": reference}
+    run = sim.run("wheat-model-bin", run__duration=5.0, **sets)
+    steady = sim.steady(sim.load_scene("wheat-model-bin", **sets), amplitude=1e-4)["results"][0]["settlement"]
+    assert run.values["settlement"][-1] == pytest.approx(steady, rel=0.02)

@@ -116,12 +116,16 @@ def test_energy_balance_with_wall():
 
 
 #: one of each kernel path the wall passes through (each set compiles a kernel of its own):
-#: the diagonal kernel without and with dampers, to the ground and to the container, with a law;
+#: the diagonal kernel without and with dampers, to the ground and to the container, with a law (and with
+#: one and container dampers);
 #: the general kernel's relative dashpots (the compaction law's), relative Coulomb and modal
 _MODELS = [
     {"damping": "none"},
     {"damping": "viscous", "damping_ratio": 0.05, "damping_reference": "container"},
     {"damping": "friction", "consolidation": "wedge-in", "contact": "unilateral"},
+    # friction against the container: its estimators run relative to the container, the law's amplitude is
+    # absolute (the floor's own estimator added)
+    {"damping": "friction", "damping_reference": "container", "consolidation": "wedge-in"},
     {"consolidation": "compaction", "contact": "unilateral"},
     {"damping": "coulomb", "damping_reference": "relative"},
     {"damping": "modal", "damping_ratio": 0.05},

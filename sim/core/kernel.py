@@ -551,15 +551,23 @@ def record_pass(x, v, vnew, fs, preload, stiff, weight, mass, closure, theta, vb
 
 @jit(inline="always")
 def estimate_pass(x, v, vnew, zk, zdk, w, sph, cph, alpha, mean, re, im, amp, coef, capacity, mass, cap, invm, fa, fb,
-                  h, form, V, friction):
-    """Each layer's lock-in amplitude at step n (before the drift; relative to the container with
-    ``V.container``), and with ``friction`` its equivalent coefficient and damper factors."""
+                  h, form, V, friction, acc):
+    """Each layer's lock-in amplitude at step n (before the drift), and with ``friction`` its equivalent
+    coefficient and damper factors. With ``V.container`` the estimators run on the motion relative to
+    the container, which the friction's coefficient takes; ``amp`` (the laws') is then the absolute
+    amplitude, the relative estimate plus the floor's own (``acc.zmean``, ``zre``, ``zim``; the lock-in
+    is linear), as the steady solve and the thesis' wedge-in take it."""
+    zr, zi = 0.0, 0.0
+    if V.container:
+        acc.zmean[0], acc.zre[0], acc.zim[0], _ = lock_in(zk, zdk, w, sph, cph, alpha, acc.zmean[0], acc.zre[0],
+                                                          acc.zim[0])
+        zr, zi = acc.zre[0], acc.zim[0]
     for i in range(x.size):
         u, du = x[i], 0.5 * (v[i] + vnew[i])
         if V.container:
             u, du = u - zk, du - zdk
         mean[i], re[i], im[i], a = lock_in(u, du, w, sph, cph, alpha, mean[i], re[i], im[i])
-        amp[i] = a
+        amp[i] = math.sqrt((re[i] + zr) ** 2 + (im[i] + zi) ** 2) if V.container else a
         if friction:
             ci = coefficient(form, capacity[i], mass[i], cap[i], a, w)
             coef[i] = ci
@@ -725,7 +733,7 @@ def _build_diagonal(V, law):
                                              ground, sc.wrest, s.wslip, zk)
             if estimating:
                 estimate_pass(x, v, vnew, zk, zdk, w, sph, cph, est_alpha(p, h, w), s.mean, s.re, s.im, s.amp, coef,
-                              c.capacity, mass, c.cap, invm, fa, fb, h, p.friction_form, V, friction)
+                              c.capacity, mass, c.cap, invm, fa, fb, h, p.friction_form, V, friction, acc)
             if recording or estimating:
                 drift(x, v, vnew, h)
             floor_work(acc, zk, fs[n - 1], 0.0, 0.0, started, V.energy)

@@ -180,6 +180,8 @@ def _estimators(V, b, vn, k, drive):
     if V.est_rel:
         pairs.append(((s.rmean, s.rre, s.rim, s.ramp), s.x - np.append(s.x[1:], drive.z[k]),
                       vbar - np.append(vbar[1:], drive.zd[k])))
+    if V.est_abs and V.container:  # the floor's own estimator (the kernel's estimate_pass)
+        pairs.append(((b.acc.zmean, b.acc.zre, b.acc.zim, np.zeros(1)), drive.z[k], drive.zd[k]))
     for (mean, re, im, amp), u, du in pairs:
         mean += alpha * (u - re * sph - im * cph - mean)
         d, q = u - mean, du / w
@@ -189,6 +191,8 @@ def _estimators(V, b, vn, k, drive):
     if V.damping == FRICTION and not V.quadrature:
         amp = s.ramp if V.relative else s.amp
         s.coef[:] = friction_coefficient(b.params.friction_form, b.const.capacity, b.const.mass, b.const.cap, amp, w)
+    if V.est_abs and V.container:  # the laws take the absolute amplitude: relative plus the floor's
+        s.amp[:] = np.sqrt((s.re + b.acc.zre[0]) ** 2 + (s.im + b.acc.zim[0]) ** 2)
 
 
 def run_chunk_reference(V, law, n_steps, step0, rec_count, b, drive):

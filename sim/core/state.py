@@ -76,6 +76,9 @@ Acc = namedtuple("Acc", [
     "zprev",    # m, floor displacement at the previous step
     "started",  # 1 once a step has been taken
     "ncyc",     # drive cycles since the consolidation law's last update (laws updated once per cycle)
+    "zmean",    # the floor's own lock-in estimator (mean, re, im): with container-referenced dampers the
+    "zre",      # layers' estimators run on the motion relative to the container, and a layer's absolute
+    "zim",      # amplitude (the wedge-in law's) is theirs plus the floor's (the lock-in is linear)
 ])
 
 Params = namedtuple("Params", [

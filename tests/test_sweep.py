@@ -87,6 +87,16 @@ def test_bad_sweep_exits_2_with_one_line_before_running(tmp_path, capsys, grid, 
     assert not out.exists() and not (tmp_path / "s.points").exists()
 
 
+@pytest.mark.parametrize("executor", ["serial", "local"])
+def test_zero_workers_exit_2_for_every_executor(tmp_path, capsys, executor):
+    """--workers 0 was taken by the serial executor (and by the pool's default) without a word."""
+    out = tmp_path / "s.h5"
+    assert main(["sweep", "wheat-model-bin-thesis", "--grid", "excitation.amplitude=1e-4", "--executor", executor,
+                 "--workers", "0", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--workers must be >= 1, got 0" in err[0] and not out.exists()
+
+
 def test_unreachable_scheduler_exits_2(tmp_path, capsys):
     """Refused with one line (how fast is the executor's connect timeout, not asserted here)."""
     code = main(["sweep", "wheat-model-bin-thesis", "--grid", "excitation.amplitude=1e-4", "--set", "run.duration=0.1",

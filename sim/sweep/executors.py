@@ -270,6 +270,8 @@ def make_executor(name, workers=None, scheduler=None):
         raise InputError(f"--executor must be one of {', '.join(EXECUTORS)}, got `{name}`")
     if scheduler and name != "dask":
         raise InputError("--scheduler is the address of a Dask scheduler: it needs --executor dask")
+    if workers is not None and int(workers) < 1:  # every executor: a count of zero is a mistake, not "default"
+        raise InputError(f"--workers must be >= 1, got {workers}")
     if name == "serial":
         return SerialExecutor()
     if name == "local":

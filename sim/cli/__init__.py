@@ -8,8 +8,6 @@ non-finite recorded value (e.g. a failed run's last state) as ``null``.
 import json
 import math
 
-import numpy as np
-
 from sim.errors import NumericalError
 
 
@@ -20,8 +18,13 @@ def add_set_option(parser, example=""):
                                                                                           if example else ""))
 
 
+def _is_numpy(value):
+    """A numpy array or scalar (numpy is not imported here: the entry point loads nothing heavy)."""
+    return type(value).__module__ == "numpy" and hasattr(value, "tolist")
+
+
 def _plain(value):
-    if isinstance(value, (np.ndarray, np.generic)):
+    if _is_numpy(value):
         return value.tolist()
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
@@ -36,7 +39,7 @@ def json_line(out):
 
 def finite_json(value):
     """``value`` with every non-finite float (and numpy array entry) replaced by None."""
-    if isinstance(value, (np.ndarray, np.generic)):
+    if _is_numpy(value):
         value = value.tolist()
     if isinstance(value, float):
         return value if math.isfinite(value) else None

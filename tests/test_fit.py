@@ -227,6 +227,15 @@ def test_bad_data_file_is_one_line_exit_2(case, odd_files, tmp_path, no_model_ru
     assert re.search(message, one_error_line(err))
 
 
+def test_a_mode_the_chain_does_not_have_is_one_line_exit_2(tmp_path, no_model_runs, capsys):
+    """Mode 99 of a 60-layer chain was a failed model run (exit 3): now refused naming the file and line."""
+    table = tmp_path / "modes.csv"
+    table.write_text("mode,frequency [Hz]\n1,3.5\n99,7.0\n")
+    code, out, err = run_cli(capsys, "wheat-model-bin-thesis", table, "--params", "material.unit_area_rigidity")
+    assert code == 2 and out == ""
+    assert re.search(r"modes.csv: line 3: `mode` must be in \[1, 60\] .*got 99", one_error_line(err))
+
+
 def test_no_data_is_one_line_exit_2(no_model_runs, capsys):
     code, out, err = run_cli(capsys, "wheat-model-bin-thesis", "--params", "model.relaxation_time")
     assert code == 2 and "no data: give at least one HISTORY.h5" in one_error_line(err)

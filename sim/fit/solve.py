@@ -33,6 +33,17 @@ DEFAULT_MAX_RUNS = 200
 TIME_SLACK = 1e-9
 
 
+def _check_mode_numbers(target, scene):
+    """A table's mode numbers must be modes the scene's chain has (one per layer): before any model run."""
+    from sim.model.chain import build_chain
+
+    n = build_chain(scene).n
+    for k, mode in enumerate(target.x):
+        if mode > n:
+            raise InputError(f"{target.path}: line {k + 2}: `mode` must be in [1, {n}] (the layers of "
+                             f"{scene.source or 'the scene'}), got {int(mode)}")
+
+
 class FitError(NumericalError):
     """No convergence within the run budget, or a model run failed numerically (exit 3).
 
@@ -108,6 +119,8 @@ class Problem:
         """(scene of this target, mask of the data points compared)."""
         scene = self.scene
         if target.kind in DYNAMICS_TABLES:  # the frequency-domain model at the table's own points
+            if target.kind == "modes":
+                _check_mode_numbers(target, scene)
             return scene, np.ones(target.x.size, bool)
         if target.kind == "protocol":
             kind = scene.get("excitation.type")

@@ -258,3 +258,17 @@ def test_protocol_columns_without_values_are_left_out_and_said_why(capsys, tmp_p
                    "every step: fewer than 2 records (every 0.5 s) ...\n")
     code, out, _ = run_cli(capsys, path, "--csv", tmp_path / "csv", "--json")
     assert code == 0 and json.loads(out)["notes"] == [err.removeprefix("sim export: note: ").strip()]
+
+
+def test_a_history_that_is_not_a_finished_run_is_said_so(capsys, layered, tmp_path):
+    """An interrupted history exports (what it holds is valid) with a note that it is not a finished run;
+    a complete one has no such note."""
+    copy = tmp_path / "cut.h5"
+    copy.write_bytes(layered.read_bytes())
+    with h5py.File(copy, "a") as f:
+        f.attrs["status"], f.attrs["complete"] = "interrupted", False
+    code, _, err = run_cli(capsys, copy, "-o", tmp_path / "cut.csv")
+    assert code == 0 and re.search(r"note: .*cut.h5: not a finished run \(status interrupted; its records end at t = ",
+                                   err)
+    code, _, err = run_cli(capsys, layered, "-o", tmp_path / "whole.csv")
+    assert code == 0 and "not a finished run" not in err

@@ -22,7 +22,7 @@ import sys
 
 from sim.errors import InputError
 from sim.history.export import export_csv, open_output, scalar_names, tables, write_table
-from sim.history.reader import open_history
+from sim.history.reader import open_history, status_note
 
 
 def add_args(parser):
@@ -51,8 +51,14 @@ def _one_table(path, only):
     return selected[0]
 
 
+def _status(path):
+    with open_history(path) as history:
+        note = status_note(history)
+    return [note] if note else []
+
+
 def run(args):
-    notes = []
+    notes = _status(args.history)
     if args.csv is not None:
         files = export_csv(args.history, args.csv, only=args.only, force=args.force, notes=notes)
     else:
@@ -61,7 +67,7 @@ def run(args):
         if args.output != "-" and os.path.exists(args.output) and os.path.samefile(args.output, args.history):
             raise InputError(f"{args.output}: is the history being read; choose another output")
         table = _one_table(args.history, args.only)
-        notes = table.notes
+        notes = notes + table.notes
         if args.output == "-":
             write_table(table, sys.stdout)
             _say_notes(notes)

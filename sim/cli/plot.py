@@ -23,7 +23,7 @@ import os
 import sys
 
 from sim.errors import InputError
-from sim.history.reader import open_history
+from sim.history.reader import open_history, status_note
 
 #: image written when -o is not given (in the current directory)
 DEFAULT_OUTPUT = "plot.png"
@@ -107,6 +107,7 @@ def run(args):
     with contextlib.ExitStack() as stack:
         histories = [stack.enter_context(open_history(p)) for p in paths]
         panels, notes = plan_panels(histories, specs, profiles=args.profiles)
+        notes = [n for n in map(status_note, histories) if n] + notes
         notes += [f"{h.path}: {h.run_stats['record_phase_warning']}" for h in histories  # records in phase
                   if "record_phase_warning" in h.run_stats]
         fig = draw_panels(histories, panels, times=args.times)

@@ -111,6 +111,17 @@ def protocol_notes(table):
     return notes
 
 
+def status_note(history):
+    """A note for a history that is not a finished run (interrupted, failed, still running or killed),
+    or None: what reads it (export, plot) says so, since its records end early."""
+    if history.status == "complete" and history.complete:
+        return None
+    end = history.time_span[1]
+    where = "" if end is None else f"; its records end at t = {end:g} s"
+    return (f"{history.path}: not a finished run (status {history.status or 'unknown'}{where}): "
+            "`sim info` says why")
+
+
 def grouped_notes(notes):
     """``[(columns text, reason)]`` of :func:`protocol_notes`: one pair per reason, the columns it names.
 

@@ -71,6 +71,9 @@ def _variant(scene, chain, damping, quadrature, law):
 #: range (:func:`check_static_compression`): at 1 the overburden would squeeze a layer to nothing;
 #: the shipped scenes reach 0.2-0.5 (hao-bin, 300 layers of 5 mm under 1.5 m of grain: 2.6)
 STATIC_STRAIN_MAX = 10.0
+#: a layer thinner than this (m) is not a layer of grains (the finest powders' particles are about 1e-6 m):
+#: a static compression out of range is then blamed on the layering, not on the stiffness
+THIN_LAYER = 1e-6
 
 
 def check_static_compression(scene, chain):
@@ -90,6 +93,17 @@ def check_static_compression(scene, chain):
     i = int(np.argmax(strain))
     if strain[i] <= STATIC_STRAIN_MAX:
         return
+    h = float(chain.thickness[i])
+    if h < THIN_LAYER and scene.get("layers.count") is not None:
+        # the layering, not the stiffness, is what is out of range: the strain goes as 1 / h
+        count = int(scene.get("layers.count"))
+        fewest = max(1, int(count * STATIC_STRAIN_MAX / strain[i]))
+        raise SceneError(f"`layers.count` = {count} over the fill of `bin.height` = {scene.get('bin.height'):g} m makes "
+                         f"layers of {h:.3g} m, thinner than any layer of grains: the overburden "
+                         f"({chain.preload[i]:.4g} {chain.force_unit}) would compress the spring below layer {i} "
+                         f"(top = 0) {strain[i]:.3g} times its layer's thickness, where at most "
+                         f"{STATIC_STRAIN_MAX:g} is meaningful; use at most {fewest} layers (a layer is about a "
+                         "grain diameter: wheat 5 mm)", key="layers.count", source=scene.source)
     k_a = scene.get("material.unit_area_rigidity")
     key = "material.unit_area_rigidity" if k_a is not None else "dem.young"
     given = f"{k_a:g} N/m per m^2" if k_a is not None else f"{scene.get('dem.young'):g} Pa"

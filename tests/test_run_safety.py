@@ -336,6 +336,21 @@ def test_a_stiffness_outside_its_physical_range_is_blamed(tmp_path, capsys):
     assert not os.listdir(tmp_path)
 
 
+def test_layers_thinner_than_any_grain_blame_the_layering(tmp_path, capsys):
+    """1e7 layers in the 0.292 m bin (29 nm each) were blamed on `material.unit_area_rigidity`: the static
+    strain goes as 1 / thickness, so the message names `layers.count` and the most layers that fit."""
+    assert main(["run", "-o", str(tmp_path / "a.h5"), "--set", 'material.stiffness_law="uniform"', "--set",
+                 "layers.count=10000000"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "`layers.count` = 10000000 over the fill of `bin.height` = 0.292 m makes layers of 2.92e-08 m" in line
+    fewest = int(re.search(r"use at most (\d+) layers", line)[1])
+    # with that many layers the bottom spring's compression is within ten of its layers (the accepted bound)
+    h = 0.292 / fewest
+    k_a = load_scene("wheat-model-bin").get("material.unit_area_rigidity")
+    assert 9.0 <= exact_bottom_compression(k_a) / h <= 10.0 * 1.01 and "unit_area_rigidity" not in line
+    assert not os.listdir(tmp_path)
+
+
 def test_the_stiffness_range_ends_at_ten_layer_thicknesses_of_compression():
     """The bound: a bottom spring compressed by 10 layer thicknesses (4.87 mm each) is the softest accepted."""
     layer = 0.292 / 60

@@ -93,7 +93,9 @@ def wait_for_records(path, timeout=900):
         try:
             # the running writer holds the HDF5 file lock; read without taking it
             with h5py.File(path, "r", locking=False) as f:
-                if "checkpoint" in f and f["observables/settlement/value"].shape[0] > 0:
+                # a checkpoint is complete once its slot is named current (the group exists before that)
+                if ("checkpoint" in f and "current" in f["checkpoint"].attrs
+                        and f["observables/settlement/value"].shape[0] > 0):
                     return
         except OSError:
             pass

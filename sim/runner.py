@@ -39,10 +39,14 @@ RECORD_BUFFER_BYTES = 16e6
 
 
 class _Signals:
-    """Turn SIGINT/SIGTERM into a flag checked between chunks."""
+    """Turn SIGINT/SIGTERM into a flag checked between chunks. A signal that comes after the last check
+    (while the final records are flushed) is not acted on here: on leaving, it is handed to the handler
+    that was there before, when that is a Python handler of the caller's (a sweep's point notes it and
+    the sweep stops; the default handlers are not called: the run is complete and is finalized)."""
 
     def __init__(self):
         self.received = None
+        self.handled = False
         self._old = {}
 
     def __enter__(self):
@@ -59,6 +63,9 @@ class _Signals:
     def __exit__(self, *exc):
         for sig, old in self._old.items():
             signal.signal(sig, old)
+        old = self._old.get(self.received)
+        if self.received is not None and not self.handled and callable(old) and old is not signal.default_int_handler:
+            old(self.received, None)
 
 
 class Progress:
@@ -374,6 +381,7 @@ def _step_to_end(sim, writer, quiet, wall_before, t_start):
                     last_flush = time.perf_counter()
                 progress.update(sim.step)
             if sigs.received is not None:
+                sigs.handled = True
                 status, code = "interrupted", (130 if sigs.received == signal.SIGINT else 143)
                 message = f"interrupted by {signal.Signals(sigs.received).name} at t = {sim.step * sim.dt:.4g} s"
             else:

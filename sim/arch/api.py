@@ -101,6 +101,14 @@ def _criteria(p, products, mode_freqs):
     return rows
 
 
+def source_ratio(out):
+    """Each frequency's acceleration from the chain's modes over that from the scene's products. The two
+    sources of U_ij U_1j need not agree: Table 7-1's products are not the feed column's own mass-normalised
+    modes (validation/report/arch.md), and a user must see by how much they differ."""
+    return [m["required_acceleration"] / t["required_acceleration"]
+            for m, t in zip(out["criteria_modes"], out["criteria_table"])]
+
+
 def arch(scene, use_modes=None, time_domain=False):
     """Arch-destruction criteria and optimal frequencies of a scene with an ``[arch]`` table.
 
@@ -150,10 +158,7 @@ def arch(scene, use_modes=None, time_domain=False):
         out["criteria_table"] = _criteria(p, p["table_products"], fn[nearest])
     out["criteria"] = out["criteria_modes"] if p["use_modes"] else out["criteria_table"]
     if "criteria_table" in out:
-        # the two sources of U_ij U_1j need not agree: Table 7-1's products are not the feed column's own
-        # mass-normalised modes (validation/report/arch.md), and a user must see by how much they differ
-        out["source_ratio"] = [m["required_acceleration"] / t["required_acceleration"]
-                               for m, t in zip(out["criteria_modes"], out["criteria_table"])]
+        out["source_ratio"] = source_ratio(out)
     tol = p["tolerance"] if p["tolerance"] is not None else float(chain.thickness[0])
     first = [[float(h) for h in peaks[:PEAKS_SEARCHED]] for peaks in found["peaks"]]
     hit = [j for j, peaks in enumerate(first) if fn[j] <= p["max_frequency"]

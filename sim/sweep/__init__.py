@@ -34,7 +34,7 @@ class _Progress:
         self.done = self.failed = 0
 
     def update(self, row):
-        if row.get("interrupted"):  # stopped by a signal: not run to an end, and not a failure
+        if row.get("interrupted") and row["status"] == "pending":  # stopped by a signal: not a failure
             return
         self.done += 1
         self.failed += row["status"] != "complete"
@@ -70,6 +70,23 @@ def batch_size(base, n_points, workers):
     return max(1, min(points_per_task(seconds), by_balance))
 
 
+def _run_tasks(ex, tasks, index, on_result, retries):
+    """Run the tasks on the executor; 0, or the exit code (130 / 143) of the signal that stopped them."""
+    try:
+        with stop_on_signals():
+            ex.run(run_points, tasks, index.started, on_result, retries=retries)
+    except (Stopped, KeyboardInterrupt) as exc:
+        return getattr(exc, "exit_code", 130)
+    return 0
+
+
+def _raise_interrupted(out, n_points, stopped):
+    table = read_sweep(out)
+    done = int(sum(s == "complete" for s in table["status"]))
+    raise Interrupted(f"interrupted by {'SIGINT' if stopped == 130 else 'SIGTERM'}: {done} of {n_points} "
+                      f"points complete, kept in {out}; the same command runs the rest", exit_code=stopped)
+
+
 def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=(), executor="serial",
           workers=None, scheduler=None, quiet=True, retries=2):
     """Run a sweep into the index ``out``; return {"points": [...], "wall_time", ...}.
@@ -91,7 +108,7 @@ def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=
     base, texts = resolve(scene, sets, points)
     ex = make_executor(executor, workers, scheduler)  # connects before the index exists
     t0 = time.perf_counter()
-    status, stopped = "interrupted", 0
+    status = "interrupted"
     try:
         index = SweepIndex.open(out, base.to_toml(), base.source, sets, points, executor)
         try:
@@ -108,23 +125,15 @@ def sweep(scene, out, grids=(), zipped=False, samples=0, dists=(), seed=0, sets=
             for k in range(0, len(todo), size):
                 chunk = todo[k:k + size]
                 tasks.append((tuple(chunk), ([(i, texts[i], base.source, index.history_path(i)) for i in chunk],)))
-            try:
-                with stop_on_signals():
-                    ex.run(run_points, tasks, index.started, on_result, retries=retries)
-            except (Stopped, KeyboardInterrupt) as exc:
-                stopped = getattr(exc, "exit_code", 130)
-            else:
-                # a point whose own run took a signal (a worker's) is pending: the sweep is not complete
-                status = "interrupted" if index.pending() else "complete"
+            stopped = _run_tasks(ex, tasks, index, on_result, retries)
+            # a point whose own run took a signal (a worker's) is pending: the sweep is not complete
+            status = "interrupted" if stopped or index.pending() else "complete"
         finally:
             index.close(status)
     finally:
         ex.close()
     if stopped:
-        table = read_sweep(out)
-        done = int(sum(s == "complete" for s in table["status"]))
-        raise Interrupted(f"interrupted by {'SIGINT' if stopped == 130 else 'SIGTERM'}: {done} of {len(points)} "
-                          f"points complete, kept in {out}; the same command runs the rest", exit_code=stopped)
+        _raise_interrupted(out, len(points), stopped)
     wall = time.perf_counter() - t0
     table = read_sweep(out)
     rows = []

@@ -80,9 +80,9 @@ class SerialExecutor:
             for row in fn(*args):
                 on_result(row)
                 if row.get("interrupted"):
-                    # the point's run took the signal (it saved its history as interrupted): the sweep
-                    # stops here, as it does when the signal reaches it between points
-                    raise Stopped(130 if row.get("exit_class") == 130 else 143)
+                    # the point's run took the signal (it saved its history as interrupted, or finished it):
+                    # the sweep stops here, as it does when the signal reaches it between points
+                    raise Stopped(int(row["interrupted"]))
 
     def close(self):
         pass

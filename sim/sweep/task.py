@@ -4,6 +4,8 @@ Top-level functions only, so that a process pool or a Dask worker can pickle the
 """
 
 import os
+import signal
+import threading
 import time
 
 from sim.errors import SimError
@@ -31,7 +33,8 @@ def run_point(index, scene_text, source, path):
         for stale in (path, path + ".partial"):
             if os.path.lexists(stale):
                 os.remove(stale)
-        summary = run_to_file(scene, path, quiet=True)
+        with _DeferredSignals() as deferred:
+            summary = run_to_file(scene, path, quiet=True)
     except SimError as exc:
         row.update(status="error", exit_class=exc.exit_code, error=str(exc))
     except Exception as exc:  # a bug must not stop the sweep; the row says what it was
@@ -39,7 +42,7 @@ def run_point(index, scene_text, source, path):
     else:
         if summary["status"] == "interrupted":  # stopped by SIGINT/SIGTERM: not run to an end, run again
             row.update(status="pending", exit_class=int(summary["exit_code"]), error="interrupted",
-                       interrupted=True)
+                       interrupted=int(summary["exit_code"]))
             row["wall_time"] = time.perf_counter() - t0
             return row
         row.update(status="complete" if summary["complete"] else "failed", exit_class=int(summary["exit_code"]),
@@ -47,8 +50,35 @@ def run_point(index, scene_text, source, path):
                    error=summary.get("message") or "")
         if summary.get("max_settlement_amplitude") is not None:
             row["max_settlement_amplitude"] = float(summary["max_settlement_amplitude"])
+        if deferred.received is not None:  # the signal came after the stepping: the point is done, the sweep stops
+            row["interrupted"] = 130 if deferred.received == signal.SIGINT else 143
     row["wall_time"] = time.perf_counter() - t0
     return row
+
+
+class _DeferredSignals:
+    """While a point's run writes its history, SIGINT and SIGTERM are noted, not raised: the run's own
+    handlers take them while it steps (it then saves the history as interrupted), and one that comes
+    before or after the stepping waits until the history is finished; the sweep then stops (the
+    executor raises its Stopped for the row's ``interrupted``). Outside the main thread (a Dask
+    worker's) nothing is changed."""
+
+    def __init__(self):
+        self.received = None
+        self._old = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._note)
+        return self
+
+    def _note(self, signum, _frame):
+        self.received = signum
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
 
 
 def finished_row(index, scene_text, path):

@@ -137,20 +137,6 @@ def _now():
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
-def checkpoint_digest(arrays, tails):
-    """sha256 (hex) of a checkpoint slot's state arrays and record tails, by name: a resume checks it, so
-    that a slot damaged on disk is refused instead of being stepped on from nonsense."""
-    import hashlib
-
-    h = hashlib.sha256()
-    for group in (arrays, tails):
-        for name in sorted(group):
-            a = np.ascontiguousarray(group[name])
-            h.update(name.encode() + b"\0" + str(a.dtype).encode() + str(a.shape).encode() + b"\0")
-            h.update(a.tobytes())
-    return h.hexdigest()
-
-
 class HistoryWriter:
     """Write one run's history.
 
@@ -289,12 +275,6 @@ class HistoryWriter:
         self._shared = obs[next(iter(self.scalars))]
         datasets = {"step": self._shared["step"], "time": self._shared["time"]}
         datasets.update({name: obs[name]["value"] for name in list(self.scalars) + list(self.layers)})
-        if "sha256" in slot.attrs:  # checkpoints written before the checksum existed are taken as they are
-            arrays = {k: slot[k][...] for k in slot if k != "tail"}
-            tails = {name: slot["tail"][name][:tail] for name in datasets}
-            if checkpoint_digest(arrays, tails) != str(slot.attrs["sha256"]):
-                raise HistoryError("the checkpoint is damaged (its checksum does not match what it holds): it "
-                                   "cannot be resumed; start a new run", path=self.path)
         for name, ds in datasets.items():
             ds.resize(sealed, axis=0)  # drops the (possibly torn) partial chunk
             ds.resize(n, axis=0)
@@ -340,16 +320,13 @@ class HistoryWriter:
         obs = self.f["observables"]
         datasets = {"step": self._shared["step"], "time": self._shared["time"]}
         datasets.update({name: obs[name]["value"] for name in list(self.scalars) + list(self.layers)})
-        tails = {}
         for name, ds in datasets.items():
             if name not in tg:
                 tg.create_dataset(name, shape=(self.rows,) + ds.shape[1:], dtype=ds.dtype)
-            tails[name] = ds[n - tail:n] if tail else ds[0:0]
             if tail:
-                tg[name][:tail] = tails[name]
+                tg[name][:tail] = ds[n - tail:n]
         slot.attrs.update(attrs)
         slot.attrs["n_records"] = n
-        slot.attrs["sha256"] = checkpoint_digest({k: np.asarray(v) for k, v in arrays.items()}, tails)
         self.f.flush()  # the slot is complete on disk before it becomes current
         cp.attrs["current"] = 1 - current
         cp.attrs["n_records"] = n

@@ -38,8 +38,9 @@ WALL_TIME_LIMIT = 86400.0
 RECORD_BUFFER_BYTES = 16e6
 
 
-class _Signals:
-    """Turn SIGINT/SIGTERM into a flag checked between chunks. A signal that comes after the last check
+class SignalFlag:
+    """Turn SIGINT/SIGTERM into a flag checked between chunks (a sweep's point holds one too, around its
+    run: sim.sweep.task). A signal that comes after the last check
     (while the final records are flushed) is not acted on here: on leaving, it is handed to the handler
     that was there before, when that is a Python handler of the caller's (a sweep's point notes it and
     the sweep stops; the default handlers are not called: the run is complete and is finalized)."""
@@ -373,7 +374,7 @@ def _step_to_end(sim, writer, quiet, wall_before, t_start):
     last_flush = time.perf_counter()
     status, code, message = "complete", 0, ""
     try:
-        with _Signals() as sigs:
+        with SignalFlag() as sigs:
             while sim.step < sim.n_steps and sigs.received is None:
                 sim.advance(min(chunk, sim.n_steps - sim.step), rec)
                 if time.perf_counter() - last_flush >= flush_every:

@@ -5,7 +5,6 @@ Top-level functions only, so that a process pool or a Dask worker can pickle the
 
 import os
 import signal
-import threading
 import time
 
 from sim.errors import SimError
@@ -22,7 +21,7 @@ def run_point(index, scene_text, source, path):
     numerical failure) returns its error and exit class instead of raising, so that the
     sweep goes on.
     """
-    from sim.runner import run_to_file
+    from sim.runner import SignalFlag, run_to_file
     from sim.scene.load import scene_from_text
 
     t0 = time.perf_counter()
@@ -33,8 +32,14 @@ def run_point(index, scene_text, source, path):
         for stale in (path, path + ".partial"):
             if os.path.lexists(stale):
                 os.remove(stale)
-        with _DeferredSignals() as deferred:
-            summary = run_to_file(scene, path, quiet=True)
+        # while the run writes its history a signal is noted, not raised: the run's own flag takes it while
+        # it steps (the history is then saved as interrupted), one before or after the stepping is handed
+        # here (sim.runner.SignalFlag); the point is read below and the executor stops the sweep for it
+        with SignalFlag() as deferred:
+            try:
+                summary = run_to_file(scene, path, quiet=True)
+            finally:
+                deferred.handled = True  # read below, not handed on
     except SimError as exc:
         row.update(status="error", exit_class=exc.exit_code, error=str(exc))
     except Exception as exc:  # a bug must not stop the sweep; the row says what it was
@@ -54,31 +59,6 @@ def run_point(index, scene_text, source, path):
             row["interrupted"] = 130 if deferred.received == signal.SIGINT else 143
     row["wall_time"] = time.perf_counter() - t0
     return row
-
-
-class _DeferredSignals:
-    """While a point's run writes its history, SIGINT and SIGTERM are noted, not raised: the run's own
-    handlers take them while it steps (it then saves the history as interrupted), and one that comes
-    before or after the stepping waits until the history is finished; the sweep then stops (the
-    executor raises its Stopped for the row's ``interrupted``). Outside the main thread (a Dask
-    worker's) nothing is changed."""
-
-    def __init__(self):
-        self.received = None
-        self._old = {}
-
-    def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._old[sig] = signal.signal(sig, self._note)
-        return self
-
-    def _note(self, signum, _frame):
-        self.received = signum
-
-    def __exit__(self, *exc):
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
 
 
 def finished_row(index, scene_text, path):

@@ -82,6 +82,27 @@ def test_resume_against_changed_scene_is_refused(tmp_path, capsys):
     assert "scene differs" in capsys.readouterr().err
 
 
+def test_a_damaged_checkpoint_is_refused_not_resumed(tmp_path, capsys):
+    """A checkpoint whose bytes changed on disk (its state block) was resumed to nonsense (600 mm of settlement
+    in a 292 mm bin, exit 0): its checksum now refuses it, exit 2, and the history is left as it was; the
+    same file undamaged resumes."""
+    out = tmp_path / "a.h5"
+    assert main(["run", "-o", str(out), "--quiet", "--set", "run.duration=0.2"]) == 0
+    with h5py.File(out, "r+") as f:
+        f.attrs["status"], f.attrs["complete"] = "interrupted", False
+    good = tmp_path / "good.h5"
+    good.write_bytes(out.read_bytes())
+    with h5py.File(out, "r+") as f:
+        slot = f["checkpoint"][f"slot{int(f['checkpoint'].attrs['current'])}"]
+        slot["state"][0, 0] += 0.3  # one displacement, 300 mm off
+    assert main(["run", "--resume", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the checkpoint is damaged (its checksum does not match" in err[0]
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] == "interrupted"
+    assert main(["run", "--resume", str(good), "--quiet"]) == 0
+
+
 def test_write_error_keeps_a_readable_file(tmp_path, monkeypatch, capsys):
     from sim.history import writer as w
 

@@ -137,6 +137,29 @@ def _now():
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
+#: name of the dataset in a checkpoint slot that holds the sha256 of the slot's state and record tails
+DIGEST = "sha256"
+
+
+def checkpoint_digest(arrays, tails):
+    """sha256 (32 bytes, as uint8) of a checkpoint slot's state arrays and record tails, by name.
+
+    A resume checks it, so that a slot damaged on disk is refused instead of being stepped on
+    from nonsense. It is stored as a small fixed-size dataset of the slot, not as an attribute:
+    a string attribute lives in the file's global heap, and some byte damage there made the HDF5
+    library loop forever when reading the slot's attributes.
+    """
+    import hashlib
+
+    h = hashlib.sha256()
+    for group in (arrays, tails):
+        for name in sorted(group):
+            a = np.ascontiguousarray(group[name])
+            h.update(name.encode() + b"\0" + str(a.dtype).encode() + str(a.shape).encode() + b"\0")
+            h.update(a.tobytes())
+    return np.frombuffer(h.digest(), dtype=np.uint8)
+
+
 class HistoryWriter:
     """Write one run's history.
 
@@ -275,6 +298,12 @@ class HistoryWriter:
         self._shared = obs[next(iter(self.scalars))]
         datasets = {"step": self._shared["step"], "time": self._shared["time"]}
         datasets.update({name: obs[name]["value"] for name in list(self.scalars) + list(self.layers)})
+        arrays = {k: slot[k][...] for k in slot if k not in ("tail", DIGEST)}
+        if DIGEST in slot:  # checkpoints written before the checksum existed are taken as they are
+            tails = {name: slot["tail"][name][:tail] for name in datasets}
+            if not np.array_equal(checkpoint_digest(arrays, tails), slot[DIGEST][...]):
+                raise HistoryError("the checkpoint is damaged (its checksum does not match what it holds): it "
+                                   "cannot be resumed; start a new run", path=self.path)
         for name, ds in datasets.items():
             ds.resize(sealed, axis=0)  # drops the (possibly torn) partial chunk
             ds.resize(n, axis=0)
@@ -283,7 +312,6 @@ class HistoryWriter:
         self.n_records = n
         self.f.attrs["status"] = "running"
         self.f.attrs["complete"] = False
-        arrays = {k: slot[k][...] for k in slot if k != "tail"}
         return arrays, dict(slot.attrs)
 
     # -- appending ----------------------------------------------------------------
@@ -320,11 +348,14 @@ class HistoryWriter:
         obs = self.f["observables"]
         datasets = {"step": self._shared["step"], "time": self._shared["time"]}
         datasets.update({name: obs[name]["value"] for name in list(self.scalars) + list(self.layers)})
+        tails = {}
         for name, ds in datasets.items():
             if name not in tg:
                 tg.create_dataset(name, shape=(self.rows,) + ds.shape[1:], dtype=ds.dtype)
+            tails[name] = ds[n - tail:n] if tail else ds[0:0]
             if tail:
-                tg[name][:tail] = ds[n - tail:n]
+                tg[name][:tail] = tails[name]
+        self._put(slot, DIGEST, checkpoint_digest({k: np.asarray(v) for k, v in arrays.items()}, tails))
         slot.attrs.update(attrs)
         slot.attrs["n_records"] = n
         self.f.flush()  # the slot is complete on disk before it becomes current

@@ -238,6 +238,34 @@ def _controls():
     return runs
 
 
+def _above():
+    """Soft beds driven above their fundamental (``above/``, not in the compaction law's fit), each run
+    (name, scene bin, seed, vibrate.py arguments).
+
+    Every bed of the fit rings far above its drive (the twins' drive over fundamental 0.03-0.43), while
+    the measured wheat column (fundamental 3.5 Hz) was shaken at 23-48 Hz, 6.6-13.7 times its
+    fundamental. The r20 bin with its grain's Young's modulus lowered to 1e5 and 2e4 Pa (the bed's
+    fundamental about 10 and 4.5 times lower, f1 scaling as sqrt(E)) puts a DEM bed in that regime at
+    30 and 60 Hz: does a bed driven above its fundamental compact only near the floor, as the law in
+    its chain says, or throughout? Each packing also held still (its own collapse), a second packing of
+    the softest bed, and a 20 s hold.
+    """
+    g3 = ["--duration", CAMPAIGN_DURATION]
+    still = ["--frequency", "30", "--gamma", "0", "--duration", "1.5"]
+    runs = [("r20y2e4_still_seed1", "r20-y2e4", "1", still), ("r20y1e5_still_seed1", "r20-y1e5", "1", still)]
+    for mat, cases in (("y2e4", (("30", "1.5"), ("60", "1.5"), ("30", "0.7"), ("30", "3"), ("80", "1.5"))),
+                       ("y1e5", (("30", "1.5"), ("60", "1.5"), ("30", "0.7")))):
+        runs += [(f"r20{mat}_{f}hz_gamma{g}", f"r20-{mat}", "1", ["--frequency", f, "--gamma", g] + g3)
+                 for f, g in cases]
+    runs.append(("r20y2e4_30hz_gamma1.5_seed2", "r20-y2e4", "2", ["--frequency", "30", "--gamma", "1.5"] + g3))
+    runs.append(("r20y2e4_still_seed2", "r20-y2e4", "2", still))
+    runs.append(("r20y2e4_30hz_gamma1.5_hold20s", "r20-y2e4", "1",
+                 ["--frequency", "30", "--gamma", "1.5", "--duration", "20", "--record-interval", "0.01"]))
+    return runs
+
+
+ABOVE = _above()
+ABOVE_BY_NAME = {r[0]: r for r in ABOVE}
 CONTROLS = _controls()
 CONTROLS_BY_NAME = {r[0]: r for r in CONTROLS}
 GENERAL_SUBSETS = _general()
@@ -353,6 +381,15 @@ class Plan:
         self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, self.stored_rest(scene_bin, seed)),
                  scene_bin, args)
 
+    def above_run(self, name):
+        _, scene_bin, seed, args = ABOVE_BY_NAME[name]
+        output = os.path.join(self.data, "above", f"{name}.h5")
+        if os.path.exists(output) and not self.force:
+            return
+        os.makedirs(os.path.dirname(output), exist_ok=True)
+        rest = os.path.join(self.data, "above", f"{scene_bin}_seed{seed}_rest.h5")
+        self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, rest), scene_bin, args)
+
     def missing(self, *outputs):
         return self.force or not all(os.path.exists(o) for o in outputs)
 
@@ -386,6 +423,11 @@ class Plan:
                 self.control_run(r[0])
         elif sel in CONTROLS_BY_NAME:
             self.control_run(sel)
+        elif sel == "above":
+            for r in ABOVE:
+                self.above_run(r[0])
+        elif sel in ABOVE_BY_NAME:
+            self.above_run(sel)
         elif sel in GENERAL_SUBSETS:
             for r in GENERAL_SUBSETS[sel]:
                 self.general_run(r[0])

@@ -27,10 +27,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from make_yade_runs import DATA, GENERAL_BY_NAME, GENERAL_SUBSETS, ROOT, SCENES  # noqa: E402
+from make_yade_runs import ABOVE, ABOVE_BY_NAME, DATA, GENERAL_BY_NAME, GENERAL_SUBSETS, ROOT, SCENES  # noqa: E402
 from report_template import git_commit  # noqa: E402
 
 PREDICTIONS = os.path.join(DATA, "general", "predictions.json")
+#: the soft beds driven above their fundamental (``make_yade_runs.py above``) keep theirs beside their runs
+ABOVE_PREDICTIONS = os.path.join(DATA, "above", "predictions.json")
 FRACTIONS = (0.25, 0.5, 1.0)
 
 
@@ -42,8 +44,8 @@ def planned_run(name):
     """The run dict the twin needs (toml, count, fill, frequency, duration) from the run's deposit."""
     import h5py
 
-    _, scene_bin, seed, args = GENERAL_BY_NAME[name]
-    rest = os.path.join(DATA, "general", f"{scene_bin}_seed{seed}_rest.h5")
+    _, scene_bin, seed, args = GENERAL_BY_NAME.get(name) or ABOVE_BY_NAME[name]
+    rest = os.path.join(DATA, _folder(name), f"{scene_bin}_seed{seed}_rest.h5")
     if scene_bin == "r20" and seed == "1":
         rest = os.path.join(DATA, "r20_rest.h5")
     if not os.path.exists(rest):
@@ -80,16 +82,28 @@ def predict(name):
     return {"count": run["count"], "fill": run["fill"], "fractions": list(FRACTIONS), "settlement": at}
 
 
+def _folder(name):
+    """The stored runs' folder of run ``name``: ``above`` for the soft beds, else ``general``."""
+    return "above" if name in ABOVE_BY_NAME else "general"
+
+
 def stored_run(name):
     """True when the DEM run ``name`` is stored already (a prediction now would not be one)."""
-    return os.path.exists(os.path.join(DATA, "general", f"{name}.h5"))
+    return os.path.exists(os.path.join(DATA, _folder(name), f"{name}.h5"))
 
 
-def load():
-    if not os.path.exists(PREDICTIONS):
+def load(path=PREDICTIONS):
+    if not os.path.exists(path):
         return {}
-    with open(PREDICTIONS) as fh:
+    with open(path) as fh:
         return json.load(fh)
+
+
+def save(stored, path):
+    tmp = path + ".part"
+    with open(tmp, "w") as fh:
+        json.dump(stored, fh, indent=1, sort_keys=True)
+    os.replace(tmp, path)
 
 
 def main(argv=None):
@@ -101,14 +115,18 @@ def main(argv=None):
     for sel in args.selectors:
         if sel in GENERAL_SUBSETS:
             names += [r[0] for r in GENERAL_SUBSETS[sel]]
-        elif sel in GENERAL_BY_NAME:
+        elif sel == "above":
+            names += [r[0] for r in ABOVE if "_still_" not in r[0]]
+        elif sel in GENERAL_BY_NAME or sel in ABOVE_BY_NAME:
             names.append(sel)
         else:
             print(f"predict_dem_runs.py: not a run or subset of the second campaign: {sel}", file=sys.stderr)
             return 2
-    stored = load()
+    files = {PREDICTIONS: load(PREDICTIONS), ABOVE_PREDICTIONS: load(ABOVE_PREDICTIONS)}
     rev = git_commit()
     for name in names:
+        path = ABOVE_PREDICTIONS if name in ABOVE_BY_NAME else PREDICTIONS
+        stored = files[path]
         if name in stored and not args.force:
             continue
         if stored_run(name) and not args.force:
@@ -124,10 +142,7 @@ def main(argv=None):
         stored[name] = p
         print(f"{name}: {p['count']} spheres, fill {1e3 * p['fill']:.1f} mm: settlement "
               + " / ".join(f"{1e3 * s:.2f}" for s in p["settlement"]) + " mm at 25 / 50 / 100 %")
-        tmp = PREDICTIONS + ".part"
-        with open(tmp, "w") as fh:
-            json.dump(stored, fh, indent=1, sort_keys=True)
-        os.replace(tmp, PREDICTIONS)
+        save(stored, path)
     return 0
 
 

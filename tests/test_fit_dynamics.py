@@ -75,6 +75,7 @@ def test_fit_recovers_the_damping_from_the_transmissibility(tmp_path):
     ("mode,frequency [m]\n1,3.0\n", "must be in Hz"),
     ("frequency,base,top\n3.0,-1e-3,1e-3\n", "positive finite"),
     ("frequency,base,top\n", "no rows"),
+    ("mode,frequency\n1,3.5\n2,7.0\n1,3.6\n", r"line 4: mode 1 is given again \(first at line 2\)"),
 ])
 def test_bad_dynamics_table_is_refused_before_any_model(tmp_path, text, match):
     path = tmp_path / "bad.csv"

@@ -178,6 +178,10 @@ def _read_dynamics(path, kind, columns, rows, header, names):
                 what = "a whole number >= 1" if col == "mode" else f"a positive finite number ({unit})"
                 raise InputError(f"{path}: line {line}: `{col}` must be {what}, got {cell!r}")
             values[col].append(v)
+        if kind == "modes" and values["mode"][-1] in values["mode"][:-1]:
+            first = values["mode"].index(values["mode"][-1]) + 2
+            raise InputError(f"{path}: line {line}: mode {int(values['mode'][-1])} is given again (first at line "
+                             f"{first}): each mode once")
     if not values["frequency"]:
         raise InputError(f"{path}: the {kind} table has a header but no rows")
     if kind == "modes":

@@ -432,3 +432,48 @@ def test_damage_found_while_reading_values_exits_2_not_1(capsys, tmp_path, side)
     code, out, err = run_cli(capsys, *((bad, good) if side == "a" else (good, bad)))
     assert code == 2 and out == "" and err.count("\n") == 1
     assert err.startswith(f"sim compare: error: {bad}: damaged or truncated history: observables/")
+
+
+@pytest.fixture(scope="module")
+def protocol_runs(tmp_path_factory):
+    """The 30 Hz steps protocol run for 10 s (3 of its 15 steps) and for 7 s (2 steps)."""
+    from sim.cli.main import main
+
+    folder = tmp_path_factory.mktemp("protocol")
+    runs = {}
+    for name, duration in (("long", 10), ("short", 7)):
+        runs[name] = folder / f"{name}.h5"
+        assert main(["run", "wheat-protocol-30hz", "--set", f"run.duration={duration}", "-o", str(runs[name]),
+                     "--quiet"]) == 0
+    return runs
+
+
+def test_the_protocol_table_is_compared_column_by_column(capsys, tmp_path, protocol_runs):
+    """A steps run's /protocol table (what Table 4-2 is read from) is compared as protocol/<column>: a copy
+    whose second step's settlement was changed differs there, and only there."""
+    import shutil
+
+    import h5py
+
+    good = protocol_runs["long"]
+    changed = tmp_path / "changed.h5"
+    shutil.copy(good, changed)
+    with h5py.File(changed, "r+") as f:
+        f["protocol/settlement"][1] += 1e-4
+    code, same = run_json(capsys, str(shutil.copy(good, tmp_path / "copy.h5")), str(good))
+    assert code == 0 and same["match"] and "protocol/settlement" in same["datasets"]
+    code, result = run_json(capsys, str(changed), str(good))
+    bad = [name for name, entry in result["datasets"].items() if not entry["ok"]]
+    assert code == 1 and bad == ["protocol/settlement"]
+    assert result["datasets"]["protocol/settlement"]["max_abs"] == pytest.approx(1e-4, rel=1e-9)
+
+
+def test_a_shorter_protocol_differs_and_on_the_overlap_matches_on_its_steps(capsys, protocol_runs):
+    """2 steps against 3: the table differs by its length; with --overlap its 2 steps are compared and match."""
+    short, long = str(protocol_runs["short"]), str(protocol_runs["long"])
+    code, result = run_json(capsys, short, long)
+    entry = result["datasets"]["protocol/amplitude"]
+    assert code == 1 and entry["reason"] == "shape" and entry["note"] == "2 steps vs 3 steps"
+    code, result = run_json(capsys, short, long, "--overlap")
+    entry = result["datasets"]["protocol/settlement"]
+    assert code == 0 and entry["ok"] and entry["n_compared"] == 2 and "the first 2 steps" in entry["note"]

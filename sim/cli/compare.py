@@ -38,7 +38,7 @@ def add_args(parser):
     parser.add_argument("--atol", type=float, default=DEFAULT_ATOL,
                         help=f"absolute tolerance, in each dataset's unit (default {DEFAULT_ATOL:g})")
     parser.add_argument("--only", metavar="NAME", action="append",
-                        help="compare only this dataset (observable name or model/<name>); repeatable")
+                        help="compare only this dataset (observable name, model/<name> or protocol/<column>); repeatable")
     parser.add_argument("--overlap", action="store_true",
                         help="compare histories of different time spans on their common span only "
                              "(e.g. a killed run against the full one); the verdict says so")

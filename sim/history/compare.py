@@ -1,7 +1,11 @@
 """Compare two HDF5 histories dataset by dataset (``sim compare``).
 
-Every observable present in both files (matched by name) and every ``/model``
-array present in both (named ``model/<name>``) is compared; B is the reference.
+Every observable present in both files (matched by name), every ``/model``
+array present in both (named ``model/<name>``) and every column of the ``/protocol``
+table of a steps run present in both (named ``protocol/<column>``, one value per
+amplitude step) is compared; B is the reference. With ``overlap``, protocol tables
+of different lengths are compared on the steps both hold (a killed protocol against
+the whole one).
 
 Tolerance test (numpy ``isclose`` convention, B the reference)::
 
@@ -89,6 +93,7 @@ INTERP_NOTE = (
 #: run and its resumed or repeated twin write them to the bit)
 TIME_RTOL = 1e-9
 MODEL_PREFIX = "model/"
+PROTOCOL_PREFIX = "protocol/"
 _ABSENT = object()  # a scene key missing from one side
 
 
@@ -305,6 +310,29 @@ def _compare_model(ha, hb, key, rtol, atol):
     return _differences(ma, mb, rtol, atol)
 
 
+def _compare_protocol(ha, hb, column, rtol, atol, overlap):
+    ta, tb = ha.protocol, hb.protocol
+    units = _units_differ(ta.units.get(column, ""), tb.units.get(column, ""))
+    if units:
+        return _failed(units, "units")
+    a, b = ta.columns[column], tb.columns[column]
+    if a.shape != b.shape and not overlap:
+        return _failed(f"{len(a)} steps vs {len(b)} steps", "shape")
+    n = min(len(a), len(b))
+    if n == 0:
+        return _failed(f"{len(a)} steps vs {len(b)} steps: no common step", "shape")
+    entry = _differences(a[:n], b[:n], rtol, atol)
+    if len(a) != len(b):
+        entry["note"] = "; ".join([f"the first {n} steps (A {len(a)}, B {len(b)}; overlap)"]
+                                  + ([entry["note"]] if "note" in entry else []))
+    return entry
+
+
+def _protocol_names(history):
+    table = history.protocol
+    return set() if table is None else {PROTOCOL_PREFIX + k for k in table.columns}
+
+
 def _flatten(table, prefix=""):
     """(dotted key, value) pairs of a parsed TOML table, nested tables unrolled."""
     for key, value in table.items():
@@ -361,9 +389,10 @@ def _scene_order(key):
 
 
 def _names(ha, hb, only):
-    """(names in A, names in B, names asked for): observables and ``model/<name>`` arrays."""
-    names_a = set(ha.names) | {MODEL_PREFIX + k for k in ha.model}
-    names_b = set(hb.names) | {MODEL_PREFIX + k for k in hb.model}
+    """(names in A, names in B, names asked for): observables, ``model/<name>`` arrays and
+    ``protocol/<column>`` columns."""
+    names_a = set(ha.names) | {MODEL_PREFIX + k for k in ha.model} | _protocol_names(ha)
+    names_b = set(hb.names) | {MODEL_PREFIX + k for k in hb.model} | _protocol_names(hb)
     wanted = names_a | names_b
     if only is not None:
         unknown = [name for name in only if name not in wanted]
@@ -376,9 +405,11 @@ def _names(ha, hb, only):
 
 
 def _compare_datasets(ha, hb, names, rtol, atol, overlap, resample):
-    """(entry per name, names interpolated, spans cut by ``overlap``): observables, then model arrays."""
-    observables = sorted(n for n in names if not n.startswith(MODEL_PREFIX))
+    """(entry per name, names interpolated, spans cut by ``overlap``): observables, then model arrays,
+    then protocol columns."""
+    observables = sorted(n for n in names if not n.startswith((MODEL_PREFIX, PROTOCOL_PREFIX)))
     models = sorted(n for n in names if n.startswith(MODEL_PREFIX))
+    columns = sorted(n for n in names if n.startswith(PROTOCOL_PREFIX))
     datasets, interpolated, cuts = {}, [], []
     for name in observables:
         datasets[name], was_interpolated, cut = _compare_observable(ha, hb, name, rtol, atol, overlap, resample)
@@ -388,6 +419,8 @@ def _compare_datasets(ha, hb, names, rtol, atol, overlap, resample):
             cuts.append(cut)
     for name in models:
         datasets[name] = _compare_model(ha, hb, name[len(MODEL_PREFIX):], rtol, atol)
+    for name in columns:
+        datasets[name] = _compare_protocol(ha, hb, name[len(PROTOCOL_PREFIX):], rtol, atol, overlap)
     return datasets, interpolated, cuts
 
 
@@ -403,7 +436,7 @@ def compare(a_path, b_path, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, only=None, ove
     atol : float, >= 0
         Absolute tolerance in each dataset's unit (default :data:`DEFAULT_ATOL`).
     only : list of str, optional
-        Restrict to these dataset names (observables, or ``model/<name>``).
+        Restrict to these dataset names (observables, ``model/<name>`` or ``protocol/<column>``).
     overlap : bool
         Compare observables of different spans on their common span only (else
         different spans differ).

@@ -266,6 +266,8 @@ def _above():
 
 ABOVE = _above()
 ABOVE_BY_NAME = {r[0]: r for r in ABOVE}
+#: the soft beds' gravity-step tests (stiffness.py on their first packings): their own modulus and fundamental
+ABOVE_STIFFNESS = {"r20y2e4_stiffness": "r20-y2e4", "r20y1e5_stiffness": "r20-y1e5"}
 CONTROLS = _controls()
 CONTROLS_BY_NAME = {r[0]: r for r in CONTROLS}
 GENERAL_SUBSETS = _general()
@@ -390,6 +392,12 @@ class Plan:
         rest = os.path.join(self.data, "above", f"{scene_bin}_seed{seed}_rest.h5")
         self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, rest), scene_bin, args)
 
+    def above_stiffness(self, name):
+        scene_bin = ABOVE_STIFFNESS[name]
+        output = os.path.join(self.data, "above", f"{name}.h5")
+        rest = os.path.join(self.data, "above", f"{scene_bin}_seed1_rest.h5")
+        self.add(name, output, "stiffness.py", self.packing(scene_bin, "1", rest), scene_bin, [])
+
     def missing(self, *outputs):
         return self.force or not all(os.path.exists(o) for o in outputs)
 
@@ -426,6 +434,10 @@ class Plan:
         elif sel == "above":
             for r in ABOVE:
                 self.above_run(r[0])
+            for name in ABOVE_STIFFNESS:
+                self.above_stiffness(name)
+        elif sel in ABOVE_STIFFNESS:
+            self.above_stiffness(sel)
         elif sel in ABOVE_BY_NAME:
             self.above_run(sel)
         elif sel in GENERAL_SUBSETS:

@@ -40,6 +40,7 @@ PAGES = (
     ("compaction.md", "compaction_report.py", True, False),
     ("wheat_bin.md", "wheat_report.py", True, False),
     ("arch.md", "arch_report.py", False, False),
+    ("above.md", "above_report.py", False, False),
     ("sweep.md", "sweep_report.py", True, True),
     ("performance.md", "performance_report.py", True, True),
 )

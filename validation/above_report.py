@@ -210,7 +210,6 @@ def own_numbers(res, rows):
     far = [r["own_err"] for r in own if r["own_ratio"] > 1.0]
     N["own_far_n"] = len(far)
     N["own_far_mean"] = 100 * float(np.mean(far)) if far else 0.0
-    N["own_ratio_lo"] = min(r["own_ratio"] for r in own)
     N["own_ratio_hi"] = max(r["own_ratio"] for r in own)
     N["own_worst"] = 100 * max((r["own_err"] for r in own), key=abs)
     N["own_worst_name"] = max(own, key=lambda r: abs(r["own_err"]))["name"]
@@ -394,7 +393,7 @@ ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
     "own_row": "| {name} | {own_ratio:.2f} | {dem:.2f} | {now:.2f} | {e_now:+.0%} | {own_now:.2f} | {own_err:+.0%} |",
     "still_row": "| {name} | {young:.0e} | {fill:.1f} | {still:.3f} | {share:.2%} |",
 })
-TEMPLATES = Templates(REPORT, ITEMS, not_numbers(r"\br\d\d\w*", r"\d+hz\w*", r"\bf1\b"))
+TEMPLATES = Templates(REPORT, ITEMS, not_numbers(r"\br\d\d\w*", r"\d+hz\w*", r"\bf1\b", r"\.h5\b"))
 
 
 def main():

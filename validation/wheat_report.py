@@ -352,7 +352,10 @@ REPORT = [
     "as the modes say does not carry the floor's shaking to the grain that settled. The rest (the stiff "
     "column's {stiff_strain:.1f} % strain in one hold against the wheat's {strain_measured:.1f} % after the "
     "whole protocol) is the law's slow creep toward the densest state, fitted on spheres shaken for seconds. "
-    "Nothing was retuned here to close the gap: the scenes keep the measured modes.",
+    "Nothing was retuned here to close the gap: the scenes keep the measured modes. DEM beds soft enough to be "
+    "driven above their own fundamental (validation/report/above.md, not in the law's fit) show the same regime: "
+    "at one Gamma such a bed settles the less the further above its fundamental it is driven; that page measures "
+    "how far below those beds the law falls there, and what its miss would add to these protocols.",
     "Each protocol ({prot_shaking:,.0f} s of shaking) took {prot_wall:.1f} s of wall time, cycle-jumped "
     "(`run.cycle_jumping`: {prot_jumped:.1f} % of the cycles extrapolated; validation/bench_cycles.py "
     "measures the error against full stepping).",

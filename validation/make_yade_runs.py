@@ -261,13 +261,19 @@ def _above():
     runs.append(("r20y2e4_still_seed2", "r20-y2e4", "2", still))
     runs.append(("r20y2e4_30hz_gamma1.5_hold20s", "r20-y2e4", "1",
                  ["--frequency", "30", "--gamma", "1.5", "--duration", "20", "--record-interval", "0.01"]))
+    # the same grain in a bed twice as deep (its fundamental about half): driven up to about ten times it, the
+    # wheat protocols' range of 6.6-13.7
+    runs.append(("r20midy2e4_still_seed1", "r20-mid-y2e4", "1", still))
+    runs += [(f"r20midy2e4_{f}hz_gamma1.5", "r20-mid-y2e4", "1", ["--frequency", f, "--gamma", "1.5"] + g3
+              + (["--record-interval", "0.002"] if f == "100" else [])) for f in ("30", "60", "100")]
     return runs
 
 
 ABOVE = _above()
 ABOVE_BY_NAME = {r[0]: r for r in ABOVE}
 #: the soft beds' gravity-step tests (stiffness.py on their first packings): their own modulus and fundamental
-ABOVE_STIFFNESS = {"r20y2e4_stiffness": "r20-y2e4", "r20y1e5_stiffness": "r20-y1e5"}
+ABOVE_STIFFNESS = {"r20y2e4_stiffness": "r20-y2e4", "r20y1e5_stiffness": "r20-y1e5",
+                   "r20midy2e4_stiffness": "r20-mid-y2e4"}
 CONTROLS = _controls()
 CONTROLS_BY_NAME = {r[0]: r for r in CONTROLS}
 GENERAL_SUBSETS = _general()

@@ -20,14 +20,16 @@ import glob
 import math
 import os
 import sys
-import tomllib
+import tempfile
 
+import h5py
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
+import wheat_report  # noqa: E402
 from report_template import (COMMON_ITEMS, HEADER, HEADER_ITEMS, Pick, Templates, each, not_numbers, one, optional,  # noqa: E402
                              provenance, pyplot, report_path, save_figure, summary_line, table,
                              write_page)
@@ -40,8 +42,10 @@ ABOVE = os.path.join(DATA, "above")
 #: the fractions of the shaking at which runs are compared (as on the compaction page)
 FRACTIONS = (0.25, 0.5)
 #: the base bed's stored run of each (frequency, Gamma), where there is one
-BASE = {(30.0, 1.5): "campaign/r20_30hz_gamma1.5", (30.0, 3.0): "campaign/r20_30hz_gamma3",
-        (80.0, 1.5): "general/r20_80hz_gamma1.5"}
+BASE = {("r20", 30.0, 1.5): "campaign/r20_30hz_gamma1.5", ("r20", 30.0, 3.0): "campaign/r20_30hz_gamma3",
+        ("r20", 80.0, 1.5): "general/r20_80hz_gamma1.5", ("r20mid", 30.0, 1.5): "general/r20mid_30hz_gamma1.5"}
+#: each soft bed's base bed (the same bin and fill rule, the base grain)
+SOFT_BASE = {"r20y2e4": "r20", "r20y1e5": "r20", "r20midy2e4": "r20mid"}
 #: the base bed's run (frequency, Gamma) the softest bed's runs at that Gamma are set against
 TREND = (30.0, 1.5)
 #: s: runs of one duration (their shaking is a whole number of DEM steps, so it differs by a step)
@@ -59,6 +63,11 @@ def fundamental(sim):
     return math.sqrt(m.omega2[0]) / (2 * math.pi)
 
 
+def bed_of(name):
+    """The bed (bin and grain) of a run's or a test's name: ``r20y2e4_30hz_gamma1.5`` -> ``r20y2e4``."""
+    return name.split("_")[0]
+
+
 def _twin(run, sets=()):
     from compaction_analysis import depth_profile, model_run
 
@@ -69,12 +78,10 @@ def _twin(run, sets=()):
 
 def _own_twin(run, twin, f1):
     """The twin with its chain stiffened to the DEM bed's own fundamental ``f1`` (Hz): the twin's modulus is
-    linear in its coordination number (sim.model.twin.twin_modulus), so the scene's coordination number
-    scaled by (f1 / twin's f1)^2 gives the chain that fundamental."""
-    from sim.api import TWIN_COORDINATION
-
-    z = TWIN_COORDINATION * (f1 / twin["f1"]) ** 2
-    return _twin(run, [f"material.coordination_number={z!r}"])
+    linear in the contacts' stiffness E r (sim.model.twin.twin_modulus; a twin without a wall reads ``dem.young``
+    nowhere else), so ``dem.young`` scaled by (f1 / twin's f1)^2 gives the chain that fundamental."""
+    young = run["young"] * (f1 / twin["f1"]) ** 2
+    return _twin(run, [f"dem.young={young!r}"])
 
 
 def analyse():
@@ -82,14 +89,15 @@ def analyse():
     from compaction_analysis import read_run
     from predict_dem_runs import ABOVE_PREDICTIONS, load
 
-    import h5py
-
     predictions = load(ABOVE_PREDICTIONS)
-    runs, stills, own = [], [], {}
+    runs, stills, tests = [], [], {}
     for path in sorted(glob.glob(os.path.join(ABOVE, "*_stiffness.h5"))):
         with h5py.File(path, "r") as f:
-            young = float(tomllib.loads(f["scene"].attrs["toml"])["dem"]["young"])
-            own[young] = float(f["yade"].attrs["fundamental_frequency"])
+            y = f["yade"].attrs
+            tests[bed_of(os.path.basename(path))] = {"f1": float(y["fundamental_frequency"]),
+                                                     "f1_fft": float(y["fundamental_frequency_fft"]),
+                                                     "floor_share": float(y["floor_share"])}
+    own = {bed: t["f1"] for bed, t in tests.items()}
     for path in sorted(glob.glob(os.path.join(ABOVE, "*.h5"))):
         run = read_run(path)
         if run is None:
@@ -100,7 +108,7 @@ def analyse():
         twin = _twin(run)
         dem = [float(x) for x in compaction_fit.dem_curve(run, FRACTIONS)] + [run["final"]]
         p = predictions.get(run["name"])
-        own_f1 = own.get(run["young"])
+        own_f1 = own.get(bed_of(run["name"]))
         rows.append({"run": run, "twin": twin, "dem": dem, "prediction": p, "own_f1": own_f1,
                      "own_twin": _own_twin(run, twin, own_f1) if own_f1 else None})
     base = {}
@@ -109,20 +117,17 @@ def analyse():
         if os.path.exists(path):
             run = read_run(path)
             base[key] = {"run": run, "twin": _twin(run)}
-    import tempfile
-
-    import wheat_report
-
     with tempfile.TemporaryDirectory() as tmp:
         protocols = {f: wheat_report.protocol(f, tmp)["max"] for f in wheat_report.FREQS}
-    return {"rows": rows, "stills": stills, "base": base, "protocols": protocols, "own_f1": own}
+    return {"rows": rows, "stills": stills, "base": base, "protocols": protocols, "own_tests": tests}
 
 
 def _row(r):
     run, twin, p = r["run"], r["twin"], r["prediction"]
     pred = p["settlement"][-1] if p else None
     o = r["own_twin"]
-    return {"name": run["name"], "young": run["young"], "f": run["frequency"], "gamma": run["gamma"],
+    return {"name": run["name"], "bed": bed_of(run["name"]), "young": run["young"], "f": run["frequency"],
+            "gamma": run["gamma"],
             "f1": twin["f1"], "ratio": run["frequency"] / twin["f1"], "fill": 1e3 * run["fill"],
             "own": r["own_f1"], "seed": run["seed"], "duration": run["duration"],
             "own_now": 1e3 * o["final"] if o else None, "own_err": o["final"] / run["final"] - 1.0 if o else None,
@@ -181,66 +186,85 @@ def numbers(res):
 
     f1 = wheat_f1()
     N["wheat_f1"] = f1
-    N["wheat_lo"], N["wheat_hi"] = 23.0 / f1, 48.0 / f1
-    N["wheat_beyond"] = Pick(N["wheat_lo"] > N["ratio_hi"])
-    far = [r["own_err"] for r in rows if r["own_err"] is not None and r["own_ratio"] > 1.0]
-    N["far_factor"] = 1.0 / (1.0 + float(np.mean(far))) if far else 1.0
-    import wheat_report
+    N["wheat_lo"], N["wheat_hi"] = min(wheat_report.FREQS) / f1, max(wheat_report.FREQS) / f1
+    own_hi = max((r["own_ratio"] for r in rows if r["own_ratio"] is not None), default=N["ratio_hi"])
+    N["wheat_where"] = one("wheat_beyond" if N["wheat_lo"] > own_hi else "wheat_within", hi=own_hi)
 
     maxima = [1e3 * m for m in res["protocols"].values()]
     N["proto_lo"], N["proto_hi"] = min(maxima), max(maxima)
-    N["corr_lo"], N["corr_hi"] = N["far_factor"] * N["proto_lo"], N["far_factor"] * N["proto_hi"]
+    N["corr_lo"], N["corr_hi"] = N["over_lo"] * N["proto_lo"], N["over_hi"] * N["proto_hi"]
     N["measured_max"] = wheat_report.MEASURED_MAX_MM
     N["corr_short"] = Pick(N["corr_hi"] < (1 - wheat_report.T42_MAX_TOL) * wheat_report.MEASURED_MAX_MM)
     return N
 
 
 def own_numbers(res, rows):
-    """The twins with their chains at the DEM beds' own fundamentals (the gravity-step tests)."""
+    """The twins with their chains at the DEM beds' own fundamentals (the gravity-step tests), by bed and by
+    how far above that fundamental each run is driven."""
     from compaction_analysis import stiffness_checks
 
     own = [r for r in rows if r["own_now"] is not None]
-    N = {"own_rows": each(own, "own_row"), "own_n": len(own)}
+    N = {"own_rows": each(own, "own_row"), "own_n": len(own), "own_near": NEAR}
     N["f1_share_lo"] = min(r["f1"] / r["own"] for r in own)
     N["f1_share_hi"] = max(r["f1"] / r["own"] for r in own)
     base = [c for c in stiffness_checks() if c["name"].startswith("r20")]
     N["base_f1_share"] = base[0]["f1_twin"] / base[0]["f1_dem"]
     N["own_mean"] = 100 * float(np.mean([abs(r["own_err"]) for r in own]))
     N["twin_mean_same"] = 100 * float(np.mean([abs(r["e_now"]) for r in own]))
-    far = [r["own_err"] for r in own if r["own_ratio"] > 1.0]
+    N["own_helps"] = Pick(N["own_mean"] < N["twin_mean_same"])
+    beds = []
+    for bed in sorted({r["bed"] for r in own}):
+        mine = [r for r in own if r["bed"] == bed]
+        test = res["own_tests"][bed]
+        beds.append({"bed": bed, "n": len(mine), "shipped": 100 * float(np.mean([abs(r["e_now"]) for r in mine])),
+                     "own": 100 * float(np.mean([abs(r["own_err"]) for r in mine])), "f1": test["f1"],
+                     "f1_fft": test["f1_fft"], "walls": 1.0 - test["floor_share"]})
+    N["own_beds"] = each(beds, "own_bed", "; ")
+    worst = max(beds, key=lambda b: b["own"])
+    N["worst_bed"], N["worst_bed_own"] = worst["bed"], worst["own"]
+    N["worst_spread"] = max(worst["f1"], worst["f1_fft"]) / min(worst["f1"], worst["f1_fft"]) - 1.0
+    N["worst_walls"] = worst["walls"]
+    # the runs driven at least NEAR times the DEM's own fundamental: the regime of the wheat protocols
+    far = [r for r in own if r["own_ratio"] >= NEAR]
     N["own_far_n"] = len(far)
-    N["own_far_mean"] = 100 * float(np.mean(far)) if far else 0.0
+    N["dem_over_law"] = each(({"name": r["name"], "ratio": r["own_ratio"], "x": r["dem"] / r["own_now"]}
+                              for r in far), "over_row", "; ")
+    N["over_lo"] = min((r["dem"] / r["own_now"] for r in far), default=1.0)
+    N["over_hi"] = max((r["dem"] / r["own_now"] for r in far), default=1.0)
     N["own_ratio_hi"] = max(r["own_ratio"] for r in own)
-    N["own_worst"] = 100 * max((r["own_err"] for r in own), key=abs)
-    N["own_worst_name"] = max(own, key=lambda r: abs(r["own_err"]))["name"]
     return N
 
 
 def base_numbers(res, rows):
     out = []
-    for (f, g), b in sorted(res["base"].items()):
-        soft = [r for r in rows if r["f"] == f and r["gamma"] == g
+    for (bed, f, g), b in sorted(res["base"].items()):
+        soft = [r for r in rows if SOFT_BASE.get(r["bed"]) == bed and r["f"] == f and r["gamma"] == g
                 and abs(r["duration"] - b["run"]["duration"]) < DURATION_TOL]
         for s in soft:
-            out.append({"f": f, "gamma": g, "base_dem": 1e3 * b["run"]["final"], "base_law": 1e3 * b["twin"]["final"],
+            out.append({"base": b["run"]["name"], "f": f, "gamma": g, "base_dem": 1e3 * b["run"]["final"], "base_law": 1e3 * b["twin"]["final"],
                         "base_err": b["twin"]["final"] / b["run"]["final"] - 1.0,
                         "base_ratio": f / b["twin"]["f1"], "name": s["name"], "soft_dem": s["dem"],
                         "soft_law": s["now"], "soft_err": s["e_now"], "soft_ratio": s["ratio"],
                         "dem_share": s["dem"] / (1e3 * b["run"]["final"]),
                         "law_share": s["now"] / (1e3 * b["twin"]["final"])})
     N = {"base_rows": each(out, "base_row"), "base_young": next(iter(res["base"].values()))["run"]["young"]}
-    # the softest bed at one Gamma at every frequency, each against the base bed's run at that Gamma and 30 Hz
-    ref = res["base"][TREND]
+    # each bed of the softest grain at one Gamma at every frequency, against its base bed's run at that Gamma
     young = min(r["young"] for r in rows)
-    trend = sorted((r for r in rows if r["gamma"] == TREND[1] and r["young"] == young and r["seed"] == 1
-                    and abs(r["duration"] - ref["run"]["duration"]) < DURATION_TOL), key=lambda r: r["ratio"])
+    beds, falls = [], []
+    for bed in sorted({r["bed"] for r in rows if r["young"] == young}):
+        ref = res["base"].get((SOFT_BASE[bed],) + TREND)
+        trend = sorted((r for r in rows if r["bed"] == bed and r["gamma"] == TREND[1] and r["seed"] == 1
+                        and abs(r["duration"] - ref["run"]["duration"]) < DURATION_TOL), key=lambda r: r["ratio"])
+        if ref is None or len(trend) < 2:
+            continue
+        beds.append({"bed": bed, "base": ref["run"]["name"], "rows": each(
+            ({"ratio": r["ratio"], "f": r["f"], "dem_share": r["dem"] / (1e3 * ref["run"]["final"]),
+              "law_share": r["now"] / (1e3 * ref["twin"]["final"])} for r in trend), "trend_row", "; ")})
+        falls.append(all(a["dem"] > b["dem"] for a, b in zip(trend, trend[1:])))
     N["trend_gamma"], N["trend_young"] = TREND[1], young
-    N["trend_rows"] = each(({"ratio": r["ratio"], "f": r["f"], "dem_share": r["dem"] / (1e3 * ref["run"]["final"]),
-                             "law_share": r["now"] / (1e3 * ref["twin"]["final"])} for r in trend), "trend_row", "; ")
-    shares = [r["dem"] for r in trend]
-    N["dem_falls"] = Pick(all(a > b for a, b in zip(shares, shares[1:])))
-    base_f = [b for (f, g), b in res["base"].items() if g == TREND[1]]
-    finals = [1e3 * b["run"]["final"] for b in base_f]
+    N["trend_beds"] = each(beds, "trend_bed", "; ")
+    N["dem_falls"] = Pick(falls and all(falls))
+    finals = [1e3 * b["run"]["final"] for (bed, f, g), b in res["base"].items() if bed == "r20" and g == TREND[1]]
     N["base_spread"] = (max(finals) / min(finals) - 1.0) if len(finals) > 1 else 0.0
     N["dem_share_lo"] = min(r["dem_share"] for r in out)
     N["dem_share_hi"] = max(r["dem_share"] for r in out)
@@ -331,18 +355,22 @@ REPORT = [
     "bed's first packing, `above/*_stiffness.h5`) puts the soft beds' fundamentals higher: the twin's is "
     "{f1_share_lo:.2f}-{f1_share_hi:.2f} of the DEM's. Softer spheres overlap more under the bed's weight and "
     "the deposit gains contacts, which the estimate (a fixed coordination number) does not have. The same twins "
-    "with their chains stiffened to the DEM's own fundamental (the scene's `material.coordination_number` "
-    "scaled; nothing else changed):",
+    "with their chains stiffened to the DEM's own fundamental (the contacts' stiffness, `dem.young`, scaled in the "
+    "twin; nothing else changed):",
     table(("run", "drive / the DEM's fundamental", "DEM (mm)", "twin as shipped (mm)", "error",
            "twin at the DEM's fundamental (mm)", "error"), "{own_rows}"),
     "At the beds' own fundamentals the law misses these {own_n:d} runs by {own_mean:.0f} % on average (as shipped: "
-    "{twin_mean_same:.0f} %; worst {own_worst:+.0f} %, {own_worst_name}), and those driven above the DEM's own "
-    "fundamental ({own_far_n:d}, up to {own_ratio_hi:.2f} times it) by {own_far_mean:+.0f} % on average: driven above its fundamental a bed compacts as the law in a chain of the bed's own stiffness says. "
-    "Most of the shipped twins' miss here is their stiffness, not the law.",
+    "{twin_mean_same:.0f} %): {own_helps:the stiffness is part of the shipped twins' miss|the stiffness does not "
+    "explain the shipped twins' miss}. By bed (runs: mean miss as shipped, at the DEM's fundamental; the DEM's "
+    "fundamental by its gravity step's zero crossings and by its spectrum; the share of the weight its walls "
+    "carry at rest): {own_beds}. The law misses {worst_bed} most at the DEM's fundamental ({worst_bed_own:.0f} % "
+    "on average, in both directions); the DEM's two estimates of that bed's fundamental differ by "
+    "{worst_spread:.0%}, and its walls carry {worst_walls:.0%} of its weight, which the twin, without a wall, "
+    "carries on its springs.",
     "## Beside the base bed at the same drive",
-    "The base bed is the r20 bin's own grain (E {base_young:.0e} Pa): its stored runs at the same frequency, Gamma "
-    "and duration.",
-    table(("f (Hz)", "Gamma", "base bed: DEM (mm)", "its twin (mm)", "error", "drive / fundamental",
+    "Each soft bed's base bed is the same bin with the campaign's grain (E {base_young:.0e} Pa): its stored runs at "
+    "the same frequency, Gamma and duration.",
+    table(("base run", "f (Hz)", "Gamma", "base bed: DEM (mm)", "its twin (mm)", "error", "drive / fundamental",
            "soft run", "DEM (mm)", "twin (mm)", "error", "drive / fundamental", "soft / base, DEM",
            "soft / base, law"), "{base_rows}"),
     "A soft bed settles {dem_share_lo:.2f}-{dem_share_hi:.2f} of what the base bed settles at the same drive; the "
@@ -359,26 +387,28 @@ REPORT = [
     table(("control", "E (Pa)", "fill (mm)", "settled by itself (mm)", "of the fill"), "{still_rows}"),
     "No soft deposit collapses by itself (at most {still_hi:.3f} mm): their settlement is the drive's.",
     "## What it says about Table 4-2",
-    "At Gamma {trend_gamma:g} the softest bed's first packing (E {trend_young:.0e} Pa, shaken as long as the base "
-    "bed) settles, as a share of the base bed's "
-    "settlement at that Gamma (drive / the twin's fundamental: DEM share, law share as shipped): {trend_rows}. The base bed itself "
-    "settles alike at every frequency at that Gamma (its stored runs within {base_spread:.0%} of each other). "
+    "At Gamma {trend_gamma:g} each bed of the softest grain (E {trend_young:.0e} Pa; first packing, shaken as "
+    "long as its base bed) settles, as a share of its base bed's settlement at that Gamma (drive / the twin's "
+    "fundamental: DEM share, law share as shipped): {trend_beds}. The r20 base bed itself settles alike at every "
+    "frequency at that Gamma (its stored runs within {base_spread:.0%} of each other). "
     "{dem_falls:So the DEM bed, too, settles the less the further above its fundamental it is driven, at one "
     "Gamma: a column driven far above its fundamental hardly compacts, in the DEM as in the chain|The DEM bed's "
     "settlement does not fall steadily with the drive ratio at one Gamma}. The wheat protocols drive their column {wheat_lo:.1f}-{wheat_hi:.1f} times above "
-    "its fundamental, {wheat_beyond:beyond the largest ratio these runs reach|within the range of these runs}; "
-    "if the law, in a chain of the column's own stiffness (the wheat scenes' is fitted to its measured modes), "
-    "missed the wheat column as it misses these beds, the protocols' maximum settlements "
-    "({proto_lo:.1f}-{proto_hi:.1f} mm, validation/report/wheat_bin.md) would be {far_factor:.2f} times larger, "
-    "{corr_lo:.1f}-{corr_hi:.1f} mm, against the measured {measured_max:g} mm: {corr_short:still short of it: the gap "
-    "of Table 4-2 is mostly the column that the measured modes give, as that page says, and the DEM supports "
-    "it|within reach of it: the law's miss in this regime would account for the gap of Table 4-2}.",
+    "its fundamental, {wheat_where}; "
+    "the runs driven at least {own_near:g} times the DEM's own fundamental ({own_far_n:d}, up to "
+    "{own_ratio_hi:.2f} times it) settle {over_lo:.2f}-{over_hi:.2f} times what the law gives in a chain of their "
+    "own stiffness ({dem_over_law}). The wheat scenes' column has its measured modes' stiffness; if the law missed "
+    "it as it misses those runs, the protocols' maximum settlements ({proto_lo:.1f}-{proto_hi:.1f} mm, "
+    "validation/report/wheat_bin.md) would be {corr_lo:.1f}-{corr_hi:.1f} mm, against the measured "
+    "{measured_max:g} mm: {corr_short:short of it: the DEM supports the wheat page's reading that a column as soft "
+    "as the measured modes say does not compact as the measured bin did|within reach of it: the law's miss in "
+    "this regime could account for the gap of Table 4-2}.",
 ]
 ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
     "row": "| {name} | {young:.0e} | {f:g} | {gamma:g} | {f1:.1f} | {own_cell} | {ratio:.2f} | {fill:.1f} | {dem:.2f} | "
            "{pred:.2f} | {e_pred:+.0%} | {commit} | {now:.2f} | {e_now:+.0%} | {dem25:.2f} / {dem50:.2f} | "
            "{now25:.2f} / {now50:.2f} |",
-    "base_row": "| {f:g} | {gamma:g} | {base_dem:.2f} | {base_law:.2f} | {base_err:+.0%} | {base_ratio:.2f} | {name} | "
+    "base_row": "| {base} | {f:g} | {gamma:g} | {base_dem:.2f} | {base_law:.2f} | {base_err:+.0%} | {base_ratio:.2f} | {name} | "
                 "{soft_dem:.2f} | {soft_law:.2f} | {soft_err:+.0%} | {soft_ratio:.2f} | {dem_share:.2f} | "
                 "{law_share:.2f} |",
     "profile_row": "| {name} | {ratio:.2f} | {z:.0f} | {dem:.3f} | {law:.3f} | {diff:+.3f} |",
@@ -389,7 +419,12 @@ ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
     "split_near": "Every run is driven less than {near:g} times its fundamental: the twin is {near_mean:+.0f} % off "
                   "on average.",
     "trend_row": "{ratio:.2f} at {f:g} Hz: {dem_share:.2f}, {law_share:.2f}",
+    "wheat_beyond": "beyond the largest ratio these runs reach ({hi:.2f} times the DEM's own fundamental)",
+    "wheat_within": "partly within the ratios these runs reach (up to {hi:.2f} times the DEM's own fundamental)",
+    "trend_bed": "{bed} against {base}: {rows}",
     "hz1": "{v:.1f}",
+    "own_bed": "{bed} ({n:d}: {shipped:.0f} %, {own:.0f} %; {f1:.1f} and {f1_fft:.1f} Hz; walls {walls:.0%})",
+    "over_row": "{name} at {ratio:.2f}: {x:.2f}",
     "own_row": "| {name} | {own_ratio:.2f} | {dem:.2f} | {now:.2f} | {e_now:+.0%} | {own_now:.2f} | {own_err:+.0%} |",
     "still_row": "| {name} | {young:.0e} | {fill:.1f} | {still:.3f} | {share:.2%} |",
 })

@@ -372,31 +372,27 @@ class Plan:
                    os.path.join(self.data, "general", f"{scene_bin}_seed{seed}_rest.h5")]
         return next((r for r in stored if os.path.exists(r)), stored[-1])
 
-    def general_run(self, name):
-        _, scene_bin, seed, args = GENERAL_BY_NAME[name]
-        output = os.path.join(self.data, "general", f"{name}.h5")
+    def _run_in(self, folder, spec, rest=None):
+        """A run ``spec`` (name, scene bin, seed, vibrate.py arguments) into ``folder`` of the data, from its
+        packing (its deposit's history ``rest``, by default where :meth:`stored_rest` finds it)."""
+        name, scene_bin, seed, args = spec
+        output = os.path.join(self.data, folder, f"{name}.h5")
         if os.path.exists(output) and not self.force:
             return
-        pack = self.packing(scene_bin, seed, self.stored_rest(scene_bin, seed))
+        os.makedirs(os.path.dirname(output), exist_ok=True)
+        pack = self.packing(scene_bin, seed, rest or self.stored_rest(scene_bin, seed))
         self.add(name, output, "vibrate.py", pack, scene_bin, args)
 
+    def general_run(self, name):
+        self._run_in("general", GENERAL_BY_NAME[name])
+
     def control_run(self, name):
-        _, scene_bin, seed, args = CONTROLS_BY_NAME[name]
-        output = os.path.join(self.data, "controls", f"{name}.h5")
-        if os.path.exists(output) and not self.force:
-            return
-        os.makedirs(os.path.dirname(output), exist_ok=True)
-        self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, self.stored_rest(scene_bin, seed)),
-                 scene_bin, args)
+        self._run_in("controls", CONTROLS_BY_NAME[name])
 
     def above_run(self, name):
-        _, scene_bin, seed, args = ABOVE_BY_NAME[name]
-        output = os.path.join(self.data, "above", f"{name}.h5")
-        if os.path.exists(output) and not self.force:
-            return
-        os.makedirs(os.path.dirname(output), exist_ok=True)
-        rest = os.path.join(self.data, "above", f"{scene_bin}_seed{seed}_rest.h5")
-        self.add(name, output, "vibrate.py", self.packing(scene_bin, seed, rest), scene_bin, args)
+        """A soft bed's run: its deposit's history is kept beside its runs, in ``above/``."""
+        _, scene_bin, seed, _ = spec = ABOVE_BY_NAME[name]
+        self._run_in("above", spec, os.path.join(self.data, "above", f"{scene_bin}_seed{seed}_rest.h5"))
 
     def above_stiffness(self, name):
         scene_bin = ABOVE_STIFFNESS[name]

@@ -266,6 +266,13 @@ def _above():
     runs.append(("r20midy2e4_still_seed1", "r20-mid-y2e4", "1", still))
     runs += [(f"r20midy2e4_{f}hz_gamma1.5", "r20-mid-y2e4", "1", ["--frequency", f, "--gamma", "1.5"] + g3
               + (["--record-interval", "0.002"] if f == "100" else [])) for f in ("30", "60", "100")]
+    # second packings, for the DEM's own scatter beside each figure: the softest grain's beds above twice
+    # their fundamental, and the deeper bed near it
+    runs += [(f"r20y2e4_{f}hz_gamma1.5_seed2", "r20-y2e4", "2", ["--frequency", f, "--gamma", "1.5"] + g3)
+             for f in ("60", "80")]
+    runs.append(("r20midy2e4_still_seed2", "r20-mid-y2e4", "2", still))
+    runs += [(f"r20midy2e4_{f}hz_gamma1.5_seed2", "r20-mid-y2e4", "2", ["--frequency", f, "--gamma", "1.5"] + g3)
+             for f in ("30", "60")]
     return runs
 
 

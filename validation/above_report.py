@@ -19,6 +19,7 @@ Every number of the prose is a field of :func:`numbers`.
 import glob
 import math
 import os
+import re
 import sys
 import tempfile
 
@@ -30,8 +31,8 @@ if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
 import wheat_report  # noqa: E402
-from report_template import (COMMON_ITEMS, HEADER, HEADER_ITEMS, Pick, Templates, each, not_numbers, one, optional,  # noqa: E402
-                             provenance, pyplot, report_path, save_figure, summary_line, table,
+from report_template import (COMMON_ITEMS, HEADER, HEADER_ITEMS, Pick, Seq, Templates, each,  # noqa: E402
+                             not_numbers, one, optional, provenance, pyplot, report_path, save_figure, summary_line, table,
                              write_page)
 
 COMMAND = "python3 validation/above_report.py"
@@ -169,6 +170,7 @@ def numbers(res):
     groups = {"near": NEAR, "near_n": len(near), "far_n": len(far),
               "near_mean": 100 * float(np.mean(near)) if near else None,
               "far_mean": 100 * float(np.mean(far)) if far else None}
+    N["scatter"] = scatter_numbers(rows)
     N["split"] = one("split_both" if near and far else ("split_far" if far else "split_near"), **groups)
     N["ratio_lo"] = min(r["ratio"] for r in rows)
     N["ratio_hi"] = max(r["ratio"] for r in rows)
@@ -196,6 +198,18 @@ def numbers(res):
     N["measured_max"] = wheat_report.MEASURED_MAX_MM
     N["corr_short"] = Pick(N["corr_hi"] < (1 - wheat_report.T42_MAX_TOL) * wheat_report.MEASURED_MAX_MM)
     return N
+
+
+def scatter_numbers(rows):
+    """The DEM's own scatter over packings, for each case run from more than one (a sentence)."""
+    cases = {}
+    for r in rows:
+        cases.setdefault(re.sub(r"_seed\d+$", "", r["name"]), []).append(r)
+    many = [{"case": c, "dem": Seq((f"{r['dem']:.2f}" for r in rs), sep=" and "),
+             "spread": max(r["dem"] for r in rs) / min(r["dem"] for r in rs) - 1.0,
+             "law": Seq((f"{r['e_now']:+.0%}" for r in rs), sep=" and ")}
+            for c, rs in sorted(cases.items()) if len(rs) > 1]
+    return one("scatter_some", rows=each(many, "scatter_row", "; ")) if many else one("scatter_none")
 
 
 def own_numbers(res, rows):
@@ -346,7 +360,7 @@ REPORT = [
     "The predictions made before the runs miss the DEM's final settlement by {pred_mean:.0f} % on average; the "
     "law as shipped now by {now_mean:.0f} % ({now_lo:+.0f} % to {now_hi:+.0f} %). {split} The rank correlation of the error with the drive ratio is {rank:+.2f}: "
     "{falls:the further above its fundamental a bed is driven, the further the law falls below the DEM|the "
-    "law's error does not grow the further above its fundamental a bed is driven}.",
+    "law's error does not grow the further above its fundamental a bed is driven}. {scatter}",
     "![soft beds](" + FIGURE + ")",
     "## The twin's stiffness against the DEM bed's own",
     "The twin's chain takes its stiffness from an affine estimate of the packing's modulus, corrected on the "
@@ -425,6 +439,10 @@ ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
     "hz1": "{v:.1f}",
     "own_bed": "{bed} ({n:d}: {shipped:.0f} %, {own:.0f} %; {f1:.1f} and {f1_fft:.1f} Hz; walls {walls:.0%})",
     "over_row": "{name} at {ratio:.2f}: {x:.2f}",
+    "scatter_some": "The DEM's own scatter over packings (case: final settlement of each packing, mm, their "
+                    "spread, and the law's error on each): {rows}.",
+    "scatter_none": "Each case was run from one packing: the DEM's scatter over packings is not measured here.",
+    "scatter_row": "{case}: {dem} ({spread:.0%}; {law})",
     "own_row": "| {name} | {own_ratio:.2f} | {dem:.2f} | {now:.2f} | {e_now:+.0%} | {own_now:.2f} | {own_err:+.0%} |",
     "still_row": "| {name} | {young:.0e} | {fill:.1f} | {still:.3f} | {share:.2%} |",
 })

@@ -99,6 +99,12 @@ def analyse():
                                                      "f1_fft": float(y["fundamental_frequency_fft"]),
                                                      "floor_share": float(y["floor_share"])}
     own = {bed: t["f1"] for bed, t in tests.items()}
+    # the deposits' coordination numbers (the twin takes a fixed one): each soft bed's first, and the base bed's
+    coordination = {}
+    for path in sorted(glob.glob(os.path.join(ABOVE, "*_seed1_rest.h5"))) + [os.path.join(DATA, "r20_rest.h5")]:
+        with h5py.File(path, "r") as f:
+            name = os.path.basename(path).split("_seed1")[0].split("_rest")[0].replace("-", "")
+            coordination[name] = float(f["observables/coordination_number/value"][-1])
     for path in sorted(glob.glob(os.path.join(ABOVE, "*.h5"))):
         run = read_run(path)
         if run is None:
@@ -120,7 +126,8 @@ def analyse():
             base[key] = {"run": run, "twin": _twin(run)}
     with tempfile.TemporaryDirectory() as tmp:
         protocols = {f: wheat_report.protocol(f, tmp)["max"] for f in wheat_report.FREQS}
-    return {"rows": rows, "stills": stills, "base": base, "protocols": protocols, "own_tests": tests}
+    return {"rows": rows, "stills": stills, "base": base, "protocols": protocols, "own_tests": tests,
+            "coordination": coordination}
 
 
 def _row(r):
@@ -234,6 +241,10 @@ def own_numbers(res, rows):
                      "own": 100 * float(np.mean([abs(r["own_err"]) for r in mine])), "f1": test["f1"],
                      "f1_fft": test["f1_fft"], "walls": 1.0 - test["floor_share"]})
     N["own_beds"] = each(beds, "own_bed", "; ")
+    from sim.api import TWIN_COORDINATION
+
+    N["twin_z"] = TWIN_COORDINATION
+    N["deposit_z"] = each(({"bed": k, "z": v} for k, v in sorted(res["coordination"].items())), "z_row", ", ")
     worst = max(beds, key=lambda b: b["own"])
     N["worst_bed"], N["worst_bed_own"] = worst["bed"], worst["own"]
     N["worst_spread"] = max(worst["f1"], worst["f1_fft"]) / min(worst["f1"], worst["f1_fft"]) - 1.0
@@ -368,7 +379,8 @@ REPORT = [
     "validation/report/compaction.md). The DEM's own gravity-step test (yade_scripts/stiffness.py on each soft "
     "bed's first packing, `above/*_stiffness.h5`) puts the soft beds' fundamentals higher: the twin's is "
     "{f1_share_lo:.2f}-{f1_share_hi:.2f} of the DEM's. Softer spheres overlap more under the bed's weight and "
-    "the deposit gains contacts, which the estimate (a fixed coordination number) does not have. The same twins "
+    "the deposit gains contacts (coordination numbers of the deposits: {deposit_z}), which the estimate (a "
+    "fixed coordination number, {twin_z:g}) does not have. The same twins "
     "with their chains stiffened to the DEM's own fundamental (the contacts' stiffness, `dem.young`, scaled in the "
     "twin; nothing else changed):",
     table(("run", "drive / the DEM's fundamental", "DEM (mm)", "twin as shipped (mm)", "error",
@@ -438,6 +450,7 @@ ITEMS = dict(HEADER_ITEMS, **COMMON_ITEMS, **{
     "trend_bed": "{bed} against {base}: {rows}",
     "hz1": "{v:.1f}",
     "own_bed": "{bed} ({n:d}: {shipped:.0f} %, {own:.0f} %; {f1:.1f} and {f1_fft:.1f} Hz; walls {walls:.0%})",
+    "z_row": "{bed} {z:.2f}",
     "over_row": "{name} at {ratio:.2f}: {x:.2f}",
     "scatter_some": "The DEM's own scatter over packings (case: final settlement of each packing, mm, their "
                     "spread, and the law's error on each): {rows}.",

@@ -388,11 +388,11 @@ REPORT = [
     "At the beds' own fundamentals the law misses these {own_n:d} runs by {own_mean:.0f} % on average (as shipped: "
     "{twin_mean_same:.0f} %): {own_helps:the stiffness is part of the shipped twins' miss|the stiffness does not "
     "explain the shipped twins' miss}. By bed (runs: mean miss as shipped, at the DEM's fundamental; the DEM's "
-    "fundamental by its gravity step's zero crossings and by its spectrum; the share of the weight its walls "
-    "carry at rest): {own_beds}. The law misses {worst_bed} most at the DEM's fundamental ({worst_bed_own:.0f} % "
+    "fundamental by its gravity step's zero crossings and by its spectrum; the share of the step's extra weight "
+    "its walls take): {own_beds}. The law misses {worst_bed} most at the DEM's fundamental ({worst_bed_own:.0f} % "
     "on average, in both directions); the DEM's two estimates of that bed's fundamental differ by "
-    "{worst_spread:.0%}, and its walls carry {worst_walls:.0%} of its weight, which the twin, without a wall, "
-    "carries on its springs.",
+    "{worst_spread:.0%}, and its walls take {worst_walls:.0%} of the step's extra weight, which the twin, without a "
+    "wall, carries on its springs.",
     "## Beside the base bed at the same drive",
     "Each soft bed's base bed is the same bin with the campaign's grain (E {base_young:.0e} Pa): its stored runs at "
     "the same frequency, Gamma and duration.",

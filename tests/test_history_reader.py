@@ -455,7 +455,8 @@ def test_close_after_damage_does_not_raise(tmp_path):
 def test_checkpoint_and_protocol(tmp_path):
     path = add_protocol(add_checkpoint(write_history(tmp_path / "run.h5")))
     with open_history(path) as h:
-        assert h.checkpoint == {"n_records": 501, "step": 2000, "time": pytest.approx(0.5), "wall_time": 0.2}
+        assert h.checkpoint == {"n_records": 501, "step": 2000, "time": pytest.approx(0.5), "wall_time": 0.2,
+                                "checksum": None}  # a hand-made slot stores no checksum
         table = h.protocol
         assert list(table.columns) == ["amplitude", "floor_amplitude", "top_amplitude", "settlement", "t_end"]
         np.testing.assert_array_equal(table.columns["settlement"], [1e-4, 3e-4])

@@ -95,6 +95,11 @@ def test_a_damaged_checkpoint_is_refused_not_resumed(tmp_path, capsys):
     with h5py.File(out, "r+") as f:
         slot = f["checkpoint"][f"slot{int(f['checkpoint'].attrs['current'])}"]
         slot["state"][0, 0] += 0.3  # one displacement, 300 mm off
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0  # sim info says so before any resume is tried
+    assert "interrupted (not resumable: its checkpoint is damaged" in capsys.readouterr().out
+    assert main(["info", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["resumable"] is False
     assert main(["run", "--resume", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "the checkpoint is damaged (its checksum does not match" in err[0]

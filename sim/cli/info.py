@@ -92,6 +92,8 @@ def _resumability(path, status, has_scene, checkpoint):
         return False, "no checkpoint: not resumable"
     if not has_scene:
         return False, "no scene stored: not resumable"
+    if checkpoint.get("checksum") == "damaged":
+        return False, "not resumable: its checkpoint is damaged, its checksum does not match what it holds"
     return True, f"resumable with sim run --resume {path}"
 
 

@@ -47,6 +47,43 @@ MEASURED_AMPLITUDES = ("floor_amplitude", "top_amplitude")
 Table = namedtuple("Table", "columns units attrs")
 
 
+#: name of the dataset in a checkpoint slot that holds the sha256 of the slot's state and record tails
+DIGEST = "sha256"
+
+
+def checkpoint_digest(arrays, tails):
+    """sha256 (32 bytes, as uint8) of a checkpoint slot's state arrays and record tails, by name.
+
+    A resume checks it, so that a slot damaged on disk is refused instead of being stepped on
+    from nonsense. It is stored as a small fixed-size dataset of the slot, not as an attribute:
+    a string attribute lives in the file's global heap, and some byte damage there made the HDF5
+    library loop forever when reading the slot's attributes.
+    """
+    import hashlib
+
+    h = hashlib.sha256()
+    for group in (arrays, tails):
+        for name in sorted(group):
+            a = np.ascontiguousarray(group[name])
+            h.update(name.encode() + b"\0" + str(a.dtype).encode() + str(a.shape).encode() + b"\0")
+            h.update(a.tobytes())
+    return np.frombuffer(h.digest(), dtype=np.uint8)
+
+
+def _checksum(slot, n_records):
+    """"ok" or "damaged": a checkpoint slot against its stored sha256 (:data:`DIGEST`); None when it stores
+    none (checkpoints written before the checksum existed) or its record count is not a whole number."""
+    if DIGEST not in slot or "tail" not in slot or isinstance(n_records, bool) or not isinstance(n_records, int):
+        return None
+    group = slot["tail"]
+    tails = {}
+    for name in group:
+        rows = group[name].shape[0]
+        tails[name] = group[name][:n_records % rows] if rows else group[name][0:0]
+    arrays = {k: slot[k][...] for k in slot if k not in ("tail", DIGEST)}
+    return "ok" if np.array_equal(checkpoint_digest(arrays, tails), slot[DIGEST][...]) else "damaged"
+
+
 def _detail(exc):
     """First line of an h5py error (a KeyError's text without the quotes)."""
     text = str(exc.args[0] if isinstance(exc, KeyError) and exc.args else exc).strip()
@@ -354,7 +391,9 @@ class History:
         -------
         dict or None
             ``n_records``, ``step``, ``time`` (s, ``step * dt``; None without ``dt``)
-            and ``wall_time`` (s) of the slot named by ``/checkpoint`` attr ``current``;
+            and ``wall_time`` (s) of the slot named by ``/checkpoint`` attr ``current``, and
+            ``checksum``: "ok", "damaged" (its bytes changed since it was written: ``sim run
+            --resume`` refuses it) or None (a slot written without one);
             None if there is no such slot.
         """
         group = self._h5.get("checkpoint")
@@ -367,7 +406,7 @@ class History:
         step, dt = attrs.get("step"), attrs.get("dt")
         numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (step, dt))
         return {"n_records": attrs.get("n_records"), "step": step, "time": step * dt if numbers else None,
-                "wall_time": attrs.get("wall_time")}
+                "wall_time": attrs.get("wall_time"), "checksum": _checksum(slot, attrs.get("n_records"))}
 
     @property
     @_guarded("protocol")

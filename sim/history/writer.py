@@ -36,7 +36,7 @@ import numpy as np
 from sim import __version__
 from sim.errors import HistoryError, OutputExistsError, option
 from sim.history.format import FORMAT, FORMAT_VERSION
-from sim.history.reader import open_history, writer_holds_lock
+from sim.history.reader import DIGEST, checkpoint_digest, open_history, writer_holds_lock
 
 
 
@@ -135,29 +135,6 @@ def free_name(path):
 
 def _now():
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-#: name of the dataset in a checkpoint slot that holds the sha256 of the slot's state and record tails
-DIGEST = "sha256"
-
-
-def checkpoint_digest(arrays, tails):
-    """sha256 (32 bytes, as uint8) of a checkpoint slot's state arrays and record tails, by name.
-
-    A resume checks it, so that a slot damaged on disk is refused instead of being stepped on
-    from nonsense. It is stored as a small fixed-size dataset of the slot, not as an attribute:
-    a string attribute lives in the file's global heap, and some byte damage there made the HDF5
-    library loop forever when reading the slot's attributes.
-    """
-    import hashlib
-
-    h = hashlib.sha256()
-    for group in (arrays, tails):
-        for name in sorted(group):
-            a = np.ascontiguousarray(group[name])
-            h.update(name.encode() + b"\0" + str(a.dtype).encode() + str(a.shape).encode() + b"\0")
-            h.update(a.tobytes())
-    return np.frombuffer(h.digest(), dtype=np.uint8)
 
 
 class HistoryWriter:

@@ -257,6 +257,55 @@ def test_a_killed_worker_loses_only_its_point(tmp_path, executor):
         assert identical(t["history"][i], q["history"], rtol=0.0, atol=0.0), i
 
 
+def _dies_in_mid_message(index, delay):
+    """A pool task (run in a worker): point ``index`` after ``delay`` s. Point 0's worker dies as a worker
+    killed in the middle of sending its rows does: it writes the start of a message (a length, then part of
+    the bytes) on every pipe it can write to, then ends at once. The pipes are found among the process's
+    objects: the test must tear the message that the pool itself would send."""
+    import gc
+    import struct
+    from multiprocessing.connection import Connection
+
+    time.sleep(delay)
+    if index == 0:
+        for obj in gc.get_objects():
+            if isinstance(obj, Connection) and not obj.closed and obj.writable and not obj.readable:
+                obj._send(struct.pack("!i", 1000) + b"torn")
+        os._exit(9)
+    return [{"index": index, "status": "complete"}]
+
+
+def test_a_worker_that_dies_in_mid_message_does_not_stop_the_others():
+    """With one result queue shared by the pool, a worker killed while it was sending left the queue's lock
+    held: no other worker's rows arrived and the sweep hung (a flaky test found it). Each worker now has a
+    pipe of its own: the torn message ends that pipe only, the point is run again (and given up after its
+    retries), and the other points' rows arrive."""
+    import threading
+
+    from sim.sweep.executors import LocalExecutor
+
+    ex = LocalExecutor(workers=2)
+    rows, error = [], []
+
+    def run():
+        try:
+            ex.run(_dies_in_mid_message, [((0,), (0, 0.0)), ((1,), (1, 1.0)), ((2,), (2, 1.0))],
+                   on_start=lambda index: None, on_result=rows.append, retries=1)
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            error.append(exc)
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(timeout=120)
+    hung = t.is_alive()
+    ex.close()
+    assert not hung, "the pool hung after a worker died in the middle of a message"
+    assert not error, error
+    by = {r["index"]: r for r in rows}
+    assert sorted(by) == [0, 1, 2] and by[1]["status"] == by[2]["status"] == "complete"
+    assert by[0]["status"] == "error" and "its worker died 2 times (last exit code 9)" in by[0]["error"]
+
+
 @pytest.mark.parametrize("executor,sig", [("local", signal.SIGINT), ("serial", signal.SIGINT),
                                           ("serial", signal.SIGTERM), ("local", signal.SIGTERM)])
 def test_a_signal_stops_the_sweep_and_leaves_a_consistent_index_that_resumes(tmp_path, executor, sig):

@@ -11,7 +11,10 @@ calling thread: one writer. Tasks are independent.
   compiled kernels from numba's cache once). Each worker holds one task at a time, so the
   pool knows which point a worker was running: when a worker dies (SIGKILL, out of
   memory) only that point is lost; it is run again (at most ``retries`` more times) and a
-  new worker takes the dead one's place.
+  new worker takes the dead one's place. Each worker sends its results on a pipe of its
+  own: a worker killed while it was sending leaves a torn message and a held lock on its
+  own pipe only (with one queue shared by all, that lock blocked every other worker's
+  results and the sweep hung).
 * ``dask``: a ``dask.distributed.Client`` to the scheduler at ``scheduler`` (a cluster
   whose workers can import ``sim`` and write to the output's folder), or, without an
   address, a ``LocalCluster`` of ``workers`` single-threaded worker processes. A task
@@ -22,7 +25,6 @@ calling thread: one writer. Tasks are independent.
 import collections
 import contextlib
 import os
-import queue as _queue
 import signal
 import threading
 
@@ -88,17 +90,30 @@ class SerialExecutor:
         pass
 
 
-def _worker_loop(task_q, result_q, wid):
-    """A local pool worker: run the tasks handed to it until it gets None."""
+def _worker_loop(task_q, results, wid):
+    """A local pool worker: run the tasks handed to it until it gets None, each task's rows sent on its
+    own pipe ``results`` (a synchronous send: no feeder thread outlives the worker's last task)."""
     try:
         while True:
             item = task_q.get()
             if item is None:
                 return
             fn, args = item
-            result_q.put((wid, fn(*args)))
+            results.send((wid, fn(*args)))
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent cleans up
         return
+
+
+def _connection_wait(pipes, timeout):
+    """The pipes of ``pipes`` that have a message or have ended, waiting at most ``timeout`` s (none to
+    wait on: the wait alone, so that a pool whose workers all ended does not spin until they are reaped)."""
+    import time
+    from multiprocessing.connection import wait
+
+    if not pipes:
+        time.sleep(timeout)
+        return []
+    return wait(pipes, timeout=timeout)
 
 
 class LocalExecutor:
@@ -113,7 +128,6 @@ class LocalExecutor:
         if self.workers < 1:
             raise InputError(f"--workers must be >= 1, got {self.workers}")
         self.ctx = multiprocessing.get_context("spawn")
-        self.result_q = self.ctx.Queue()
         self.procs = {}
         self._next_id = 0
 
@@ -121,9 +135,11 @@ class LocalExecutor:
         wid = self._next_id
         self._next_id += 1
         task_q = self.ctx.Queue()
-        p = self.ctx.Process(target=_worker_loop, args=(task_q, self.result_q, wid), daemon=True)
+        reader, writer = self.ctx.Pipe(duplex=False)
+        p = self.ctx.Process(target=_worker_loop, args=(task_q, writer, wid), daemon=True)
         p.start()
-        self.procs[wid] = {"proc": p, "queue": task_q, "task": None}
+        writer.close()  # the worker's end only: its death then reads as the end of its pipe
+        self.procs[wid] = {"proc": p, "queue": task_q, "task": None, "results": reader}
         return wid
 
     def worker_pids(self):
@@ -143,12 +159,25 @@ class LocalExecutor:
                     for index in indices:
                         on_start(index)
                     w["queue"].put((fn, args))
-            try:
-                wid, rows = self.result_q.get(timeout=POLL)
-            except _queue.Empty:
+            open_pipes = {w["results"]: wid for wid, w in self.procs.items() if w["results"] is not None}
+            ready = _connection_wait(list(open_pipes), POLL)
+            for pipe in ready:
+                self._receive(open_pipes[pipe], on_result, done)
+            if not ready or any(w["results"] is None for w in self.procs.values()):
                 self._reap(fn, todo, deaths, on_result, retries, done)
-                continue
-            self._finish(wid, rows, on_result, done)
+
+    def _receive(self, wid, on_result, done):
+        """Take one message of worker ``wid``'s pipe; a pipe that ended (its worker died, maybe while
+        sending: a torn message) is closed, and :meth:`_reap` then replaces the worker."""
+        w = self.procs[wid]
+        try:
+            got, rows = w["results"].recv()
+        except (EOFError, OSError, ValueError, TypeError, AttributeError, ImportError, IndexError):
+            # ValueError and the others: what unpickling a torn message raises
+            w["results"].close()
+            w["results"] = None
+            return
+        self._finish(got, rows, on_result, done)
 
     def _finish(self, wid, rows, on_result, done):
         if wid in self.procs:
@@ -163,14 +192,13 @@ class LocalExecutor:
         dead = [wid for wid, w in self.procs.items() if not w["proc"].is_alive()]
         if not dead:
             return
-        while True:  # results a worker sent before it died are kept
-            try:
-                wid, rows = self.result_q.get_nowait()
-            except _queue.Empty:
-                break
-            self._finish(wid, rows, on_result, done)
+        for wid in dead:  # results a worker sent before it died are kept
+            while self.procs[wid]["results"] is not None and self.procs[wid]["results"].poll():
+                self._receive(wid, on_result, done)
         for wid in dead:
             w = self.procs.pop(wid)
+            if w["results"] is not None:
+                w["results"].close()
             task, code = w["task"], w["proc"].exitcode
             if task is not None and not set(task[0]) <= done:
                 key = task[0]
@@ -198,6 +226,8 @@ class LocalExecutor:
             w["proc"].join(timeout=5)
             if w["proc"].is_alive():
                 w["proc"].terminate()
+            if w["results"] is not None:
+                w["results"].close()
         self.procs = {}
 
 

@@ -70,9 +70,10 @@ def checkpoint_digest(arrays, tails):
     return np.frombuffer(h.digest(), dtype=np.uint8)
 
 
-def _checksum(slot, n_records):
+def slot_checksum(slot, n_records):
     """"ok" or "damaged": a checkpoint slot against its stored sha256 (:data:`DIGEST`); None when it stores
-    none (checkpoints written before the checksum existed) or its record count is not a whole number."""
+    none (checkpoints written before the checksum existed) or its record count is not a whole number.
+    ``sim info`` reports it and ``sim run --resume`` (sim.history.writer) refuses a damaged slot."""
     if DIGEST not in slot or "tail" not in slot or isinstance(n_records, bool) or not isinstance(n_records, int):
         return None
     group = slot["tail"]
@@ -406,7 +407,7 @@ class History:
         step, dt = attrs.get("step"), attrs.get("dt")
         numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (step, dt))
         return {"n_records": attrs.get("n_records"), "step": step, "time": step * dt if numbers else None,
-                "wall_time": attrs.get("wall_time"), "checksum": _checksum(slot, attrs.get("n_records"))}
+                "wall_time": attrs.get("wall_time"), "checksum": slot_checksum(slot, attrs.get("n_records"))}
 
     @property
     @_guarded("protocol")

@@ -36,7 +36,7 @@ import numpy as np
 from sim import __version__
 from sim.errors import HistoryError, OutputExistsError, option
 from sim.history.format import FORMAT, FORMAT_VERSION
-from sim.history.reader import DIGEST, checkpoint_digest, open_history, writer_holds_lock
+from sim.history.reader import DIGEST, checkpoint_digest, open_history, slot_checksum, writer_holds_lock
 
 
 
@@ -275,12 +275,11 @@ class HistoryWriter:
         self._shared = obs[next(iter(self.scalars))]
         datasets = {"step": self._shared["step"], "time": self._shared["time"]}
         datasets.update({name: obs[name]["value"] for name in list(self.scalars) + list(self.layers)})
+        # checkpoints written before the checksum existed are taken as they are (checksum None)
+        if slot_checksum(slot, n) == "damaged":
+            raise HistoryError("the checkpoint is damaged (its checksum does not match what it holds): it "
+                               "cannot be resumed; start a new run", path=self.path)
         arrays = {k: slot[k][...] for k in slot if k not in ("tail", DIGEST)}
-        if DIGEST in slot:  # checkpoints written before the checksum existed are taken as they are
-            tails = {name: slot["tail"][name][:tail] for name in datasets}
-            if not np.array_equal(checkpoint_digest(arrays, tails), slot[DIGEST][...]):
-                raise HistoryError("the checkpoint is damaged (its checksum does not match what it holds): it "
-                                   "cannot be resumed; start a new run", path=self.path)
         for name, ds in datasets.items():
             ds.resize(sealed, axis=0)  # drops the (possibly torn) partial chunk
             ds.resize(n, axis=0)

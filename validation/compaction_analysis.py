@@ -211,33 +211,51 @@ def cv_errors(cv):
     return out
 
 
+def _case_twins(args):
+    """What a case's row takes from its twins (shipped law and thesis' wedge-in rule): run in a worker of
+    compaction_fit.twin_pool, the twin's own wall time measured there."""
+    r, sets = args
+    t0 = time.perf_counter()
+    sim, out = model_run(r, sets, record=("consolidation",))
+    wall = time.perf_counter() - t0
+    _, wedge = model_run(r, list(sets) + ['model.consolidation="wedge-in"', 'model.contact="unilateral"',
+                                          'model.damping="viscous"', 'model.damping_reference="relative"',
+                                          f"model.restitution={tomllib.loads(r['toml']).get('dem', {}).get('en', 0.5)!r}"])
+    chain = sim.chain
+    return {"time": out["time"], "settlement": out["settlement"], "wedge": float(wedge["settlement"][-1]),
+            "wall": wall, "layers": chain.n, "profile": depth_profile(r, sim, out),
+            # the twin's wall shear stiffness k_ws (Pa/m) from its wall springs 4 le k_ws / D
+            "k_ws": (float(chain.ground[0] * r["bin_diameter"] / (4.0 * chain.thickness[0]))
+                     if chain.ground is not None else None)}
+
+
 def case_rows(runs, sets=(), cv=None):
-    rows = []
+    import compaction_fit
+
     held = cv_errors(cv) if cv else {}
-    for name, r in sorted(runs.items()):
-        t0 = time.perf_counter()
-        sim, out = model_run(r, sets, record=("consolidation",))
-        wall = time.perf_counter() - t0
+    names = sorted(runs)
+    todo = [(runs[n], tuple(sets)) for n in names]
+    if compaction_fit.WORKERS > 1:
+        twins = list(compaction_fit.twin_pool(compaction_fit.WORKERS).map(_case_twins, todo))
+    else:
+        twins = [_case_twins(t) for t in todo]
+    rows = []
+    for name, tw in zip(names, twins):
+        r = runs[name]
         cyc, dem_curve = per_cycle_max(r)
-        model_final = float(out["settlement"][-1])
-        _, wedge = model_run(r, list(sets) + ['model.consolidation="wedge-in"', 'model.contact="unilateral"',
-                                              'model.damping="viscous"', 'model.damping_reference="relative"',
-                                              f"model.restitution={tomllib.loads(r['toml']).get('dem', {}).get('en', 0.5)!r}"])
+        model_final = float(tw["settlement"][-1])
         rows.append({
             "name": name, "held_out": name in held, "cv": held.get(name, {}), "groups": r["groups"],
             "frequency": r["frequency"], "gamma": r["gamma"], "amplitude": r["amplitude"], "young": r["young"],
             "dem_wall": r["wall_time"],
             "duration": r["duration"], "seed": r["seed"], "dem_settlement": r["final"],
             "layered_settlement": model_final, "rel_error": (model_final - r["final"]) / r["final"],
-            "wedge_settlement": float(wedge["settlement"][-1]),
+            "wedge_settlement": tw["wedge"],
             "dem_t_half": t_half(cyc / r["frequency"], dem_curve, r["final"]),
-            "layered_t_half": t_half(out["time"], out["settlement"], model_final),
+            "layered_t_half": t_half(tw["time"], tw["settlement"], model_final),
             "fill": r["fill"], "bin_diameter": r["bin_diameter"], "particle_diameter": r["particle_diameter"],
-            "layers": sim.chain.n, "wall": wall, "profile": depth_profile(r, sim, out),
-            # the twin's wall shear stiffness k_ws (Pa/m) from its wall springs 4 le k_ws / D
-            "k_ws": (float(sim.chain.ground[0] * r["bin_diameter"] / (4.0 * sim.chain.thickness[0]))
-                     if sim.chain.ground is not None else None),
-            "dem_curve": (cyc / r["frequency"], dem_curve), "model_curve": (out["time"], out["settlement"])})
+            "layers": tw["layers"], "wall": tw["wall"], "profile": tw["profile"], "k_ws": tw["k_ws"],
+            "dem_curve": (cyc / r["frequency"], dem_curve), "model_curve": (tw["time"], tw["settlement"])})
     return rows
 
 

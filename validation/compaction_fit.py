@@ -44,6 +44,7 @@ import os
 import re
 import sys
 import tomllib
+import atexit
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -336,9 +337,21 @@ def exact_twins(runs, node, densests, workers=WORKERS, extra=()):
     todo = [({k: v for k, v in run.items() if k != "bands"}, node, densest, tuple(extra))
             for run, densest in zip(runs, densests)]
     if workers > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(min(workers, len(todo))) as pool:
-            return list(pool.map(_exact_twin, todo))
+        return list(twin_pool(workers).map(_exact_twin, todo))
     return [_exact_twin(t) for t in todo]
+
+
+_POOLS = {}
+
+
+def twin_pool(workers):
+    """A process pool of ``workers`` kept for the whole analysis (shut down at exit): a cross-validation
+    runs its held-out twins fold by fold, and a pool per fold paid each time its processes' start, the
+    package's import and the kernels' load from disk, about as long as the fold's own twins."""
+    if workers not in _POOLS:
+        _POOLS[workers] = ProcessPoolExecutor(workers)
+        atexit.register(_POOLS[workers].shutdown)
+    return _POOLS[workers]
 
 
 def exact_errors(cases, node, densest, workers=WORKERS, extra=()):

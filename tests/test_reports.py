@@ -1,7 +1,7 @@
 """The validation reports are computed, then written (STYLE item 16).
 
-For each of ``validation/protocol_report.py``, ``steady_report.py`` and
-``work_precision.py``: the templates' own words hold no number (every digit is a field
+For each of ``validation/protocol_report.py``, ``steady_report.py``, ``work_precision.py`` and
+``wheat_report.py``: the templates' own words hold no number (every digit is a field
 or a name such as Eq. 4-26 or Table 6-1), every number of the analysis is used by a
 template, and a report rendered from a quick analysis (reduced inputs, same shape) has
 no digit that a field did not write; the quick analyses are those of the quick pages that
@@ -23,7 +23,7 @@ VALIDATION = os.path.join(ROOT, "validation")
 
 #: script -> its page, whose quick analysis (reduced inputs, the same shape) the tests check
 PAGES = {"work_precision": "work_precision.md", "steady_report": "steady_modes.md",
-         "protocol_report": "thesis_physics.md"}
+         "protocol_report": "thesis_physics.md", "wheat_report": "wheat_bin.md"}
 #: the scripts, each test of one on the worker of its page
 SCRIPTS = [pytest.param(name, marks=pytest.mark.quick_page(page)) for name, page in PAGES.items()]
 
@@ -167,3 +167,4 @@ def test_formatting_values(report_template):
     assert f"{rt.Pick(True):yes|no}" == "yes" and f"{rt.Pick(False):yes|no}" == "no"
     t = rt.Templates(["{rows}"], {"row": "| {a:d} |"})
     assert t.render({"rows": rt.each([{"a": 1}, {"a": 2}], "row")}) == "| 1 |\n| 2 |\n"
+

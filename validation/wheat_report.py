@@ -24,7 +24,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
     sys.path.insert(0, HERE)
 
-from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, provenance, pyplot,  # noqa: E402
+from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, not_numbers, provenance, pyplot,  # noqa: E402
                              report_path, save_figure, summary_line, table, write_page)
 from thesis_values import TABLE_6_2, WHEAT_MEASURED, WHEAT_PREDICTED  # noqa: E402
 
@@ -50,6 +50,9 @@ MODE_TOL = 0.05            # relative, each mode
 T62_TOL = 0.25             # relative, each of Table 6-2's nine ratios
 T42_AMP_TOL = 0.25         # relative, amplitude of maximum settlement
 T42_MAX_TOL = 0.15         # relative, maximum settlement
+#: the stiffness exponent of sands and grains measured in resonant columns (Hardin & Richart 1963;
+#: Hardin & Drnevich 1972; sim.model.stiffness), beside the Hertz-Mindlin contacts' 1/3 the scenes take
+RESONANT_COLUMN_EXPONENTS = (0.4, 0.6)
 AT_MAXIMUM = 0.95          # the settlement counts as at its maximum from this fraction of the protocol's last
 SCENE = "wheat-model-bin"
 PROTOCOL = "wheat-protocol-{f}hz-compaction"
@@ -150,7 +153,7 @@ def hao(tmp, duration=None):
     wave = ch.thickness[0] * math.sqrt(np.median(ch.stiffness) / ch.mass[0]) / sc.get("excitation.frequency")
     return {"consolidation": s["settlement"], "f1": modes(sc, count=1)["frequencies"][0], "band_90": bands[where] * sc.get("layers.thickness"),
             "near_surface": where == "surface", "uniform": uniform["settlement"], "wavelength": wave,
-            "height": sc.get("bin.height"), "average": p["average"]["total"], "janssen": p["average"]["janssen"],
+            "height": sc.get("bin.height"), "diameter": sc.get("bin.diameter"), "average": p["average"]["total"], "janssen": p["average"]["janssen"],
             "duration": sc.get("run.duration"), "amplitude": sc.get("excitation.amplitude"),
             "frequency": sc.get("excitation.frequency"), "wall": s["wall_time"]}
 
@@ -223,6 +226,9 @@ def numbers(res, figure_name=FIGURE):
                             "err": 100 * (res["modes"][j] / WHEAT_MEASURED[j] - 1)} for j in range(3)), "mode_row")
     N["mode_worst"] = 100 * max(abs(res["modes"][j] / WHEAT_MEASURED[j] - 1) for j in range(3))
     N["mode_tol"] = 100 * MODE_TOL
+    N["uniform_ratios"] = Seq((m / res["thesis_modes"][0] for m in res["thesis_modes"][:3]), sep=" : ")
+    N["column_lo"], N["column_hi"] = RESONANT_COLUMN_EXPONENTS
+    N["protocol_freqs"] = Seq(sorted(MEASURED_AMPLITUDE), sep=",")
     t = res["t62"]
     errs = [100 * (t[i] / (r[2] / r[1]) - 1) for i, r in enumerate(TABLE_6_2)]
     N["t62_rows"] = each(({"f": r[0], "base": r[1], "measured": r[2] / r[1], "model": t[i], "err": errs[i]}
@@ -274,7 +280,7 @@ def numbers(res, figure_name=FIGURE):
     N["hao_f1"], N["hao_ratio"] = h["f1"], h["frequency"] / h["f1"]
     N["hao_duration"], N["hao_amp"], N["hao_f"] = h["duration"], 1e3 * h["amplitude"], h["frequency"]
     N["hao_cons"], N["hao_measured"] = 1e3 * h["consolidation"], HAO_CONSOLIDATION_MM
-    N["hao_band"], N["hao_height"] = 1e3 * h["band_90"], h["height"]
+    N["hao_band"], N["hao_height"], N["hao_diameter"] = 1e3 * h["band_90"], h["height"], h["diameter"]
     N["hao_surface"] = Pick(h["near_surface"])
     N["hao_uniform"] = 1e3 * h["uniform"]
     N["hao_wave"] = 1e3 * h["wavelength"]
@@ -289,7 +295,7 @@ def numbers(res, figure_name=FIGURE):
 REPORT = [
     "# The measured wheat bin beside the physical model",
     HEADER,
-    "The physical wheat scenes (`wheat-model-bin`, `wheat-protocol-{{23,30,48}}hz-compaction`, `hao-bin-physical`) "
+    "The physical wheat scenes (`wheat-model-bin`, `wheat-protocol-{{{protocol_freqs:d}}}hz-compaction`, `hao-bin-physical`) "
     "hold the column to its bin wall (`model.wall = \"elastic\"`: each layer on a spring to the container, the "
     "grain's elastic contact with the wall, sim.model.wall). The thesis' own scenes (`wheat-column`, the "
     "`-thesis` protocols, `hao-bin`) keep the thesis' values.",
@@ -297,7 +303,7 @@ REPORT = [
     "Each layer spring stiffens with the static stress it carries (`material.stiffness_law = \"stress-power\"`, "
     "sim.model.stiffness): 2 k_A sin^2(theta) (sigma / sigma_ref)^n with Janssen's vertical stress sigma, "
     "sigma_ref = {sigma_ref:g} Pa, and n = {n_shipped:.3f}, the exponent of Hertz-Mindlin contacts (not fitted; "
-    "grains and sands measured in resonant columns give 0.4-0.6). `sim fit` on the measured modes "
+    "grains and sands measured in resonant columns give {column_lo:g}-{column_hi:g}, Hardin & Richart 1963). `sim fit` on the measured modes "
     "(validation/data/wheat/table_6_2_modes.csv) from the static k_A "
     "{static:.4g} N/m per m^2: k_A = {k_a:.4g} +- {k_a_se:.2g} N/m per m^2 at sigma_ref ({k_a_ratio:.3f} times the "
     "static value) and the wall's shear stiffness k_ws = {k_ws:.4g} +- {k_ws_se:.2g} Pa/m (correlation "
@@ -315,7 +321,7 @@ REPORT = [
     table(("mode", "measured (Hz)", "thesis (Sec. 6.5)", "thesis chain, static k_A", "physical model",
            "error"), "{mode_rows}"),
     "Worst mode error {mode_worst:.2f} % (goal {mode_tol:g} %). A uniform fixed-free chain has its modes at "
-    "1 : 3 : 5; a uniform spring to the wall raises every eigenvalue by the same amount, and a stiffness that "
+    "{uniform_ratios:.2f} (the thesis chain's, above); a uniform spring to the wall raises every eigenvalue by the same amount, and a stiffness that "
     "grows with the stress brings the higher modes closer to the first: together they bring the ratios to the "
     "measured ones.",
     "## Table 6-2: top / base amplitude ratio at the measured base amplitudes",
@@ -361,7 +367,7 @@ REPORT = [
     "measures the error against full stepping).",
     "![{figure}](figures/{figure})",
     "## Hao's bin (Sec. 5.3) with the same physics",
-    "`hao-bin-physical`: the 1.0 m x 1.5 m bin, the calibrated k_A and wall, the compaction law, {hao_duration:g} "
+    "`hao-bin-physical`: the {hao_diameter:.1f} m x {hao_height:.1f} m bin, the calibrated k_A and wall, the compaction law, {hao_duration:g} "
     "s at {hao_f:g} Hz. Hao et al. give the consolidation, not the amplitude; the scene assumes the floor "
     "amplitude of the model bin's measured maximum at that frequency ({hao_amp:.2f} mm). Predicted "
     "consolidation {hao_cons:.2g} mm (measured {hao_measured:g} mm), nine tenths of it within {hao_band:.0f} mm "
@@ -385,7 +391,7 @@ ITEMS = dict(HEADER_ITEMS, **{
                "{max_err:+.0f} % |",
 })
 
-TEMPLATES = Templates(REPORT, ITEMS)
+TEMPLATES = Templates(REPORT, ITEMS, not_numbers(r"Hardin & Richart 1963", r"2 k_A sin\^2\(theta\)", r"table_6_2_\w+\.csv", r"\b(?:below|above) 1\b"))
 
 
 def main(argv=None):

@@ -168,3 +168,15 @@ def test_formatting_values(report_template):
     t = rt.Templates(["{rows}"], {"row": "| {a:d} |"})
     assert t.render({"rows": rt.each([{"a": 1}, {"a": 2}], "row")}) == "| 1 |\n| 2 |\n"
 
+
+@pytest.mark.quick_page("work_precision.md")
+def test_a_quick_run_states_the_speed_goal_but_does_not_judge_it(scripts):
+    """The goal ratio is a ratio of wall times: a quick run (CI, a shared machine) says whether it was met
+    and still passes; a full run fails on it (the orders of the methods are judged in both)."""
+    mod = scripts["work_precision"]
+    res = quick_page("work_precision.md").result
+    slow = dict(res, a_targets=[dict(t, ratio=0.5 * mod.GOAL_RATIO) for t in res["a_targets"]])
+    assert mod.verdict(dict(slow, quick=True))[0] is mod.verdict(dict(res, quick=True))[0] is True
+    assert mod.verdict(dict(slow, quick=False))[0] is False
+    text = mod.TEMPLATES.render(mod.numbers(slow))
+    assert "short of the" in text

@@ -71,7 +71,7 @@ def main(argv=None):
     shown = ", ".join(f"{t['error']:.0e}: {t['ratio']:.0f}x" if t["ratio"] else f"{t['error']:.0e}: n/a"
                       for t in res["a_targets"])
     print(summary_line("work_precision.md", f"package against the best solve_ivp on (a), {shown} (goal "
-                       f"{GOAL_RATIO:g}x at 1e-4 and 1e-6)", ok))
+                       f"{GOAL_RATIO:g}x at 1e-4 and 1e-6{'; not judged in a quick run' if res['quick'] else ''})", ok))
     return 0 if ok else 1
 
 

@@ -260,6 +260,36 @@ def test_protocol_columns_without_values_are_left_out_and_said_why(capsys, tmp_p
     assert code == 0 and json.loads(out)["notes"] == [err.removeprefix("sim export: note: ").strip()]
 
 
+def test_a_step_whose_amplitudes_were_not_measured_is_an_empty_field_and_said_why(capsys, tmp_path):
+    """No NaN on stdout: a missing value is an empty field (read back as NaN), the note says why."""
+    from test_history_reader import PROTOCOL, PROTOCOL_ATTRS, add_protocol
+
+    columns = {**PROTOCOL, "floor_amplitude": ([np.nan, 4.1e-4], "m"), "top_amplitude": ([np.nan, 6e-4], "m")}
+    path = add_protocol(write_history(tmp_path / "p.h5"), columns, {**PROTOCOL_ATTRS, "amplitude_note": NOT_MEASURED})
+    code, out, err = run_cli(capsys, path, "-o", "-", "--only", "protocol")
+    assert code == 0 and "nan" not in out.lower()
+    header = out.splitlines()[0].split(",")
+    assert header[:3] == ["amplitude [m]", "floor_amplitude [m]", "top_amplitude [m]"]
+    back = np.genfromtxt(io.StringIO(out), delimiter=",", skip_header=1)
+    assert np.isnan(back[0, 1]) and np.isnan(back[0, 2]) and back[1, 1] == 4.1e-4 and back[1, 2] == 6e-4
+    np.testing.assert_array_equal(back[:, 0], PROTOCOL["amplitude"][0])
+    assert err == ("sim export: note: protocol.csv: floor_amplitude, top_amplitude missing in some steps (empty "
+                   "fields): not measured for every step: fewer than 2 records (every 0.5 s) ...\n")
+
+
+def test_a_damaged_record_is_an_empty_field_and_counted(capsys, tmp_path):
+    t = sim_time(0.1)
+    s = f_settlement(t)
+    s[[3, 7]] = np.nan
+    path = write_history(tmp_path / "h.h5", time=t, model=None, observables={"settlement": (s, "m")})
+    code, out, err = run_cli(capsys, path, "-o", "-")
+    assert code == 0 and "nan" not in out.lower()
+    back = np.genfromtxt(io.StringIO(out), delimiter=",", skip_header=1)
+    assert np.isnan(back[[3, 7], 1]).all() and np.isfinite(np.delete(back[:, 1], [3, 7])).all()
+    assert "scalars.csv: 2 values missing (NaN: not stored) in settlement [m] (1 of 2 columns" in err
+    assert "written as empty fields" in err and err.count("\n") == 1
+
+
 def test_a_history_that_is_not_a_finished_run_is_said_so(capsys, layered, tmp_path):
     """An interrupted history exports (what it holds is valid) with a note that it is not a finished run;
     a complete one has no such note."""

@@ -8,7 +8,8 @@ layer first), ``protocol.csv`` (one row per amplitude step, when the history has
 ``/model``). ``-o FILE`` writes one table to FILE instead (``-o -``: stdout): the
 scalars, or the one table ``--only`` names. ``--only NAME`` (repeatable; an
 observable, ``protocol`` or ``model``) restricts what is written. Numbers are
-written at full precision (shortest repr: they read back to the bit). Existing
+written at full precision (shortest repr: they read back to the bit); a missing value
+(NaN) is an empty field, and a note on stderr says how many and why. Existing
 files are never overwritten without ``--force``; when one of the CSV files exists,
 nothing is written. A protocol column without any value (amplitudes not measured) is
 left out, with a note on stderr saying why. ``--json`` prints ``{"files": [...],

@@ -20,8 +20,11 @@ A history becomes these tables, one CSV file each:
 
 A header cell is ``name [unit]`` (``name`` alone when the unit is empty). Numbers
 are written as Python's ``repr`` of the float64: the shortest text that reads back
-as the same value (at most 17 significant digits, ``nan``/``inf`` as such), so the
-CSV holds the stored values to the bit; integer columns as integers.
+as the same value (at most 17 significant digits; ``inf`` as such), so the CSV holds
+the stored values to the bit; integer columns as integers. A missing value (NaN: a
+protocol step whose amplitudes were not measured, or a damaged record) is an empty
+field, which CSV readers (numpy's ``genfromtxt``, pandas) read back as NaN; the
+table's ``notes`` say how many and, for the protocol's columns, why.
 """
 
 import contextlib
@@ -63,7 +66,8 @@ class CsvTable:
     header : list of str
     columns : list of ndarray, each shape (rows,)
     notes : list of str
-        What was left out and why (columns without any value).
+        What was left out and why (columns without any value), and how many values are
+        missing (written as empty fields).
     """
 
     name: str
@@ -143,7 +147,27 @@ def _protocol_table(history):
     kept = [n for n in table.columns if n not in empty]
     notes = [f"{PROTOCOL}.csv: {names} left out: {reason}"
              for names, reason in grouped_notes({n: why[n] for n in empty})]
-    return CsvTable(PROTOCOL, [column_label(n, table.units[n]) for n in kept], [table.columns[n] for n in kept], notes)
+    out = CsvTable(PROTOCOL, [column_label(n, table.units[n]) for n in kept], [table.columns[n] for n in kept], notes)
+    partial = {n: why[n] for n in kept if n in why}
+    out.notes += [f"{PROTOCOL}.csv: {names} missing in some steps (empty fields): {reason}"
+                  for names, reason in grouped_notes(partial)]
+    return out
+
+
+def _missing_note(table):
+    """A note on the NaN values of an observables' or the model's table, or None (the protocol's table
+    says its own, with the reason the file gives)."""
+    if table.name == PROTOCOL:
+        return None
+    counts = [(label, int(np.isnan(c).sum())) for label, c in zip(table.header, table.columns)
+              if np.asarray(c).dtype.kind == "f"]
+    hit = [(label, k) for label, k in counts if k]
+    if not hit:
+        return None
+    rows = len(table.columns[0]) if table.columns else 0
+    first = ", ".join(label for label, _ in hit[:3]) + (f" and {len(hit) - 3} more" if len(hit) > 3 else "")
+    return (f"{table.filename}: {sum(k for _, k in hit)} values missing (NaN: not stored) in {first} "
+            f"({len(hit)} of {len(counts)} columns, {rows} rows), written as empty fields")
 
 
 def tables(history, only=None):
@@ -177,6 +201,10 @@ def tables(history, only=None):
         result.append(_protocol_table(history))
     if MODEL in wanted:
         result.append(_model_table(history))
+    for table in result:
+        note = _missing_note(table)
+        if note:
+            table.notes.append(note)
     return result
 
 
@@ -184,8 +212,13 @@ def write_table(table, stream):
     """Write one table as CSV (header line, then one line per row) to a text stream."""
     writer = csv.writer(stream, lineterminator="\n")
     writer.writerow(table.header)
-    # repr: the shortest text that reads back as the same float64 (int stays int)
-    writer.writerows(zip(*(map(repr, np.asarray(c).tolist()) for c in table.columns)))
+    # repr: the shortest text that reads back as the same float64 (int stays int); NaN, a missing
+    # value, an empty field (the table's notes say how many and why)
+    writer.writerows(zip(*(map(_cell, np.asarray(c).tolist()) for c in table.columns)))
+
+
+def _cell(value):
+    return "" if value != value else repr(value)
 
 
 def export_csv(path, directory, only=None, force=False, notes=None):

@@ -7,7 +7,8 @@ The physical wheat scenes (``wheat-model-bin``, ``wheat-protocol-{23,30,48}hz-co
 sim.model.wall) with the stiffness and wall stiffness fitted to the measured modes, and the
 model bin's damping (a dashpot on the velocity relative to the container, the wall's loss)
 fitted to Table 6-2. This page refits them with ``sim fit`` (the calibration is reproduced,
-not copied), compares each measured table with the shipped scenes, runs the three Sec. 4.4
+not copied), compares each measured table with the shipped scenes (Table 6-2 also with the damping placed
+elsewhere, in the time domain: :data:`ALTERNATIVES`), runs the three Sec. 4.4
 protocols (cycle-jumped, ``run.cycle_jumping``) for Table 4-2, with the evidence of why they fall short (one
 hold at the measured amplitude of maximum with the column's k_A multiplied, beside the drive-to-fundamental
 ratio of the DEM runs the law was fitted on), and Hao's bin (Sec. 5.3) for its consolidation and wall pressure. Every number of the prose is a field of
@@ -29,7 +30,7 @@ from report_template import (HEADER, HEADER_ITEMS, Pick, Seq, Templates, each, n
 from thesis_values import TABLE_6_2, WHEAT_MEASURED, WHEAT_PREDICTED  # noqa: E402
 
 from sim.api import (build_chain, damping_from_amplitude_ratio, fit, load_scene, modes, open_history, pressure,  # noqa: E402
-                     run_to_file, steady)
+                     run_to_file, simulate, steady)
 
 COMMAND = "python3 validation/wheat_report.py"
 PAGE = report_path("wheat_bin.md")
@@ -86,6 +87,41 @@ def calibrate():
 def transmissibility(scene):
     return np.array([steady(scene, frequency=f, amplitude=1e-3 * base, method="banded")["results"][0]["top_amplitude"]
                      / (1e-3 * base) for f, base, _top, _r in TABLE_6_2])
+
+
+#: where else the column's damping could act (label, scene sets), each run in the time domain at Table 6-2's
+#: measured base amplitudes: the shipped model first (the time domain against the steady solve)
+ALTERNATIVES = (
+    ("the shipped model (dashpot on the velocity relative to the container, elastic wall)", []),
+    ("the wall's friction: a Jenkins wall (a slider at Janssen's capacity) and the dashpot", ['model.wall="jenkins"']),
+    ("a Jenkins wall alone (no dashpot)", ['model.wall="jenkins"', 'model.damping="none"']),
+    ("the thesis' friction dampers (Eq. 4-3) against the container", ['model.damping="friction"',
+                                                                     'model.damping_reference="container"']),
+    ("the thesis' friction dampers between the layers", ['model.damping="friction"',
+                                                         'model.damping_reference="relative"']),
+)
+#: the time-domain runs: the drive ramped over RAMP_S, the amplitudes measured over the last periods after
+#: at least SETTLE_S (and SETTLE_PERIODS periods) of shaking, consolidation off (the dynamics only)
+RAMP_S, SETTLE_S, SETTLE_PERIODS, PERIODS, QUICK_PERIODS = 0.5, 2.0, 8, 12, 4
+
+
+def time_domain_ratio(sets, f, base, periods=PERIODS):
+    """Top / floor amplitude of ``wheat-model-bin`` with ``sets`` driven at ``f`` Hz and ``base`` mm."""
+    settle = max(SETTLE_S, SETTLE_PERIODS / f)
+    sc = load_scene(SCENE, list(sets) + [
+        f"excitation.frequency={f!r}", f"excitation.amplitude={1e-3 * base!r}", f"excitation.ramp_time={RAMP_S!r}",
+        'model.consolidation="none"', f"run.duration={settle + periods / f!r}",
+        f"run.record_interval={1.0 / (40.0 * f)!r}"])
+    _, out = simulate(sc)
+    late = out["time"] >= settle
+    return float(np.ptp(out["top_displacement"][late]) / np.ptp(out["floor_displacement"][late]))
+
+
+def alternatives(quick=False):
+    """Table 6-2's ratios with the damping placed elsewhere (:data:`ALTERNATIVES`), in the time domain."""
+    periods = QUICK_PERIODS if quick else PERIODS
+    return [{"label": label, "ratios": [time_domain_ratio(sets, f, base, periods) for f, base, _t, _r in TABLE_6_2]}
+            for label, sets in ALTERNATIVES]
 
 
 def sdof_evidence():
@@ -168,12 +204,12 @@ def analyse(quick=False):
         hao_run = hao(tmp, 60.0 if quick else None)
         regime = [regime_hold(f, k, tmp) for f in (FREQS[1:2] if quick else FREQS)
                   for k in (REGIME_FACTORS[:2] if quick else REGIME_FACTORS)]
-    return {"calibration": cal, "modes": modes(shipped, count=3)["frequencies"],
+    return {"calibration": cal, "quick": quick, "modes": modes(shipped, count=3)["frequencies"],
             "thesis_modes": modes(load_scene(SCENE, ['model.wall="none"', 'material.stiffness_law="uniform"',
                                                      f"material.unit_area_rigidity={STATIC_RIGIDITY!r}"]),
                                   count=3)["frequencies"],
             "t62": transmissibility(shipped), "sdof": sdof_evidence(), "protocols": prot, "hao": hao_run,
-            "regime": regime, "dem_regime": dem_regime(),
+            "regime": regime, "dem_regime": dem_regime(), "alternatives": alternatives(quick),
             "shipped": {k: shipped.get(k) for k in ("material.unit_area_rigidity", "material.wall_stiffness",
                                                    "model.damping_ratio")}}
 
@@ -237,6 +273,25 @@ def numbers(res, figure_name=FIGURE):
     N["t62_within"] = sum(abs(e) <= 100 * T62_TOL for e in errs)
     N["t62_n"] = len(errs)
     N["t62_worst"] = max(abs(e) for e in errs)
+    measured = [r[2] / r[1] for r in TABLE_6_2]
+    alt = res["alternatives"]
+    rows = []
+    for a in alt:
+        e = [100 * (m / x - 1) for m, x in zip(a["ratios"], measured)]
+        rows.append({"label": a["label"], "ratios": Seq(a["ratios"], sep=" | "),
+                     "within": sum(abs(v) <= 100 * T62_TOL for v in e), "n": len(e)})
+    N["alt_freqs"] = Seq((r[0] for r in TABLE_6_2), sep=" Hz | ")
+    N["alt_rule"] = "|---" * (len(TABLE_6_2) + 2) + "|"
+    N["alt_measured"] = Seq(measured, sep=" | ")
+    N["alt_rows"] = each(rows, "alt_row")
+    N["alt_settle"], N["alt_periods"] = SETTLE_S, QUICK_PERIODS if res["quick"] else PERIODS
+    N["td_dev"] = 100 * max(abs(m / x - 1) for m, x in zip(alt[0]["ratios"], res["t62"]))
+    N["jenkins_change"] = 100 * max(abs(m / x - 1) for m, x in zip(alt[1]["ratios"], alt[0]["ratios"]))
+    N["nodamp_max"] = max(alt[2]["ratios"])
+    N["fc_lo"], N["fc_hi"] = min(alt[3]["ratios"]), max(alt[3]["ratios"])
+    N["fr_max"] = max(alt[4]["ratios"])
+    N["alt_best"] = max(r["within"] for r in rows[1:])
+    N["alt_none"] = Pick(N["alt_best"] < len(rows[0]["ratios"]))
     sd = res["sdof"]
     N["sd_xi"], N["sd_f"], N["sd_peak"] = sd["xi"], sd["f"], sd["peak"]
     N["sd_rows"] = each(({"f": r["f"], "measured": r["measured"], "sdof": r["sdof"]} for r in sd["rows"]), "sd_row",
@@ -334,6 +389,17 @@ REPORT = [
     "a wall that moves with the base stays above 1 unless it is heavily damped; the amplitudes differ from "
     "point to point (the table's base amplitudes span a factor of ten), so part of this is amplitude "
     "dependence that a linear dashpot does not have.",
+    "Where else the damping could act, in the time domain (`sim run` at each measured base amplitude, consolidation "
+    "off; the top's amplitude over the floor's over {alt_periods:d} periods after at least {alt_settle:g} s of "
+    "shaking):",
+    "| damping and wall | {alt_freqs:g} Hz | within {t62_tol:g} % |\n{alt_rule}\n| measured | {alt_measured:.2f} | |\n"
+    "{alt_rows}",
+    "The shipped model in the time domain gives the steady solve's ratios within {td_dev:.1f} %. The Jenkins wall's "
+    "slider changes them by at most {jenkins_change:.1f} %: at these amplitudes it adds next to no loss, and without "
+    "the dashpot the column rings (ratios up to {nodamp_max:.1f}). The "
+    "thesis' friction dampers against the container hold the column to the bin (ratios {fc_lo:.2f}-{fc_hi:.2f}); "
+    "between the layers they leave its resonances nearly undamped (up to {fr_max:.1f}). {alt_none:None of these "
+    "follows|One of these follows} the measured pattern: {alt_best:d} of {t62_n:d} within {t62_tol:g} % at best.",
     "## Table 4-2 from the physics: the three protocols ({n_steps:d} holds of {hold_s:g} s)",
     table(("f (Hz)", "measured amplitude of max. (mm)", "model (mm)", "error", "measured max. (mm)",
            "model max. (mm)", "error"), "{t42_rows}"),
@@ -386,6 +452,7 @@ ITEMS = dict(HEADER_ITEMS, **{
     "mode_row": "| {j:d} | {measured:.1f} | {thesis:.3f} | {chain:.3f} | {model:.3f} | {err:+.2f} % |",
     "t62_row": "| {f:g} | {base:.2f} | {measured:.2f} | {model:.2f} | {err:+.0f} % |",
     "sd_row": "{sdof:.2f} at {f:g} Hz (measured {measured:.2f})",
+    "alt_row": "| {label} | {ratios:.2f} | {within:d} of {n:d} |",
     "regime_row": "| {f:d} | {amp:.2f} | {factor:g} | {f1:.2f} | {ratio:.2f} | {s:.2f} | {share:.0f} % | {wall:.1f} |",
     "t42_row": "| {f:d} | {measured:.2f} | {model:.3f} | {amp_err:+.0f} % | {max_measured:g} | {max:.2f} | "
                "{max_err:+.0f} % |",

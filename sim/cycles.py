@@ -124,8 +124,9 @@ def windows(sim, p, min_cycles=0):
     return out
 
 
-def why_not(sim):
-    """The reason cycle-jumping cannot run on this Simulation, or None when it can."""
+def why_not(sim, whole_period=True):
+    """The reason cycle-jumping cannot run on this Simulation, or None when it can (``whole_period``
+    False: every condition but a drive period of a whole number of steps)."""
     kind = sim.excitation.kind
     if kind not in ("sine", "steps"):
         return f'it needs a drive of constant amplitude and frequency (a sine or steps), got excitation.type = "{kind}"'
@@ -137,10 +138,29 @@ def why_not(sim):
                 "model.relaxation_time, so a long hold adds nothing to extrapolate")
     if sim.integrator.name != "central-difference":
         return f'it steps with the central difference, not run.integrator = "{sim.integrator.name}"'
-    if period_steps(sim) is None:
+    if whole_period and period_steps(sim) is None:
         return (f"the drive period is not a whole number of steps (dt = {sim.dt:.6g} s at "
                 f"{sim.excitation.frequency:g} Hz): set run.steps_per_period so that a jump lands on the same phase")
     return None
+
+
+def auto_off_note(sim):
+    """A warning when ``run.cycle_jumping = "auto"`` steps long holds in full only because the drive period
+    is not a whole number of steps (a record interval that no unit T / q, q <= 64, divides, or a ``run.dt``
+    of the user's): the run is then many times slower than it could be, which nothing else would say.
+    None otherwise (jumping runs, is off by request, or cannot apply to this scene)."""
+    if sim.scene.get("run.cycle_jumping", "auto") != "auto" or sim.jumper is not None:
+        return None
+    reason = why_not(sim)
+    if reason is None or why_not(sim, whole_period=False) is not None:
+        return None
+    exc = sim.excitation
+    cycles = max(exc.holds, default=0.0) * exc.frequency
+    if cycles < AUTO_MIN_CYCLES:
+        return None
+    return (f'`run.cycle_jumping` = "auto" steps every cycle of the holds ({cycles:.0f} cycles each): {reason}, or '
+            "take a `run.record_interval` that holds a whole number of drive periods (or of their halves, ... "
+            "64ths) with `run.dt` = \"auto\"")
 
 
 def make_jumper(sim):

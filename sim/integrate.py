@@ -32,7 +32,7 @@ import numpy as np
 from sim.assemble import assemble
 from sim.core.observables import ENERGY_OBSERVABLES, LAYER_OBSERVABLES, N_SCALARS, SCALAR_OBSERVABLES
 from sim.core.state import Bundles, Drive, Records
-from sim.cycles import dt_unit, make_jumper
+from sim.cycles import auto_off_note, dt_unit, make_jumper
 from sim.errors import HistoryError, NumericalError, SceneError
 from sim.excitation import build_excitation, protocol_span_warning
 from sim.model.chain import build_chain, gershgorin_omega_max, net_forces, spring_forces
@@ -394,6 +394,9 @@ class Simulation:
         self.step = 0
         #: the cycle-jumping loop of long holds (sim.cycles), or None: every step is taken
         self.jumper = make_jumper(self)
+        off = auto_off_note(self)
+        if off:
+            self.warnings.append(off)
 
     @property
     def kernel(self):

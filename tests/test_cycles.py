@@ -104,3 +104,18 @@ def test_history_says_what_was_jumped(tmp_path, capsys):
     with h5py.File(out) as f:
         attrs = dict(f["run"].attrs)
     assert attrs["cycles_jumped"] > 0 and attrs["cycle_jumps"] > 0 and attrs["cycle_jumping_tol"] == 0.1
+
+
+def test_auto_says_when_a_record_interval_keeps_long_holds_from_jumping():
+    """0.511 s is no whole number of 1/q periods of 30 Hz (q <= 64): the step cannot divide the period, the
+    900 s holds are stepped in full, and the run says so and why; the shipped interval jumps and says nothing."""
+    shipped = Simulation(load_scene("wheat-protocol-30hz-compaction"))
+    assert shipped.jumper is not None and not [w for w in shipped.warnings if "cycle_jumping" in w]
+    odd = Simulation(load_scene("wheat-protocol-30hz-compaction", ["run.record_interval=0.511"]))
+    assert odd.jumper is None
+    [note] = [w for w in odd.warnings if "cycle_jumping" in w]
+    assert "(27000 cycles each)" in note and "not a whole number of steps" in note and "record_interval" in note
+    # asked off, or holds too short to be worth it: nothing to say
+    for sets in (['run.cycle_jumping="off"'], ["excitation.hold=10.0", "run.duration=151.5"]):
+        sim = Simulation(load_scene("wheat-protocol-30hz-compaction", ["run.record_interval=0.511", *sets]))
+        assert not [w for w in sim.warnings if "cycle_jumping" in w]

@@ -7,7 +7,8 @@ times alternate jumped / full and keep the best of ``--rounds``):
   ``wheat-protocol-30hz-compaction`` (the DEM-calibrated compaction law);
 * the three Sec. 4.4 protocols (``wheat-protocol-{23,30,48}hz-compaction``, 15 holds of
   900 s, 13,500 s of shaking): the jumped run's wall time, and (without ``--quick``) its
-  settlement at the end of each step against full stepping;
+  settlement at the end of each step against full stepping (relative to the step's settlement, or to
+  :data:`STEP_FLOOR` of the protocol's final one where the step's is smaller);
 * the long holds of the DEM campaign (20 s, 600 cycles at 30 Hz): their twins (the
   compaction report's, validation/compaction_analysis.py) jumped and stepped.
 
@@ -37,6 +38,10 @@ HOLD = ("wheat-protocol-30hz-compaction", ['excitation.type="sine"', "excitation
                                            "excitation.frequency=30.0", "run.duration=120.0"])
 PROTOCOLS = ("wheat-protocol-23hz-compaction", "wheat-protocol-30hz-compaction", "wheat-protocol-48hz-compaction")
 FRACTIONS = (0.25, 0.5, 1.0)
+#: a protocol step's error is relative to its settlement, or to this share of the protocol's final
+#: settlement where the step's is smaller: the first steps at 48 Hz settle nanometres, and a relative
+#: error of those (27 % of 1e-6 mm) says nothing about the run
+STEP_FLOOR = 0.01
 
 
 def _timed(scene):
@@ -90,10 +95,12 @@ def protocol_case(name, quick):
         exc = fsim.excitation
         ends = exc.starts + exc.ramp + exc.holds
         errs = []
+        floor = STEP_FLOOR * float(full["settlement"][-1])
         for t in ends:
             i = int(np.argmin(np.abs(out["time"] - t)))
             ref = float(np.interp(out["time"][i], full["time"], full["settlement"]))
-            errs.append(100.0 * (float(out["settlement"][i]) / ref - 1.0) if ref > 0 else 0.0)
+            scale = max(ref, floor)
+            errs.append(100.0 * (float(out["settlement"][i]) - ref) / scale if scale > 0 else 0.0)
         row.update(wall_full=wf, speedup=wf / w, final_full=float(full["settlement"][-1]),
                    worst_step_error=float(np.max(np.abs(errs))), final_error=errs[-1])
     return row

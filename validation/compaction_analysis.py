@@ -234,11 +234,7 @@ def case_rows(runs, sets=(), cv=None):
 
     held = cv_errors(cv) if cv else {}
     names = sorted(runs)
-    todo = [(runs[n], tuple(sets)) for n in names]
-    if compaction_fit.WORKERS > 1:
-        twins = list(compaction_fit.twin_pool(compaction_fit.WORKERS).map(_case_twins, todo))
-    else:
-        twins = [_case_twins(t) for t in todo]
+    twins = compaction_fit.twin_map(_case_twins, [(runs[n], tuple(sets)) for n in names])
     rows = []
     for name, tw in zip(names, twins):
         r = runs[name]

@@ -38,13 +38,13 @@ fractions of the run, over the DEM's final, weighted :data:`CURVE_WEIGHT`.
 """
 
 import argparse
+import atexit
 import json
 import math
 import os
 import re
 import sys
 import tomllib
-import atexit
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -336,9 +336,14 @@ def exact_twins(runs, node, densests, workers=WORKERS, extra=()):
     sets, e.g. the wall of the grid the fit came from)."""
     todo = [({k: v for k, v in run.items() if k != "bands"}, node, densest, tuple(extra))
             for run, densest in zip(runs, densests)]
-    if workers > 1 and len(todo) > 1:
-        return list(twin_pool(workers).map(_exact_twin, todo))
-    return [_exact_twin(t) for t in todo]
+    return twin_map(_exact_twin, todo, workers)
+
+
+def twin_map(fn, items, workers=WORKERS):
+    """``[fn(item) for item in items]``, on :func:`twin_pool` when ``workers`` > 1 and there are several."""
+    if workers > 1 and len(items) > 1:
+        return list(twin_pool(workers).map(fn, items))
+    return [fn(item) for item in items]
 
 
 _POOLS = {}

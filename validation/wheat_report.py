@@ -232,6 +232,16 @@ def figure(res):
     return FIGURE
 
 
+def t62_errors(ratios):
+    """Per cent errors of top / floor ratios against Table 6-2's measured ones, row by row."""
+    return [100 * (m / (r[2] / r[1]) - 1) for m, r in zip(ratios, TABLE_6_2)]
+
+
+def within(errs):
+    """How many per cent errors are within Table 6-2's tolerance."""
+    return sum(abs(e) <= 100 * T62_TOL for e in errs)
+
+
 def numbers(res, figure_name=FIGURE):
     N = provenance(COMMAND)
     cal = res["calibration"]
@@ -266,23 +276,19 @@ def numbers(res, figure_name=FIGURE):
     N["column_lo"], N["column_hi"] = RESONANT_COLUMN_EXPONENTS
     N["protocol_freqs"] = Seq(sorted(MEASURED_AMPLITUDE), sep=",")
     t = res["t62"]
-    errs = [100 * (t[i] / (r[2] / r[1]) - 1) for i, r in enumerate(TABLE_6_2)]
+    errs = t62_errors(t)
     N["t62_rows"] = each(({"f": r[0], "base": r[1], "measured": r[2] / r[1], "model": t[i], "err": errs[i]}
                           for i, r in enumerate(TABLE_6_2)), "t62_row")
     N["t62_tol"] = 100 * T62_TOL
-    N["t62_within"] = sum(abs(e) <= 100 * T62_TOL for e in errs)
+    N["t62_within"] = within(errs)
     N["t62_n"] = len(errs)
     N["t62_worst"] = max(abs(e) for e in errs)
-    measured = [r[2] / r[1] for r in TABLE_6_2]
     alt = res["alternatives"]
-    rows = []
-    for a in alt:
-        e = [100 * (m / x - 1) for m, x in zip(a["ratios"], measured)]
-        rows.append({"label": a["label"], "ratios": Seq(a["ratios"], sep=" | "),
-                     "within": sum(abs(v) <= 100 * T62_TOL for v in e), "n": len(e)})
+    rows = [{"label": a["label"], "ratios": Seq(a["ratios"], sep=" | "), "within": within(t62_errors(a["ratios"])),
+             "n": len(a["ratios"])} for a in alt]
     N["alt_freqs"] = Seq((r[0] for r in TABLE_6_2), sep=" Hz | ")
     N["alt_rule"] = "|---" * (len(TABLE_6_2) + 2) + "|"
-    N["alt_measured"] = Seq(measured, sep=" | ")
+    N["alt_measured"] = Seq((r[2] / r[1] for r in TABLE_6_2), sep=" | ")
     N["alt_rows"] = each(rows, "alt_row")
     N["alt_settle"], N["alt_periods"] = SETTLE_S, QUICK_PERIODS if res["quick"] else PERIODS
     N["td_dev"] = 100 * max(abs(m / x - 1) for m, x in zip(alt[0]["ratios"], res["t62"]))

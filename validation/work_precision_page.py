@@ -58,10 +58,13 @@ def _b_targets(rows):
     return out
 
 
+def _goal_ratios(res):
+    return [t["ratio"] for t in res["a_targets"] if t["error"] in GOAL_TARGETS]
+
+
 def speed_met(res):
     """The goal ratio (package against the best solve_ivp, in wall time) met at 1e-4 and 1e-6."""
-    ratios = [t["ratio"] for t in res["a_targets"] if t["error"] in GOAL_TARGETS]
-    return all(r is not None and r >= GOAL_RATIO for r in ratios)
+    return all(r is not None and r >= GOAL_RATIO for r in _goal_ratios(res))
 
 
 def verdict(res):
@@ -69,11 +72,10 @@ def verdict(res):
     1e-4 and 1e-6. A quick run (CI, a shared machine) states the ratios and whether they meet the goal
     but does not judge them: they are wall times, and another process on the machine moves them (the
     ratio at 1e-6 fell from above 30 to 20 beside a concurrent run)."""
-    ratios = [t["ratio"] for t in res["a_targets"] if t["error"] in GOAL_TARGETS]
     o = res["orders"]
     orders_ok = (o["a_cd"] is not None and abs(o["a_cd"] - 2) < 0.3 and o["a_rk4"] is not None
                  and abs(o["a_rk4"] - 4) < 0.5 and o["a_dop853"] is not None and o["a_dop853"] > 6)
-    return orders_ok and (res["quick"] or speed_met(res)), ratios
+    return orders_ok and (res["quick"] or speed_met(res)), _goal_ratios(res)
 
 
 def numbers(res, figure=FIGURE):
